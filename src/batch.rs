@@ -1,0 +1,178 @@
+//! A batch: one bevy world holding many replications, stepped in lockstep by
+//! the step schedule until every replication has finished its run.
+
+use bevy_ecs::entity::Entity;
+use bevy_ecs::schedule::Schedule;
+use bevy_ecs::world::World;
+use imsim_systems::build_step_schedule;
+use imsim_systems::components::{Competence, Model, Outbox, Signals, TrialPhase, TrialState};
+use imsim_systems::digest::replication_digest;
+use imsim_systems::model::MAX_TASKS;
+use imsim_systems::records::{EvalRecord, TrialRecord};
+use imsim_systems::spawn::{ReplicationInit, spawn_replication};
+use std::sync::atomic::Ordering;
+
+/// Where drained records go, by the replication's index in the batch.
+pub trait RecordSink {
+    /// One evaluation of replication `index`.
+    fn eval(&mut self, index: usize, record: &EvalRecord);
+    /// One trial of replication `index` (only when trial records are on).
+    fn trial(&mut self, index: usize, record: &TrialRecord);
+}
+
+/// Keeps every drained record in memory, per replication.
+#[derive(Debug, Default)]
+pub struct History {
+    /// Evaluations per replication, in order.
+    pub evals: Vec<Vec<EvalRecord>>,
+    /// Trials per replication, in order.
+    pub trials: Vec<Vec<TrialRecord>>,
+}
+
+impl History {
+    /// An empty history for `n` replications.
+    pub fn new(n: usize) -> Self {
+        Self { evals: vec![Vec::new(); n], trials: vec![Vec::new(); n] }
+    }
+}
+
+impl RecordSink for History {
+    fn eval(&mut self, index: usize, record: &EvalRecord) {
+        self.evals[index].push(*record);
+    }
+
+    fn trial(&mut self, index: usize, record: &TrialRecord) {
+        self.trials[index].push(*record);
+    }
+}
+
+/// The final state of one replication.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Outcome {
+    /// Training trials done at the first evaluation meeting the criterion.
+    pub trials_to_criterion: Option<u64>,
+    /// Performance per task at the last evaluation (`n_tasks` entries).
+    pub performance: Vec<f64>,
+    /// Training trials done.
+    pub trials: u64,
+    /// Training moves simulated.
+    pub moves: u64,
+    /// Evaluations done.
+    pub evaluations: u32,
+    /// 1-based trial of the first training touch per task.
+    pub first_touch: Vec<Option<u64>>,
+    /// Digest of the whole final state and evaluation record.
+    pub digest: u64,
+}
+
+/// Many replications in one world.
+pub struct Batch {
+    world: World,
+    schedule: Schedule,
+    entities: Vec<Entity>,
+    n_tasks: usize,
+}
+
+/// How many schedule runs pass between two progress reports.
+const PROGRESS_EVERY: u64 = 256;
+
+impl Batch {
+    /// Spawns the replications, in the order given, into a new world.
+    pub fn new(model: Model, inits: &[ReplicationInit], record_trials: bool) -> Self {
+        let mut world = World::new();
+        let n_tasks = model.n_tasks;
+        world.insert_resource(model);
+        world.insert_resource(Signals { record_trials, ..Default::default() });
+        let entities = inits.iter().map(|init| spawn_replication(&mut world, init)).collect();
+        Self { world, schedule: build_step_schedule(), entities, n_tasks }
+    }
+
+    /// Number of replications.
+    pub fn len(&self) -> usize {
+        self.entities.len()
+    }
+
+    /// Whether the batch holds no replication.
+    pub fn is_empty(&self) -> bool {
+        self.entities.is_empty()
+    }
+
+    /// Whether every replication has finished its run.
+    pub fn is_finished(&self) -> bool {
+        self.world.resource::<Signals>().finished.load(Ordering::Relaxed) as usize >= self.entities.len()
+    }
+
+    /// One schedule run: every unfinished replication makes one move.
+    pub fn step(&mut self) {
+        self.schedule.run(&mut self.world);
+    }
+
+    /// Moves every pending record to `sink`, replication by replication in
+    /// batch order.
+    pub fn drain(&mut self, sink: &mut dyn RecordSink) {
+        let pending = &self.world.resource::<Signals>().outbox_pending;
+        if !pending.swap(false, Ordering::Relaxed) {
+            return;
+        }
+        for (index, &entity) in self.entities.iter().enumerate() {
+            let mut outbox = self.world.get_mut::<Outbox>(entity).expect("replications have an outbox");
+            for r in outbox.evals.drain(..) {
+                sink.eval(index, &r);
+            }
+            for r in outbox.trials.drain(..) {
+                sink.trial(index, &r);
+            }
+        }
+    }
+
+    /// Training trials done, summed over the batch.
+    pub fn trials_done(&self) -> u64 {
+        self.entities.iter().map(|&e| self.competence(e).trials_done).sum()
+    }
+
+    /// Steps until every replication has finished, draining records after
+    /// every step and reporting the batch's trials done now and then.
+    pub fn run(&mut self, sink: &mut dyn RecordSink, progress: &mut dyn FnMut(u64)) {
+        let mut runs = 0u64;
+        while !self.is_finished() {
+            self.step();
+            self.drain(sink);
+            runs += 1;
+            if runs.is_multiple_of(PROGRESS_EVERY) {
+                progress(self.trials_done());
+            }
+        }
+        progress(self.trials_done());
+    }
+
+    /// The final state of replication `index`.
+    pub fn outcome(&self, index: usize) -> Outcome {
+        let entity = self.entities[index];
+        let c = self.competence(entity);
+        let n = self.n_tasks.min(MAX_TASKS);
+        debug_assert_eq!(self.world.get::<TrialState>(entity).map(|t| t.phase), Some(TrialPhase::Finished));
+        Outcome {
+            trials_to_criterion: c.trials_to_criterion,
+            performance: c.performance[..n].to_vec(),
+            trials: c.trials_done,
+            moves: c.moves_done,
+            evaluations: c.evaluations,
+            first_touch: c.first_touch[..n].to_vec(),
+            digest: replication_digest(self.world.entity(entity)),
+        }
+    }
+
+    fn competence(&self, entity: Entity) -> &Competence {
+        self.world.get::<Competence>(entity).expect("replications have a competence record")
+    }
+
+    /// The world, for tests and inspection.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The step schedule, for tests and inspection.
+    pub fn schedule(&self) -> &Schedule {
+        &self.schedule
+    }
+}

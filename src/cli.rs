@@ -1,0 +1,125 @@
+//! The command line: one `clap` derive, one variant per subcommand; the
+//! `///` above each is its help.
+
+use clap::{Args, Parser, Subcommand};
+use imsim_systems::Condition;
+use std::path::PathBuf;
+
+/// imsim: a deterministic ECS batch simulator for intrinsic-motivation research.
+#[derive(Debug, Parser)]
+#[command(name = "imsim", version, about)]
+pub struct Cli {
+    /// The subcommand.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a batch of replications of one condition and write their results.
+    Run(RunArgs),
+    /// Measure each task's difficulty with lone experts and check the layout (SPEC §1).
+    Calibrate(CalibrateArgs),
+}
+
+/// Options every simulating command shares.
+#[derive(Debug, Args)]
+pub struct ModelArgs {
+    /// A TOML file overriding the embedded default configuration.
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    /// Override one configuration key, e.g. --set selector.tau=0.02 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub threads: Option<u32>,
+    /// Master seed of the run.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// `imsim run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Condition: tp, sp, sap, sp-td, sap-td or random.
+    #[arg(long, default_value = "tp")]
+    pub condition: Condition,
+    /// Predictor learning rate η_p (default: the config's predictor.lr).
+    #[arg(long)]
+    pub predictor_lr: Option<f64>,
+    /// Replications.
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..))]
+    pub replications: u32,
+    /// Training trials per replication.
+    #[arg(long, default_value_t = 400_000)]
+    pub trials: u64,
+    /// Output directory (default: out/run-<condition>-lr-<η_p>-seed-<seed>).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Overwrite an output directory that already holds results.
+    #[arg(long)]
+    pub force: bool,
+    /// Model options.
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+/// `imsim calibrate`.
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// Seeds (lone experts) per task.
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..))]
+    pub seeds: u32,
+    /// Training trials after which a lone expert counts as never reaching 95%.
+    #[arg(long, default_value_t = 100_000)]
+    pub max_trials: u64,
+    /// Evaluate the lone experts every this many trials.
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
+    pub eval_every: u64,
+    /// Model options.
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::error::ErrorKind;
+
+    #[test]
+    fn parses_the_documented_run_command() {
+        let cli = Cli::try_parse_from([
+            "imsim",
+            "run",
+            "--condition",
+            "sap-td",
+            "--predictor-lr",
+            "0.05",
+            "--replications",
+            "20",
+            "--trials",
+            "400000",
+            "--seed",
+            "1",
+            "--threads",
+            "2",
+            "--out",
+            "DIR",
+        ])
+        .unwrap();
+        let Command::Run(run) = cli.command else { panic!("not run") };
+        assert_eq!(run.condition, Condition::SapTd);
+        assert_eq!(run.model.threads, Some(2));
+    }
+
+    #[test]
+    fn rejects_bad_arguments() {
+        let kind = |args: &[&str]| Cli::try_parse_from(args).unwrap_err().kind();
+        assert_eq!(kind(&["imsim", "run", "--condition", "nope"]), ErrorKind::ValueValidation);
+        assert_eq!(kind(&["imsim", "run", "--threads", "0"]), ErrorKind::ValueValidation);
+        assert_eq!(kind(&["imsim", "run", "--replications", "0"]), ErrorKind::ValueValidation);
+        assert_eq!(kind(&["imsim", "frobnicate"]), ErrorKind::InvalidSubcommand);
+    }
+}

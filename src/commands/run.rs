@@ -1,0 +1,120 @@
+//! `imsim run`: one condition, many replications, in one batch.
+
+use crate::batch::{Batch, History};
+use crate::cli::RunArgs;
+use crate::error::{Error, Result};
+use crate::results::{ReplicationResult, table, write_atomic, write_csv};
+use crate::{config, progress, threads};
+use imsim_systems::components::Model;
+use imsim_systems::model::random::replication_seed;
+use imsim_systems::spawn::{ReplicationInit, Role};
+use imsim_systems::{Condition, Params};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// What `results.json` holds: the resolved run and its replications.
+#[derive(Serialize)]
+struct RunFile<'a> {
+    imsim_version: &'static str,
+    command: &'static str,
+    condition: Condition,
+    predictor_lr: f64,
+    master_seed: u64,
+    trials: u64,
+    params: &'a Params,
+    replications: &'a [ReplicationResult],
+}
+
+/// Runs the batch, prints the table and writes `results.json` and `replications.csv`.
+pub fn run(args: &RunArgs) -> Result<()> {
+    let params = config::load(args.model.config.as_deref(), &args.model.sets)?;
+    let condition = args.condition;
+    let lr = predictor_lr(condition, args.predictor_lr.unwrap_or(params.predictor.lr))?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("out/run-{condition}-lr-{lr}-seed-{}", args.model.seed)));
+    prepare_out_dir(&out, args.force)?;
+    let threads = threads::init(args.model.threads);
+
+    let inits = cell_inits(condition, lr, args.replications, args.trials, args.model.seed);
+    let mut batch = Batch::new(Model::new(&params), &inits, false);
+    let mut history = History::new(batch.len());
+    let bar = progress::trials_bar(args.trials * u64::from(args.replications), condition.name());
+    let start = Instant::now();
+    batch.run(&mut history, &mut |done| bar.set_position(done));
+    bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+
+    let rows: Vec<ReplicationResult> = inits
+        .iter()
+        .enumerate()
+        .map(|(i, init)| {
+            ReplicationResult::new(condition, lr, init.id, init.seed, &params, &batch.outcome(i))
+        })
+        .collect();
+    print!("{}", table(&rows));
+    let steps: u64 = rows.iter().map(|r| r.steps).sum();
+    println!(
+        "{} replications × {} trials of {condition} (η_p = {lr}) in {wall:.1} s on {threads} threads: {:.2} M training moves/s",
+        rows.len(),
+        args.trials,
+        steps as f64 / wall.max(1e-9) / 1e6
+    );
+    let file = RunFile {
+        imsim_version: env!("CARGO_PKG_VERSION"),
+        command: "run",
+        condition,
+        predictor_lr: lr,
+        master_seed: args.model.seed,
+        trials: args.trials,
+        params: &params,
+        replications: &rows,
+    };
+    let json =
+        serde_json::to_vec_pretty(&file).map_err(|e| Error::Output(format!("cannot encode results: {e}")))?;
+    write_atomic(&out.join("results.json"), &json)?;
+    write_csv(&out, &rows, params.objects.len())?;
+    println!("results written to {}", out.display());
+    Ok(())
+}
+
+/// The inits of one cell's replications, seeded by (condition, η_p, index, master).
+pub fn cell_inits(
+    condition: Condition,
+    lr: f64,
+    replications: u32,
+    trials: u64,
+    master: u64,
+) -> Vec<ReplicationInit> {
+    (0..replications)
+        .map(|k| ReplicationInit {
+            id: k,
+            seed: replication_seed(master, condition.name(), lr, k),
+            role: Role::Condition(condition, lr),
+            trials,
+            stop_at_criterion: false,
+        })
+        .collect()
+}
+
+/// η_p as the run uses it: validated, and 0 for a condition without predictor.
+fn predictor_lr(condition: Condition, lr: f64) -> Result<f64> {
+    if !lr.is_finite() || lr < 0.0 {
+        return Err(Error::Input(format!("--predictor-lr must be a finite number >= 0, got {lr}")));
+    }
+    Ok(if condition.has_predictor() { lr } else { 0.0 })
+}
+
+/// Creates `dir`, refusing one that already holds results unless `force`.
+pub fn prepare_out_dir(dir: &Path, force: bool) -> Result<()> {
+    if dir.join("results.json").exists() && !force {
+        return Err(Error::Input(format!(
+            "{} already holds results; pass --force to overwrite them or choose another --out",
+            dir.display()
+        )));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Error::Output(format!("cannot create output directory {}: {e}", dir.display())))
+}

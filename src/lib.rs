@@ -1,0 +1,23 @@
+//! imsim: the application around the ECS model of `imsim-systems`: the
+//! configuration, batches (world building and the stepping loop), results
+//! and the command line.
+#![deny(missing_docs)]
+
+pub mod batch;
+pub mod cli;
+pub mod commands;
+pub mod config;
+pub mod error;
+pub mod progress;
+pub mod results;
+pub mod threads;
+
+use error::Result;
+
+/// Runs the parsed command line; the binary maps the result to an exit code.
+pub fn run(cli: cli::Cli) -> Result<()> {
+    match cli.command {
+        cli::Command::Run(args) => commands::run::run(&args),
+        cli::Command::Calibrate(args) => commands::calibrate::calibrate(&args),
+    }
+}

@@ -1,0 +1,12 @@
+//! The worker pool the systems' parallel queries run on. It is process-wide
+//! (bevy's `ComputeTaskPool`) and set once; results never depend on its size.
+
+use bevy_tasks::{ComputeTaskPool, TaskPoolBuilder};
+
+/// Initialises the pool with `threads` workers (default: all cores) and
+/// returns the size in use (an earlier initialisation wins).
+pub fn init(threads: Option<u32>) -> usize {
+    let n =
+        threads.map_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()), |t| t as usize);
+    ComputeTaskPool::get_or_init(|| TaskPoolBuilder::new().num_threads(n).build()).thread_num()
+}

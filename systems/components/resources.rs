@@ -1,0 +1,155 @@
+use crate::model::MAX_TASKS;
+use crate::model::expert::{Action, Expert, Rates};
+use crate::model::kinematics::Geometry;
+use crate::model::random::uniform_in;
+use crate::model::rbf::Rbf2;
+use crate::params::{Params, StartPosture};
+use bevy_ecs::resource::Resource;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use std::sync::atomic::{AtomicBool, AtomicU32};
+
+/// The model's constants, compiled from validated [`Params`] into the form the
+/// systems use (degrees, precomputed RBFs, fixed-size object arrays).
+#[derive(Resource, Clone, Debug, PartialEq)]
+pub struct Model {
+    /// Arm geometry and joint range.
+    pub geometry: Geometry,
+    /// Start posture rule.
+    pub start: StartPosture,
+    /// Fixed start posture (degrees).
+    pub start_deg: [f64; 2],
+    /// Moves before a time-out.
+    pub max_moves: u32,
+    /// Number of tasks in use.
+    pub n_tasks: usize,
+    /// Object centres.
+    pub centres: [[f64; 2]; MAX_TASKS],
+    /// Object radii.
+    pub radii: [f64; MAX_TASKS],
+    /// Whether each task counts for the criterion.
+    pub learnable: [bool; MAX_TASKS],
+    /// State RBF φ over (α, β).
+    pub state_rbf: Rbf2,
+    /// Move RBF ψ over (Δα, Δβ).
+    pub move_rbf: Rbf2,
+    /// Exploration half-width.
+    pub noise: f64,
+    /// Move range in degrees.
+    pub move_range: f64,
+    /// Expert learning constants.
+    pub rates: Rates,
+    /// Softmax temperature τ.
+    pub tau: f64,
+    /// Selector learning rate α.
+    pub alpha: f64,
+    /// γ_p of the TD predictors.
+    pub predictor_gamma: f64,
+    /// Training trials between evaluations.
+    pub eval_every: u64,
+    /// Evaluation trials per task.
+    pub eval_trials: u32,
+    /// Criterion performance.
+    pub criterion: f64,
+    /// ρ.
+    pub touch_probability: f64,
+}
+
+impl Model {
+    /// Compiles validated parameters.
+    pub fn new(p: &Params) -> Self {
+        let n_tasks = p.objects.len().min(MAX_TASKS);
+        let mut centres = [[0.0; 2]; MAX_TASKS];
+        let mut radii = [0.0; MAX_TASKS];
+        let mut learnable = [false; MAX_TASKS];
+        for (i, o) in p.objects.iter().take(n_tasks).enumerate() {
+            centres[i] = [o.x, o.y];
+            radii[i] = o.r;
+            learnable[i] = o.class.learnable();
+        }
+        let [lo, hi] = p.arm.joint_range_deg;
+        let half = p.expert.move_range_deg / 2.0;
+        Self {
+            geometry: Geometry {
+                upper: p.arm.upper_length,
+                fore: p.arm.fore_length,
+                joint_min: lo,
+                joint_max: hi,
+            },
+            start: p.arm.start,
+            start_deg: p.arm.start_deg,
+            max_moves: p.arm.max_moves,
+            n_tasks,
+            centres,
+            radii,
+            learnable,
+            state_rbf: Rbf2::square(lo, hi, p.expert.rbf_sigma_deg),
+            move_rbf: Rbf2::square(-half, half, p.predictor.move_rbf_sigma_deg),
+            noise: p.expert.noise,
+            move_range: p.expert.move_range_deg,
+            rates: Rates { gamma: p.expert.gamma, critic: p.expert.critic_lr, actor: p.expert.actor_lr },
+            tau: p.selector.tau,
+            alpha: p.selector.alpha,
+            predictor_gamma: p.predictor.gamma,
+            eval_every: p.evaluation.every,
+            eval_trials: p.evaluation.trials,
+            criterion: p.evaluation.criterion,
+            touch_probability: p.environment.touch_probability,
+        }
+    }
+
+    /// A trial's start posture: the fixed one, or α then β drawn uniformly
+    /// from the joint range on `rng`.
+    #[inline]
+    pub fn start_posture(&self, rng: &mut Xoshiro256PlusPlus) -> [f64; 2] {
+        match self.start {
+            StartPosture::Fixed => self.start_deg,
+            StartPosture::Random => {
+                let (lo, hi) = (self.geometry.joint_min, self.geometry.joint_max);
+                let a = uniform_in(rng, lo, hi);
+                let b = uniform_in(rng, lo, hi);
+                [a, b]
+            }
+        }
+    }
+
+    /// The expert's noisy action from features `phi` (q₁ then q₂ drawn from
+    /// `rng`) and the move it commands in degrees: Δ_j = (oⁿ_j − 0.5) · range.
+    #[inline]
+    pub fn explore(
+        &self,
+        expert: &Expert,
+        phi: &[f64; crate::model::rbf::NF],
+        rng: &mut Xoshiro256PlusPlus,
+    ) -> (Action, [f64; 2]) {
+        let out = expert.output(phi);
+        let q0 = uniform_in(rng, -self.noise, self.noise);
+        let q1 = uniform_in(rng, -self.noise, self.noise);
+        let noisy = [(out[0] + q0).clamp(0.0, 1.0), (out[1] + q1).clamp(0.0, 1.0)];
+        let step = [self.step_of(noisy[0]), self.step_of(noisy[1])];
+        (Action { out, noisy }, step)
+    }
+
+    /// The move in degrees commanded by an actor output.
+    #[inline]
+    pub fn step_of(&self, output: f64) -> f64 {
+        (output - 0.5) * self.move_range
+    }
+
+    /// Whether the hand at `hand` touches task `task`'s object.
+    #[inline]
+    pub fn touches(&self, hand: [f64; 2], task: usize) -> bool {
+        crate::model::kinematics::inside(hand, self.centres[task], self.radii[task])
+    }
+}
+
+/// Signals from the systems to the application, through order-independent
+/// atomics (a flag and a counter), so no system serialises on them.
+#[derive(Resource, Debug, Default)]
+pub struct Signals {
+    /// Some outbox holds records.
+    pub outbox_pending: AtomicBool,
+    /// Replications that finished their run.
+    pub finished: AtomicU32,
+    /// Whether trial records are collected.
+    pub record_trials: bool,
+}

@@ -1,0 +1,11 @@
+use bevy_ecs::component::Component;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// The replication's two random streams (SPEC §7).
+#[derive(Component, Clone, Debug)]
+pub struct Streams {
+    /// Training: task choice, start posture, exploration noise, ρ draws.
+    pub train: Xoshiro256PlusPlus,
+    /// Evaluation: start posture and noise of evaluation trials.
+    pub eval: Xoshiro256PlusPlus,
+}

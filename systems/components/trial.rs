@@ -1,0 +1,64 @@
+use crate::model::expert::Action;
+use crate::model::rbf::NF;
+use bevy_ecs::component::Component;
+
+/// Where a replication is in its run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TrialPhase {
+    /// Between trials: the next move starts a trial (select).
+    Between,
+    /// Inside a trial.
+    Moving,
+    /// The run is over (its last evaluation is done).
+    Finished,
+}
+
+/// The current trial of a replication: what was selected, how far it is, and
+/// the values carried from one move to the next (SPEC §2: each value is
+/// computed once, when its state is reached).
+#[derive(Component, Clone, Debug, PartialEq)]
+pub struct TrialState {
+    /// Phase of the run.
+    pub phase: TrialPhase,
+    /// Selected task.
+    pub task: u8,
+    /// Moves made in this trial.
+    pub moves: u32,
+    /// RBF features φ(s) of the state before the move.
+    pub phi: [f64; NF],
+    /// RBF features φ(s') of the state after the move.
+    pub phi_next: [f64; NF],
+    /// V(s), computed when s was reached.
+    pub value: f64,
+    /// The move's actor outputs.
+    pub action: Action,
+    /// The move Δ in degrees, as commanded (before the joint clamp).
+    pub step: [f64; 2],
+    /// The hand is in the selected object after the move (the trial ends).
+    pub contact: bool,
+    /// The contact is a success (R = 1): always with ρ = 1, else with probability ρ.
+    pub touched: bool,
+    /// The trial ends with this move (contact or time-out).
+    pub ended: bool,
+    /// The predictor's latest prediction y (SPEC §4: p of the touching move).
+    pub prediction: f64,
+}
+
+impl Default for TrialState {
+    fn default() -> Self {
+        Self {
+            phase: TrialPhase::Between,
+            task: 0,
+            moves: 0,
+            phi: [0.0; NF],
+            phi_next: [0.0; NF],
+            value: 0.0,
+            action: Action::default(),
+            step: [0.0; 2],
+            contact: false,
+            touched: false,
+            ended: false,
+            prediction: 0.0,
+        }
+    }
+}

@@ -1,0 +1,92 @@
+//! Planar two-joint arm kinematics (SPEC §1).
+//!
+//! Angles are in degrees: α (shoulder, from the +x axis) and β (elbow,
+//! interior angle, 180° = straight). elbow = L1(cos α, sin α);
+//! hand = elbow + L2(cos(α+β−180°), sin(α+β−180°)).
+
+/// Degrees to radians.
+pub const DEG: f64 = core::f64::consts::PI / 180.0;
+
+/// The arm's fixed geometry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Geometry {
+    /// Upper-arm length L1.
+    pub upper: f64,
+    /// Forearm length L2.
+    pub fore: f64,
+    /// Lowest joint angle, degrees (both joints).
+    pub joint_min: f64,
+    /// Highest joint angle, degrees (both joints).
+    pub joint_max: f64,
+}
+
+impl Geometry {
+    /// Elbow and hand positions for the joint angles `deg` = (α, β).
+    #[inline]
+    pub fn forward(&self, deg: [f64; 2]) -> ([f64; 2], [f64; 2]) {
+        let a = deg[0] * DEG;
+        let elbow = [self.upper * libm::cos(a), self.upper * libm::sin(a)];
+        let g = (deg[0] + deg[1] - 180.0) * DEG;
+        let hand = [elbow[0] + self.fore * libm::cos(g), elbow[1] + self.fore * libm::sin(g)];
+        (elbow, hand)
+    }
+
+    /// Adds the move `step` (degrees) to `deg` and clamps both joints to the range.
+    #[inline]
+    pub fn apply_move(&self, deg: &mut [f64; 2], step: [f64; 2]) {
+        for (angle, d) in deg.iter_mut().zip(step) {
+            *angle = (*angle + d).clamp(self.joint_min, self.joint_max);
+        }
+    }
+}
+
+/// Whether `point` lies within the circle (`centre`, `radius`): distance ≤ radius,
+/// compared as squares.
+#[inline]
+pub fn inside(point: [f64; 2], centre: [f64; 2], radius: f64) -> bool {
+    let dx = point[0] - centre[0];
+    let dy = point[1] - centre[1];
+    dx * dx + dy * dy <= radius * radius
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ARM: Geometry = Geometry { upper: 0.5, fore: 0.5, joint_min: 0.0, joint_max: 180.0 };
+
+    fn close(a: [f64; 2], b: [f64; 2]) -> bool {
+        (a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12
+    }
+
+    #[test]
+    fn start_posture_puts_the_hand_at_half_half() {
+        let (elbow, hand) = ARM.forward([90.0, 90.0]);
+        assert!(close(elbow, [0.0, 0.5]));
+        assert!(close(hand, [0.5, 0.5]));
+    }
+
+    #[test]
+    fn straight_and_folded_arms() {
+        assert!(close(ARM.forward([0.0, 180.0]).1, [1.0, 0.0]));
+        assert!(close(ARM.forward([180.0, 180.0]).1, [-1.0, 0.0]));
+        assert!(close(ARM.forward([30.0, 0.0]).1, [0.0, 0.0]));
+        // α = 0, β = 90: elbow (0.5, 0), forearm pointing down.
+        assert!(close(ARM.forward([0.0, 90.0]).1, [0.5, -0.5]));
+    }
+
+    #[test]
+    fn moves_are_clamped_to_the_joint_square() {
+        let mut deg = [5.0, 170.0];
+        ARM.apply_move(&mut deg, [-20.0, 25.0]);
+        assert_eq!(deg, [0.0, 180.0]);
+        ARM.apply_move(&mut deg, [12.5, -0.5]);
+        assert_eq!(deg, [12.5, 179.5]);
+    }
+
+    #[test]
+    fn touch_is_distance_at_most_radius() {
+        assert!(inside([0.3, 0.4], [0.0, 0.0], 0.5));
+        assert!(!inside([0.3, 0.41], [0.0, 0.0], 0.5));
+    }
+}

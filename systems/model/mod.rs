@@ -1,0 +1,15 @@
+//! The model's pure kernels (SPEC §1–§3): kinematics, RBF features, the
+//! actor-critic expert, the softmax selector, random draws and the fixed-order
+//! vector arithmetic they share. No ECS here: every function is a plain
+//! function of its arguments, unit-tested against hand-computed values.
+
+pub mod expert;
+pub mod kinematics;
+pub mod lanes;
+pub mod random;
+pub mod rbf;
+pub mod softmax;
+
+/// Number of tasks (and experts, and selector units) a replication holds at
+/// most; the default layout uses all of them (SPEC §1).
+pub const MAX_TASKS: usize = 8;

@@ -1,0 +1,97 @@
+//! Gaussian radial basis features (SPEC §2).
+//!
+//! A 10×10 grid of unnormalised Gaussians over two inputs, computed separably:
+//! ten exponentials per input, then an outer product,
+//! φ[i·10 + j] = exp(−(x−c_i)²/(2σ²)) · exp(−(y−c_j)²/(2σ²)).
+
+/// Centres per input dimension.
+pub const GRID: usize = 10;
+/// Features of one 2-D grid.
+pub const NF: usize = GRID * GRID;
+
+/// Ten Gaussians over one input, with evenly spaced centres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rbf1 {
+    centres: [f64; GRID],
+    /// 1 / (2σ²).
+    inv_two_var: f64,
+}
+
+impl Rbf1 {
+    /// Centres `lo, lo + (hi−lo)/9, …, hi` and width `sigma` (same units).
+    pub fn new(lo: f64, hi: f64, sigma: f64) -> Self {
+        let step = (hi - lo) / (GRID - 1) as f64;
+        let centres = core::array::from_fn(|i| lo + step * i as f64);
+        Self { centres, inv_two_var: 1.0 / (2.0 * sigma * sigma) }
+    }
+
+    /// The ten activations exp(−(x−c_i)² · 1/(2σ²)).
+    #[inline]
+    pub fn eval(&self, x: f64) -> [f64; GRID] {
+        core::array::from_fn(|i| {
+            let d = x - self.centres[i];
+            libm::exp(-(d * d) * self.inv_two_var)
+        })
+    }
+}
+
+/// A 10×10 grid of Gaussians over two inputs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rbf2 {
+    /// The Gaussians of the first input (row index i).
+    pub first: Rbf1,
+    /// The Gaussians of the second input (column index j).
+    pub second: Rbf1,
+}
+
+impl Rbf2 {
+    /// The same centres and width on both inputs.
+    pub fn square(lo: f64, hi: f64, sigma: f64) -> Self {
+        let r = Rbf1::new(lo, hi, sigma);
+        Self { first: r, second: r }
+    }
+
+    /// Writes the 100 features of (x, y) into `out`.
+    #[inline]
+    pub fn features_into(&self, x: f64, y: f64, out: &mut [f64; NF]) {
+        let a = self.first.eval(x);
+        let b = self.second.eval(y);
+        for (row, ai) in out.as_chunks_mut::<GRID>().0.iter_mut().zip(a) {
+            for (o, bj) in row.iter_mut().zip(b) {
+                *o = ai * bj;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn centres_span_the_range() {
+        let r = Rbf1::new(0.0, 180.0, 7.0);
+        assert_eq!(r.centres[0], 0.0);
+        assert_eq!(r.centres[1], 20.0);
+        assert_eq!(r.centres[9], 180.0);
+        let m = Rbf1::new(-25.0, 25.0, 25.0 / 9.0);
+        assert!((m.centres[1] - (-25.0 + 50.0 / 9.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn features_match_hand_computed_values() {
+        let r = Rbf2::square(0.0, 180.0, 7.0);
+        let mut phi = [0.0; NF];
+        r.features_into(90.0, 90.0, &mut phi);
+        // Nearest centres to 90° are 80° and 100°: exp(−100/98) each.
+        let e = (-100.0f64 / 98.0).exp();
+        assert!((phi[4 * GRID + 4] - e * e).abs() < 1e-15);
+        assert!((phi[4 * GRID + 5] - e * e).abs() < 1e-15);
+        // A posture on a centre gives 1 there.
+        r.features_into(20.0, 160.0, &mut phi);
+        assert_eq!(phi[GRID + 8], 1.0);
+        let e20 = (-400.0f64 / 98.0).exp();
+        assert!((phi[GRID + 9] - e20).abs() < 1e-15);
+        assert!((phi[2 * GRID + 7] - e20 * e20).abs() < 1e-15);
+    }
+}

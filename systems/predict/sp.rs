@@ -1,0 +1,21 @@
+//! `sp`: the State Predictor. y = u_e·φ(s) before the move; after it,
+//! u_e += η_p (touch − y) φ(s).
+
+use super::outcome;
+use crate::components::{SpPredictor, TrialPhase, TrialState};
+use crate::model::lanes::{axpy, dot};
+use bevy_ecs::prelude::*;
+
+/// Predicts and learns one move.
+pub fn sp(mut q: Query<(&mut TrialState, &mut SpPredictor)>) {
+    q.par_iter_mut().batching_strategy(crate::BATCHING).for_each(|(mut trial, mut pred)| {
+        if trial.phase != TrialPhase::Moving {
+            return;
+        }
+        let lr = pred.lr;
+        let w = &mut pred.w[trial.task as usize];
+        let y = dot(w, &trial.phi);
+        axpy(w, lr * (outcome(trial.touched) - y), &trial.phi);
+        trial.prediction = y;
+    });
+}

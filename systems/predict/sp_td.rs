@@ -1,0 +1,30 @@
+//! `sp-td`: the State Predictor trained by TD. y(s) is computed when s is
+//! reached (fresh at the trial's start) and reused; the target is 1 after a
+//! success, 0 after a failed contact, else γ_p u_e·φ(s') with the weights
+//! before the update (bootstrapped at the time-out too).
+
+use super::outcome;
+use crate::components::{Model, SpTdPredictor, TrialPhase, TrialState};
+use crate::model::lanes::{axpy, dot};
+use bevy_ecs::prelude::*;
+
+/// Predicts and learns one move.
+pub fn sp_td(model: Res<Model>, mut q: Query<(&mut TrialState, &mut SpTdPredictor)>) {
+    let model = &*model;
+    q.par_iter_mut().batching_strategy(crate::BATCHING).for_each(|(mut trial, mut pred)| {
+        if trial.phase != TrialPhase::Moving {
+            return;
+        }
+        let pred = &mut *pred;
+        let w = &mut pred.w[trial.task as usize];
+        let y = if trial.moves == 0 { dot(w, &trial.phi) } else { pred.y };
+        let target = if trial.contact {
+            outcome(trial.touched)
+        } else {
+            pred.y = dot(w, &trial.phi_next);
+            model.predictor_gamma * pred.y
+        };
+        axpy(w, pred.lr * (target - y), &trial.phi);
+        trial.prediction = y;
+    });
+}

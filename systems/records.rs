@@ -1,0 +1,47 @@
+//! What a replication reports while it runs: one record per evaluation
+//! (SPEC §5) and, when asked, one per training trial. Systems push them into
+//! the entity's [`Outbox`](crate::components::Outbox); the application drains
+//! them in replication order.
+
+use crate::model::MAX_TASKS;
+
+/// One competence evaluation (SPEC §5). Arrays hold `n_tasks` valid entries.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EvalRecord {
+    /// Training trials done when it was taken.
+    pub trial: u64,
+    /// Training moves done when it was taken (the log's clock).
+    pub moves: u64,
+    /// Number of valid entries in the arrays.
+    pub n_tasks: u8,
+    /// Performance per task: touches / evaluation trials.
+    pub performance: [f64; MAX_TASKS],
+    /// Selection probability per task.
+    pub probability: [f64; MAX_TASKS],
+    /// Selector units K.
+    pub k: [f64; MAX_TASKS],
+    /// Share of the trials since the previous evaluation given to each task.
+    pub share: [f64; MAX_TASKS],
+    /// Predictor state per task: TP's u, else the mean prediction p of the
+    /// task's trials since the previous evaluation (0 when it had none).
+    pub predictor: [f64; MAX_TASKS],
+}
+
+/// One training trial.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrialRecord {
+    /// 1-based index of the trial.
+    pub trial: u64,
+    /// Training moves done at its end (the log's clock).
+    pub moves_total: u64,
+    /// Selected task.
+    pub task: u8,
+    /// Whether it ended in a successful touch.
+    pub touched: bool,
+    /// Moves it took.
+    pub moves: u32,
+    /// The prediction p used in R_s (SPEC §3).
+    pub prediction: f64,
+    /// The selector's intrinsic reinforcement R_s.
+    pub reinforcement: f64,
+}

@@ -1,0 +1,22 @@
+//! `reward`: the touch test of the selected object after the move; with
+//! ρ < 1, one training uniform decides whether the touch succeeds (SPEC §4).
+
+use crate::components::{Arm, Model, Streams, TrialPhase, TrialState};
+use crate::model::random::uniform;
+use bevy_ecs::prelude::*;
+
+/// Sets contact, success and the end of the trial.
+pub fn reward(model: Res<Model>, mut q: Query<(&mut TrialState, &Arm, &mut Streams)>) {
+    let model = &*model;
+    q.par_iter_mut().batching_strategy(crate::BATCHING).for_each(|(mut trial, arm, mut streams)| {
+        if trial.phase != TrialPhase::Moving {
+            return;
+        }
+        let contact = model.touches(arm.hand, trial.task as usize);
+        let touched = contact
+            && (model.touch_probability >= 1.0 || uniform(&mut streams.train) < model.touch_probability);
+        trial.contact = contact;
+        trial.touched = touched;
+        trial.ended = contact || trial.moves + 1 >= model.max_moves;
+    });
+}
