@@ -5,10 +5,10 @@ use bevy_ecs::entity::Entity;
 use bevy_ecs::schedule::Schedule;
 use bevy_ecs::world::World;
 use imsim_systems::build_step_schedule;
-use imsim_systems::components::{Competence, Model, Outbox, Signals, TrialPhase, TrialState};
+use imsim_systems::components::{Competence, Model, Outbox, Parallelism, Signals, TrialPhase, TrialState};
 use imsim_systems::digest::replication_digest;
 use imsim_systems::model::MAX_TASKS;
-use imsim_systems::records::{EvalRecord, TrialRecord};
+use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
 use imsim_systems::spawn::{ReplicationInit, spawn_replication};
 use std::sync::atomic::Ordering;
 
@@ -18,6 +18,19 @@ pub trait RecordSink {
     fn eval(&mut self, index: usize, record: &EvalRecord);
     /// One trial of replication `index` (only when trial records are on).
     fn trial(&mut self, index: usize, record: &TrialRecord);
+    /// One move of a sampled trial of replication `index` (only when move records are on).
+    fn movement(&mut self, index: usize, record: &MoveRecord) {
+        let _ = (index, record);
+    }
+}
+
+/// Which records beyond the evaluations a batch collects.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Recording {
+    /// Every training trial.
+    pub trials: bool,
+    /// The moves of one training trial in this many (0: none).
+    pub moves_every: u64,
 }
 
 /// Keeps every drained record in memory, per replication.
@@ -27,12 +40,14 @@ pub struct History {
     pub evals: Vec<Vec<EvalRecord>>,
     /// Trials per replication, in order.
     pub trials: Vec<Vec<TrialRecord>>,
+    /// Moves of sampled trials per replication, in order.
+    pub moves: Vec<Vec<MoveRecord>>,
 }
 
 impl History {
     /// An empty history for `n` replications.
     pub fn new(n: usize) -> Self {
-        Self { evals: vec![Vec::new(); n], trials: vec![Vec::new(); n] }
+        Self { evals: vec![Vec::new(); n], trials: vec![Vec::new(); n], moves: vec![Vec::new(); n] }
     }
 }
 
@@ -43,6 +58,10 @@ impl RecordSink for History {
 
     fn trial(&mut self, index: usize, record: &TrialRecord) {
         self.trials[index].push(*record);
+    }
+
+    fn movement(&mut self, index: usize, record: &MoveRecord) {
+        self.moves[index].push(*record);
     }
 }
 
@@ -78,11 +97,17 @@ const PROGRESS_EVERY: u64 = 256;
 
 impl Batch {
     /// Spawns the replications, in the order given, into a new world.
-    pub fn new(model: Model, inits: &[ReplicationInit], record_trials: bool) -> Self {
+    pub fn new(model: Model, inits: &[ReplicationInit], recording: Recording) -> Self {
         let mut world = World::new();
         let n_tasks = model.n_tasks;
         world.insert_resource(model);
-        world.insert_resource(Signals { record_trials, ..Default::default() });
+        world.insert_resource(Signals {
+            record_trials: recording.trials,
+            record_moves_every: recording.moves_every,
+            ..Default::default()
+        });
+        let threads = bevy_tasks::ComputeTaskPool::try_get().map_or(1, |p| p.thread_num());
+        world.insert_resource(Parallelism::for_batch(inits.len(), threads));
         let entities = inits.iter().map(|init| spawn_replication(&mut world, init)).collect();
         Self { world, schedule: build_step_schedule(), entities, n_tasks }
     }
@@ -121,6 +146,9 @@ impl Batch {
             }
             for r in outbox.trials.drain(..) {
                 sink.trial(index, &r);
+            }
+            for r in outbox.moves.drain(..) {
+                sink.movement(index, &r);
             }
         }
     }

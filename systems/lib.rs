@@ -11,6 +11,8 @@
 //! components of its own entity, so a replication's bits depend on nothing but
 //! its seed and the parameters (SPEC §7).
 #![deny(missing_docs)]
+// bevy systems take wide query tuples by design.
+#![allow(clippy::type_complexity)]
 
 pub mod components;
 pub mod condition;
@@ -63,9 +65,25 @@ pub enum StepPhase {
     TrialEnd,
 }
 
-/// How many entities one parallel task takes. Replications are independent, so
-/// the split changes only speed, never results.
+/// How many entities one parallel task takes at least. Replications are
+/// independent, so the split changes only speed, never results.
 pub(crate) const BATCHING: BatchingStrategy = BatchingStrategy::new().min_batch_size(64);
+
+/// Runs `$body` (a closure over one entity's query item) on every item of
+/// `$query`: in parallel through `par_iter_mut` when the world's
+/// [`Parallelism`](components::Parallelism) says so, else sequentially (a
+/// small batch does not pay the dispatch). Per-entity work is independent, so
+/// both give the same bits.
+macro_rules! each_replication {
+    ($parallel:expr, $query:expr, $body:expr $(,)?) => {
+        if $parallel.0 {
+            $query.par_iter_mut().batching_strategy($crate::BATCHING).for_each($body)
+        } else {
+            $query.iter_mut().for_each($body)
+        }
+    };
+}
+pub(crate) use each_replication;
 
 /// Builds the schedule of one move: every system, in the one order of
 /// [`StepPhase`], on the single-threaded executor (parallelism lives inside the

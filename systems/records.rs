@@ -45,3 +45,23 @@ pub struct TrialRecord {
     /// The selector's intrinsic reinforcement R_s.
     pub reinforcement: f64,
 }
+
+/// The arm after one move of a sampled training trial (or at its start), for
+/// replaying a trial step by step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MoveRecord {
+    /// 1-based index of the trial.
+    pub trial: u64,
+    /// Training moves done so far, this one included (the log's clock).
+    pub moves_total: u64,
+    /// Moves made in this trial so far (0: the start posture).
+    pub move_in_trial: u32,
+    /// Selected task.
+    pub task: u8,
+    /// (α, β) in degrees.
+    pub angles: [f64; 2],
+    /// Elbow position.
+    pub elbow: [f64; 2],
+    /// Hand position.
+    pub hand: [f64; 2],
+}

@@ -1,14 +1,18 @@
 //! `reward`: the touch test of the selected object after the move; with
 //! ρ < 1, one training uniform decides whether the touch succeeds (SPEC §4).
 
-use crate::components::{Arm, Model, Streams, TrialPhase, TrialState};
+use crate::components::{Arm, Model, Parallelism, Streams, TrialPhase, TrialState};
 use crate::model::random::uniform;
 use bevy_ecs::prelude::*;
 
 /// Sets contact, success and the end of the trial.
-pub fn reward(model: Res<Model>, mut q: Query<(&mut TrialState, &Arm, &mut Streams)>) {
+pub fn reward(
+    parallel: Res<Parallelism>,
+    model: Res<Model>,
+    mut q: Query<(&mut TrialState, &Arm, &mut Streams)>,
+) {
     let model = &*model;
-    q.par_iter_mut().batching_strategy(crate::BATCHING).for_each(|(mut trial, arm, mut streams)| {
+    crate::each_replication!(parallel, q, |(mut trial, arm, mut streams)| {
         if trial.phase != TrialPhase::Moving {
             return;
         }

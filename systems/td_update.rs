@@ -2,14 +2,18 @@
 //! with the weights before the update and carried as the next move's V(s);
 //! after a contact V(s') = 0; at the time-out it is bootstrapped as usual.
 
-use crate::components::{Experts, Model, TrialPhase, TrialState};
+use crate::components::{Experts, Model, Parallelism, TrialPhase, TrialState};
 use crate::model::expert::td_error;
 use bevy_ecs::prelude::*;
 
 /// Updates the selected expert's critic and actor from this move's δ.
-pub fn td_update(model: Res<Model>, mut q: Query<(&mut TrialState, &mut Experts)>) {
+pub fn td_update(
+    parallel: Res<Parallelism>,
+    model: Res<Model>,
+    mut q: Query<(&mut TrialState, &mut Experts)>,
+) {
     let model = &*model;
-    q.par_iter_mut().batching_strategy(crate::BATCHING).for_each(|(mut trial, mut experts)| {
+    crate::each_replication!(parallel, q, |(mut trial, mut experts)| {
         if trial.phase != TrialPhase::Moving {
             return;
         }

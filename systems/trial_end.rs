@@ -3,64 +3,166 @@
 //! trial's records.
 
 use crate::components::{
-    Competence, Model, Outbox, SelectionRule, Selector, Signals, TpPredictor, TrialPhase, TrialState,
+    Arm, Competence, Model, Outbox, Parallelism, SelectionRule, Selector, Signals, TpPredictor, TrialPhase,
+    TrialState,
 };
-use crate::records::TrialRecord;
+use crate::records::{MoveRecord, TrialRecord};
 use bevy_ecs::prelude::*;
 use std::sync::atomic::Ordering;
 
 /// Advances the move count and closes the trials that ended.
 pub fn trial_end(
+    parallel: Res<Parallelism>,
     model: Res<Model>,
     signals: Res<Signals>,
-    mut q: Query<(&mut TrialState, &mut Selector, &mut Competence, &mut Outbox, Option<&mut TpPredictor>)>,
+    mut q: Query<(
+        &mut TrialState,
+        &mut Selector,
+        &mut Competence,
+        &mut Outbox,
+        &Arm,
+        Option<&mut TpPredictor>,
+    )>,
 ) {
     let model = &*model;
     let signals = &*signals;
-    q.par_iter_mut().batching_strategy(crate::BATCHING).for_each(
-        |(mut trial, mut selector, mut competence, mut outbox, tp)| {
-            if trial.phase != TrialPhase::Moving {
-                return;
-            }
-            let trial = &mut *trial;
-            trial.moves += 1;
-            competence.moves_done += 1;
-            trial.phi = trial.phi_next;
-            if !trial.ended {
-                return;
-            }
-            let task = trial.task as usize;
-            let touched = if trial.touched { 1.0 } else { 0.0 };
-            // TP predicts u_e at the trial's start; u_e has not moved since.
-            let prediction = tp.as_ref().map_or(trial.prediction, |tp| tp.u[task]);
-            let reinforcement = if trial.touched { 1.0 - prediction.clamp(0.0, 1.0) } else { 0.0 };
-            if selector.rule == SelectionRule::Softmax {
-                selector.k[task] += model.alpha * (reinforcement - selector.k[task]);
-            }
-            if let Some(mut tp) = tp {
-                let lr = tp.lr;
-                tp.u[task] += lr * (touched - tp.u[task]);
-            }
-            let c = &mut *competence;
-            c.trials_done += 1;
-            c.window_prediction[task] += prediction;
-            if trial.touched && c.first_touch[task].is_none() {
-                c.first_touch[task] = Some(c.trials_done);
-            }
-            if signals.record_trials {
-                outbox.trials.push(TrialRecord {
-                    trial: c.trials_done,
-                    moves_total: c.moves_done,
-                    task: trial.task,
-                    touched: trial.touched,
-                    moves: trial.moves,
-                    prediction,
-                    reinforcement,
-                });
-                signals.outbox_pending.store(true, Ordering::Relaxed);
-            }
-            c.eval_due = c.trials_done % model.eval_every == 0 || c.trials_done >= c.trials_target;
-            trial.phase = TrialPhase::Between;
-        },
-    );
+    crate::each_replication!(parallel, q, |(
+        mut trial,
+        mut selector,
+        mut competence,
+        mut outbox,
+        arm,
+        tp,
+    )| {
+        if trial.phase != TrialPhase::Moving {
+            return;
+        }
+        let trial = &mut *trial;
+        trial.moves += 1;
+        competence.moves_done += 1;
+        trial.phi = trial.phi_next;
+        let index = competence.trials_done + 1;
+        if signals.records_moves_of(index) {
+            signals.record_move(&mut outbox, move_record(trial, arm, index, competence.moves_done));
+        }
+        if !trial.ended {
+            return;
+        }
+        let task = trial.task as usize;
+        let touched = if trial.touched { 1.0 } else { 0.0 };
+        // TP predicts u_e at the trial's start; u_e has not moved since.
+        let prediction = tp.as_ref().map_or(trial.prediction, |tp| tp.u[task]);
+        let reinforcement = if trial.touched { 1.0 - prediction.clamp(0.0, 1.0) } else { 0.0 };
+        if selector.rule == SelectionRule::Softmax {
+            selector.k[task] += model.alpha * (reinforcement - selector.k[task]);
+        }
+        if let Some(mut tp) = tp {
+            let lr = tp.lr;
+            tp.u[task] += lr * (touched - tp.u[task]);
+        }
+        let c = &mut *competence;
+        c.trials_done += 1;
+        c.window_prediction[task] += prediction;
+        if trial.touched && c.first_touch[task].is_none() {
+            c.first_touch[task] = Some(c.trials_done);
+        }
+        if signals.record_trials {
+            outbox.trials.push(TrialRecord {
+                trial: c.trials_done,
+                moves_total: c.moves_done,
+                task: trial.task,
+                touched: trial.touched,
+                moves: trial.moves,
+                prediction,
+                reinforcement,
+            });
+            signals.outbox_pending.store(true, Ordering::Relaxed);
+        }
+        c.eval_due = c.trials_done % model.eval_every == 0 || c.trials_done >= c.trials_target;
+        trial.phase = TrialPhase::Between;
+    },);
+}
+
+/// The move record of the arm's current posture in trial `trial`.
+pub(crate) fn move_record(trial: &TrialState, arm: &Arm, trial_index: u64, moves_total: u64) -> MoveRecord {
+    MoveRecord {
+        trial: trial_index,
+        moves_total,
+        move_in_trial: trial.moves,
+        task: trial.task,
+        angles: arm.angles,
+        elbow: arm.elbow,
+        hand: arm.hand,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::components::{Parallelism, SelectionRule};
+    use crate::model::MAX_TASKS;
+    use crate::params::Params;
+    use bevy_ecs::system::RunSystemOnce;
+
+    #[test]
+    fn a_touch_reinforces_the_selector_with_one_minus_the_prediction() {
+        let mut w = World::new();
+        w.insert_resource(Model::new(&Params::default()));
+        w.insert_resource(Parallelism(false));
+        w.insert_resource(Signals { record_trials: true, ..Default::default() });
+        let trial = TrialState {
+            phase: TrialPhase::Moving,
+            task: 3,
+            moves: 4,
+            ended: true,
+            touched: true,
+            contact: true,
+            ..Default::default()
+        };
+        let mut tp = TpPredictor { lr: 0.1, u: [0.0; MAX_TASKS] };
+        tp.u[3] = 0.25;
+        let selector = Selector { k: [0.0; MAX_TASKS], rule: SelectionRule::Softmax };
+        let e = w
+            .spawn((trial, selector, Competence::new(10, false), Outbox::default(), Arm::default(), tp))
+            .id();
+        w.run_system_once(trial_end).unwrap();
+        // R_s = 1 − 0.25; K₃ = 0.35·0.75; u₃ = 0.25 + 0.1·(1 − 0.25).
+        assert_eq!(w.get::<Selector>(e).unwrap().k[3], 0.35 * (1.0 - 0.25));
+        assert_eq!(w.get::<TpPredictor>(e).unwrap().u[3], 0.25 + 0.1 * (1.0 - 0.25));
+        let c = w.get::<Competence>(e).unwrap();
+        assert_eq!((c.trials_done, c.moves_done, c.first_touch[3], c.eval_due), (1, 1, Some(1), false));
+        let t = w.get::<TrialState>(e).unwrap();
+        assert_eq!((t.phase, t.moves), (TrialPhase::Between, 5));
+        let r = w.get::<Outbox>(e).unwrap().trials[0];
+        assert_eq!((r.trial, r.task, r.moves, r.touched), (1, 3, 5, true));
+        assert_eq!((r.prediction, r.reinforcement), (0.25, 0.75));
+    }
+
+    #[test]
+    fn a_miss_gives_zero_reinforcement_and_the_last_trial_is_evaluated() {
+        let mut w = World::new();
+        w.insert_resource(Model::new(&Params::default()));
+        w.insert_resource(Parallelism(false));
+        w.insert_resource(Signals::default());
+        let mut k = [0.0; MAX_TASKS];
+        k[0] = 0.5;
+        let trial =
+            TrialState { phase: TrialPhase::Moving, task: 0, moves: 19, ended: true, ..Default::default() };
+        let e = w
+            .spawn((
+                trial,
+                Selector { k, rule: SelectionRule::Softmax },
+                Competence::new(1, false),
+                Outbox::default(),
+                Arm::default(),
+            ))
+            .id();
+        w.run_system_once(trial_end).unwrap();
+        assert_eq!(w.get::<Selector>(e).unwrap().k[0], 0.5 + 0.35 * (0.0 - 0.5));
+        assert!(
+            w.get::<Competence>(e).unwrap().eval_due,
+            "the run's last trial triggers the final evaluation"
+        );
+        assert!(w.get::<Outbox>(e).unwrap().trials.is_empty(), "trial records are off");
+    }
 }

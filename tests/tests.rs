@@ -1,1 +1,7 @@
-mod x {}
+//! imsim's integration tests: one binary (ripgrep's layout), one module per concern.
+
+mod cli;
+mod common;
+mod determinism;
+mod golden;
+mod schedule;

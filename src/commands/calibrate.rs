@@ -75,7 +75,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
             });
         }
     }
-    let mut batch = Batch::new(model, &inits, false);
+    let mut batch = Batch::new(model, &inits, Default::default());
     let mut history = History::new(batch.len());
     let bar = progress::trials_bar(args.max_trials * inits.len() as u64, "calibrate");
     batch.run(&mut history, &mut |done| bar.set_position(done));

@@ -39,7 +39,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let threads = threads::init(args.model.threads);
 
     let inits = cell_inits(condition, lr, args.replications, args.trials, args.model.seed);
-    let mut batch = Batch::new(Model::new(&params), &inits, false);
+    let mut batch = Batch::new(Model::new(&params), &inits, Default::default());
     let mut history = History::new(batch.len());
     let bar = progress::trials_bar(args.trials * u64::from(args.replications), condition.name());
     let start = Instant::now();

@@ -18,7 +18,7 @@ pub use experts::Experts;
 pub use identity::ReplicaId;
 pub use outbox::Outbox;
 pub use predictors::{NXI, SapPredictor, SapTdPredictor, SpPredictor, SpTdPredictor, TpPredictor};
-pub use resources::{Model, Signals};
+pub use resources::{Model, Parallelism, Signals};
 pub use selector::{SelectionRule, Selector};
 pub use streams::Streams;
 pub use trial::{TrialPhase, TrialState};

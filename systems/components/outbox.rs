@@ -1,4 +1,4 @@
-use crate::records::{EvalRecord, TrialRecord};
+use crate::records::{EvalRecord, MoveRecord, TrialRecord};
 use bevy_ecs::component::Component;
 
 /// Records waiting for the application to drain them (in replication order).
@@ -9,4 +9,6 @@ pub struct Outbox {
     pub evals: Vec<EvalRecord>,
     /// Trials not yet drained (only when trial records are asked for).
     pub trials: Vec<TrialRecord>,
+    /// Moves of sampled trials not yet drained (only when move records are asked for).
+    pub moves: Vec<MoveRecord>,
 }

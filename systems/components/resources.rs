@@ -152,4 +152,36 @@ pub struct Signals {
     pub finished: AtomicU32,
     /// Whether trial records are collected.
     pub record_trials: bool,
+    /// Collect move records for one training trial in this many (0: none).
+    pub record_moves_every: u64,
+}
+
+impl Signals {
+    /// Whether the moves of 1-based trial `trial` are recorded.
+    #[inline]
+    pub fn records_moves_of(&self, trial: u64) -> bool {
+        self.record_moves_every > 0 && trial.is_multiple_of(self.record_moves_every)
+    }
+
+    /// Pushes a move record of the arm and raises the pending flag.
+    #[inline]
+    pub fn record_move(&self, outbox: &mut crate::components::Outbox, record: crate::records::MoveRecord) {
+        outbox.moves.push(record);
+        self.outbox_pending.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+/// Whether the systems iterate in parallel (`par_iter_mut`) or sequentially.
+/// Only speed depends on it: a small batch runs faster sequentially.
+#[derive(Resource, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Parallelism(pub bool);
+
+impl Parallelism {
+    /// Fewest replications for which a world iterates in parallel.
+    pub const MIN_REPLICATIONS: usize = 256;
+
+    /// Parallel when the pool has several threads and the batch is large enough.
+    pub fn for_batch(replications: usize, threads: usize) -> Self {
+        Parallelism(threads > 1 && replications >= Self::MIN_REPLICATIONS)
+    }
 }

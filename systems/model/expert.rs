@@ -96,7 +96,7 @@ mod tests {
         assert_eq!(e.output(&phi), [0.5, 0.5]);
         assert_eq!(e.value(&phi), 0.0);
         assert_eq!(logistic(0.0), 0.5);
-        assert!((logistic(2.0) - 1.0 / (1.0 + (-2.0f64).exp())).abs() < 1e-16);
+        assert!((logistic(2.0) - 1.0 / (1.0 + libm::exp(-2.0))).abs() < 1e-16);
     }
 
     #[test]

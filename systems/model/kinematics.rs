@@ -76,6 +76,16 @@ mod tests {
     }
 
     #[test]
+    fn sincos_equals_separate_sin_and_cos() {
+        // forward() uses libm::sincos; it must give the bits of sin and cos.
+        for i in 0..=20_000 {
+            let x = (i as f64 * 0.0137 - 137.0) * DEG;
+            let (s, c) = libm::sincos(x);
+            assert_eq!((s.to_bits(), c.to_bits()), (libm::sin(x).to_bits(), libm::cos(x).to_bits()), "x = {x}");
+        }
+    }
+
+    #[test]
     fn moves_are_clamped_to_the_joint_square() {
         let mut deg = [5.0, 170.0];
         ARM.apply_move(&mut deg, [-20.0, 25.0]);

@@ -1,8 +1,16 @@
 //! Gaussian radial basis features (SPEC §2).
 //!
 //! A 10×10 grid of unnormalised Gaussians over two inputs, computed separably:
-//! ten exponentials per input, then an outer product,
-//! φ[i·10 + j] = exp(−(x−c_i)²/(2σ²)) · exp(−(y−c_j)²/(2σ²)).
+//! ten Gaussians per input, then an outer product,
+//! φ[i·10 + j] = g_i(x) · g_j(y), g_i(x) = exp(−(x−c_i)²/(2σ²)).
+//!
+//! The ten Gaussians of one input come from three `libm::exp` calls instead
+//! of ten, by the exact identity for evenly spaced centres (spacing h): with
+//! k the centre nearest to x and d = x − c_k,
+//! g_{k±m} = g_k · exp(±d h/σ²)^m · exp(−m²h²/(2σ²)),
+//! the last factor a per-grid constant. Every operation is an IEEE
+//! multiplication in a fixed order, so the result is as portable as libm's;
+//! it agrees with ten direct exponentials to a few ulps (tested below).
 
 /// Centres per input dimension.
 pub const GRID: usize = 10;
@@ -13,8 +21,16 @@ pub const NF: usize = GRID * GRID;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rbf1 {
     centres: [f64; GRID],
+    /// First centre.
+    lo: f64,
+    /// Centre spacing h.
+    step: f64,
     /// 1 / (2σ²).
     inv_two_var: f64,
+    /// h / σ².
+    ratio_rate: f64,
+    /// exp(−m²h²/(2σ²)) for m = 0..GRID.
+    falloff: [f64; GRID],
 }
 
 impl Rbf1 {
@@ -22,16 +38,36 @@ impl Rbf1 {
     pub fn new(lo: f64, hi: f64, sigma: f64) -> Self {
         let step = (hi - lo) / (GRID - 1) as f64;
         let centres = core::array::from_fn(|i| lo + step * i as f64);
-        Self { centres, inv_two_var: 1.0 / (2.0 * sigma * sigma) }
+        let inv_two_var = 1.0 / (2.0 * sigma * sigma);
+        let falloff = core::array::from_fn(|m| {
+            let mh = m as f64 * step;
+            libm::exp(-(mh * mh) * inv_two_var)
+        });
+        Self { centres, lo, step, inv_two_var, ratio_rate: step / (sigma * sigma), falloff }
     }
 
-    /// The ten activations exp(−(x−c_i)² · 1/(2σ²)).
+    /// The ten activations g_i(x) = exp(−(x−c_i)²/(2σ²)), by the recurrence
+    /// from the nearest centre described in the module documentation.
     #[inline]
     pub fn eval(&self, x: f64) -> [f64; GRID] {
-        core::array::from_fn(|i| {
-            let d = x - self.centres[i];
-            libm::exp(-(d * d) * self.inv_two_var)
-        })
+        let k = ((x - self.lo) / self.step).round().clamp(0.0, (GRID - 1) as f64) as usize;
+        let d = x - self.centres[k];
+        let gk = libm::exp(-(d * d) * self.inv_two_var);
+        let up = libm::exp(d * self.ratio_rate);
+        let down = libm::exp(-d * self.ratio_rate);
+        let mut g = [0.0; GRID];
+        g[k] = gk;
+        let mut acc = gk;
+        for m in 1..GRID - k {
+            acc *= up;
+            g[k + m] = acc * self.falloff[m];
+        }
+        let mut acc = gk;
+        for m in 1..=k {
+            acc *= down;
+            g[k - m] = acc * self.falloff[m];
+        }
+        g
     }
 }
 
@@ -79,18 +115,37 @@ mod tests {
     }
 
     #[test]
+    fn the_recurrence_agrees_with_direct_exponentials() {
+        for (lo, hi, sigma) in
+            [(0.0, 180.0, 7.0), (0.0, 180.0, 5.0), (0.0, 180.0, 10.0), (-25.0, 25.0, 25.0 / 9.0)]
+        {
+            let r = Rbf1::new(lo, hi, sigma);
+            for s in 0..=2000 {
+                let x = lo + (hi - lo) * s as f64 / 2000.0;
+                let g = r.eval(x);
+                for (i, gi) in g.iter().enumerate() {
+                    let d = x - r.centres[i];
+                    let direct = libm::exp(-(d * d) / (2.0 * sigma * sigma));
+                    let rel = ((gi - direct) / direct).abs();
+                    assert!(rel < 1e-12, "x = {x}, centre {i}: {gi} vs {direct} (rel {rel:e})");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn features_match_hand_computed_values() {
         let r = Rbf2::square(0.0, 180.0, 7.0);
         let mut phi = [0.0; NF];
         r.features_into(90.0, 90.0, &mut phi);
         // Nearest centres to 90° are 80° and 100°: exp(−100/98) each.
-        let e = (-100.0f64 / 98.0).exp();
+        let e = libm::exp(-100.0 / 98.0);
         assert!((phi[4 * GRID + 4] - e * e).abs() < 1e-15);
         assert!((phi[4 * GRID + 5] - e * e).abs() < 1e-15);
         // A posture on a centre gives 1 there.
         r.features_into(20.0, 160.0, &mut phi);
         assert_eq!(phi[GRID + 8], 1.0);
-        let e20 = (-400.0f64 / 98.0).exp();
+        let e20 = libm::exp(-400.0 / 98.0);
         assert!((phi[GRID + 9] - e20).abs() < 1e-15);
         assert!((phi[2 * GRID + 7] - e20 * e20).abs() < 1e-15);
     }

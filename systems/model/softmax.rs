@@ -44,7 +44,7 @@ mod tests {
     fn temperature_sharpens() {
         let mut p = [0.0; 2];
         probabilities(&[0.01, 0.0], 0.01, &mut p);
-        let e = 1.0f64.exp();
+        let e = libm::exp(1.0);
         assert!((p[0] - e / (e + 1.0)).abs() < 1e-15);
         assert!((p[1] - 1.0 / (e + 1.0)).abs() < 1e-15);
         // Large K stays finite thanks to the max subtraction.

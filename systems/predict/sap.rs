@@ -2,14 +2,18 @@
 //! move; u_e += η_p (touch − y) [φ(s); ψ(Δ)].
 
 use super::{outcome, state_action};
-use crate::components::{Model, SapPredictor, TrialPhase, TrialState};
+use crate::components::{Model, Parallelism, SapPredictor, TrialPhase, TrialState};
 use crate::model::lanes::{axpy, dot};
 use bevy_ecs::prelude::*;
 
 /// Predicts and learns one move.
-pub fn sap(model: Res<Model>, mut q: Query<(&mut TrialState, &mut SapPredictor)>) {
+pub fn sap(
+    parallel: Res<Parallelism>,
+    model: Res<Model>,
+    mut q: Query<(&mut TrialState, &mut SapPredictor)>,
+) {
     let model = &*model;
-    q.par_iter_mut().batching_strategy(crate::BATCHING).for_each(|(mut trial, mut pred)| {
+    crate::each_replication!(parallel, q, |(mut trial, mut pred)| {
         if trial.phase != TrialPhase::Moving {
             return;
         }

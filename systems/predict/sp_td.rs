@@ -4,14 +4,18 @@
 //! before the update (bootstrapped at the time-out too).
 
 use super::outcome;
-use crate::components::{Model, SpTdPredictor, TrialPhase, TrialState};
+use crate::components::{Model, Parallelism, SpTdPredictor, TrialPhase, TrialState};
 use crate::model::lanes::{axpy, dot};
 use bevy_ecs::prelude::*;
 
 /// Predicts and learns one move.
-pub fn sp_td(model: Res<Model>, mut q: Query<(&mut TrialState, &mut SpTdPredictor)>) {
+pub fn sp_td(
+    parallel: Res<Parallelism>,
+    model: Res<Model>,
+    mut q: Query<(&mut TrialState, &mut SpTdPredictor)>,
+) {
     let model = &*model;
-    q.par_iter_mut().batching_strategy(crate::BATCHING).for_each(|(mut trial, mut pred)| {
+    crate::each_replication!(parallel, q, |(mut trial, mut pred)| {
         if trial.phase != TrialPhase::Moving {
             return;
         }

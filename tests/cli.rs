@@ -1,0 +1,85 @@
+//! The binary: exit codes, one-line errors, written results.
+
+use crate::common::{imsim, scratch, stderr};
+
+#[test]
+fn run_writes_results_and_refuses_to_overwrite_them() {
+    let dir = scratch("cli-run");
+    let d = dir.to_str().unwrap();
+    let args = ["run", "--condition", "sp", "--replications", "3", "--trials", "300", "--out", d];
+    let out = imsim(&args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("reached the criterion: 0 of 3"), "{stdout}");
+    let csv = std::fs::read_to_string(dir.join("replications.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 4);
+    assert!(lines[0].starts_with("condition,predictor_lr,replication,seed,trials_to_criterion,perf_0"));
+    assert!(lines[1].starts_with("sp,0.05,0,"));
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("results.json")).unwrap()).unwrap();
+    assert_eq!(json["replications"].as_array().unwrap().len(), 3);
+    assert_eq!(json["params"]["selector"]["tau"], 0.01);
+
+    let again = imsim(&args);
+    assert_eq!(again.status.code(), Some(2));
+    assert!(stderr(&again).contains("already holds results; pass --force"));
+    let mut forced = args.to_vec();
+    forced.push("--force");
+    assert!(imsim(&forced).status.success());
+}
+
+#[test]
+fn bad_input_is_a_one_line_error_with_exit_code_2() {
+    let dir = scratch("cli-bad");
+    let bad_toml = dir.join("bad.toml");
+    std::fs::write(&bad_toml, "[selector\ntau = 1\n").unwrap();
+    let unknown = dir.join("unknown.toml");
+    std::fs::write(&unknown, "[expert]\nrbf_sigma = 7.0\n").unwrap();
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (vec!["--set".into(), "selector.tau=0".into()], "selector.tau must be > 0, got 0"),
+        (vec!["--set".into(), "evaluation.trials=0".into()], "evaluation.trials must be >= 1, got 0"),
+        (vec!["--config".into(), bad_toml.display().to_string()], "invalid TOML"),
+        (
+            vec!["--config".into(), unknown.display().to_string()],
+            "unknown key `expert.rbf_sigma` (did you mean `expert.rbf_sigma_deg`?)",
+        ),
+        (vec!["--config".into(), dir.join("missing.toml").display().to_string()], "cannot read config"),
+        (vec!["--predictor-lr=-1".into()], "--predictor-lr must be a finite number >= 0, got -1"),
+    ];
+    for (extra, expected) in cases {
+        let mut args =
+            vec!["run".to_string(), "--trials".into(), "10".into(), "--replications".into(), "1".into()];
+        args.extend(["--out".into(), dir.join("out").display().to_string()]);
+        args.extend(extra);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let out = imsim(&args);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(expected), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+        assert!(!err.contains("panicked"));
+    }
+    let out = imsim(&["run", "--condition", "tp3"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("unknown condition 'tp3'"));
+}
+
+#[test]
+fn calibrate_passes_on_the_default_layout_and_fails_on_a_reachable_impossible_object() {
+    let out = imsim(&["calibrate", "--seeds", "2", "--max-trials", "40000"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", stderr(&out));
+    assert!(stdout.contains("layout meets SPEC §1"), "{stdout}");
+    assert_eq!(stdout.lines().filter(|l| l.contains("impossible") && l.contains("no (")).count(), 4);
+
+    let dir = scratch("cli-calibrate");
+    let text = imsim_systems::params::DEFAULT_TOML.replacen("x = 1.10\ny = 0.35", "x = 0.70\ny = 0.35", 1);
+    assert_ne!(text, imsim_systems::params::DEFAULT_TOML);
+    let file = dir.join("reachable.toml");
+    std::fs::write(&file, text).unwrap();
+    let out =
+        imsim(&["calibrate", "--seeds", "1", "--max-trials", "2000", "--config", file.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr(&out).contains("task 4 is declared impossible but reachable"), "{}", stderr(&out));
+}

@@ -1,0 +1,71 @@
+//! Helpers shared by the integration tests.
+
+use imsim::batch::{Batch, History, Outcome, Recording};
+use imsim_systems::components::Model;
+use imsim_systems::model::random::replication_seed;
+use imsim_systems::spawn::{ReplicationInit, Role};
+use imsim_systems::{Condition, Params};
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+/// The init of replication `k` of cell (`condition`, `lr`) under master seed 1,
+/// placed at `id` in its world.
+pub fn init(id: u32, condition: Condition, lr: f64, k: u32, trials: u64) -> ReplicationInit {
+    ReplicationInit {
+        id,
+        seed: replication_seed(1, condition.name(), lr, k),
+        role: Role::Condition(condition, lr),
+        trials,
+        stop_at_criterion: false,
+    }
+}
+
+/// Every condition, one after the other, `per` replications each.
+pub fn mixed(per: u32, trials: u64) -> Vec<ReplicationInit> {
+    let mut inits = Vec::new();
+    for c in Condition::ALL {
+        for k in 0..per {
+            inits.push(init(inits.len() as u32, c, 0.05, k, trials));
+        }
+    }
+    inits
+}
+
+/// Runs the inits in one world; returns every outcome and the drained records.
+pub fn run(
+    params: &Params,
+    inits: &[ReplicationInit],
+    record_trials: bool,
+) -> (Vec<Outcome>, History, Batch) {
+    let recording = Recording { trials: record_trials, moves_every: if record_trials { 97 } else { 0 } };
+    let mut batch = Batch::new(Model::new(params), inits, recording);
+    let mut history = History::new(batch.len());
+    batch.run(&mut history, &mut |_| {});
+    let outcomes = (0..batch.len()).map(|i| batch.outcome(i)).collect();
+    (outcomes, history, batch)
+}
+
+/// Default parameters with evaluations every `every` trials.
+pub fn params_every(every: u64) -> Params {
+    let mut p = Params::default();
+    p.evaluation.every = every;
+    p
+}
+
+/// A fresh, empty directory under the target directory.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("create scratch dir");
+    dir
+}
+
+/// Runs the `imsim` binary with `args`.
+pub fn imsim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_imsim")).args(args).output().expect("spawn imsim")
+}
+
+/// The binary's stderr, as text.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}

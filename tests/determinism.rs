@@ -1,0 +1,102 @@
+//! SPEC §7: a replication's bits depend on its seed and the parameters alone.
+
+use crate::common::{imsim, init, mixed, params_every, run, scratch, stderr};
+use imsim_systems::Condition;
+use imsim_systems::components::{Experts, Parallelism, ReplicaId, Selector};
+
+#[test]
+fn the_same_run_twice_gives_identical_bits() {
+    let params = params_every(250);
+    let inits = mixed(2, 1000);
+    let (a, ha, _) = run(&params, &inits, true);
+    let (b, hb, _) = run(&params, &inits, true);
+    assert_eq!(a, b);
+    assert_eq!(ha.evals, hb.evals);
+    assert_eq!(ha.trials, hb.trials);
+    assert_eq!(ha.moves, hb.moves);
+    assert!(!ha.moves[0].is_empty(), "sampled trials were recorded move by move");
+    for (moves, trials) in ha.moves.iter().zip(&ha.trials) {
+        for m in moves {
+            assert_eq!(m.trial % 97, 0, "only one trial in 97 is sampled");
+            let t = &trials[m.trial as usize - 1];
+            assert_eq!((t.trial, t.task), (m.trial, m.task));
+            assert!(m.move_in_trial <= t.moves);
+        }
+        let first: Vec<u32> = moves.iter().filter(|m| m.trial == 97).map(|m| m.move_in_trial).collect();
+        let n = trials[96].moves;
+        assert_eq!(first, (0..=n).collect::<Vec<_>>(), "the start posture, then every move");
+    }
+    // The run is not trivial: some expert learned to touch.
+    assert!(a.iter().any(|o| o.performance.iter().any(|&p| p > 0.5)));
+}
+
+#[test]
+fn a_replication_alone_equals_itself_inside_a_mixed_batch_of_64() {
+    let params = params_every(250);
+    for (condition, position) in [(Condition::SapTd, 37u32), (Condition::Tp, 5), (Condition::Sp, 63)] {
+        let alone = init(0, condition, 0.05, 5, 1500);
+        let (solo, solo_history, _) = run(&params, &[alone], false);
+        // 63 others of every condition around it, in another order.
+        let mut inits: Vec<_> = mixed(11, 1500).into_iter().take(63).collect();
+        inits.insert(position as usize, alone);
+        for (i, x) in inits.iter_mut().enumerate() {
+            x.id = i as u32;
+        }
+        let (all, history, _) = run(&params, &inits, false);
+        assert_eq!(all[position as usize], solo[0], "{condition} at position {position}");
+        assert_eq!(history.evals[position as usize], solo_history.evals[0]);
+    }
+}
+
+#[test]
+fn eval_every_does_not_change_the_training_trajectory() {
+    let inits = mixed(1, 2000);
+    let (_, coarse, coarse_batch) = run(&params_every(1000), &inits, true);
+    let (_, fine, fine_batch) = run(&params_every(7), &inits, true);
+    assert_eq!(coarse.trials, fine.trials, "trial outcomes, predictions and R_s");
+    assert_eq!(coarse.moves, fine.moves, "arm trajectories of sampled trials");
+    assert!(fine.evals[0].len() > 10 * coarse.evals[0].len());
+    let state = |b: &imsim::batch::Batch| {
+        let mut q = b.world().try_query::<(&ReplicaId, &Selector, &Experts)>().unwrap();
+        let mut rows: Vec<_> = q.iter(b.world()).map(|(id, s, e)| (*id, *s, e.clone())).collect();
+        rows.sort_by_key(|r| r.0);
+        rows
+    };
+    assert_eq!(state(&coarse_batch), state(&fine_batch), "selector K and expert weights");
+}
+
+/// Runs the binary on a batch large enough to iterate in parallel and returns
+/// its `replications.csv` (which holds every replication's digest).
+fn csv_at_threads(condition: &str, threads: u32) -> String {
+    let dir = scratch(&format!("threads-{condition}-{threads}"));
+    let reps = Parallelism::MIN_REPLICATIONS.to_string();
+    let t = threads.to_string();
+    let out = imsim(&[
+        "run",
+        "--condition",
+        condition,
+        "--replications",
+        &reps,
+        "--trials",
+        "200",
+        "--set",
+        "evaluation.every=100",
+        "--threads",
+        &t,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    std::fs::read_to_string(dir.join("replications.csv")).unwrap()
+}
+
+#[test]
+fn one_two_and_four_threads_give_identical_bits() {
+    for condition in Condition::ALL {
+        let one = csv_at_threads(condition.name(), 1);
+        assert_eq!(one.lines().count(), Parallelism::MIN_REPLICATIONS + 1);
+        for threads in [2, 4] {
+            assert_eq!(csv_at_threads(condition.name(), threads), one, "{condition} at {threads} threads");
+        }
+    }
+}
