@@ -8,7 +8,7 @@ use imsim_systems::build_step_schedule;
 use imsim_systems::components::{Competence, Model, Outbox, Parallelism, Signals, TrialPhase, TrialState};
 use imsim_systems::digest::replication_digest;
 use imsim_systems::model::MAX_TASKS;
-use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
+use imsim_systems::records::{EvalRecord, MoveRecord, Record, TrialRecord};
 use imsim_systems::spawn::{ReplicationInit, spawn_replication};
 use std::sync::atomic::Ordering;
 
@@ -133,7 +133,8 @@ impl Batch {
     }
 
     /// Moves every pending record to `sink`, replication by replication in
-    /// batch order.
+    /// batch order, each replication's records in the order they were made
+    /// (non-decreasing simulated time).
     pub fn drain(&mut self, sink: &mut dyn RecordSink) {
         let pending = &self.world.resource::<Signals>().outbox_pending;
         if !pending.swap(false, Ordering::Relaxed) {
@@ -141,14 +142,12 @@ impl Batch {
         }
         for (index, &entity) in self.entities.iter().enumerate() {
             let mut outbox = self.world.get_mut::<Outbox>(entity).expect("replications have an outbox");
-            for r in outbox.evals.drain(..) {
-                sink.eval(index, &r);
-            }
-            for r in outbox.trials.drain(..) {
-                sink.trial(index, &r);
-            }
-            for r in outbox.moves.drain(..) {
-                sink.movement(index, &r);
+            for r in outbox.0.drain(..) {
+                match r {
+                    Record::Eval(r) => sink.eval(index, &r),
+                    Record::Trial(r) => sink.trial(index, &r),
+                    Record::Move(r) => sink.movement(index, &r),
+                }
             }
         }
     }

@@ -12,7 +12,7 @@ use crate::model::MAX_TASKS;
 use crate::model::expert::Expert;
 use crate::model::rbf::NF;
 use crate::model::softmax::probabilities;
-use crate::records::EvalRecord;
+use crate::records::{EvalRecord, Record};
 use bevy_ecs::prelude::*;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::sync::atomic::Ordering;
@@ -60,7 +60,7 @@ pub fn evaluate(
         c.record_digest = digest_record(c.record_digest, &record);
         c.window_trials = [0; MAX_TASKS];
         c.window_prediction = [0.0; MAX_TASKS];
-        outbox.evals.push(record);
+        outbox.0.push(Record::Eval(record));
         signals.outbox_pending.store(true, Ordering::Relaxed);
         if c.trials_done >= c.trials_target || (c.stop_at_criterion && reached) {
             trial.phase = TrialPhase::Finished;

@@ -65,3 +65,17 @@ pub struct MoveRecord {
     /// Hand position.
     pub hand: [f64; 2],
 }
+
+/// Any record, as the outbox holds them.
+// Unboxed on purpose: the outbox reuses its capacity, so records cost no
+// allocation; the evaluation variant is large but rare.
+#[allow(clippy::large_enum_variant)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Record {
+    /// A competence evaluation.
+    Eval(EvalRecord),
+    /// A training trial.
+    Trial(TrialRecord),
+    /// A move of a sampled trial.
+    Move(MoveRecord),
+}

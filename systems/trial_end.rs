@@ -6,7 +6,7 @@ use crate::components::{
     Arm, Competence, Model, Outbox, Parallelism, SelectionRule, Selector, Signals, TpPredictor, TrialPhase,
     TrialState,
 };
-use crate::records::{MoveRecord, TrialRecord};
+use crate::records::{MoveRecord, Record, TrialRecord};
 use bevy_ecs::prelude::*;
 use std::sync::atomic::Ordering;
 
@@ -67,7 +67,7 @@ pub fn trial_end(
             c.first_touch[task] = Some(c.trials_done);
         }
         if signals.record_trials {
-            outbox.trials.push(TrialRecord {
+            outbox.0.push(Record::Trial(TrialRecord {
                 trial: c.trials_done,
                 moves_total: c.moves_done,
                 task: trial.task,
@@ -75,7 +75,7 @@ pub fn trial_end(
                 moves: trial.moves,
                 prediction,
                 reinforcement,
-            });
+            }));
             signals.outbox_pending.store(true, Ordering::Relaxed);
         }
         c.eval_due = c.trials_done % model.eval_every == 0 || c.trials_done >= c.trials_target;
@@ -133,7 +133,7 @@ mod tests {
         assert_eq!((c.trials_done, c.moves_done, c.first_touch[3], c.eval_due), (1, 1, Some(1), false));
         let t = w.get::<TrialState>(e).unwrap();
         assert_eq!((t.phase, t.moves), (TrialPhase::Between, 5));
-        let r = w.get::<Outbox>(e).unwrap().trials[0];
+        let Record::Trial(r) = w.get::<Outbox>(e).unwrap().0[0] else { panic!("a trial record") };
         assert_eq!((r.trial, r.task, r.moves, r.touched), (1, 3, 5, true));
         assert_eq!((r.prediction, r.reinforcement), (0.25, 0.75));
     }
@@ -163,6 +163,6 @@ mod tests {
             w.get::<Competence>(e).unwrap().eval_due,
             "the run's last trial triggers the final evaluation"
         );
-        assert!(w.get::<Outbox>(e).unwrap().trials.is_empty(), "trial records are off");
+        assert!(w.get::<Outbox>(e).unwrap().0.is_empty(), "trial records are off");
     }
 }

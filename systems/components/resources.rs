@@ -166,7 +166,7 @@ impl Signals {
     /// Pushes a move record of the arm and raises the pending flag.
     #[inline]
     pub fn record_move(&self, outbox: &mut crate::components::Outbox, record: crate::records::MoveRecord) {
-        outbox.moves.push(record);
+        outbox.0.push(crate::records::Record::Move(record));
         self.outbox_pending.store(true, std::sync::atomic::Ordering::Relaxed);
     }
 }

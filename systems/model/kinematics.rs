@@ -81,7 +81,11 @@ mod tests {
         for i in 0..=20_000 {
             let x = (i as f64 * 0.0137 - 137.0) * DEG;
             let (s, c) = libm::sincos(x);
-            assert_eq!((s.to_bits(), c.to_bits()), (libm::sin(x).to_bits(), libm::cos(x).to_bits()), "x = {x}");
+            assert_eq!(
+                (s.to_bits(), c.to_bits()),
+                (libm::sin(x).to_bits(), libm::cos(x).to_bits()),
+                "x = {x}"
+            );
         }
     }
 
