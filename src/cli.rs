@@ -38,6 +38,18 @@ pub struct ModelArgs {
     /// Master seed of the run.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Replications per world. Results do not depend on it; small worlds
+    /// stay in cache, a world of 256 or more iterates in parallel inside.
+    #[arg(long, default_value_t = crate::runner::DEFAULT_WORLD_SIZE, value_parser = world_size)]
+    pub world_size: usize,
+}
+
+/// Parses a world size: a whole number ≥ 1.
+fn world_size(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(format!("expected a whole number >= 1, got '{s}'")),
+    }
 }
 
 /// `imsim run`.

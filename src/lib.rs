@@ -10,6 +10,7 @@ pub mod config;
 pub mod error;
 pub mod progress;
 pub mod results;
+pub mod runner;
 pub mod threads;
 
 use error::Result;

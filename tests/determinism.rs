@@ -65,38 +65,33 @@ fn eval_every_does_not_change_the_training_trajectory() {
     assert_eq!(state(&coarse_batch), state(&fine_batch), "selector K and expert weights");
 }
 
-/// Runs the binary on a batch large enough to iterate in parallel and returns
-/// its `replications.csv` (which holds every replication's digest).
-fn csv_at_threads(condition: &str, threads: u32) -> String {
-    let dir = scratch(&format!("threads-{condition}-{threads}"));
+/// Runs the binary on `Parallelism::MIN_REPLICATIONS` replications in worlds
+/// of `world_size` and returns its `replications.csv` (which holds every
+/// replication's digest). One world of that size iterates in parallel inside
+/// (`par_iter_mut`); smaller worlds run side by side on the threads.
+fn csv_at_threads(condition: &str, threads: u32, world_size: usize) -> String {
+    let dir = scratch(&format!("threads-{condition}-{threads}-{world_size}"));
     let reps = Parallelism::MIN_REPLICATIONS.to_string();
-    let t = threads.to_string();
+    let (t, w) = (threads.to_string(), world_size.to_string());
+    #[rustfmt::skip]
     let out = imsim(&[
-        "run",
-        "--condition",
-        condition,
-        "--replications",
-        &reps,
-        "--trials",
-        "200",
-        "--set",
-        "evaluation.every=100",
-        "--threads",
-        &t,
-        "--out",
-        dir.to_str().unwrap(),
+        "run", "--condition", condition, "--replications", &reps, "--trials", "200",
+        "--set", "evaluation.every=100", "--threads", &t, "--world-size", &w,
+        "--out", dir.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
     std::fs::read_to_string(dir.join("replications.csv")).unwrap()
 }
 
 #[test]
-fn one_two_and_four_threads_give_identical_bits() {
+fn thread_counts_and_world_sizes_give_identical_bits() {
+    let whole = Parallelism::MIN_REPLICATIONS;
     for condition in Condition::ALL {
-        let one = csv_at_threads(condition.name(), 1);
-        assert_eq!(one.lines().count(), Parallelism::MIN_REPLICATIONS + 1);
-        for threads in [2, 4] {
-            assert_eq!(csv_at_threads(condition.name(), threads), one, "{condition} at {threads} threads");
+        let one = csv_at_threads(condition.name(), 1, whole);
+        assert_eq!(one.lines().count(), whole + 1);
+        for (threads, world) in [(2, whole), (4, whole), (2, 37), (1, 64)] {
+            let other = csv_at_threads(condition.name(), threads, world);
+            assert_eq!(other, one, "{condition} at {threads} threads, worlds of {world}");
         }
     }
 }

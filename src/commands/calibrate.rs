@@ -3,9 +3,10 @@
 //! evaluation reaches the criterion. Impossible tasks are checked by sampling
 //! the joint square. Fails when the layout breaks SPEC §1's rule.
 
-use crate::batch::{Batch, History};
+use crate::batch::History;
 use crate::cli::CalibrateArgs;
 use crate::error::{Error, Result};
+use crate::runner::{self, Plan};
 use crate::{config, progress, threads};
 use imsim_systems::components::Model;
 use imsim_systems::model::random::replication_seed;
@@ -55,7 +56,7 @@ fn mean(xs: &[u64]) -> Option<f64> {
 pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
     let mut params = config::load(args.model.config.as_deref(), &args.model.sets)?;
     params.evaluation.every = args.eval_every;
-    threads::init(args.model.threads);
+    let threads = threads::init(args.model.threads);
     let model = Model::new(&params);
     let n = model.n_tasks;
     let margins: Vec<f64> = (0..n).map(|t| reach_margin(&model, t)).collect();
@@ -75,10 +76,9 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
             });
         }
     }
-    let mut batch = Batch::new(model, &inits, Default::default());
-    let mut history = History::new(batch.len());
+    let plan = Plan { world_size: args.model.world_size, threads, recording: Default::default() };
     let bar = progress::trials_bar(args.max_trials * inits.len() as u64, "calibrate");
-    batch.run(&mut history, &mut |done| bar.set_position(done));
+    let (outcomes, _) = runner::run(&model, &inits, plan, |r| History::new(r.len()), &|d| bar.inc(d));
     bar.finish_and_clear();
 
     let mut tasks: Vec<TaskCalibration> = (0..n)
@@ -92,9 +92,8 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
             seeds: if margins[t] <= 0.0 { args.seeds } else { 0 },
         })
         .collect();
-    for (i, init) in inits.iter().enumerate() {
+    for (init, o) in inits.iter().zip(&outcomes) {
         let Role::LoneExpert(task) = init.role else { continue };
-        let o = batch.outcome(i);
         let cal = &mut tasks[task as usize];
         let first = o.first_touch[task as usize];
         if let Some(f) = first {

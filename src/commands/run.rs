@@ -1,9 +1,10 @@
 //! `imsim run`: one condition, many replications, in one batch.
 
-use crate::batch::{Batch, History};
+use crate::batch::History;
 use crate::cli::RunArgs;
 use crate::error::{Error, Result};
 use crate::results::{ReplicationResult, table, write_atomic, write_csv};
+use crate::runner::{self, Plan};
 use crate::{config, progress, threads};
 use imsim_systems::components::Model;
 use imsim_systems::model::random::replication_seed;
@@ -39,20 +40,18 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let threads = threads::init(args.model.threads);
 
     let inits = cell_inits(condition, lr, args.replications, args.trials, args.model.seed);
-    let mut batch = Batch::new(Model::new(&params), &inits, Default::default());
-    let mut history = History::new(batch.len());
+    let plan = Plan { world_size: args.model.world_size, threads, recording: Default::default() };
     let bar = progress::trials_bar(args.trials * u64::from(args.replications), condition.name());
     let start = Instant::now();
-    batch.run(&mut history, &mut |done| bar.set_position(done));
+    let (outcomes, _) =
+        runner::run(&Model::new(&params), &inits, plan, |r| History::new(r.len()), &|d| bar.inc(d));
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
 
     let rows: Vec<ReplicationResult> = inits
         .iter()
-        .enumerate()
-        .map(|(i, init)| {
-            ReplicationResult::new(condition, lr, init.id, init.seed, &params, &batch.outcome(i))
-        })
+        .zip(&outcomes)
+        .map(|(init, o)| ReplicationResult::new(condition, lr, init.id, init.seed, &params, o))
         .collect();
     print!("{}", table(&rows));
     let steps: u64 = rows.iter().map(|r| r.steps).sum();
