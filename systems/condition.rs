@@ -24,12 +24,22 @@ pub enum Condition {
     /// Uniform task choice, no predictor: the floor every IM signal must beat.
     #[serde(rename = "random")]
     Random,
+    /// Task Predictor with prediction improvement over windows of W trials.
+    #[serde(rename = "tp-pi")]
+    TpPi,
 }
 
 impl Condition {
     /// Every condition, in the order tables list them.
-    pub const ALL: [Condition; 6] =
-        [Condition::Sap, Condition::Sp, Condition::SapTd, Condition::SpTd, Condition::Tp, Condition::Random];
+    pub const ALL: [Condition; 7] = [
+        Condition::Sap,
+        Condition::Sp,
+        Condition::SapTd,
+        Condition::SpTd,
+        Condition::Tp,
+        Condition::Random,
+        Condition::TpPi,
+    ];
 
     /// The condition's name as written in configs, paths and seeds.
     pub fn name(self) -> &'static str {
@@ -40,6 +50,7 @@ impl Condition {
             Condition::SpTd => "sp-td",
             Condition::SapTd => "sap-td",
             Condition::Random => "random",
+            Condition::TpPi => "tp-pi",
         }
     }
 

@@ -66,6 +66,14 @@ pub fn replication_digest(entity: bevy_ecs::world::EntityRef<'_>) -> u64 {
     if let Some(p) = entity.get::<TpPredictor>() {
         d.floats(&p.u);
     }
+    if let Some(p) = entity.get::<TpPiPredictor>() {
+        d.floats(&p.u);
+        for w in &p.windows {
+            let (slots, head) = w.slots();
+            d.floats(slots);
+            d.word(w.len() as u64 | (head as u64) << 32);
+        }
+    }
     if let Some(p) = entity.get::<SpPredictor>() {
         d.floats(p.w.as_flattened());
     }

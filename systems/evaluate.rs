@@ -4,8 +4,8 @@
 //! criterion is checked and the record pushed to the outbox.
 
 use crate::components::{
-    Competence, Experts, Model, Outbox, Parallelism, SelectionRule, Selector, Signals, Streams, TpPredictor,
-    TrialPhase, TrialState,
+    Competence, Experts, Model, Outbox, Parallelism, SelectionRule, Selector, Signals, Streams,
+    TpPiPredictor, TpPredictor, TrialPhase, TrialState,
 };
 use crate::digest::Digest;
 use crate::model::MAX_TASKS;
@@ -30,6 +30,7 @@ pub fn evaluate(
         &Experts,
         &Selector,
         Option<&TpPredictor>,
+        Option<&TpPiPredictor>,
     )>,
 ) {
     let model = &*model;
@@ -42,12 +43,14 @@ pub fn evaluate(
         experts,
         selector,
         tp,
+        pi,
     )| {
         if !competence.eval_due {
             return;
         }
         let c = &mut *competence;
-        let record = evaluation(model, c, experts, selector, tp, &mut streams.eval);
+        let task_u = tp.map(|p| &p.u).or(pi.map(|p| &p.u));
+        let record = evaluation(model, c, experts, selector, task_u, &mut streams.eval);
         c.eval_due = false;
         c.evaluations += 1;
         c.performance = record.performance;
@@ -83,7 +86,7 @@ fn evaluation(
     c: &Competence,
     experts: &Experts,
     selector: &Selector,
-    tp: Option<&TpPredictor>,
+    task_u: Option<&[f64; MAX_TASKS]>,
     rng: &mut Xoshiro256PlusPlus,
 ) -> EvalRecord {
     let n = model.n_tasks;
@@ -107,8 +110,8 @@ fn evaluation(
         if window > 0 {
             share[t] = f64::from(trials) / f64::from(window);
         }
-        predictor[t] = match tp {
-            Some(tp) => tp.u[t],
+        predictor[t] = match task_u {
+            Some(u) => u[t],
             None if trials > 0 => c.window_prediction[t] / f64::from(trials),
             None => 0.0,
         };

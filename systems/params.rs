@@ -138,6 +138,8 @@ pub struct PredictorParams {
     pub gamma: f64,
     /// Width of the move RBF ψ in degrees (default: 25/9).
     pub move_rbf_sigma_deg: f64,
+    /// Window W of `tp-pi`, in trials of one task (default: 20).
+    pub window: u32,
 }
 
 /// Competence evaluation (SPEC §5).
@@ -279,6 +281,10 @@ impl Params {
         c.non_negative("predictor.lr", p.lr);
         c.within("predictor.gamma", p.gamma, 0.0, 1.0, false);
         c.positive("predictor.move_rbf_sigma_deg", p.move_rbf_sigma_deg);
+        let max_window = crate::model::improvement::MAX_WINDOW;
+        if p.window == 0 || p.window as usize > max_window {
+            c.fail("predictor.window", &format!("in [1, {max_window}]"), p.window);
+        }
         let v = &self.evaluation;
         if v.every == 0 {
             c.fail("evaluation.every", ">= 1", 0);

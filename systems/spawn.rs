@@ -2,7 +2,7 @@
 
 use crate::components::{
     Arm, Competence, Experts, NXI, Outbox, ReplicaId, SapPredictor, SapTdPredictor, SelectionRule, Selector,
-    SpPredictor, SpTdPredictor, Streams, TpPredictor, TrialState,
+    SpPredictor, SpTdPredictor, Streams, TpPiPredictor, TpPredictor, TrialState,
 };
 use crate::condition::Condition;
 use crate::model::MAX_TASKS;
@@ -77,6 +77,9 @@ pub fn spawn_replication(world: &mut World, init: &ReplicationInit) -> Entity {
                     pending_y: 0.0,
                     has_pending: false,
                 });
+            }
+            Condition::TpPi => {
+                entity.insert(TpPiPredictor { lr, u: [0.0; MAX_TASKS], windows: Default::default() });
             }
             Condition::Random => {}
         }

@@ -3,8 +3,8 @@
 //! trial's records.
 
 use crate::components::{
-    Arm, Competence, Model, Outbox, Parallelism, SelectionRule, Selector, Signals, TpPredictor, TrialPhase,
-    TrialState,
+    Arm, Competence, Model, Outbox, Parallelism, SelectionRule, Selector, Signals, TpPiPredictor,
+    TpPredictor, TrialPhase, TrialState,
 };
 use crate::records::{MoveRecord, Record, TrialRecord};
 use bevy_ecs::prelude::*;
@@ -22,6 +22,7 @@ pub fn trial_end(
         &mut Outbox,
         &Arm,
         Option<&mut TpPredictor>,
+        Option<&mut TpPiPredictor>,
     )>,
 ) {
     let model = &*model;
@@ -33,6 +34,7 @@ pub fn trial_end(
         mut outbox,
         arm,
         tp,
+        pi,
     )| {
         if trial.phase != TrialPhase::Moving {
             return;
@@ -50,15 +52,25 @@ pub fn trial_end(
         }
         let task = trial.task as usize;
         let touched = if trial.touched { 1.0 } else { 0.0 };
-        // TP predicts u_e at the trial's start; u_e has not moved since.
-        let prediction = tp.as_ref().map_or(trial.prediction, |tp| tp.u[task]);
-        let reinforcement = if trial.touched { 1.0 - prediction.clamp(0.0, 1.0) } else { 0.0 };
+        // TP (and tp-pi) predict u_e at the trial's start; u_e has not moved since.
+        let (prediction, reinforcement) = match (tp, pi) {
+            (Some(mut tp), _) => {
+                let u = tp.u[task];
+                tp.u[task] += tp.lr * (touched - u);
+                (u, if trial.touched { 1.0 - u.clamp(0.0, 1.0) } else { 0.0 })
+            }
+            (None, Some(mut pi)) => {
+                let u = pi.u[task];
+                pi.u[task] += pi.lr * (touched - u);
+                (u, pi.windows[task].push((touched - u).abs(), model.pi_window))
+            }
+            (None, None) => {
+                let p = trial.prediction;
+                (p, if trial.touched { 1.0 - p.clamp(0.0, 1.0) } else { 0.0 })
+            }
+        };
         if selector.rule == SelectionRule::Softmax {
             selector.k[task] += model.alpha * (reinforcement - selector.k[task]);
-        }
-        if let Some(mut tp) = tp {
-            let lr = tp.lr;
-            tp.u[task] += lr * (touched - tp.u[task]);
         }
         let c = &mut *competence;
         c.trials_done += 1;
@@ -164,5 +176,64 @@ mod tests {
             "the run's last trial triggers the final evaluation"
         );
         assert!(w.get::<Outbox>(e).unwrap().0.is_empty(), "trial records are off");
+    }
+}
+
+#[cfg(test)]
+mod tp_pi_tests {
+    use super::*;
+    use crate::components::{Parallelism, SelectionRule};
+    use crate::model::MAX_TASKS;
+    use crate::params::Params;
+    use bevy_ecs::system::RunSystemOnce;
+
+    /// Ends one trial of task 1 (touched or not) for a tp-pi replication.
+    fn end_trial(w: &mut World, e: Entity, touched: bool) {
+        let mut t = w.get_mut::<TrialState>(e).unwrap();
+        *t = TrialState {
+            phase: TrialPhase::Moving,
+            task: 1,
+            ended: true,
+            touched,
+            contact: touched,
+            ..Default::default()
+        };
+        w.run_system_once(trial_end).unwrap();
+    }
+
+    #[test]
+    fn tp_pi_reinforces_with_the_error_improvement_after_two_windows() {
+        let mut params = Params::default();
+        params.predictor.window = 2;
+        let mut w = World::new();
+        w.insert_resource(Model::new(&params));
+        w.insert_resource(Parallelism(false));
+        w.insert_resource(Signals::default());
+        let pi = TpPiPredictor { lr: 0.5, u: [0.0; MAX_TASKS], windows: Default::default() };
+        let selector = Selector { k: [0.0; MAX_TASKS], rule: SelectionRule::Softmax };
+        let e = w
+            .spawn((
+                TrialState::default(),
+                selector,
+                Competence::new(100, false),
+                Outbox::default(),
+                Arm::default(),
+                pi,
+            ))
+            .id();
+        // u: 0 → 0.5 → 0.75 → 0.875; errors |1 − u|: 1, 0.5, 0.25, then 0.125.
+        for _ in 0..3 {
+            end_trial(&mut w, e, true);
+            assert_eq!(w.get::<Selector>(e).unwrap().k[1], 0.0, "0 until the task has 2W = 4 trials");
+        }
+        end_trial(&mut w, e, true);
+        // R_s = mean(1, 0.5) − mean(0.25, 0.125) = 0.5625; K = 0.35 · 0.5625.
+        let r = (1.0 + 0.5) / 2.0 - (0.25 + 0.125) / 2.0;
+        assert_eq!(w.get::<Selector>(e).unwrap().k[1], 0.35 * r);
+        assert_eq!(w.get::<TpPiPredictor>(e).unwrap().u[1], 0.875 + 0.5 * (1.0 - 0.875));
+        // A miss: error |0 − 0.9375| grows: the signal is max(0, ·) = 0.
+        end_trial(&mut w, e, false);
+        let k = 0.35 * r;
+        assert_eq!(w.get::<Selector>(e).unwrap().k[1], k + 0.35 * (0.0 - k));
     }
 }

@@ -7,7 +7,7 @@ use crate::common::{mixed, params_every, run};
 
 /// (condition, replication) → digest of the final state and evaluation record
 /// after 3,000 trials, master seed 1, η_p = 0.05, evaluations every 500 trials.
-const GOLDEN: [(&str, u32, u64); 12] = [
+const GOLDEN: [(&str, u32, u64); 14] = [
     ("sap", 0, 0xe09f3959bec8ce56),
     ("sap", 1, 0xfb0e203807661ad3),
     ("sp", 0, 0xc389a7b1aa559e5b),
@@ -20,6 +20,8 @@ const GOLDEN: [(&str, u32, u64); 12] = [
     ("tp", 1, 0x016784bdde30e2a8),
     ("random", 0, 0xa42c7b44f6a591c0),
     ("random", 1, 0x6506f8340b453570),
+    ("tp-pi", 0, 0x05643ca45642bf18),
+    ("tp-pi", 1, 0xbe311b1257ebcdba),
 ];
 
 #[test]

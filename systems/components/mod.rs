@@ -17,7 +17,9 @@ pub use competence::Competence;
 pub use experts::Experts;
 pub use identity::ReplicaId;
 pub use outbox::Outbox;
-pub use predictors::{NXI, SapPredictor, SapTdPredictor, SpPredictor, SpTdPredictor, TpPredictor};
+pub use predictors::{
+    NXI, SapPredictor, SapTdPredictor, SpPredictor, SpTdPredictor, TpPiPredictor, TpPredictor,
+};
 pub use resources::{Model, Parallelism, Signals};
 pub use selector::{SelectionRule, Selector};
 pub use streams::Streams;

@@ -3,6 +3,7 @@
 //! can share a world.
 
 use crate::model::MAX_TASKS;
+use crate::model::improvement::ErrorWindow;
 use crate::model::rbf::NF;
 use bevy_ecs::component::Component;
 
@@ -60,4 +61,16 @@ pub struct SapTdPredictor {
     pub pending_y: f64,
     /// Whether a previous move is waiting.
     pub has_pending: bool,
+}
+
+/// Task Predictor with prediction improvement (`tp-pi`): TP's u per task, and
+/// per task the window of its recent absolute errors.
+#[derive(Component, Clone, Debug, PartialEq)]
+pub struct TpPiPredictor {
+    /// η_p.
+    pub lr: f64,
+    /// u per task.
+    pub u: [f64; MAX_TASKS],
+    /// Recent |touched − u| per task.
+    pub windows: [ErrorWindow; MAX_TASKS],
 }

@@ -44,6 +44,8 @@ pub struct Model {
     pub alpha: f64,
     /// γ_p of the TD predictors.
     pub predictor_gamma: f64,
+    /// W of `tp-pi`.
+    pub pi_window: usize,
     /// Training trials between evaluations.
     pub eval_every: u64,
     /// Evaluation trials per task.
@@ -90,6 +92,7 @@ impl Model {
             tau: p.selector.tau,
             alpha: p.selector.alpha,
             predictor_gamma: p.predictor.gamma,
+            pi_window: p.predictor.window as usize,
             eval_every: p.evaluation.every,
             eval_trials: p.evaluation.trials,
             criterion: p.evaluation.criterion,

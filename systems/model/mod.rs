@@ -4,6 +4,7 @@
 //! function of its arguments, unit-tested against hand-computed values.
 
 pub mod expert;
+pub mod improvement;
 pub mod kinematics;
 pub mod lanes;
 pub mod random;
