@@ -8,20 +8,20 @@ use crate::common::{mixed, params_every, run};
 /// (condition, replication) → digest of the final state and evaluation record
 /// after 3,000 trials, master seed 1, η_p = 0.05, evaluations every 500 trials.
 const GOLDEN: [(&str, u32, u64); 14] = [
-    ("sap", 0, 0xe09f3959bec8ce56),
-    ("sap", 1, 0xfb0e203807661ad3),
-    ("sp", 0, 0xc389a7b1aa559e5b),
-    ("sp", 1, 0x6682309a4a3c8446),
-    ("sap-td", 0, 0x5cbbca0da75a9940),
-    ("sap-td", 1, 0x1264d16a591594ce),
-    ("sp-td", 0, 0xca6dcd46859458f6),
-    ("sp-td", 1, 0x732885cdaf76a98d),
-    ("tp", 0, 0x81de02b3eb29f7f9),
-    ("tp", 1, 0x016784bdde30e2a8),
-    ("random", 0, 0xa42c7b44f6a591c0),
-    ("random", 1, 0x6506f8340b453570),
-    ("tp-pi", 0, 0x05643ca45642bf18),
-    ("tp-pi", 1, 0xbe311b1257ebcdba),
+    ("sap", 0, 0x5d4075460dcf20c2),
+    ("sap", 1, 0x8d01c3b95c004aa6),
+    ("sp", 0, 0xa606471fd9b1e74b),
+    ("sp", 1, 0xb4061a6b8f5645b9),
+    ("sap-td", 0, 0x40bcd52dfbf27dc1),
+    ("sap-td", 1, 0xd5d3f8171bbee94b),
+    ("sp-td", 0, 0x0224e5d75b36553b),
+    ("sp-td", 1, 0x7a7cd774186c0933),
+    ("tp", 0, 0xe4d1d1a5d0bf3cf8),
+    ("tp", 1, 0xa9152114a223ecc1),
+    ("random", 0, 0x665d6a451a9a9324),
+    ("random", 1, 0x17c0ec8fac27aaca),
+    ("tp-pi", 0, 0x007f733d9ec89d61),
+    ("tp-pi", 1, 0xfef1f8b0d098e7b3),
 ];
 
 #[test]

@@ -4,11 +4,11 @@
 //! ten Gaussians per input, then an outer product,
 //! φ[i·10 + j] = g_i(x) · g_j(y), g_i(x) = exp(−(x−c_i)²/(2σ²)).
 //!
-//! The ten Gaussians of one input come from three `libm::exp` calls instead
+//! The ten Gaussians of one input come from two `libm::exp` calls instead
 //! of ten, by the exact identity for evenly spaced centres (spacing h): with
 //! k the centre nearest to x and d = x − c_k,
-//! g_{k±m} = g_k · exp(±d h/σ²)^m · exp(−m²h²/(2σ²)),
-//! the last factor a per-grid constant. Every operation is an IEEE
+//! g_{k±m} = g_k · r^{±m} · exp(−m²h²/(2σ²)), r = exp(d h/σ²),
+//! the last factor a per-grid constant and r⁻¹ one IEEE division. Every operation is an IEEE
 //! multiplication in a fixed order, so the result is as portable as libm's;
 //! it agrees with ten direct exponentials to a few ulps (tested below).
 
@@ -50,11 +50,14 @@ impl Rbf1 {
     /// from the nearest centre described in the module documentation.
     #[inline]
     pub fn eval(&self, x: f64) -> [f64; GRID] {
-        let k = ((x - self.lo) / self.step).round().clamp(0.0, (GRID - 1) as f64) as usize;
+        // Nearest centre: ⌊y + ½⌋ for y ≥ 0 (a truncating cast), clamped to the grid.
+        let y = ((x - self.lo) / self.step).clamp(0.0, (GRID - 1) as f64);
+        let k = (y + 0.5) as usize;
+        let k = k.min(GRID - 1);
         let d = x - self.centres[k];
         let gk = libm::exp(-(d * d) * self.inv_two_var);
         let up = libm::exp(d * self.ratio_rate);
-        let down = libm::exp(-d * self.ratio_rate);
+        let down = 1.0 / up;
         let mut g = [0.0; GRID];
         g[k] = gk;
         let mut acc = gk;
