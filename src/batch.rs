@@ -82,6 +82,9 @@ pub struct Outcome {
     pub first_touch: Vec<Option<u64>>,
     /// Digest of the whole final state and evaluation record.
     pub digest: u64,
+    /// The 1-based trial at whose end a learned quantity was non-finite, and
+    /// which (the run stopped there).
+    pub fault: Option<(u64, imsim_systems::components::Fault)>,
 }
 
 /// Many replications in one world.
@@ -186,6 +189,7 @@ impl Batch {
             evaluations: c.evaluations,
             first_touch: c.first_touch[..n].to_vec(),
             digest: replication_digest(self.world.entity(entity)),
+            fault: c.fault,
         }
     }
 

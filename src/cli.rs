@@ -95,6 +95,14 @@ pub struct CalibrateArgs {
     pub model: ModelArgs,
 }
 
+/// A clap error as one line: its message without the "error:" prefix, the
+/// usage block and the help hint.
+pub fn one_line(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let first = text.lines().next().unwrap_or_default();
+    first.trim_start_matches("error:").trim().to_string()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -133,5 +141,13 @@ mod tests {
         assert_eq!(kind(&["imsim", "run", "--threads", "0"]), ErrorKind::ValueValidation);
         assert_eq!(kind(&["imsim", "run", "--replications", "0"]), ErrorKind::ValueValidation);
         assert_eq!(kind(&["imsim", "frobnicate"]), ErrorKind::InvalidSubcommand);
+    }
+
+    #[test]
+    fn clap_errors_become_one_line() {
+        let e = Cli::try_parse_from(["imsim", "run", "--threads", "0"]).unwrap_err();
+        let line = one_line(&e);
+        assert!(line.starts_with("invalid value '0' for '--threads"), "{line}");
+        assert!(!line.contains('\n'));
     }
 }

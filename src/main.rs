@@ -2,10 +2,28 @@
 //! This is the single place that prints an error and chooses the exit status.
 
 use clap::Parser;
+use clap::error::ErrorKind;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    match imsim::run(imsim::cli::Cli::parse()) {
+    let cli = match imsim::cli::Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e)
+            if matches!(
+                e.kind(),
+                ErrorKind::DisplayHelp
+                    | ErrorKind::DisplayVersion
+                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            ) =>
+        {
+            e.exit()
+        }
+        Err(e) => {
+            eprintln!("imsim: error: {} (see imsim --help)", imsim::cli::one_line(&e));
+            return ExitCode::from(2);
+        }
+    };
+    match imsim::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("imsim: error: {e}");

@@ -33,6 +33,8 @@ pub struct ReplicationResult {
     pub steps: u64,
     /// Digest of the final state and evaluation record, hex.
     pub digest: String,
+    /// Why the replication stopped early, if a learned quantity became non-finite.
+    pub fault: Option<String>,
 }
 
 impl ReplicationResult {
@@ -64,6 +66,7 @@ impl ReplicationResult {
             trials: o.trials,
             steps: o.moves,
             digest: format!("{:016x}", o.digest),
+            fault: o.fault.map(|(trial, what)| format!("{what} became non-finite at trial {trial}")),
         }
     }
 }
@@ -78,6 +81,7 @@ pub fn csv_header(n_tasks: usize) -> String {
     cols.push("final_learnable_mean".into());
     cols.push("steps".into());
     cols.push("digest".into());
+    cols.push("fault".into());
     cols.join(",")
 }
 
@@ -94,6 +98,7 @@ pub fn csv_row(r: &ReplicationResult) -> String {
     cols.push(r.final_learnable_mean.to_string());
     cols.push(r.steps.to_string());
     cols.push(r.digest.clone());
+    cols.push(r.fault.clone().unwrap_or_default());
     cols.join(",")
 }
 
@@ -120,6 +125,23 @@ pub fn write_csv(dir: &Path, rows: &[ReplicationResult], n_tasks: usize) -> Resu
     write_atomic(&dir.join("replications.csv"), text.as_bytes())
 }
 
+/// The error for replications that stopped on a non-finite value, naming
+/// the first; `None` when every replication ran to its end.
+pub fn fault_error(rows: &[ReplicationResult], dir: &Path) -> Option<Error> {
+    let faulty: Vec<&ReplicationResult> = rows.iter().filter(|r| r.fault.is_some()).collect();
+    let first = faulty.first()?;
+    Some(Error::Check(format!(
+        "{} of {} replications stopped early (first: {} replication {} with seed {}: {}); every row, finished or stopped, is in {}",
+        faulty.len(),
+        rows.len(),
+        first.condition,
+        first.replication,
+        first.seed,
+        first.fault.as_deref().unwrap_or_default(),
+        dir.join("replications.csv").display()
+    )))
+}
+
 /// The per-replication table printed at the end of a run.
 pub fn table(rows: &[ReplicationResult]) -> String {
     let n = rows.first().map_or(0, |r| r.final_performance.len());
@@ -129,7 +151,11 @@ pub fn table(rows: &[ReplicationResult]) -> String {
     }
     s.push('\n');
     for r in rows {
-        let ttc = r.trials_to_criterion.map_or("not reached".to_string(), |t| t.to_string());
+        let ttc = match (&r.fault, r.trials_to_criterion) {
+            (Some(_), _) => "stopped".to_string(),
+            (None, Some(t)) => t.to_string(),
+            (None, None) => "not reached".to_string(),
+        };
         s.push_str(&format!("{:>4}  {:>20}  {:>14}", r.replication, r.seed, ttc));
         for p in &r.final_performance {
             s.push_str(&format!("  {p:>5.2}"));

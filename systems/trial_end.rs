@@ -3,8 +3,8 @@
 //! trial's records.
 
 use crate::components::{
-    Arm, Competence, Model, Outbox, Parallelism, SelectionRule, Selector, Signals, TpPiPredictor,
-    TpPredictor, TrialPhase, TrialState,
+    Arm, Competence, Experts, Fault, Model, Outbox, Parallelism, SelectionRule, Selector, Signals,
+    TpPiPredictor, TpPredictor, TrialPhase, TrialState,
 };
 use crate::records::{MoveRecord, Record, TrialRecord};
 use bevy_ecs::prelude::*;
@@ -21,6 +21,7 @@ pub fn trial_end(
         &mut Competence,
         &mut Outbox,
         &Arm,
+        &Experts,
         Option<&mut TpPredictor>,
         Option<&mut TpPiPredictor>,
     )>,
@@ -33,6 +34,7 @@ pub fn trial_end(
         mut competence,
         mut outbox,
         arm,
+        experts,
         tp,
         pi,
     )| {
@@ -71,6 +73,18 @@ pub fn trial_end(
         };
         if selector.rule == SelectionRule::Softmax {
             selector.k[task] += model.alpha * (reinforcement - selector.k[task]);
+        }
+        let t = trial.task;
+        let fault = trial
+            .fault
+            .or_else(|| (!experts.0[task].is_finite()).then_some(Fault::Expert(t)))
+            .or_else(|| (!selector.k[task].is_finite()).then_some(Fault::Selector(t)))
+            .or_else(|| (!prediction.is_finite()).then_some(Fault::Predictor(t)));
+        if let Some(fault) = fault {
+            competence.fault = Some((index, fault));
+            trial.phase = TrialPhase::Finished;
+            signals.finished.fetch_add(1, Ordering::Relaxed);
+            return;
         }
         let c = &mut *competence;
         c.trials_done += 1;
@@ -135,7 +149,15 @@ mod tests {
         tp.u[3] = 0.25;
         let selector = Selector { k: [0.0; MAX_TASKS], rule: SelectionRule::Softmax };
         let e = w
-            .spawn((trial, selector, Competence::new(10, false), Outbox::default(), Arm::default(), tp))
+            .spawn((
+                trial,
+                selector,
+                Competence::new(10, false),
+                Outbox::default(),
+                Arm::default(),
+                Experts::default(),
+                tp,
+            ))
             .id();
         w.run_system_once(trial_end).unwrap();
         // R_s = 1 − 0.25; K₃ = 0.35·0.75; u₃ = 0.25 + 0.1·(1 − 0.25).
@@ -167,6 +189,7 @@ mod tests {
                 Competence::new(1, false),
                 Outbox::default(),
                 Arm::default(),
+                Experts::default(),
             ))
             .id();
         w.run_system_once(trial_end).unwrap();
@@ -218,6 +241,7 @@ mod tp_pi_tests {
                 Competence::new(100, false),
                 Outbox::default(),
                 Arm::default(),
+                Experts::default(),
                 pi,
             ))
             .id();

@@ -83,3 +83,30 @@ fn calibrate_passes_on_the_default_layout_and_fails_on_a_reachable_impossible_ob
     assert_eq!(out.status.code(), Some(1));
     assert!(stderr(&out).contains("task 4 is declared impossible but reachable"), "{}", stderr(&out));
 }
+
+#[test]
+fn a_non_finite_weight_stops_that_replication_and_the_run_says_which() {
+    let dir = scratch("cli-nonfinite");
+    let d = dir.to_str().unwrap();
+    // A critic rate of 1e308 overflows the critic within a few touches.
+    let out = imsim(&[
+        "run",
+        "--condition",
+        "tp",
+        "--replications",
+        "2",
+        "--trials",
+        "500",
+        "--set",
+        "expert.critic_lr=1e308",
+        "--out",
+        d,
+    ]);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("2 of 2 replications stopped early (first: tp replication 0 with seed"), "{err}");
+    assert!(err.contains("a weight of expert") && err.contains("became non-finite at trial"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1);
+    let csv = std::fs::read_to_string(dir.join("replications.csv")).unwrap();
+    assert_eq!(csv.lines().filter(|l| l.contains("became non-finite at trial")).count(), 2, "{csv}");
+}

@@ -1,5 +1,6 @@
 //! imsim's integration tests: one binary (ripgrep's layout), one module per concern.
 
+mod bad_inputs;
 mod cli;
 mod common;
 mod determinism;

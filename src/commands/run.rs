@@ -3,7 +3,7 @@
 use crate::batch::History;
 use crate::cli::RunArgs;
 use crate::error::{Error, Result};
-use crate::results::{ReplicationResult, table, write_atomic, write_csv};
+use crate::results::{ReplicationResult, fault_error, table, write_atomic, write_csv};
 use crate::runner::{self, Plan};
 use crate::{config, progress, threads};
 use imsim_systems::components::Model;
@@ -76,7 +76,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     write_atomic(&out.join("results.json"), &json)?;
     write_csv(&out, &rows, params.objects.len())?;
     println!("results written to {}", out.display());
-    Ok(())
+    fault_error(&rows, &out).map_or(Ok(()), Err)
 }
 
 /// The inits of one cell's replications, seeded by (condition, η_p, index, master).

@@ -28,6 +28,9 @@ pub struct Competence {
     pub window_prediction: [f64; MAX_TASKS],
     /// Running digest of every evaluation record.
     pub record_digest: u64,
+    /// The 1-based trial at whose end a learned quantity was non-finite, and
+    /// which; the run stopped there.
+    pub fault: Option<(u64, crate::components::Fault)>,
 }
 
 impl Competence {
@@ -47,6 +50,7 @@ impl Competence {
             window_trials: [0; MAX_TASKS],
             window_prediction: [0.0; MAX_TASKS],
             record_digest: crate::digest::Digest::default().value(),
+            fault: None,
         }
     }
 }

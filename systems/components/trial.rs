@@ -42,6 +42,30 @@ pub struct TrialState {
     pub ended: bool,
     /// The predictor's latest prediction y (SPEC §4: p of the touching move).
     pub prediction: f64,
+    /// A quantity found non-finite at the end of this trial.
+    pub fault: Option<Fault>,
+}
+
+/// A learned quantity that became non-finite (NaN or ±∞), which stops the
+/// replication; the task names whose weights or unit it was.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fault {
+    /// A weight of this task's expert.
+    Expert(u8),
+    /// This task's selector unit K.
+    Selector(u8),
+    /// A weight (or u) of the predictor for this task.
+    Predictor(u8),
+}
+
+impl std::fmt::Display for Fault {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Fault::Expert(t) => write!(f, "a weight of expert {t}"),
+            Fault::Selector(t) => write!(f, "selector unit K_{t}"),
+            Fault::Predictor(t) => write!(f, "a predictor weight of task {t}"),
+        }
+    }
 }
 
 impl Default for TrialState {
@@ -59,6 +83,7 @@ impl Default for TrialState {
             touched: false,
             ended: false,
             prediction: 0.0,
+            fault: None,
         }
     }
 }

@@ -56,6 +56,13 @@ impl Expert {
         dot(&self.critic, phi)
     }
 
+    /// Whether every weight is finite.
+    pub fn is_finite(&self) -> bool {
+        super::lanes::all_finite(&self.critic)
+            && super::lanes::all_finite(self.actor.as_flattened())
+            && super::lanes::all_finite(&self.bias)
+    }
+
     /// The actor's noise-free outputs o_j = logistic(b_j + w_j·φ).
     #[inline]
     pub fn output(&self, phi: &[f64; NF]) -> [f64; 2] {

@@ -36,6 +36,12 @@ pub fn axpy<const N: usize>(y: &mut [f64; N], c: f64, x: &[f64; N]) {
     }
 }
 
+/// Whether every element is finite (neither NaN nor ±∞).
+#[inline]
+pub fn all_finite(xs: &[f64]) -> bool {
+    xs.iter().fold(true, |ok, x| ok & x.is_finite())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -2,8 +2,8 @@
 //! move; u_e += η_p (touch − y) [φ(s); ψ(Δ)].
 
 use super::{outcome, state_action};
-use crate::components::{Model, Parallelism, SapPredictor, TrialPhase, TrialState};
-use crate::model::lanes::{axpy, dot};
+use crate::components::{Fault, Model, Parallelism, SapPredictor, TrialPhase, TrialState};
+use crate::model::lanes::{all_finite, axpy, dot};
 use bevy_ecs::prelude::*;
 
 /// Predicts and learns one move.
@@ -23,5 +23,8 @@ pub fn sap(
         let y = dot(w, &xi);
         axpy(w, lr * (outcome(trial.touched) - y), &xi);
         trial.prediction = y;
+        if trial.ended && !all_finite(&pred.w[trial.task as usize]) {
+            trial.fault = Some(Fault::Predictor(trial.task));
+        }
     });
 }

@@ -6,8 +6,8 @@
 //! weights after this move's TD update).
 
 use super::{outcome, state_action};
-use crate::components::{Experts, Model, Parallelism, SapTdPredictor, TrialPhase, TrialState};
-use crate::model::lanes::{axpy, dot};
+use crate::components::{Experts, Fault, Model, Parallelism, SapTdPredictor, TrialPhase, TrialState};
+use crate::model::lanes::{all_finite, axpy, dot};
 use bevy_ecs::prelude::*;
 
 /// Predicts this move, completes the previous move's update, and learns the
@@ -45,5 +45,8 @@ pub fn sap_td(
             pred.has_pending = true;
         }
         trial.prediction = y;
+        if trial.ended && !all_finite(&pred.w[trial.task as usize]) {
+            trial.fault = Some(Fault::Predictor(trial.task));
+        }
     });
 }

@@ -2,8 +2,8 @@
 //! u_e += η_p (touch − y) φ(s).
 
 use super::outcome;
-use crate::components::{Parallelism, SpPredictor, TrialPhase, TrialState};
-use crate::model::lanes::{axpy, dot};
+use crate::components::{Fault, Parallelism, SpPredictor, TrialPhase, TrialState};
+use crate::model::lanes::{all_finite, axpy, dot};
 use bevy_ecs::prelude::*;
 
 /// Predicts and learns one move.
@@ -17,5 +17,8 @@ pub fn sp(parallel: Res<Parallelism>, mut q: Query<(&mut TrialState, &mut SpPred
         let y = dot(w, &trial.phi);
         axpy(w, lr * (outcome(trial.touched) - y), &trial.phi);
         trial.prediction = y;
+        if trial.ended && !all_finite(&pred.w[trial.task as usize]) {
+            trial.fault = Some(Fault::Predictor(trial.task));
+        }
     });
 }

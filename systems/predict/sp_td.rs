@@ -4,8 +4,8 @@
 //! before the update (bootstrapped at the time-out too).
 
 use super::outcome;
-use crate::components::{Model, Parallelism, SpTdPredictor, TrialPhase, TrialState};
-use crate::model::lanes::{axpy, dot};
+use crate::components::{Fault, Model, Parallelism, SpTdPredictor, TrialPhase, TrialState};
+use crate::model::lanes::{all_finite, axpy, dot};
 use bevy_ecs::prelude::*;
 
 /// Predicts and learns one move.
@@ -30,5 +30,8 @@ pub fn sp_td(
         };
         axpy(w, pred.lr * (target - y), &trial.phi);
         trial.prediction = y;
+        if trial.ended && !all_finite(&pred.w[trial.task as usize]) {
+            trial.fault = Some(Fault::Predictor(trial.task));
+        }
     });
 }
