@@ -21,6 +21,10 @@ pub enum Command {
     Run(RunArgs),
     /// Measure each task's difficulty with lone experts and check the layout (SPEC §1).
     Calibrate(CalibrateArgs),
+    /// Run every cell of an experiment file (default: the paper's matrix) and draw Figures 3–5.
+    Experiment(ExperimentArgs),
+    /// Redraw the figures of an experiment directory, or Figures 4–5 of one replication's log.
+    Plot(PlotArgs),
 }
 
 /// Options every simulating command shares.
@@ -78,6 +82,54 @@ pub struct RunArgs {
     pub model: ModelArgs,
 }
 
+/// `imsim experiment`.
+#[derive(Debug, Args)]
+pub struct ExperimentArgs {
+    /// The experiment file (default: the embedded paper experiment, experiments/paper.toml).
+    #[arg(value_name = "FILE.toml")]
+    pub file: Option<PathBuf>,
+    /// Output directory (default: out/experiment-<file stem>-seed-<seed>).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Overwrite an output directory that already holds a finished experiment.
+    #[arg(long)]
+    pub force: bool,
+    /// Override the file's master seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Override every cell's training trials (e.g. for a quick trial run).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub trials: Option<u64>,
+    /// Override every cell's replications.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub replications: Option<u32>,
+    /// Override one model key after the file's [params], e.g. --set selector.tau=0.02 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub threads: Option<u32>,
+    /// At most this many replications per world; worlds run one after the
+    /// other. Results do not depend on it.
+    #[arg(long, default_value_t = crate::experiment::DEFAULT_WORLD_SIZE, value_parser = parse_world_size)]
+    pub world_size: usize,
+}
+
+fn parse_world_size(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(format!("expected a whole number >= 1, got `{s}`")),
+    }
+}
+
+/// `imsim plot`.
+#[derive(Debug, Args)]
+pub struct PlotArgs {
+    /// An experiment's output directory (redraws every figure) or one replication's FILE.mcap (its Figures 4–5, written beside it as FILE.png).
+    #[arg(value_name = "DIR|FILE.mcap")]
+    pub path: PathBuf,
+}
+
 /// `imsim calibrate`.
 #[derive(Debug, Args)]
 pub struct CalibrateArgs {
@@ -127,11 +179,39 @@ mod tests {
     }
 
     #[test]
+    fn parses_the_experiment_command() {
+        let cli = Cli::try_parse_from(["imsim", "experiment"]).unwrap();
+        let Command::Experiment(e) = cli.command else { panic!("not experiment") };
+        assert_eq!((e.file, e.world_size, e.force), (None, crate::experiment::DEFAULT_WORLD_SIZE, false));
+        let cli = Cli::try_parse_from([
+            "imsim",
+            "experiment",
+            "small.toml",
+            "--out",
+            "DIR",
+            "--world-size",
+            "3",
+            "--set",
+            "selector.tau=0.02",
+            "--trials",
+            "2000",
+            "--force",
+        ])
+        .unwrap();
+        let Command::Experiment(e) = cli.command else { panic!("not experiment") };
+        assert_eq!(e.file.as_deref(), Some(std::path::Path::new("small.toml")));
+        assert_eq!((e.world_size, e.trials, e.sets.len(), e.force), (3, Some(2000), 1, true));
+    }
+
+    #[test]
     fn rejects_bad_arguments() {
         let kind = |args: &[&str]| Cli::try_parse_from(args).unwrap_err().kind();
         assert_eq!(kind(&["imsim", "run", "--condition", "nope"]), ErrorKind::ValueValidation);
         assert_eq!(kind(&["imsim", "run", "--threads", "0"]), ErrorKind::ValueValidation);
         assert_eq!(kind(&["imsim", "run", "--replications", "0"]), ErrorKind::ValueValidation);
         assert_eq!(kind(&["imsim", "frobnicate"]), ErrorKind::InvalidSubcommand);
+        assert_eq!(kind(&["imsim", "experiment", "--world-size", "0"]), ErrorKind::ValueValidation);
+        assert_eq!(kind(&["imsim", "experiment", "--trials", "0"]), ErrorKind::ValueValidation);
+        assert_eq!(kind(&["imsim", "plot"]), ErrorKind::MissingRequiredArgument);
     }
 }

@@ -10,22 +10,60 @@ use serde::Deserialize;
 use std::path::Path;
 use toml::{Table, Value};
 
+/// A table of model-config overrides and where it came from.
+#[derive(Clone, Debug)]
+pub struct Overrides {
+    /// The keys to merge onto the default, shaped like `systems/default.toml`.
+    pub table: Table,
+    /// Where the table came from (a file name), for error messages.
+    pub source: String,
+    /// The key path of the table inside its source (e.g. `params`), or empty.
+    pub prefix: String,
+}
+
 /// Loads the configuration: defaults, then `file`, then each `key=value` of `sets`.
 pub fn load(file: Option<&Path>, sets: &[String]) -> Result<Params> {
+    let overrides = match file {
+        Some(path) => Some(Overrides {
+            table: read_table(path, "config")?,
+            source: path.display().to_string(),
+            prefix: String::new(),
+        }),
+        None => None,
+    };
+    load_with(overrides.as_ref(), sets)
+}
+
+/// Reads a TOML file into a table; `what` names the file's role in errors.
+pub fn read_table(path: &Path, what: &str) -> Result<Table> {
+    let name = path.display().to_string();
+    let text =
+        std::fs::read_to_string(path).map_err(|e| Error::Input(format!("cannot read {what} {name}: {e}")))?;
+    parse_table(&text, &name)
+}
+
+/// Parses TOML text into a table; errors name `source` and the line.
+pub fn parse_table(text: &str, source: &str) -> Result<Table> {
+    text.parse().map_err(|e: toml::de::Error| {
+        let line = e
+            .span()
+            .map(|s| format!(" at line {}", text[..s.start.min(text.len())].lines().count().max(1)))
+            .unwrap_or_default();
+        Error::Input(format!("{source}: invalid TOML{line}: {}", one_line(e.message())))
+    })
+}
+
+/// Loads the configuration: defaults, then `overrides` (merged exactly like
+/// a `--config` file), then each `key=value` of `sets`, then validation.
+pub fn load_with(overrides: Option<&Overrides>, sets: &[String]) -> Result<Params> {
     let mut table: Table = DEFAULT_TOML.parse().expect("the embedded default.toml parses");
-    if let Some(path) = file {
-        let name = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::Input(format!("cannot read config {name}: {e}")))?;
-        let user: Table = text.parse().map_err(|e: toml::de::Error| {
-            Error::Input(format!("{name}: invalid TOML: {}", one_line(&e.to_string())))
-        })?;
-        merge(&mut table, user, "", &name)?;
+    if let Some(o) = overrides {
+        merge(&mut table, o.table.clone(), &o.prefix, &o.source)?;
     }
     for set in sets {
         apply_set(&mut table, set)?;
     }
-    let source = file.map_or_else(|| "config".to_string(), |p| p.display().to_string());
+    let source = overrides.map_or_else(|| "config".to_string(), |o| o.source.clone());
     let params = Params::deserialize(Value::Table(table))
         .map_err(|e| Error::Input(format!("{source}: {}", one_line(&e.to_string()))))?;
     params.validate().map_err(|e| Error::Input(format!("{source}: {e}")))?;
@@ -81,8 +119,18 @@ fn apply_set(table: &mut Table, set: &str) -> Result<()> {
 }
 
 fn unknown_key(source: &str, path: &str, key: &str, known: &Table) -> Error {
+    unknown_key_among(source, path, key, known.keys().map(String::as_str))
+}
+
+/// The one-line error for key `key` (at `path`) that is none of `known`,
+/// with the nearest known key as a suggestion.
+pub fn unknown_key_among<'a>(
+    source: &str,
+    path: &str,
+    key: &str,
+    known: impl Iterator<Item = &'a str>,
+) -> Error {
     let suggestion = known
-        .keys()
         .map(|k| (edit_distance(k, key), k))
         .filter(|(d, k)| *d <= 2.max(k.len() / 3))
         .min()
@@ -111,7 +159,7 @@ fn edit_distance(a: &str, b: &str) -> usize {
 }
 
 /// Collapses a multi-line parser message into one line.
-fn one_line(s: &str) -> String {
+pub fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 

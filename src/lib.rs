@@ -8,9 +8,12 @@ pub mod cli;
 pub mod commands;
 pub mod config;
 pub mod error;
+pub mod experiment;
+pub mod plot;
 pub mod progress;
 pub mod results;
 pub mod runner;
+pub mod stats;
 pub mod threads;
 
 use error::Result;
@@ -20,5 +23,7 @@ pub fn run(cli: cli::Cli) -> Result<()> {
     match cli.command {
         cli::Command::Run(args) => commands::run::run(&args),
         cli::Command::Calibrate(args) => commands::calibrate::calibrate(&args),
+        cli::Command::Experiment(args) => commands::experiment::experiment(&args),
+        cli::Command::Plot(args) => commands::plot::plot(&args),
     }
 }

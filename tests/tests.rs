@@ -3,5 +3,6 @@
 mod cli;
 mod common;
 mod determinism;
+mod experiment;
 mod golden;
 mod schedule;

@@ -1,4 +1,6 @@
 //! One file per subcommand.
 
 pub mod calibrate;
+pub mod experiment;
+pub mod plot;
 pub mod run;

@@ -1,0 +1,79 @@
+//! `imsim plot`: redraws an experiment's figures from the files in its
+//! directory, or Figures 4–5 of one replication from its MCAP log.
+
+use crate::cli::PlotArgs;
+use crate::commands::experiment::{fig45_name, fig45_title};
+use crate::error::{Error, Result};
+use crate::experiment::cells::read_cells;
+use crate::experiment::{FIG45_TRIALS, learnable_tasks, log_path, read_rep_keys, representatives};
+use crate::plot;
+use imsim_systems::Params;
+use imsim_systems::records::EvalRecord;
+use serde::Deserialize;
+use std::path::Path;
+
+/// Redraws the figures of `args.path` (an experiment directory or a `.mcap` log).
+pub fn plot(args: &PlotArgs) -> Result<()> {
+    let path = &args.path;
+    if path.is_dir() {
+        plot_dir(path)
+    } else if path.extension().is_some_and(|e| e == "mcap") {
+        let (evals, params) = read_replication_log(path)?;
+        let png = path.with_extension("png");
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("replication");
+        plot::fig45(&png, &evals, &learnable_tasks(&params), stem, FIG45_TRIALS)?;
+        println!("wrote {}", png.display());
+        Ok(())
+    } else {
+        Err(Error::Input(format!(
+            "{}: not an experiment directory or a .mcap log; give `imsim plot DIR` or `imsim plot FILE.mcap`",
+            path.display()
+        )))
+    }
+}
+
+/// fig3 from `cells.csv`, then each condition's fig4-5 from its
+/// representative replication's MCAP log.
+fn plot_dir(dir: &Path) -> Result<()> {
+    let cells = read_cells(&dir.join("cells.csv"))?;
+    let fig3 = dir.join("fig3.png");
+    plot::fig3(&fig3, &cells)?;
+    println!("wrote {}", fig3.display());
+    let params = read_params(&dir.join("experiment.json"))?;
+    let tasks = learnable_tasks(&params);
+    let keys = read_rep_keys(&dir.join("replications.csv"))?;
+    for i in representatives(&keys) {
+        let k = &keys[i];
+        let log = log_path(dir, k.condition, k.predictor_lr, k.replication);
+        let (evals, _) = read_replication_log(&log)?;
+        let png = dir.join(fig45_name(k));
+        plot::fig45(&png, &evals, &tasks, &fig45_title(k), FIG45_TRIALS)?;
+        println!("wrote {}", png.display());
+    }
+    Ok(())
+}
+
+/// The model configuration an experiment directory was run with.
+fn read_params(path: &Path) -> Result<Params> {
+    let name = path.display();
+    let bytes = std::fs::read(path).map_err(|e| Error::Input(format!("cannot read {name}: {e}")))?;
+    let json: serde_json::Value =
+        serde_json::from_slice(&bytes).map_err(|e| Error::Input(format!("{name}: invalid JSON: {e}")))?;
+    Params::deserialize(&json["params"]).map_err(|e| Error::Input(format!("{name}: params: {e}")))
+}
+
+/// The seam to the MCAP reader: one replication's evaluations and model
+/// configuration from its log. This build has no MCAP reader (`src/log/`
+/// has not landed), so it says which log Figures 4–5 need.
+fn read_replication_log(path: &Path) -> Result<(Vec<EvalRecord>, Params)> {
+    if !path.exists() {
+        return Err(Error::Input(format!(
+            "{}: missing; Figures 4–5 are drawn from the representative replications' MCAP logs, which this build does not write",
+            path.display()
+        )));
+    }
+    Err(Error::Input(format!(
+        "{}: this build cannot read MCAP logs yet (no src/log); Figures 4–5 need them",
+        path.display()
+    )))
+}

@@ -1,0 +1,361 @@
+//! An experiment: cells (condition × η_p, each with its replications and run
+//! length) under one model configuration and master seed. Every cell's
+//! replications go into as few worlds as [`DEFAULT_WORLD_SIZE`] allows, run
+//! one after the other; replication k of a cell is seeded exactly as in
+//! `imsim run`, so its row does not depend on the grouping (SPEC §7).
+
+pub mod cells;
+pub mod file;
+
+use crate::batch::{Batch, FanOut, RecordSink, Recording};
+use crate::commands::run::cell_inits;
+use crate::error::{Error, Result};
+use crate::results::ReplicationResult;
+use imsim_systems::components::Model;
+use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
+use imsim_systems::spawn::ReplicationInit;
+use imsim_systems::{Condition, Params};
+use serde::Serialize;
+use std::cmp::Ordering;
+use std::path::{Path, PathBuf};
+
+/// Replications per world by default: enough for the paper's 500 to share
+/// one world (the step's parallel systems scale with the world's size).
+pub const DEFAULT_WORLD_SIZE: usize = 2048;
+
+/// Figures 4–5 show the first this many trials.
+pub const FIG45_TRIALS: u64 = 150_000;
+
+/// One cell of the matrix.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Cell {
+    /// The condition.
+    pub condition: Condition,
+    /// Predictor learning rate η_p (0 for `random`).
+    pub predictor_lr: f64,
+    /// Replications.
+    pub replications: u32,
+    /// Training trials per replication.
+    pub trials: u64,
+}
+
+/// A resolved experiment.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Experiment {
+    /// Short name (the file's stem; `paper` for the embedded one).
+    pub name: String,
+    /// Where it was read from.
+    pub source: String,
+    /// Master seed.
+    pub seed: u64,
+    /// The model configuration, `[params]` and `--set` applied.
+    pub params: Params,
+    /// The cells, in file order (each `[[cells]]` entry expanded by η_p).
+    pub cells: Vec<Cell>,
+}
+
+impl Experiment {
+    /// Every replication's init, cells in order and replications by index
+    /// within each; the init's `id` is its experiment-wide position.
+    pub fn inits(&self) -> Vec<(usize, ReplicationInit)> {
+        let mut all = Vec::new();
+        for (c, cell) in self.cells.iter().enumerate() {
+            for init in
+                cell_inits(cell.condition, cell.predictor_lr, cell.replications, cell.trials, self.seed)
+            {
+                all.push((c, init));
+            }
+        }
+        all
+    }
+
+    /// Training trials over all replications.
+    pub fn total_trials(&self) -> u64 {
+        self.cells.iter().map(|c| c.trials * u64::from(c.replications)).sum()
+    }
+
+    /// Replications over all cells.
+    pub fn total_replications(&self) -> usize {
+        self.cells.iter().map(|c| c.replications as usize).sum()
+    }
+}
+
+/// How far an experiment has come, summed over its worlds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Progress {
+    /// Training trials done.
+    pub trials: u64,
+    /// Replications finished.
+    pub replications: usize,
+}
+
+/// Runs every replication of `experiment` in worlds of at most `world_size`
+/// replications (consecutive in [`Experiment::inits`] order), sending every
+/// record to `sink` under the replication's experiment-wide index. Returns
+/// one row per replication, in that order.
+pub fn run(
+    experiment: &Experiment,
+    world_size: usize,
+    sink: &mut dyn RecordSink,
+    progress: &mut dyn FnMut(Progress),
+) -> Vec<ReplicationResult> {
+    let all = experiment.inits();
+    let mut rows = Vec::with_capacity(all.len());
+    let mut done = Progress::default();
+    for (w, group) in all.chunks(world_size.max(1)).enumerate() {
+        let base = w * world_size.max(1);
+        let inits: Vec<ReplicationInit> = group
+            .iter()
+            .enumerate()
+            .map(|(i, (_, init))| ReplicationInit { id: i as u32, ..*init })
+            .collect();
+        let mut batch = Batch::new(Model::new(&experiment.params), &inits, Recording::default());
+        let mut shifted = Shifted { base, inner: sink };
+        batch.run_reporting(&mut shifted, &mut |trials, finished| {
+            progress(Progress { trials: done.trials + trials, replications: done.replications + finished })
+        });
+        for (i, (c, init)) in group.iter().enumerate() {
+            let cell = &experiment.cells[*c];
+            rows.push(ReplicationResult::new(
+                cell.condition,
+                cell.predictor_lr,
+                init.id,
+                init.seed,
+                &experiment.params,
+                &batch.outcome(i),
+            ));
+        }
+        done.trials += batch.trials_done();
+        done.replications += batch.len();
+    }
+    rows
+}
+
+/// Runs `experiment` keeping each replication's evaluations of the first
+/// `horizon` trials in memory, and feeding `logs` (if any) every record.
+pub fn run_keeping(
+    experiment: &Experiment,
+    world_size: usize,
+    horizon: u64,
+    mut logs: Option<&mut dyn RecordSink>,
+    progress: &mut dyn FnMut(Progress),
+) -> (Vec<ReplicationResult>, EvalKeeper) {
+    let mut keeper = EvalKeeper::new(experiment.total_replications(), horizon);
+    let rows = {
+        let mut sinks: Vec<&mut dyn RecordSink> = vec![&mut keeper];
+        if let Some(l) = logs.as_mut() {
+            sinks.push(&mut **l);
+        }
+        run(experiment, world_size, &mut FanOut(sinks), progress)
+    };
+    (rows, keeper)
+}
+
+/// Renumbers a world's records to experiment-wide indices.
+struct Shifted<'a> {
+    base: usize,
+    inner: &'a mut dyn RecordSink,
+}
+
+impl RecordSink for Shifted<'_> {
+    fn eval(&mut self, index: usize, record: &EvalRecord) {
+        self.inner.eval(self.base + index, record);
+    }
+
+    fn trial(&mut self, index: usize, record: &TrialRecord) {
+        self.inner.trial(self.base + index, record);
+    }
+
+    fn movement(&mut self, index: usize, record: &MoveRecord) {
+        self.inner.movement(self.base + index, record);
+    }
+}
+
+/// Keeps, per replication, its evaluations up to a trial horizon (what
+/// Figures 4–5 show).
+#[derive(Debug, Default)]
+pub struct EvalKeeper {
+    horizon: u64,
+    /// Evaluations per replication, in order.
+    pub evals: Vec<Vec<EvalRecord>>,
+}
+
+impl EvalKeeper {
+    /// An empty keeper for `n` replications, keeping evaluations at trials ≤ `horizon`.
+    pub fn new(n: usize, horizon: u64) -> Self {
+        Self { horizon, evals: vec![Vec::new(); n] }
+    }
+}
+
+impl RecordSink for EvalKeeper {
+    fn eval(&mut self, index: usize, record: &EvalRecord) {
+        if record.trial <= self.horizon {
+            self.evals[index].push(*record);
+        }
+    }
+
+    fn trial(&mut self, _: usize, _: &TrialRecord) {}
+}
+
+/// Where replication `k` of cell (`condition`, `lr`) writes its MCAP log
+/// inside an experiment's output directory.
+pub fn log_path(dir: &Path, condition: Condition, lr: f64, k: u32) -> PathBuf {
+    dir.join("logs").join(condition.name()).join(format!("lr-{lr}")).join(format!("rep-{k}.mcap"))
+}
+
+/// What picking a representative replication needs to know of each.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RepKey {
+    /// Condition.
+    pub condition: Condition,
+    /// Predictor learning rate η_p.
+    pub predictor_lr: f64,
+    /// Replication index within its cell.
+    pub replication: u32,
+    /// Trials to criterion, if reached.
+    pub trials_to_criterion: Option<u64>,
+    /// Mean final performance of the learnable tasks.
+    pub final_learnable_mean: f64,
+}
+
+impl From<&ReplicationResult> for RepKey {
+    fn from(r: &ReplicationResult) -> Self {
+        Self {
+            condition: r.condition,
+            predictor_lr: r.predictor_lr,
+            replication: r.replication,
+            trials_to_criterion: r.trials_to_criterion,
+            final_learnable_mean: r.final_learnable_mean,
+        }
+    }
+}
+
+/// Reads the [`RepKey`]s of a `replications.csv` (as `imsim run` and
+/// `imsim experiment` write it), columns found by name.
+pub fn read_rep_keys(path: &Path) -> Result<Vec<RepKey>> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Input(format!("cannot read {name}: {e}")))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let col = |c: &str| {
+        header.iter().position(|h| *h == c).ok_or_else(|| Error::Input(format!("{name}: no column `{c}`")))
+    };
+    let cols = [
+        col("condition")?,
+        col("predictor_lr")?,
+        col("replication")?,
+        col("trials_to_criterion")?,
+        col("final_learnable_mean")?,
+    ];
+    let mut keys = Vec::new();
+    for (i, line) in lines.enumerate().filter(|(_, l)| !l.is_empty()) {
+        let f: Vec<&str> = line.split(',').collect();
+        let bad = |what: &str| Error::Input(format!("{name}: line {}: bad {what}", i + 2));
+        let get = |c: usize| f.get(cols[c]).copied().unwrap_or("");
+        keys.push(RepKey {
+            condition: get(0).parse().map_err(|_| bad("condition"))?,
+            predictor_lr: get(1).parse().map_err(|_| bad("predictor_lr"))?,
+            replication: get(2).parse().map_err(|_| bad("replication"))?,
+            trials_to_criterion: match get(3) {
+                "" => None,
+                t => Some(t.parse().map_err(|_| bad("trials_to_criterion"))?),
+            },
+            final_learnable_mean: get(4).parse().map_err(|_| bad("final_learnable_mean"))?,
+        });
+    }
+    Ok(keys)
+}
+
+/// The representative replication of each condition, in order of first
+/// appearance: the median by trials to criterion over all of the
+/// condition's replications (every η_p), the lower median for an even count.
+/// Replications that never reached the criterion rank after those that did,
+/// by final learnable performance, best first; ties go by η_p, then index.
+/// Returns indices into `keys`.
+pub fn representatives(keys: &[RepKey]) -> Vec<usize> {
+    let mut conditions: Vec<Condition> = Vec::new();
+    for k in keys {
+        if !conditions.contains(&k.condition) {
+            conditions.push(k.condition);
+        }
+    }
+    conditions
+        .into_iter()
+        .map(|c| {
+            let mut of: Vec<usize> = (0..keys.len()).filter(|&i| keys[i].condition == c).collect();
+            of.sort_by(|&a, &b| rank(&keys[a], &keys[b]));
+            of[(of.len() - 1) / 2]
+        })
+        .collect()
+}
+
+fn rank(a: &RepKey, b: &RepKey) -> Ordering {
+    let ttc = |k: &RepKey| k.trials_to_criterion.unwrap_or(u64::MAX);
+    ttc(a)
+        .cmp(&ttc(b))
+        .then(b.final_learnable_mean.total_cmp(&a.final_learnable_mean))
+        .then(a.predictor_lr.total_cmp(&b.predictor_lr))
+        .then(a.replication.cmp(&b.replication))
+}
+
+/// The learnable tasks (index and class) of a configuration, in task order.
+pub fn learnable_tasks(params: &Params) -> Vec<(usize, imsim_systems::params::TaskClass)> {
+    params
+        .objects
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| o.class.learnable())
+        .map(|(i, o)| (i, o.class))
+        .collect()
+}
+
+/// The MCAP log sink hook: where the experiment's per-replication logs
+/// (level summary, one file per replication at [`log_path`]) plug in. This
+/// build has no MCAP writer yet (`src/log/`), so there is nothing to feed.
+pub fn open_logs(_dir: &Path, _experiment: &Experiment) -> Result<Option<Box<dyn ReplicationLogs>>> {
+    Ok(None)
+}
+
+/// A writer of every replication's log, fed as a [`RecordSink`] under
+/// experiment-wide indices, finished once the run is over.
+pub trait ReplicationLogs: RecordSink {
+    /// Flushes and closes every log.
+    fn finish(self: Box<Self>) -> Result<()>;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn key(condition: Condition, lr: f64, k: u32, ttc: Option<u64>, perf: f64) -> RepKey {
+        RepKey {
+            condition,
+            predictor_lr: lr,
+            replication: k,
+            trials_to_criterion: ttc,
+            final_learnable_mean: perf,
+        }
+    }
+
+    #[test]
+    fn the_representative_is_the_median_by_trials_to_criterion() {
+        let keys = vec![
+            key(Condition::Tp, 0.01, 0, Some(300), 1.0),
+            key(Condition::Tp, 0.01, 1, Some(100), 1.0),
+            key(Condition::Sp, 0.01, 0, None, 0.5),
+            key(Condition::Tp, 0.02, 0, None, 0.9),
+            key(Condition::Tp, 0.02, 1, Some(200), 1.0),
+            key(Condition::Sp, 0.01, 1, None, 0.7),
+            key(Condition::Sp, 0.01, 2, None, 0.6),
+        ];
+        // tp: 100, 200, 300, never → lower median 200 (index 4);
+        // sp: none reached, ranked by final performance 0.7, 0.6, 0.5 → 0.6.
+        assert_eq!(representatives(&keys), [4, 6]);
+    }
+
+    #[test]
+    fn log_paths_name_condition_lr_and_replication() {
+        let p = log_path(Path::new("out"), Condition::SapTd, 0.05, 3);
+        assert_eq!(p, Path::new("out/logs/sap-td/lr-0.05/rep-3.mcap"));
+    }
+}

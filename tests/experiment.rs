@@ -1,0 +1,180 @@
+//! `imsim experiment` and `imsim plot`: a small matrix end to end, rows equal
+//! to `imsim run`'s bit for bit, grouping-independence, figures.
+
+use crate::common::{imsim, scratch, stderr};
+use imsim::experiment::file::{Overriding, parse};
+use imsim::experiment::{self, EvalKeeper, FIG45_TRIALS, learnable_tasks};
+use imsim::plot::{FIG45_SIZE, fig3_size, fig45};
+use std::path::Path;
+
+/// 2 conditions × 2 η_p × 2 replications × 2,000 trials.
+const SMALL: &str = "seed = 3\ntrials = 2000\nreplications = 2\npredictor_lrs = [0.02, 0.05]\n\
+[[cells]]\ncondition = \"tp\"\n[[cells]]\ncondition = \"sap-td\"\n";
+
+/// The width and height of a PNG, after checking its signature, its IHDR
+/// and that it decodes.
+fn png_size(path: &Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{}", path.display());
+    assert_eq!(&bytes[12..16], b"IHDR");
+    let decoder = png::Decoder::new(std::io::Cursor::new(&bytes));
+    let mut reader = decoder.read_info().expect("a valid PNG header");
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).expect("a decodable PNG");
+    assert!(buf.iter().any(|&b| b != 255), "not blank");
+    (info.width, info.height)
+}
+
+#[test]
+fn a_small_experiment_runs_end_to_end_and_its_rows_equal_imsim_run() {
+    let dir = scratch("experiment-small");
+    let file = dir.join("small.toml");
+    std::fs::write(&file, SMALL).unwrap();
+    let out = dir.join("out");
+    let (f, o) = (file.to_str().unwrap(), out.to_str().unwrap());
+    let run = imsim(&["experiment", f, "--out", o, "--world-size", "3"]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(stdout.contains("8 replications in 4 cells"), "{stdout}");
+
+    let csv = std::fs::read_to_string(out.join("replications.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 9);
+    // Every cell's rows equal `imsim run`'s for the same cell and seed, bit for bit.
+    for (c, (condition, lr)) in
+        [("tp", "0.02"), ("tp", "0.05"), ("sap-td", "0.02"), ("sap-td", "0.05")].iter().enumerate()
+    {
+        let run_dir = dir.join(format!("run-{condition}-{lr}"));
+        let args = [
+            "run",
+            "--condition",
+            condition,
+            "--predictor-lr",
+            lr,
+            "--replications",
+            "2",
+            "--trials",
+            "2000",
+        ];
+        let mut args: Vec<&str> = args.to_vec();
+        args.extend(["--seed", "3", "--out", run_dir.to_str().unwrap()]);
+        let r = imsim(&args);
+        assert!(r.status.success(), "{}", stderr(&r));
+        let run_csv = std::fs::read_to_string(run_dir.join("replications.csv")).unwrap();
+        let run_lines: Vec<&str> = run_csv.lines().collect();
+        assert_eq!(run_lines[0], lines[0]);
+        assert_eq!(run_lines[1..], lines[1 + 2 * c..3 + 2 * c], "{condition} {lr}");
+    }
+
+    let cells = std::fs::read_to_string(out.join("cells.csv")).unwrap();
+    let cell_lines: Vec<&str> = cells.lines().collect();
+    assert_eq!(cell_lines.len(), 5);
+    assert!(cell_lines[0].starts_with("condition,predictor_lr,n,reached,trials,ttc_mean_reached,"));
+    assert!(cell_lines[1].starts_with("tp,0.02,2,0,2000,,,,"), "{cells}");
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("experiment.json")).unwrap()).unwrap();
+    assert_eq!(json["seed"], 3);
+    assert_eq!(json["cells"].as_array().unwrap().len(), 4);
+    assert_eq!(json["cells"][3]["condition"], "sap-td");
+    assert_eq!(json["params"]["selector"]["tau"], 0.01);
+
+    assert_eq!(png_size(&out.join("fig3.png")), fig3_size(2));
+    for c in ["tp", "sap-td"] {
+        assert_eq!(png_size(&out.join(format!("fig4-5-{c}.png"))), FIG45_SIZE);
+    }
+
+    // A finished directory is not overwritten without --force.
+    let again = imsim(&["experiment", f, "--out", o]);
+    assert_eq!(again.status.code(), Some(2));
+    assert!(
+        stderr(&again).contains("already holds a finished experiment; pass --force"),
+        "{}",
+        stderr(&again)
+    );
+
+    // `imsim plot DIR` redraws fig3 from cells.csv, the same bytes; Figures
+    // 4–5 need the MCAP logs, which this build does not write.
+    let fig3 = std::fs::read(out.join("fig3.png")).unwrap();
+    std::fs::remove_file(out.join("fig3.png")).unwrap();
+    let plot = imsim(&["plot", o]);
+    assert_eq!(std::fs::read(out.join("fig3.png")).unwrap(), fig3);
+    let err = stderr(&plot);
+    assert_eq!(plot.status.code(), Some(2), "{err}");
+    assert!(err.contains("logs/") && err.contains(".mcap: missing"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+}
+
+#[test]
+fn rows_and_evaluations_do_not_depend_on_the_grouping_into_worlds() {
+    let e = parse(SMALL, "small", "small", &Overriding { trials: Some(1500), ..Default::default() }).unwrap();
+    let run = |world_size: usize| {
+        let mut keeper = EvalKeeper::new(e.total_replications(), FIG45_TRIALS);
+        let mut last = experiment::Progress::default();
+        let rows = experiment::run(&e, world_size, &mut keeper, &mut |p| last = p);
+        assert_eq!(last, experiment::Progress { trials: 8 * 1500, replications: 8 });
+        (rows, keeper.evals)
+    };
+    let (all, evals) = run(usize::MAX);
+    assert_eq!(all.len(), 8);
+    assert!(evals.iter().all(|e| e.len() == 3), "evaluations at trials 0, 1000 and the end");
+    for world_size in [1, 3] {
+        let (rows, ev) = run(world_size);
+        assert_eq!(rows, all, "world size {world_size}");
+        assert_eq!(ev, evals, "world size {world_size}");
+    }
+    let ids: Vec<(String, u32)> = all.iter().map(|r| (r.condition.to_string(), r.replication)).collect();
+    assert_eq!(ids[..3], [("tp".into(), 0), ("tp".into(), 1), ("tp".into(), 0)]);
+}
+
+#[test]
+fn fig45_draws_one_replication_from_its_evaluations() {
+    let e =
+        parse(SMALL, "small", "small", &Overriding { replications: Some(1), ..Default::default() }).unwrap();
+    let mut keeper = EvalKeeper::new(e.total_replications(), FIG45_TRIALS);
+    experiment::run(&e, 8, &mut keeper, &mut |_| {});
+    let dir = scratch("experiment-fig45");
+    let path = dir.join("fig.png");
+    fig45(&path, &keeper.evals[0], &learnable_tasks(&e.params), "tp", FIG45_TRIALS).unwrap();
+    assert_eq!(png_size(&path), FIG45_SIZE);
+    let bad = fig45(&dir.join("missing/fig.png"), &keeper.evals[0], &[], "x", 10).unwrap_err().to_string();
+    assert!(bad.starts_with("cannot draw ") && !bad.contains('\n'), "{bad}");
+}
+
+#[test]
+fn experiment_and_plot_input_errors_are_one_line_with_exit_code_2() {
+    let dir = scratch("experiment-bad");
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        "trials = 10\nreplications = 1\n[[cells]]\ncondition = \"tp\"\npredictor_lr = [0.1]\n",
+    )
+    .unwrap();
+    let cases: Vec<(Vec<String>, String)> = vec![
+        (
+            vec!["experiment".into(), bad.display().to_string()],
+            format!(
+                "{}: unknown key `cells[0].predictor_lr` (did you mean `cells[0].predictor_lrs`?)",
+                bad.display()
+            ),
+        ),
+        (
+            vec!["experiment".into(), dir.join("none.toml").display().to_string()],
+            "cannot read experiment".into(),
+        ),
+        (
+            vec!["experiment".into(), "--set".into(), "selector.tau=0".into()],
+            "the embedded paper.toml: selector.tau must be > 0, got 0".into(),
+        ),
+        (vec!["plot".into(), dir.display().to_string()], "cells.csv: No such file".into()),
+        (vec!["plot".into(), bad.display().to_string()], "not an experiment directory or a .mcap log".into()),
+        (vec!["plot".into(), dir.join("x.mcap").display().to_string()], "x.mcap: missing".into()),
+    ];
+    for (args, expected) in cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let out = imsim(&args);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(&expected), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    }
+}
