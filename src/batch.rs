@@ -24,24 +24,6 @@ pub trait RecordSink {
     }
 }
 
-/// Forwards every record to each of several sinks, in the order given (e.g.
-/// the in-memory evaluations an experiment keeps and its per-replication logs).
-pub struct FanOut<'a>(pub Vec<&'a mut dyn RecordSink>);
-
-impl RecordSink for FanOut<'_> {
-    fn eval(&mut self, index: usize, record: &EvalRecord) {
-        self.0.iter_mut().for_each(|s| s.eval(index, record));
-    }
-
-    fn trial(&mut self, index: usize, record: &TrialRecord) {
-        self.0.iter_mut().for_each(|s| s.trial(index, record));
-    }
-
-    fn movement(&mut self, index: usize, record: &MoveRecord) {
-        self.0.iter_mut().for_each(|s| s.movement(index, record));
-    }
-}
-
 /// Which records beyond the evaluations a batch collects.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Recording {
@@ -142,7 +124,7 @@ impl Batch {
 
     /// Whether every replication has finished its run.
     pub fn is_finished(&self) -> bool {
-        self.finished() >= self.entities.len()
+        self.world.resource::<Signals>().finished.load(Ordering::Relaxed) as usize >= self.entities.len()
     }
 
     /// One schedule run: every unfinished replication makes one move.
@@ -175,29 +157,19 @@ impl Batch {
         self.entities.iter().map(|&e| self.competence(e).trials_done).sum()
     }
 
-    /// Replications that have finished their run.
-    pub fn finished(&self) -> usize {
-        self.world.resource::<Signals>().finished.load(Ordering::Relaxed) as usize
-    }
-
     /// Steps until every replication has finished, draining records after
     /// every step and reporting the batch's trials done now and then.
     pub fn run(&mut self, sink: &mut dyn RecordSink, progress: &mut dyn FnMut(u64)) {
-        self.run_reporting(sink, &mut |trials, _| progress(trials));
-    }
-
-    /// As [`Batch::run`], reporting (trials done, replications finished).
-    pub fn run_reporting(&mut self, sink: &mut dyn RecordSink, progress: &mut dyn FnMut(u64, usize)) {
         let mut runs = 0u64;
         while !self.is_finished() {
             self.step();
             self.drain(sink);
             runs += 1;
             if runs.is_multiple_of(PROGRESS_EVERY) {
-                progress(self.trials_done(), self.finished());
+                progress(self.trials_done());
             }
         }
-        progress(self.trials_done(), self.finished());
+        progress(self.trials_done());
     }
 
     /// The final state of replication `index`.

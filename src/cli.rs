@@ -109,17 +109,9 @@ pub struct ExperimentArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub threads: Option<u32>,
-    /// At most this many replications per world; worlds run one after the
-    /// other. Results do not depend on it.
-    #[arg(long, default_value_t = crate::experiment::DEFAULT_WORLD_SIZE, value_parser = parse_world_size)]
+    /// Replications per world (cells share worlds). Results do not depend on it.
+    #[arg(long, default_value_t = crate::runner::DEFAULT_WORLD_SIZE, value_parser = world_size)]
     pub world_size: usize,
-}
-
-fn parse_world_size(s: &str) -> Result<usize, String> {
-    match s.parse::<usize>() {
-        Ok(n) if n >= 1 => Ok(n),
-        _ => Err(format!("expected a whole number >= 1, got `{s}`")),
-    }
 }
 
 /// `imsim plot`.
@@ -182,7 +174,7 @@ mod tests {
     fn parses_the_experiment_command() {
         let cli = Cli::try_parse_from(["imsim", "experiment"]).unwrap();
         let Command::Experiment(e) = cli.command else { panic!("not experiment") };
-        assert_eq!((e.file, e.world_size, e.force), (None, crate::experiment::DEFAULT_WORLD_SIZE, false));
+        assert_eq!((e.file, e.world_size, e.force), (None, crate::runner::DEFAULT_WORLD_SIZE, false));
         let cli = Cli::try_parse_from([
             "imsim",
             "experiment",

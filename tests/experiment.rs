@@ -3,9 +3,10 @@
 
 use crate::common::{imsim, scratch, stderr};
 use imsim::experiment::file::{Overriding, parse};
-use imsim::experiment::{self, EvalKeeper, FIG45_TRIALS, learnable_tasks};
+use imsim::experiment::{self, FIG45_TRIALS, learnable_tasks};
 use imsim::plot::{FIG45_SIZE, fig3_size, fig45};
 use std::path::Path;
+use std::sync::Mutex;
 
 /// 2 conditions × 2 η_p × 2 replications × 2,000 trials.
 const SMALL: &str = "seed = 3\ntrials = 2000\nreplications = 2\npredictor_lrs = [0.02, 0.05]\n\
@@ -107,22 +108,26 @@ fn a_small_experiment_runs_end_to_end_and_its_rows_equal_imsim_run() {
 #[test]
 fn rows_and_evaluations_do_not_depend_on_the_grouping_into_worlds() {
     let e = parse(SMALL, "small", "small", &Overriding { trials: Some(1500), ..Default::default() }).unwrap();
-    let run = |world_size: usize| {
-        let mut keeper = EvalKeeper::new(e.total_replications(), FIG45_TRIALS);
-        let mut last = experiment::Progress::default();
-        let rows = experiment::run(&e, world_size, &mut keeper, &mut |p| last = p);
-        assert_eq!(last, experiment::Progress { trials: 8 * 1500, replications: 8 });
-        (rows, keeper.evals)
+    let run = |world_size: usize, threads: usize| {
+        let last = Mutex::new(experiment::Progress::default());
+        let (done, logs) = experiment::run(&e, world_size, threads, FIG45_TRIALS, None, &|p| {
+            let mut l = last.lock().unwrap();
+            l.trials = l.trials.max(p.trials);
+            l.replications = l.replications.max(p.replications);
+        });
+        assert!(logs.is_empty());
+        assert_eq!(*last.lock().unwrap(), experiment::Progress { trials: 8 * 1500, replications: 8 });
+        done
     };
-    let (all, evals) = run(usize::MAX);
-    assert_eq!(all.len(), 8);
-    assert!(evals.iter().all(|e| e.len() == 3), "evaluations at trials 0, 1000 and the end");
-    for world_size in [1, 3] {
-        let (rows, ev) = run(world_size);
-        assert_eq!(rows, all, "world size {world_size}");
-        assert_eq!(ev, evals, "world size {world_size}");
+    let all = run(usize::MAX, 1);
+    assert_eq!(all.rows.len(), 8);
+    assert!(all.evals.iter().all(|e| e.len() == 3), "evaluations at trials 0, 1000 and the end");
+    for (world_size, threads) in [(1, 2), (3, 2), (3, 1)] {
+        let other = run(world_size, threads);
+        assert_eq!(other.rows, all.rows, "world size {world_size}, {threads} threads");
+        assert_eq!(other.evals, all.evals, "world size {world_size}, {threads} threads");
     }
-    let ids: Vec<(String, u32)> = all.iter().map(|r| (r.condition.to_string(), r.replication)).collect();
+    let ids: Vec<(String, u32)> = all.rows.iter().map(|r| (r.condition.to_string(), r.replication)).collect();
     assert_eq!(ids[..3], [("tp".into(), 0), ("tp".into(), 1), ("tp".into(), 0)]);
 }
 
@@ -130,13 +135,12 @@ fn rows_and_evaluations_do_not_depend_on_the_grouping_into_worlds() {
 fn fig45_draws_one_replication_from_its_evaluations() {
     let e =
         parse(SMALL, "small", "small", &Overriding { replications: Some(1), ..Default::default() }).unwrap();
-    let mut keeper = EvalKeeper::new(e.total_replications(), FIG45_TRIALS);
-    experiment::run(&e, 8, &mut keeper, &mut |_| {});
+    let (done, _) = experiment::run(&e, 8, 1, FIG45_TRIALS, None, &|_| {});
     let dir = scratch("experiment-fig45");
     let path = dir.join("fig.png");
-    fig45(&path, &keeper.evals[0], &learnable_tasks(&e.params), "tp", FIG45_TRIALS).unwrap();
+    fig45(&path, &done.evals[0], &learnable_tasks(&e.params), "tp", FIG45_TRIALS).unwrap();
     assert_eq!(png_size(&path), FIG45_SIZE);
-    let bad = fig45(&dir.join("missing/fig.png"), &keeper.evals[0], &[], "x", 10).unwrap_err().to_string();
+    let bad = fig45(&dir.join("missing/fig.png"), &done.evals[0], &[], "x", 10).unwrap_err().to_string();
     assert!(bad.starts_with("cannot draw ") && !bad.contains('\n'), "{bad}");
 }
 

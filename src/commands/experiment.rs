@@ -51,21 +51,23 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
     let total = experiment.total_replications();
     let bar = bar(experiment.total_trials(), total);
     let start = Instant::now();
-    let mut logs = open_logs(&out, &experiment)?;
-    let (rows, keeper) = experiment::run_keeping(
+    let logs = open_logs(&out, &experiment);
+    let (finished, logs) = experiment::run(
         &experiment,
         args.world_size,
+        threads,
         FIG45_TRIALS,
-        logs.as_deref_mut().map(|l| l as &mut dyn crate::batch::RecordSink),
-        &mut |p: Progress| {
+        logs.as_deref(),
+        &|p: Progress| {
             bar.set_position(p.trials);
             bar.set_message(format!("{}/{total} replications", p.replications));
         },
     );
     bar.finish_and_clear();
-    if let Some(logs) = logs {
-        logs.finish()?;
+    for l in logs {
+        l.finish()?;
     }
+    let (rows, evals) = (finished.rows, finished.evals);
     let wall = start.elapsed().as_secs_f64();
 
     write_csv(&out, &rows, experiment.params.objects.len())?;
@@ -75,7 +77,7 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
     let tasks = learnable_tasks(&experiment.params);
     for i in representatives(&keys) {
         let path = out.join(fig45_name(&keys[i]));
-        plot::fig45(&path, &keeper.evals[i], &tasks, &fig45_title(&keys[i]), FIG45_TRIALS)?;
+        plot::fig45(&path, &evals[i], &tasks, &fig45_title(&keys[i]), FIG45_TRIALS)?;
     }
     write_cells(&out, &cells)?;
 

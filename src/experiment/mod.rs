@@ -1,27 +1,27 @@
 //! An experiment: cells (condition × η_p, each with its replications and run
 //! length) under one model configuration and master seed. Every cell's
-//! replications go into as few worlds as [`DEFAULT_WORLD_SIZE`] allows, run
-//! one after the other; replication k of a cell is seeded exactly as in
+//! replications go through the runner (`crate::runner`): worlds of
+//! `--world-size` replications, cells sharing worlds, run side by side on the
+//! worker threads; replication k of a cell is seeded exactly as in
 //! `imsim run`, so its row does not depend on the grouping (SPEC §7).
 
 pub mod cells;
 pub mod file;
 
-use crate::batch::{Batch, FanOut, RecordSink, Recording};
+use crate::batch::{RecordSink, Recording};
 use crate::commands::run::cell_inits;
 use crate::error::{Error, Result};
 use crate::results::ReplicationResult;
+use crate::runner::{self, Plan};
 use imsim_systems::components::Model;
 use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
 use imsim_systems::spawn::ReplicationInit;
 use imsim_systems::{Condition, Params};
 use serde::Serialize;
 use std::cmp::Ordering;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
-
-/// Replications per world by default: enough for the paper's 500 to share
-/// one world (the step's parallel systems scale with the world's size).
-pub const DEFAULT_WORLD_SIZE: usize = 2048;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering as AtomicOrdering};
 
 /// Figures 4–5 show the first this many trials.
 pub const FIG45_TRIALS: u64 = 150_000;
@@ -89,85 +89,103 @@ pub struct Progress {
     pub replications: usize,
 }
 
-/// Runs every replication of `experiment` in worlds of at most `world_size`
-/// replications (consecutive in [`Experiment::inits`] order), sending every
-/// record to `sink` under the replication's experiment-wide index. Returns
-/// one row per replication, in that order.
+/// What an experiment's run returns: one row per replication and each
+/// replication's evaluations up to the horizon, both in [`Experiment::inits`] order.
+#[derive(Debug)]
+pub struct Finished {
+    /// One row per replication.
+    pub rows: Vec<ReplicationResult>,
+    /// Evaluations per replication, those at trials ≤ the horizon.
+    pub evals: Vec<Vec<EvalRecord>>,
+}
+
+/// Runs every replication of `experiment` through the runner: worlds of at
+/// most `world_size` consecutive replications (in [`Experiment::inits`]
+/// order; cells share worlds) on `threads` workers. Keeps each
+/// replication's evaluations at trials ≤ `horizon`, feeds `logs` (one sink
+/// per world, experiment-wide indices) and reports `progress` (totals) from
+/// the workers. Neither the grouping nor the thread count changes a result.
 pub fn run(
     experiment: &Experiment,
     world_size: usize,
-    sink: &mut dyn RecordSink,
-    progress: &mut dyn FnMut(Progress),
-) -> Vec<ReplicationResult> {
+    threads: usize,
+    horizon: u64,
+    logs: Option<&OpenLogs>,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> (Finished, Vec<Box<dyn ReplicationLogs + Send>>) {
     let all = experiment.inits();
-    let mut rows = Vec::with_capacity(all.len());
-    let mut done = Progress::default();
-    for (w, group) in all.chunks(world_size.max(1)).enumerate() {
-        let base = w * world_size.max(1);
-        let inits: Vec<ReplicationInit> = group
-            .iter()
-            .enumerate()
-            .map(|(i, (_, init))| ReplicationInit { id: i as u32, ..*init })
-            .collect();
-        let mut batch = Batch::new(Model::new(&experiment.params), &inits, Recording::default());
-        let mut shifted = Shifted { base, inner: sink };
-        batch.run_reporting(&mut shifted, &mut |trials, finished| {
-            progress(Progress { trials: done.trials + trials, replications: done.replications + finished })
-        });
-        for (i, (c, init)) in group.iter().enumerate() {
+    let inits: Vec<ReplicationInit> =
+        all.iter().enumerate().map(|(i, (_, init))| ReplicationInit { id: i as u32, ..*init }).collect();
+    let trials_done = AtomicU64::new(0);
+    let finished = AtomicUsize::new(0);
+    let plan = Plan { world_size: world_size.max(1), threads, recording: Recording::default() };
+    let make_sink = |range: Range<usize>| ShardSink {
+        base: range.start,
+        run_length: inits[range.clone()].iter().map(|i| i.trials).collect(),
+        keeper: EvalKeeper::new(range.len(), horizon),
+        logs: logs.map(|open| open(range.clone())),
+        finished: &finished,
+    };
+    let report = |delta: u64| {
+        let trials = trials_done.fetch_add(delta, AtomicOrdering::Relaxed) + delta;
+        progress(Progress { trials, replications: finished.load(AtomicOrdering::Relaxed) });
+    };
+    let (outcomes, sinks) = runner::run(&Model::new(&experiment.params), &inits, plan, make_sink, &report);
+    let rows = all
+        .iter()
+        .zip(&outcomes)
+        .map(|((c, init), o)| {
             let cell = &experiment.cells[*c];
-            rows.push(ReplicationResult::new(
+            ReplicationResult::new(
                 cell.condition,
                 cell.predictor_lr,
                 init.id,
                 init.seed,
                 &experiment.params,
-                &batch.outcome(i),
-            ));
-        }
-        done.trials += batch.trials_done();
-        done.replications += batch.len();
+                o,
+            )
+        })
+        .collect();
+    let mut evals = Vec::with_capacity(all.len());
+    let mut log_sinks = Vec::new();
+    for (_, sink) in sinks {
+        evals.extend(sink.keeper.evals);
+        log_sinks.extend(sink.logs);
     }
-    rows
+    (Finished { rows, evals }, log_sinks)
 }
 
-/// Runs `experiment` keeping each replication's evaluations of the first
-/// `horizon` trials in memory, and feeding `logs` (if any) every record.
-pub fn run_keeping(
-    experiment: &Experiment,
-    world_size: usize,
-    horizon: u64,
-    mut logs: Option<&mut dyn RecordSink>,
-    progress: &mut dyn FnMut(Progress),
-) -> (Vec<ReplicationResult>, EvalKeeper) {
-    let mut keeper = EvalKeeper::new(experiment.total_replications(), horizon);
-    let rows = {
-        let mut sinks: Vec<&mut dyn RecordSink> = vec![&mut keeper];
-        if let Some(l) = logs.as_mut() {
-            sinks.push(&mut **l);
-        }
-        run(experiment, world_size, &mut FanOut(sinks), progress)
-    };
-    (rows, keeper)
-}
-
-/// Renumbers a world's records to experiment-wide indices.
-struct Shifted<'a> {
+/// One world's sink: its evaluations kept in memory, its logs, and the count
+/// of replications finished (a replication's last evaluation is at its run length).
+struct ShardSink<'a> {
     base: usize,
-    inner: &'a mut dyn RecordSink,
+    run_length: Vec<u64>,
+    keeper: EvalKeeper,
+    logs: Option<Box<dyn ReplicationLogs + Send>>,
+    finished: &'a AtomicUsize,
 }
 
-impl RecordSink for Shifted<'_> {
+impl RecordSink for ShardSink<'_> {
     fn eval(&mut self, index: usize, record: &EvalRecord) {
-        self.inner.eval(self.base + index, record);
+        self.keeper.eval(index, record);
+        if let Some(l) = self.logs.as_mut() {
+            l.eval(self.base + index, record);
+        }
+        if record.trial >= self.run_length[index] {
+            self.finished.fetch_add(1, AtomicOrdering::Relaxed);
+        }
     }
 
     fn trial(&mut self, index: usize, record: &TrialRecord) {
-        self.inner.trial(self.base + index, record);
+        if let Some(l) = self.logs.as_mut() {
+            l.trial(self.base + index, record);
+        }
     }
 
     fn movement(&mut self, index: usize, record: &MoveRecord) {
-        self.inner.movement(self.base + index, record);
+        if let Some(l) = self.logs.as_mut() {
+            l.movement(self.base + index, record);
+        }
     }
 }
 
@@ -309,17 +327,23 @@ pub fn learnable_tasks(params: &Params) -> Vec<(usize, imsim_systems::params::Ta
         .collect()
 }
 
-/// The MCAP log sink hook: where the experiment's per-replication logs
-/// (level summary, one file per replication at [`log_path`]) plug in. This
-/// build has no MCAP writer yet (`src/log/`), so there is nothing to feed.
-pub fn open_logs(_dir: &Path, _experiment: &Experiment) -> Result<Option<Box<dyn ReplicationLogs>>> {
-    Ok(None)
+/// The MCAP log hook: opens the logs of the world holding replications
+/// `range` (experiment-wide indices) of `experiment` in `dir`, one file per
+/// replication at [`log_path`], level summary. This build has no MCAP writer
+/// yet (`src/log/`), so there is none to open and no logs are written.
+pub fn open_logs(dir: &Path, experiment: &Experiment) -> Option<Box<OpenLogs>> {
+    let _ = (dir, experiment);
+    None
 }
 
-/// A writer of every replication's log, fed as a [`RecordSink`] under
-/// experiment-wide indices, finished once the run is over.
+/// Opens the logs of the world holding the replications of a range.
+pub type OpenLogs = dyn Fn(Range<usize>) -> Box<dyn ReplicationLogs + Send> + Sync;
+
+/// The logs of one world's replications, fed as a [`RecordSink`] under
+/// experiment-wide indices and finished once the run is over. Errors while
+/// writing are kept and returned by `finish`.
 pub trait ReplicationLogs: RecordSink {
-    /// Flushes and closes every log.
+    /// Flushes and closes every log, returning the first error met.
     fn finish(self: Box<Self>) -> Result<()>;
 }
 
