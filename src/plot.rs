@@ -177,7 +177,7 @@ pub fn fig45(
         chart
             .configure_mesh()
             .x_desc("training trials (thousands)")
-            .x_label_formatter(&|x| format!("{x:.0}"))
+            .x_label_formatter(&|x| if xmax < 20.0 { format!("{x:.1}") } else { format!("{x:.0}") })
             .y_desc(what)
             .label_style(("sans-serif", 22))
             .axis_desc_style(("sans-serif", 24))
