@@ -4,5 +4,6 @@ mod bad_inputs;
 mod cli;
 mod common;
 mod determinism;
+mod experiment;
 mod golden;
 mod schedule;
