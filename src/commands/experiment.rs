@@ -8,7 +8,7 @@ use crate::experiment::file::{self, Overriding};
 use crate::experiment::{
     self, Experiment, FIG45_TRIALS, Progress, RepKey, learnable_tasks, open_logs, representatives,
 };
-use crate::results::{ReplicationResult, write_atomic, write_csv};
+use crate::results::{ReplicationResult, fault_error, write_atomic, write_csv};
 use crate::{plot, threads};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -89,7 +89,7 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
         steps as f64 / wall.max(1e-9) / 1e6
     );
     println!("results written to {}", out.display());
-    Ok(())
+    fault_error(&rows, &out).map_or(Ok(()), Err)
 }
 
 /// One bar over every training trial of the experiment, with the

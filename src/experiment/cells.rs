@@ -190,6 +190,7 @@ mod tests {
             trials: 1000,
             steps: 0,
             digest: String::new(),
+            fault: None,
         }
     }
 
