@@ -175,9 +175,10 @@ mod tests {
     fn the_embedded_paper_experiment_is_the_spec_matrix() {
         let e = load(None, &Overriding::default()).unwrap();
         assert_eq!(e.seed, 1);
-        assert_eq!(e.cells.len(), 25);
+        assert_eq!(e.cells.len(), 26, "5 conditions × 5 η_p, and one random cell");
         let conditions: Vec<&str> = e.cells.iter().step_by(5).map(|c| c.condition.name()).collect();
-        assert_eq!(conditions, ["sap", "sp", "sap-td", "sp-td", "tp"]);
+        assert_eq!(conditions, ["sap", "sp", "sap-td", "sp-td", "tp", "random"]);
+        assert_eq!((e.cells[25].predictor_lr, e.cells[25].replications), (0.0, 20));
         let lrs: Vec<f64> = e.cells[..5].iter().map(|c| c.predictor_lr).collect();
         assert_eq!(lrs, [0.005, 0.01, 0.02, 0.05, 0.1]);
         assert!(e.cells.iter().all(|c| c.replications == 20 && c.trials == 400_000));
