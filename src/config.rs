@@ -31,7 +31,7 @@ pub fn load(file: Option<&Path>, sets: &[String]) -> Result<Params> {
         }),
         None => None,
     };
-    load_with(overrides.as_ref(), sets)
+    load_with(overrides.as_slice(), sets)
 }
 
 /// Reads a TOML file into a table; `what` names the file's role in errors.
@@ -53,17 +53,18 @@ pub fn parse_table(text: &str, source: &str) -> Result<Table> {
     })
 }
 
-/// Loads the configuration: defaults, then `overrides` (merged exactly like
-/// a `--config` file), then each `key=value` of `sets`, then validation.
-pub fn load_with(overrides: Option<&Overrides>, sets: &[String]) -> Result<Params> {
+/// Loads the configuration: defaults, then each layer of `layers` in order
+/// (merged exactly like a `--config` file), then each `key=value` of `sets`,
+/// then validation.
+pub fn load_with(layers: &[Overrides], sets: &[String]) -> Result<Params> {
     let mut table: Table = DEFAULT_TOML.parse().expect("the embedded default.toml parses");
-    if let Some(o) = overrides {
+    for o in layers {
         merge(&mut table, o.table.clone(), &o.prefix, &o.source)?;
     }
     for set in sets {
         apply_set(&mut table, set)?;
     }
-    let source = overrides.map_or_else(|| "config".to_string(), |o| o.source.clone());
+    let source = layers.last().map_or_else(|| "config".to_string(), |o| o.source.clone());
     let params = Params::deserialize(Value::Table(table))
         .map_err(|e| Error::Input(format!("{source}: {}", one_line(&e.to_string()))))?;
     params.validate().map_err(|e| Error::Input(format!("{source}: {e}")))?;

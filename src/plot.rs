@@ -57,7 +57,32 @@ pub fn fig3_size(conditions: usize) -> (u32, u32) {
 /// Where not every replication reached the criterion, the mean final
 /// learnable performance is written above the bar (with reached/n); where
 /// none did, a hatched-grey bar stands at the run length.
+/// A `random` cell that reached the criterion is also drawn as a dashed
+/// reference line (its mean trials to criterion) across the other panels.
 pub fn fig3(path: &Path, cells: &[CellSummary]) -> Result<()> {
+    let labels: Vec<String> = cells
+        .iter()
+        .map(|c| if c.condition.has_predictor() { c.predictor_lr.to_string() } else { "no predictor".into() })
+        .collect();
+    let reference = cells
+        .iter()
+        .find(|c| c.condition == Condition::Random)
+        .and_then(|c| c.trials_to_criterion)
+        .map(|t| (t.mean / 1000.0, "random"));
+    bar_panels(path, cells, &labels, "predictor learning rate η", reference)
+}
+
+/// Draws bar panels like Figure 3 to `path`, one panel per condition (in order
+/// of first appearance), bar i labelled `labels[i]` on the x axis (described
+/// by `x_desc`), with an optional dashed reference line (thousands of trials,
+/// label) across every panel of another condition than the reference's.
+pub fn bar_panels(
+    path: &Path,
+    cells: &[CellSummary],
+    labels: &[String],
+    x_desc: &str,
+    reference: Option<(f64, &str)>,
+) -> Result<()> {
     font()?;
     let err = draw_err(path);
     let mut conditions: Vec<Condition> = Vec::new();
@@ -74,7 +99,8 @@ pub fn fig3(path: &Path, cells: &[CellSummary]) -> Result<()> {
     let rows = conditions.len().max(1).div_ceil(3);
     let panels = root.split_evenly((rows, cols));
     for (condition, area) in conditions.iter().zip(panels.iter()) {
-        let of: Vec<&CellSummary> = cells.iter().filter(|c| c.condition == *condition).collect();
+        let (of, of_labels): (Vec<&CellSummary>, Vec<&String>) =
+            cells.iter().zip(labels).filter(|(c, _)| c.condition == *condition).unzip();
         let m = of.len() as i32;
         let mut chart = ChartBuilder::on(area)
             .caption(condition.name(), ("sans-serif", 34))
@@ -86,17 +112,13 @@ pub fn fig3(path: &Path, cells: &[CellSummary]) -> Result<()> {
         chart
             .configure_mesh()
             .disable_x_mesh()
-            .x_desc(if condition.has_predictor() { "predictor learning rate η" } else { "" })
+            .x_desc(if condition.has_predictor() { x_desc } else { "" })
             .y_desc("trials to 95% (thousands)")
             .y_label_formatter(&|y| format!("{y:.0}"))
             .x_label_formatter(&|v| match v {
-                SegmentValue::CenterOf(i) => of.get(*i as usize).map_or(String::new(), |c| {
-                    if c.condition.has_predictor() {
-                        c.predictor_lr.to_string()
-                    } else {
-                        "no predictor".into()
-                    }
-                }),
+                SegmentValue::CenterOf(i) => {
+                    of_labels.get(*i as usize).map_or(String::new(), |l| l.to_string())
+                }
                 _ => String::new(),
             })
             .label_style(("sans-serif", 22))
@@ -134,6 +156,15 @@ pub fn fig3(path: &Path, cells: &[CellSummary]) -> Result<()> {
                 let text = Text::new(label, (SegmentValue::CenterOf(i), top + ymax * 0.02), style);
                 chart.draw_series(std::iter::once(text)).map_err(&err)?;
             }
+        }
+        if let Some((y, name)) = reference.filter(|_| *condition != Condition::Random) {
+            let grey = RGBColor(200, 60, 60);
+            let (first, last) = (SegmentValue::Exact(0), SegmentValue::Last);
+            let dashes = DashedLineSeries::new([(first.clone(), y), (last, y)], 12, 8, grey.stroke_width(3));
+            chart.draw_series(dashes).map_err(&err)?;
+            let style = ("sans-serif", 20).into_font().color(&grey).pos(text_anchor_bottom());
+            let text = Text::new(name.to_string(), (SegmentValue::CenterOf(0), y + ymax * 0.01), style);
+            chart.draw_series(std::iter::once(text)).map_err(&err)?;
         }
     }
     root.present().map_err(&err)?;

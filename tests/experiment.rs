@@ -182,3 +182,45 @@ fn experiment_and_plot_input_errors_are_one_line_with_exit_code_2() {
         assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
     }
 }
+
+#[test]
+fn variants_run_every_cell_under_each_configuration() {
+    let dir = scratch("experiment-variants");
+    let file = dir.join("rho.toml");
+    std::fs::write(
+        &file,
+        "seed = 2\ntrials = 1500\nreplications = 2\npredictor_lrs = [0.05]\n\
+         [[cells]]\ncondition = \"tp\"\n[[cells]]\ncondition = \"tp-pi\"\n\
+         [[variants]]\nname = \"rho-1.0\"\nparams = { environment.touch_probability = 1.0 }\n\
+         [[variants]]\nname = \"rho-0.5\"\nparams = { environment.touch_probability = 0.5 }\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let run = imsim(&["experiment", file.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let csv = std::fs::read_to_string(out.join("variants.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert!(lines[0].starts_with("variant,condition,predictor_lr,n,reached"), "{csv}");
+    let cells: Vec<String> =
+        lines[1..].iter().map(|l| l.split(',').take(2).collect::<Vec<_>>().join(",")).collect();
+    assert_eq!(cells, ["rho-1.0,tp", "rho-1.0,tp-pi", "rho-0.5,tp", "rho-0.5,tp-pi"]);
+    assert_eq!(png_size(&out.join("fig-variants.png")), fig3_size(2));
+    // ρ = 1.0 is the default: its rows are `imsim run`'s with no option at all.
+    let rows = |path: &Path| {
+        std::fs::read_to_string(path).unwrap().lines().skip(1).map(String::from).collect::<Vec<_>>()
+    };
+    let run_dir = dir.join("run");
+    #[rustfmt::skip]
+    let plain = imsim(&[
+        "run", "--condition", "tp", "--replications", "2", "--trials", "1500", "--seed", "2",
+        "--out", run_dir.to_str().unwrap(),
+    ]);
+    assert!(plain.status.success(), "{}", stderr(&plain));
+    let variant_rows = rows(&out.join("rho-1.0/replications.csv"));
+    assert_eq!(variant_rows[..2], rows(&run_dir.join("replications.csv"))[..]);
+    // ρ = 0.5 changes the trajectories (same seeds, different touches).
+    assert_ne!(rows(&out.join("rho-0.5/replications.csv"))[..2], variant_rows[..2]);
+    // A finished directory is refused without --force.
+    let again = imsim(&["experiment", file.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(again.status.code(), Some(2));
+}

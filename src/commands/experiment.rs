@@ -3,7 +3,7 @@
 
 use crate::cli::ExperimentArgs;
 use crate::error::{Error, Result};
-use crate::experiment::cells::{summarize, table, write_cells};
+use crate::experiment::cells::{CellSummary, cells_csv, summarize, table, write_cells};
 use crate::experiment::file::{self, Overriding};
 use crate::experiment::{
     self, Experiment, FIG45_TRIALS, Progress, RepKey, learnable_tasks, open_logs, representatives,
@@ -24,8 +24,8 @@ struct ExperimentFile<'a> {
     experiment: &'a Experiment,
 }
 
-/// Runs the experiment and writes `replications.csv`, the figures, then
-/// `cells.csv` (whose presence marks the directory finished).
+/// Runs the experiment: every cell (under each variant, if the file has
+/// variants, each into its own sub-directory), then the summaries.
 pub fn experiment(args: &ExperimentArgs) -> Result<()> {
     let overriding = Overriding {
         seed: args.seed,
@@ -37,23 +37,92 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from(format!("out/experiment-{}-seed-{}", experiment.name, experiment.seed))
     });
-    prepare_out_dir(&out, args.force)?;
     let threads = threads::init(args.threads);
-    let file = ExperimentFile {
-        imsim_version: env!("CARGO_PKG_VERSION"),
-        command: "experiment",
-        experiment: &experiment,
-    };
+    if experiment.variants.is_empty() {
+        prepare_out_dir(&out, "cells.csv", args.force)?;
+        let (_, fault) = run_one(&experiment, &out, args, threads)?;
+        return fault.map_or(Ok(()), Err);
+    }
+    prepare_out_dir(&out, "variants.csv", args.force)?;
+    write_experiment_json(&out, &experiment)?;
+    let mut summaries = Vec::new();
+    let mut first_fault = None;
+    for (name, run) in experiment.variant_runs() {
+        let name = name.unwrap_or_default();
+        println!("variant {name}:");
+        let dir = out.join(&name);
+        prepare_out_dir(&dir, "cells.csv", true)?;
+        let (cells, fault) = run_one(&run, &dir, args, threads)?;
+        first_fault = first_fault.or(fault);
+        summaries.push((name, cells));
+    }
+    write_variants(&out, &summaries)?;
+    first_fault.map_or(Ok(()), Err)
+}
+
+/// Writes `experiment.json`: the resolved experiment.
+fn write_experiment_json(dir: &Path, experiment: &Experiment) -> Result<()> {
+    let file = ExperimentFile { imsim_version: env!("CARGO_PKG_VERSION"), command: "experiment", experiment };
     let json = serde_json::to_vec_pretty(&file)
         .map_err(|e| Error::Output(format!("cannot encode the experiment: {e}")))?;
-    write_atomic(&out.join("experiment.json"), &json)?;
+    write_atomic(&dir.join("experiment.json"), &json)
+}
 
+/// Writes `variants.csv` (every variant's cells, a `variant` column first)
+/// and `fig-variants.png` (per condition, one bar per variant and η_p).
+fn write_variants(dir: &Path, summaries: &[(String, Vec<CellSummary>)]) -> Result<()> {
+    let mut text = String::new();
+    for (i, (name, cells)) in summaries.iter().enumerate() {
+        for (j, line) in cells_csv(cells).lines().enumerate() {
+            match (i, j) {
+                (0, 0) => text.push_str(&format!("variant,{line}\n")),
+                (_, 0) => {}
+                _ => text.push_str(&format!("{name},{line}\n")),
+            }
+        }
+    }
+    write_atomic(&dir.join("variants.csv"), text.as_bytes())?;
+    let mut cells = Vec::new();
+    let mut labels = Vec::new();
+    for (name, of) in summaries {
+        for c in of {
+            let lr = if of.iter().filter(|o| o.condition == c.condition).count() > 1 {
+                format!(" η={}", c.predictor_lr)
+            } else {
+                String::new()
+            };
+            labels.push(format!("{name}{lr}"));
+            cells.push(c.clone());
+        }
+    }
+    // Group the bars by condition, variants in file order within each.
+    let mut order: Vec<usize> = (0..cells.len()).collect();
+    let first_of = |i: usize| cells.iter().position(|c| c.condition == cells[i].condition).unwrap_or(i);
+    order.sort_by_key(|&i| (first_of(i), i));
+    let cells: Vec<CellSummary> = order.iter().map(|&i| cells[i].clone()).collect();
+    let labels: Vec<String> = order.iter().map(|&i| labels[i].clone()).collect();
+    plot::bar_panels(&dir.join("fig-variants.png"), &cells, &labels, "variant", None)?;
+    println!("variants summarised in {}", dir.join("variants.csv").display());
+    Ok(())
+}
+
+/// Runs one experiment (no variants) into `out`: `experiment.json`,
+/// `replications.csv`, the figures, then `cells.csv` (whose presence marks
+/// the directory finished). Returns the cells and, if some replications
+/// stopped on a non-finite value, the error to report once all is written.
+fn run_one(
+    experiment: &Experiment,
+    out: &Path,
+    args: &ExperimentArgs,
+    threads: usize,
+) -> Result<(Vec<CellSummary>, Option<Error>)> {
+    write_experiment_json(out, experiment)?;
     let total = experiment.total_replications();
     let bar = bar(experiment.total_trials(), total);
     let start = Instant::now();
-    let logs = open_logs(&out, &experiment);
+    let logs = open_logs(out, experiment);
     let (finished, logs) = experiment::run(
-        &experiment,
+        experiment,
         args.world_size,
         threads,
         FIG45_TRIALS,
@@ -70,8 +139,8 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
     let (rows, evals) = (finished.rows, finished.evals);
     let wall = start.elapsed().as_secs_f64();
 
-    write_csv(&out, &rows, experiment.params.objects.len())?;
-    let cells = summarize(&experiment, &rows);
+    write_csv(out, &rows, experiment.params.objects.len())?;
+    let cells = summarize(experiment, &rows);
     plot::fig3(&out.join("fig3.png"), &cells)?;
     let keys: Vec<RepKey> = rows.iter().map(RepKey::from).collect();
     let tasks = learnable_tasks(&experiment.params);
@@ -79,7 +148,7 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
         let path = out.join(fig45_name(&keys[i]));
         plot::fig45(&path, &evals[i], &tasks, &fig45_title(&keys[i]), FIG45_TRIALS)?;
     }
-    write_cells(&out, &cells)?;
+    write_cells(out, &cells)?;
 
     print!("{}", table(&cells));
     let steps: u64 = rows.iter().map(|r: &ReplicationResult| r.steps).sum();
@@ -89,7 +158,7 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
         steps as f64 / wall.max(1e-9) / 1e6
     );
     println!("results written to {}", out.display());
-    fault_error(&rows, &out).map_or(Ok(()), Err)
+    Ok((cells, fault_error(&rows, out)))
 }
 
 /// One bar over every training trial of the experiment, with the
@@ -119,9 +188,10 @@ pub fn fig45_title(key: &RepKey) -> String {
     format!("{}, η = {}, replication {}: {outcome}", key.condition.name(), key.predictor_lr, key.replication)
 }
 
-/// Creates `dir`, refusing one that holds a finished experiment unless `force`.
-fn prepare_out_dir(dir: &Path, force: bool) -> Result<()> {
-    if dir.join("cells.csv").exists() && !force {
+/// Creates `dir`, refusing one that holds a finished experiment (its `marker`
+/// file exists) unless `force`.
+fn prepare_out_dir(dir: &Path, marker: &str, force: bool) -> Result<()> {
+    if dir.join(marker).exists() && !force {
         return Err(Error::Input(format!(
             "{} already holds a finished experiment; pass --force to overwrite it or choose another --out",
             dir.display()

@@ -1,7 +1,7 @@
 //! The experiment file: shared settings, `[[cells]]` and `[params]`, read
 //! key by key so that every rejection is one line naming the file and key.
 
-use super::{Cell, Experiment};
+use super::{Cell, Experiment, Variant};
 use crate::config::{self, Overrides, one_line, unknown_key_among};
 use crate::error::{Error, Result};
 use imsim_systems::Condition;
@@ -16,7 +16,9 @@ pub const PAPER_TOML: &str = include_str!("../../experiments/paper.toml");
 /// The name the embedded experiment goes by in messages and paths.
 pub const PAPER_NAME: &str = "paper";
 
-const TOP_KEYS: [&str; 6] = ["seed", "trials", "replications", "predictor_lrs", "cells", "params"];
+const TOP_KEYS: [&str; 7] =
+    ["seed", "trials", "replications", "predictor_lrs", "cells", "params", "variants"];
+const VARIANT_KEYS: [&str; 2] = ["name", "params"];
 const CELL_KEYS: [&str; 4] = ["condition", "predictor_lrs", "replications", "trials"];
 
 /// What the command line may override in a loaded experiment.
@@ -56,6 +58,7 @@ pub fn parse(text: &str, source: &str, name: &str, overriding: &Overriding) -> R
     let shared_lrs: Option<Vec<f64>> = at.take(&mut top, "predictor_lrs")?;
     let entries: Option<Vec<Table>> = at.take(&mut top, "cells")?;
     let params_table: Option<Table> = at.take(&mut top, "params")?;
+    let variant_entries: Option<Vec<Table>> = at.take(&mut top, "variants")?;
     at.reject_rest(&top, &TOP_KEYS)?;
 
     let overrides = Overrides {
@@ -63,7 +66,31 @@ pub fn parse(text: &str, source: &str, name: &str, overriding: &Overriding) -> R
         source: source.to_string(),
         prefix: "params".into(),
     };
-    let params = config::load_with(Some(&overrides), &overriding.sets)?;
+    let params = config::load_with(std::slice::from_ref(&overrides), &overriding.sets)?;
+    let mut variants: Vec<Variant> = Vec::new();
+    for (i, mut entry) in variant_entries.unwrap_or_default().into_iter().enumerate() {
+        let at = Keys { source, at: format!("variants[{i}].") };
+        let name: String = at.take(&mut entry, "name")?.ok_or_else(|| {
+            Error::Input(format!("{source}: variants[{i}] needs a name, e.g. name = \"rho-0.7\""))
+        })?;
+        if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || "._-".contains(c)) {
+            return Err(Error::Input(format!(
+                "{source}: variants[{i}].name must be letters, digits, '.', '_' or '-' (it names a directory), got {name:?}"
+            )));
+        }
+        if variants.iter().any(|v| v.name == name) {
+            return Err(Error::Input(format!("{source}: variants[{i}]: the name {name:?} is used twice")));
+        }
+        let table: Option<Table> = at.take(&mut entry, "params")?;
+        at.reject_rest(&entry, &VARIANT_KEYS)?;
+        let layer = Overrides {
+            table: table.unwrap_or_default(),
+            source: source.to_string(),
+            prefix: format!("variants[{i}].params"),
+        };
+        let params = config::load_with(&[overrides.clone(), layer], &overriding.sets)?;
+        variants.push(Variant { name, params });
+    }
 
     let entries = entries.unwrap_or_default();
     if entries.is_empty() {
@@ -126,7 +153,7 @@ pub fn parse(text: &str, source: &str, name: &str, overriding: &Overriding) -> R
             cells.push(Cell { condition, predictor_lr: lr, replications, trials });
         }
     }
-    Ok(Experiment { name: name.to_string(), source: source.to_string(), seed, params, cells })
+    Ok(Experiment { name: name.to_string(), source: source.to_string(), seed, params, cells, variants })
 }
 
 /// Reads typed keys out of one table, naming the file and key path in errors.
@@ -247,6 +274,19 @@ mod tests {
                 "x.toml: selector.tau must be > 0, got 0",
             ),
             ("", "x.toml: no [[cells]]"),
+            ("[[cells]]\ncondition = \"tp\"\n[[variants]]\nparams = {}", "x.toml: variants[0] needs a name"),
+            (
+                "[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \"a/b\"",
+                "variants[0].name must be letters",
+            ),
+            (
+                "[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \"v\"\nparams = { selector.taux = 1 }",
+                "x.toml: unknown key `variants[0].params.selector.taux` (did you mean `variants[0].params.selector.tau`?)",
+            ),
+            (
+                "[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \"v\"\nparams = { environment.touch_probability = 2 }",
+                "x.toml: environment.touch_probability must be in [0, 1], got 2",
+            ),
             ("[[cells]\n", "x.toml: invalid TOML at line 3"),
             ("cells = 3", "x.toml: cells: "),
         ];

@@ -52,6 +52,20 @@ pub struct Experiment {
     pub params: Params,
     /// The cells, in file order (each `[[cells]]` entry expanded by η_p).
     pub cells: Vec<Cell>,
+    /// Model variants: when present, every cell runs once under each
+    /// variant's configuration (and not under `params` alone).
+    pub variants: Vec<Variant>,
+}
+
+/// A named model configuration the whole matrix of cells runs under, e.g.
+/// one touch probability ρ of the stochastic study. A replication's seed does
+/// not depend on the variant: every variant sees the same random streams.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Variant {
+    /// Name, also the variant's output directory.
+    pub name: String,
+    /// `[params]`, then the variant's `params`, then `--set`, over the default.
+    pub params: Params,
 }
 
 impl Experiment {
@@ -77,6 +91,22 @@ impl Experiment {
     /// Replications over all cells.
     pub fn total_replications(&self) -> usize {
         self.cells.iter().map(|c| c.replications as usize).sum()
+    }
+
+    /// The experiment as each variant runs it (the experiment itself when it
+    /// has no variants): the variant's name and parameters, no variants.
+    pub fn variant_runs(&self) -> Vec<(Option<String>, Experiment)> {
+        if self.variants.is_empty() {
+            return vec![(None, self.clone())];
+        }
+        self.variants
+            .iter()
+            .map(|v| {
+                let name = format!("{}-{}", self.name, v.name);
+                let run = Experiment { name, params: v.params.clone(), variants: Vec::new(), ..self.clone() };
+                (Some(v.name.clone()), run)
+            })
+            .collect()
     }
 }
 
