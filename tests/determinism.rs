@@ -33,7 +33,8 @@ fn the_same_run_twice_gives_identical_bits() {
 #[test]
 fn a_replication_alone_equals_itself_inside_a_mixed_batch_of_64() {
     let params = params_every(250);
-    for (condition, position) in [(Condition::SapTd, 37u32), (Condition::Tp, 5), (Condition::Sp, 63)] {
+    let cases = [(Condition::SapTd, 37u32), (Condition::Tp, 5), (Condition::Sp, 63), (Condition::TpPi, 20)];
+    for (condition, position) in cases {
         let alone = init(0, condition, 0.05, 5, 1500);
         let (solo, solo_history, _) = run(&params, &[alone], false);
         // 63 others of every condition around it, in another order.
@@ -69,14 +70,15 @@ fn eval_every_does_not_change_the_training_trajectory() {
 /// of `world_size` and returns its `replications.csv` (which holds every
 /// replication's digest). One world of that size iterates in parallel inside
 /// (`par_iter_mut`); smaller worlds run side by side on the threads.
-fn csv_at_threads(condition: &str, threads: u32, world_size: usize) -> String {
-    let dir = scratch(&format!("threads-{condition}-{threads}-{world_size}"));
+fn csv_at_threads(condition: &str, threads: u32, world_size: usize, rho: f64) -> String {
+    let dir = scratch(&format!("threads-{condition}-{threads}-{world_size}-{rho}"));
     let reps = Parallelism::MIN_REPLICATIONS.to_string();
-    let (t, w) = (threads.to_string(), world_size.to_string());
+    let (t, w, r) =
+        (threads.to_string(), world_size.to_string(), format!("environment.touch_probability={rho}"));
     #[rustfmt::skip]
     let out = imsim(&[
         "run", "--condition", condition, "--replications", &reps, "--trials", "200",
-        "--set", "evaluation.every=100", "--threads", &t, "--world-size", &w,
+        "--set", "evaluation.every=100", "--set", &r, "--threads", &t, "--world-size", &w,
         "--out", dir.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
@@ -86,12 +88,16 @@ fn csv_at_threads(condition: &str, threads: u32, world_size: usize) -> String {
 #[test]
 fn thread_counts_and_world_sizes_give_identical_bits() {
     let whole = Parallelism::MIN_REPLICATIONS;
-    for condition in Condition::ALL {
-        let one = csv_at_threads(condition.name(), 1, whole);
+    // Every condition with deterministic touches, and the stochastic-touch
+    // path (ρ < 1: one more training draw per contact) for tp and tp-pi.
+    let runs =
+        Condition::ALL.map(|c| (c, 1.0)).into_iter().chain([(Condition::Tp, 0.7), (Condition::TpPi, 0.7)]);
+    for (condition, rho) in runs {
+        let one = csv_at_threads(condition.name(), 1, whole, rho);
         assert_eq!(one.lines().count(), whole + 1);
         for (threads, world) in [(2, whole), (4, whole), (2, 37), (1, 64)] {
-            let other = csv_at_threads(condition.name(), threads, world);
-            assert_eq!(other, one, "{condition} at {threads} threads, worlds of {world}");
+            let other = csv_at_threads(condition.name(), threads, world, rho);
+            assert_eq!(other, one, "{condition} (ρ = {rho}) at {threads} threads, worlds of {world}");
         }
     }
 }
