@@ -57,19 +57,20 @@ pub fn fig3_size(conditions: usize) -> (u32, u32) {
 /// Where not every replication reached the criterion, the mean final
 /// learnable performance is written above the bar (with reached/n); where
 /// none did, a hatched-grey bar stands at the run length.
-/// A `random` cell that reached the criterion is also drawn as a dashed
+/// A `random` cell that reached the criterion is drawn instead as a dashed
 /// reference line (its mean trials to criterion) across the other panels.
 pub fn fig3(path: &Path, cells: &[CellSummary]) -> Result<()> {
-    let labels: Vec<String> = cells
+    let random = cells.iter().find(|c| c.condition == Condition::Random);
+    let reference = random.and_then(|c| c.trials_to_criterion.map(|t| (t, c.reached, c.n)));
+    let label = reference.map(|(t, reached, n)| format!("random: {:.0}k ({reached}/{n})", t.mean / 1000.0));
+    let shown: Vec<CellSummary> =
+        cells.iter().filter(|c| reference.is_none() || c.condition != Condition::Random).cloned().collect();
+    let labels: Vec<String> = shown
         .iter()
         .map(|c| if c.condition.has_predictor() { c.predictor_lr.to_string() } else { "no predictor".into() })
         .collect();
-    let reference = cells
-        .iter()
-        .find(|c| c.condition == Condition::Random)
-        .and_then(|c| c.trials_to_criterion)
-        .map(|t| (t.mean / 1000.0, "random"));
-    bar_panels(path, cells, &labels, "predictor learning rate η", reference)
+    let line = reference.zip(label.as_deref()).map(|((t, _, _), l)| (t.mean / 1000.0, l));
+    bar_panels(path, &shown, &labels, "predictor learning rate η", line)
 }
 
 /// Draws bar panels like Figure 3 to `path`, one panel per condition (in order
@@ -161,9 +162,14 @@ pub fn bar_panels(
             let grey = RGBColor(200, 60, 60);
             let (first, last) = (SegmentValue::Exact(0), SegmentValue::Last);
             let dashes = DashedLineSeries::new([(first.clone(), y), (last, y)], 12, 8, grey.stroke_width(3));
+            let first = SegmentValue::Exact(0);
             chart.draw_series(dashes).map_err(&err)?;
-            let style = ("sans-serif", 20).into_font().color(&grey).pos(text_anchor_bottom());
-            let text = Text::new(name.to_string(), (SegmentValue::CenterOf(0), y + ymax * 0.01), style);
+            let left_bottom = plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Left,
+                plotters::style::text_anchor::VPos::Bottom,
+            );
+            let style = ("sans-serif", 20).into_font().color(&grey).pos(left_bottom);
+            let text = Text::new(format!(" {name}"), (first, y + ymax * 0.01), style);
             chart.draw_series(std::iter::once(text)).map_err(&err)?;
         }
     }
