@@ -1,6 +1,7 @@
 //! The command line: one `clap` derive, one variant per subcommand; the
 //! `///` above each is its help.
 
+use crate::log::LogLevel;
 use clap::{Args, Parser, Subcommand};
 use imsim_systems::Condition;
 use std::path::PathBuf;
@@ -25,6 +26,8 @@ pub enum Command {
     Experiment(ExperimentArgs),
     /// Redraw the figures of an experiment directory, or Figures 4–5 of one replication's log.
     Plot(PlotArgs),
+    /// Print what an imsim log (FILE.mcap) holds and the run's numbers recomputed from it.
+    Inspect(InspectArgs),
 }
 
 /// Options every simulating command shares.
@@ -77,6 +80,12 @@ pub struct RunArgs {
     /// Overwrite an output directory that already holds results.
     #[arg(long)]
     pub force: bool,
+    /// Log level of the MCAP logs written under DIR/logs (one per replication).
+    #[arg(long, value_enum, default_value_t = LogLevel::Summary)]
+    pub log: LogLevel,
+    /// With --log steps: log the arm channels of one training trial in N.
+    #[arg(long, value_name = "N", default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..))]
+    pub log_every: u64,
     /// Model options.
     #[command(flatten)]
     pub model: ModelArgs,
@@ -120,6 +129,17 @@ pub struct PlotArgs {
     /// An experiment's output directory (redraws every figure) or one replication's FILE.mcap (its Figures 4–5, written beside it as FILE.png).
     #[arg(value_name = "DIR|FILE.mcap")]
     pub path: PathBuf,
+}
+
+/// `imsim inspect`.
+#[derive(Debug, Args)]
+pub struct InspectArgs {
+    /// The log to inspect.
+    #[arg(value_name = "FILE.mcap")]
+    pub file: PathBuf,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `imsim calibrate`.
@@ -176,6 +196,21 @@ mod tests {
         let Command::Run(run) = cli.command else { panic!("not run") };
         assert_eq!(run.condition, Condition::SapTd);
         assert_eq!(run.model.threads, Some(2));
+        assert_eq!((run.log, run.log_every), (LogLevel::Summary, 1000), "the documented defaults");
+    }
+
+    #[test]
+    fn parses_log_options_and_inspect() {
+        let cli = Cli::try_parse_from(["imsim", "run", "--log", "steps", "--log-every", "50"]).unwrap();
+        let Command::Run(run) = cli.command else { panic!("not run") };
+        assert_eq!((run.log, run.log_every), (LogLevel::Steps, 50));
+        let cli = Cli::try_parse_from(["imsim", "inspect", "a.mcap", "--json"]).unwrap();
+        let Command::Inspect(i) = cli.command else { panic!("not inspect") };
+        assert_eq!((i.file, i.json), (PathBuf::from("a.mcap"), true));
+        let kind = |args: &[&str]| Cli::try_parse_from(args).unwrap_err().kind();
+        assert_eq!(kind(&["imsim", "run", "--log", "everything"]), ErrorKind::InvalidValue);
+        assert_eq!(kind(&["imsim", "run", "--log-every", "0"]), ErrorKind::ValueValidation);
+        assert_eq!(kind(&["imsim", "inspect"]), ErrorKind::MissingRequiredArgument);
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! imsim: the application around the ECS model of `imsim-systems`: the
-//! configuration, batches (world building and the stepping loop), results
-//! and the command line.
+//! configuration, batches (world building and the stepping loop), results,
+//! MCAP logs and the command line.
 #![deny(missing_docs)]
 
 pub mod batch;
@@ -9,6 +9,7 @@ pub mod commands;
 pub mod config;
 pub mod error;
 pub mod experiment;
+pub mod log;
 pub mod plot;
 pub mod progress;
 pub mod results;
@@ -25,5 +26,6 @@ pub fn run(cli: cli::Cli) -> Result<()> {
         cli::Command::Calibrate(args) => commands::calibrate::calibrate(&args),
         cli::Command::Experiment(args) => commands::experiment::experiment(&args),
         cli::Command::Plot(args) => commands::plot::plot(&args),
+        cli::Command::Inspect(args) => commands::inspect::inspect(&args),
     }
 }

@@ -6,4 +6,5 @@ mod common;
 mod determinism;
 mod experiment;
 mod golden;
+mod logs;
 mod schedule;

@@ -2,5 +2,6 @@
 
 pub mod calibrate;
 pub mod experiment;
+pub mod inspect;
 pub mod plot;
 pub mod run;

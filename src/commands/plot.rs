@@ -62,18 +62,8 @@ fn read_params(path: &Path) -> Result<Params> {
     Params::deserialize(&json["params"]).map_err(|e| Error::Input(format!("{name}: params: {e}")))
 }
 
-/// The seam to the MCAP reader: one replication's evaluations and model
-/// configuration from its log. This build has no MCAP reader (`src/log/`
-/// has not landed), so it says which log Figures 4–5 need.
+/// One replication's evaluations and model configuration, from its MCAP log.
 fn read_replication_log(path: &Path) -> Result<(Vec<EvalRecord>, Params)> {
-    if !path.exists() {
-        return Err(Error::Input(format!(
-            "{}: missing; Figures 4–5 are drawn from the representative replications' MCAP logs, which this build does not write",
-            path.display()
-        )));
-    }
-    Err(Error::Input(format!(
-        "{}: this build cannot read MCAP logs yet (no src/log); Figures 4–5 need them",
-        path.display()
-    )))
+    let log = crate::log::read_log(path)?;
+    Ok((log.evals, log.params))
 }

@@ -1,8 +1,8 @@
 //! `imsim run`: one condition, many replications, in one batch.
 
-use crate::batch::History;
 use crate::cli::RunArgs;
 use crate::error::{Error, Result};
+use crate::log::{LogIdentity, LogSink, recording};
 use crate::results::{ReplicationResult, fault_error, table, write_atomic, write_csv};
 use crate::runner::{self, Plan};
 use crate::{config, progress, threads};
@@ -40,12 +40,26 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let threads = threads::init(args.model.threads);
 
     let inits = cell_inits(condition, lr, args.replications, args.trials, args.model.seed);
-    let plan = Plan { world_size: args.model.world_size, threads, recording: Default::default() };
+    if args.force {
+        remove_old_logs(&out)?;
+    }
+    // Each world opens the logs of its own replications (so at most
+    // world size × threads files are open at once) and closes them below.
+    let ids = identities(condition, lr, &inits);
+    LogSink::check(&out, &params, args.log, args.log_every, &ids)?;
+    let plan =
+        Plan { world_size: args.model.world_size, threads, recording: recording(args.log, args.log_every) };
     let bar = progress::trials_bar(args.trials * u64::from(args.replications), condition.name());
     let start = Instant::now();
-    let (outcomes, _) =
-        runner::run(&Model::new(&params), &inits, plan, |r| History::new(r.len()), &|d| bar.inc(d));
+    let make_sink = |r: std::ops::Range<usize>| {
+        LogSink::create(&out, &params, args.log, args.log_every, ids[r].to_vec())
+            .unwrap_or_else(LogSink::failed)
+    };
+    let (outcomes, sinks) = runner::run(&Model::new(&params), &inits, plan, make_sink, &|d| bar.inc(d));
     bar.finish_and_clear();
+    for (_, logs) in sinks {
+        logs.finish()?;
+    }
     let wall = start.elapsed().as_secs_f64();
 
     let rows: Vec<ReplicationResult> = inits
@@ -75,8 +89,32 @@ pub fn run(args: &RunArgs) -> Result<()> {
         serde_json::to_vec_pretty(&file).map_err(|e| Error::Output(format!("cannot encode results: {e}")))?;
     write_atomic(&out.join("results.json"), &json)?;
     write_csv(&out, &rows, params.objects.len())?;
-    println!("results written to {}", out.display());
+    println!(
+        "results written to {} (logs at level {} under {})",
+        out.display(),
+        args.log,
+        out.join("logs").display()
+    );
     fault_error(&rows, &out).map_or(Ok(()), Err)
+}
+
+/// The log identities of a cell's replications, in batch order.
+pub fn identities(condition: Condition, lr: f64, inits: &[ReplicationInit]) -> Vec<LogIdentity> {
+    inits
+        .iter()
+        .map(|i| LogIdentity { condition, predictor_lr: lr, replication: i.id, seed: i.seed })
+        .collect()
+}
+
+/// With `--force`, the logs of an earlier run in `dir` go first, so no stale
+/// replication's log survives next to the new ones.
+fn remove_old_logs(dir: &Path) -> Result<()> {
+    let logs = dir.join("logs");
+    match std::fs::remove_dir_all(&logs) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(Error::Output(format!("cannot remove old logs {}: {e}", logs.display()))),
+    }
 }
 
 /// The inits of one cell's replications, seeded by (condition, η_p, index, master).

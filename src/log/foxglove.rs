@@ -1,0 +1,168 @@
+//! The Foxglove well-known messages imsim logs, as the `foxglove` crate's
+//! protobuf types: the arm's joints and scene for sampled trials, and run
+//! events for the Log panel.
+
+use super::sim_time;
+use ::foxglove::messages::{
+    Color, CylinderPrimitive, JointState, JointStates, KeyValuePair, LinePrimitive, Log, Point3, Pose,
+    Quaternion, SceneEntity, SceneUpdate, Timestamp, Vector3, line_primitive, log,
+};
+use imsim_systems::Params;
+use imsim_systems::params::TaskClass;
+use imsim_systems::records::MoveRecord;
+
+/// The `/arm/joints` topic.
+pub const JOINTS_TOPIC: &str = "/arm/joints";
+/// The `/arm/scene` topic.
+pub const SCENE_TOPIC: &str = "/arm/scene";
+/// The `/events` topic.
+pub const EVENTS_TOPIC: &str = "/events";
+/// The frame every scene entity is drawn in.
+pub const FRAME: &str = "world";
+/// Joint names in `/arm/joints`, in the order of [`MoveRecord::angles`].
+pub const JOINT_NAMES: [&str; 2] = ["shoulder", "elbow"];
+
+/// The Foxglove timestamp of simulated time `ns` (ns since the Unix epoch).
+pub fn timestamp(ns: u64) -> Timestamp {
+    let sec = u32::try_from(ns / 1_000_000_000).unwrap_or(u32::MAX);
+    Timestamp::new(sec, (ns % 1_000_000_000) as u32)
+}
+
+/// The arm's joint angles after move `m`, in radians.
+pub fn joints(m: &MoveRecord) -> JointStates {
+    JointStates {
+        timestamp: Some(timestamp(sim_time(m.moves_total))),
+        joints: JOINT_NAMES
+            .iter()
+            .zip(m.angles)
+            .map(|(name, deg)| JointState {
+                name: (*name).to_string(),
+                position: Some(deg.to_radians()),
+                ..Default::default()
+            })
+            .collect(),
+    }
+}
+
+fn point(x: f64, y: f64) -> Point3 {
+    Point3 { x, y, z: 0.0 }
+}
+
+fn pose_at(x: f64, y: f64) -> Pose {
+    Pose {
+        position: Some(Vector3 { x, y, z: 0.0 }),
+        orientation: Some(Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }),
+    }
+}
+
+/// The colour of an object of `class`; the selected object is opaque and
+/// lighter, the others translucent.
+pub fn object_color(class: TaskClass, selected: bool) -> Color {
+    let (r, g, b) = match class {
+        TaskClass::Easy => (0.20, 0.70, 0.30),
+        TaskClass::Difficult => (0.95, 0.55, 0.10),
+        TaskClass::Impossible => (0.55, 0.55, 0.60),
+    };
+    if selected {
+        Color { r: (r + 1.0) / 2.0, g: (g + 1.0) / 2.0, b: (b + 1.0) / 2.0, a: 1.0 }
+    } else {
+        Color { r, g, b, a: 0.35 }
+    }
+}
+
+/// The scene after move `m`: entity `arm`, a line strip base → elbow → hand,
+/// and entity `objects`, one flat disc per object coloured by class with the
+/// selected task's highlighted, all in frame [`FRAME`].
+pub fn scene(params: &Params, m: &MoveRecord) -> SceneUpdate {
+    let ts = timestamp(sim_time(m.moves_total));
+    let entity = |id: &str| SceneEntity {
+        timestamp: Some(ts),
+        frame_id: FRAME.to_string(),
+        id: id.to_string(),
+        ..Default::default()
+    };
+    let arm = SceneEntity {
+        metadata: vec![
+            KeyValuePair { key: "trial".into(), value: m.trial.to_string() },
+            KeyValuePair { key: "task".into(), value: m.task.to_string() },
+            KeyValuePair { key: "move".into(), value: m.move_in_trial.to_string() },
+        ],
+        lines: vec![LinePrimitive {
+            r#type: line_primitive::Type::LineStrip as i32,
+            pose: Some(pose_at(0.0, 0.0)),
+            thickness: 0.02,
+            scale_invariant: false,
+            points: vec![point(0.0, 0.0), point(m.elbow[0], m.elbow[1]), point(m.hand[0], m.hand[1])],
+            color: Some(Color { r: 0.2, g: 0.6, b: 1.0, a: 1.0 }),
+            ..Default::default()
+        }],
+        ..entity("arm")
+    };
+    let objects = SceneEntity {
+        cylinders: params
+            .objects
+            .iter()
+            .enumerate()
+            .map(|(t, o)| CylinderPrimitive {
+                pose: Some(pose_at(o.x, o.y)),
+                size: Some(Vector3 { x: 2.0 * o.r, y: 2.0 * o.r, z: 0.001 }),
+                bottom_scale: 1.0,
+                top_scale: 1.0,
+                color: Some(object_color(o.class, t == usize::from(m.task))),
+            })
+            .collect(),
+        ..entity("objects")
+    };
+    SceneUpdate { deletions: vec![], entities: vec![arm, objects] }
+}
+
+/// An info-level `/events` entry at simulated time `ns`.
+pub fn event(ns: u64, message: String) -> Log {
+    Log {
+        timestamp: Some(timestamp(ns)),
+        level: log::Level::Info as i32,
+        message,
+        name: "imsim".to_string(),
+        file: String::new(),
+        line: 0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record() -> MoveRecord {
+        MoveRecord {
+            trial: 5,
+            moves_total: 40,
+            move_in_trial: 3,
+            task: 2,
+            angles: [90.0, 45.0],
+            elbow: [0.0, 0.5],
+            hand: [-0.35, 0.85],
+        }
+    }
+
+    #[test]
+    fn joints_are_in_radians_at_sim_time() {
+        let j = joints(&record());
+        assert_eq!(j.joints[0].position, Some(std::f64::consts::FRAC_PI_2));
+        assert_eq!(j.joints[1].position, Some(std::f64::consts::FRAC_PI_4));
+        assert_eq!(j.timestamp, Some(Timestamp::new(1_700_000_002, 0)), "40 moves × 50 ms");
+    }
+
+    #[test]
+    fn the_scene_draws_the_arm_and_highlights_the_selected_object() {
+        let params = Params::default();
+        let s = scene(&params, &record());
+        let arm = &s.entities[0];
+        assert_eq!(arm.lines[0].points.len(), 3);
+        assert_eq!(arm.lines[0].points[2], point(-0.35, 0.85));
+        let discs = &s.entities[1].cylinders;
+        assert_eq!(discs.len(), params.objects.len());
+        let opaque: Vec<usize> = (0..discs.len()).filter(|&t| discs[t].color.unwrap().a == 1.0).collect();
+        assert_eq!(opaque, vec![2]);
+        assert!(s.entities.iter().all(|e| e.frame_id == FRAME));
+    }
+}

@@ -1,0 +1,229 @@
+//! imsim's own channels: serde mirrors of the model's records, sent as JSON
+//! with a JSON schema (schema encoding `jsonschema`, message encoding `json`).
+//! The schemas live in `schemas/` and are compiled in.
+
+use crate::error::{Error, Result};
+use imsim_systems::model::MAX_TASKS;
+use imsim_systems::records::{EvalRecord, TrialRecord};
+use serde::{Deserialize, Serialize};
+
+/// The `/eval` topic.
+pub const EVAL_TOPIC: &str = "/eval";
+/// The `/trial` topic.
+pub const TRIAL_TOPIC: &str = "/trial";
+/// Schema name of `/eval`.
+pub const EVALUATION_SCHEMA_NAME: &str = "imsim.Evaluation";
+/// Schema name of `/trial`.
+pub const TRIAL_SCHEMA_NAME: &str = "imsim.Trial";
+/// The JSON schema of `/eval` (`schemas/imsim.Evaluation.json`).
+pub const EVALUATION_SCHEMA: &str = include_str!("../../schemas/imsim.Evaluation.json");
+/// The JSON schema of `/trial` (`schemas/imsim.Trial.json`).
+pub const TRIAL_SCHEMA: &str = include_str!("../../schemas/imsim.Trial.json");
+
+/// One `/eval` message: an [`EvalRecord`] with its arrays cut to `n_tasks`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Evaluation {
+    /// Training trials done when it was taken.
+    pub trial: u64,
+    /// Training moves done when it was taken.
+    pub moves: u64,
+    /// Performance per task.
+    pub performance: Vec<f64>,
+    /// Selection probability per task.
+    pub probability: Vec<f64>,
+    /// Selector units K per task.
+    pub k: Vec<f64>,
+    /// Share of the last window's trials per task.
+    pub share: Vec<f64>,
+    /// Predictor state per task.
+    pub predictor: Vec<f64>,
+}
+
+impl From<&EvalRecord> for Evaluation {
+    fn from(r: &EvalRecord) -> Self {
+        let n = usize::from(r.n_tasks).min(MAX_TASKS);
+        Self {
+            trial: r.trial,
+            moves: r.moves,
+            performance: r.performance[..n].to_vec(),
+            probability: r.probability[..n].to_vec(),
+            k: r.k[..n].to_vec(),
+            share: r.share[..n].to_vec(),
+            predictor: r.predictor[..n].to_vec(),
+        }
+    }
+}
+
+impl Evaluation {
+    /// The record back, or a one-line error when the arrays are not all of
+    /// one length between 1 and [`MAX_TASKS`].
+    pub fn to_record(&self) -> Result<EvalRecord> {
+        let n = self.performance.len();
+        let arrays = [&self.probability, &self.k, &self.share, &self.predictor];
+        if n == 0 || n > MAX_TASKS || arrays.iter().any(|a| a.len() != n) {
+            return Err(Error::Input(format!(
+                "evaluation at trial {} has arrays of lengths {n}, {}, {}, {}, {} (expected one length from 1 to {MAX_TASKS})",
+                self.trial,
+                self.probability.len(),
+                self.k.len(),
+                self.share.len(),
+                self.predictor.len()
+            )));
+        }
+        let fill = |v: &[f64]| {
+            let mut a = [0.0; MAX_TASKS];
+            a[..n].copy_from_slice(v);
+            a
+        };
+        Ok(EvalRecord {
+            trial: self.trial,
+            moves: self.moves,
+            n_tasks: n as u8,
+            performance: fill(&self.performance),
+            probability: fill(&self.probability),
+            k: fill(&self.k),
+            share: fill(&self.share),
+            predictor: fill(&self.predictor),
+        })
+    }
+}
+
+/// One `/trial` message: a [`TrialRecord`] without its clock, which is the
+/// message's `log_time` (see [`Trial::to_record`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Trial {
+    /// 1-based index of the trial.
+    pub trial: u64,
+    /// Selected task.
+    pub task: u8,
+    /// Whether it ended in a successful touch.
+    pub touched: bool,
+    /// Moves it took.
+    pub moves: u32,
+    /// The prediction p used in R_s.
+    pub prediction: f64,
+    /// The intrinsic reinforcement R_s.
+    pub reinforcement: f64,
+}
+
+impl From<&TrialRecord> for Trial {
+    fn from(r: &TrialRecord) -> Self {
+        Self {
+            trial: r.trial,
+            task: r.task,
+            touched: r.touched,
+            moves: r.moves,
+            prediction: r.prediction,
+            reinforcement: r.reinforcement,
+        }
+    }
+}
+
+impl Trial {
+    /// The record back, given the training moves done at its end (the
+    /// message's `log_time` as [`moves_at`](super::moves_at) reads it).
+    pub fn to_record(&self, moves_total: u64) -> TrialRecord {
+        let t = self;
+        TrialRecord {
+            trial: t.trial,
+            moves_total,
+            task: t.task,
+            touched: t.touched,
+            moves: t.moves,
+            prediction: t.prediction,
+            reinforcement: t.reinforcement,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::Value;
+    use std::collections::BTreeSet;
+
+    /// The schema's property names and its required names.
+    fn schema_fields(schema: &str) -> (BTreeSet<String>, BTreeSet<String>) {
+        let s: Value = serde_json::from_str(schema).expect("schema is JSON");
+        assert_eq!(s["type"], "object");
+        assert_eq!(s["additionalProperties"], false, "unknown fields must fail validation");
+        let props = s["properties"].as_object().expect("properties").keys().cloned().collect();
+        let required = s["required"]
+            .as_array()
+            .expect("required")
+            .iter()
+            .map(|v| v.as_str().unwrap().to_string())
+            .collect();
+        (props, required)
+    }
+
+    fn serialised_fields<T: Serialize>(msg: &T) -> BTreeSet<String> {
+        serde_json::to_value(msg).unwrap().as_object().unwrap().keys().cloned().collect()
+    }
+
+    fn eval_record() -> EvalRecord {
+        let mut r = EvalRecord {
+            trial: 3000,
+            moves: 41_234,
+            n_tasks: 8,
+            performance: [0.0; MAX_TASKS],
+            probability: [0.125; MAX_TASKS],
+            k: [0.0; MAX_TASKS],
+            share: [0.125; MAX_TASKS],
+            predictor: [0.0; MAX_TASKS],
+        };
+        r.performance[1] = 0.95;
+        r.k[3] = -0.25;
+        r.predictor[0] = 0.5;
+        r
+    }
+
+    #[test]
+    fn the_serde_types_and_the_schema_files_agree() {
+        let eval = Evaluation::from(&eval_record());
+        let trial = Trial::from(&TrialRecord {
+            trial: 12,
+            moves_total: 99,
+            task: 2,
+            touched: true,
+            moves: 7,
+            prediction: 0.25,
+            reinforcement: 0.75,
+        });
+        for (schema, fields) in
+            [(EVALUATION_SCHEMA, serialised_fields(&eval)), (TRIAL_SCHEMA, serialised_fields(&trial))]
+        {
+            let (props, required) = schema_fields(schema);
+            assert!(fields.is_subset(&props), "serialised {fields:?} beyond the schema's {props:?}");
+            assert!(required.is_subset(&fields), "required {required:?} not all serialised in {fields:?}");
+            assert_eq!(required, props, "every field is required, as Foxglove's own schemas do");
+        }
+        let title =
+            |s: &str| serde_json::from_str::<Value>(s).unwrap()["title"].as_str().unwrap().to_string();
+        assert_eq!(title(EVALUATION_SCHEMA), EVALUATION_SCHEMA_NAME);
+        assert_eq!(title(TRIAL_SCHEMA), TRIAL_SCHEMA_NAME);
+    }
+
+    #[test]
+    fn records_round_trip_through_json() {
+        let mut r = eval_record();
+        r.n_tasks = 5;
+        for a in [&mut r.performance, &mut r.probability, &mut r.k, &mut r.share, &mut r.predictor] {
+            a[5..].fill(0.0);
+        }
+        let json = serde_json::to_string(&Evaluation::from(&r)).unwrap();
+        assert!(json.contains("\"performance\":[0.0,0.95,0.0,0.0,0.0]"), "{json}");
+        let back: Evaluation = serde_json::from_str(&json).unwrap();
+        assert_eq!(back.to_record().unwrap(), r);
+    }
+
+    #[test]
+    fn ragged_evaluations_are_refused_in_one_line() {
+        let mut e = Evaluation::from(&eval_record());
+        e.k.pop();
+        let err = e.to_record().unwrap_err().to_string();
+        assert!(err.contains("lengths 8, 8, 7, 8, 8") && !err.contains('\n'), "{err}");
+    }
+}

@@ -1,0 +1,229 @@
+//! Reading a log back: [`read_log`] checks that a file is a complete imsim
+//! log and returns its identity, configuration, channels and records.
+
+use super::messages::{EVAL_TOPIC, EVALUATION_SCHEMA_NAME, Evaluation, TRIAL_TOPIC, Trial};
+use super::writer::METADATA_NAME;
+use super::{LogIdentity, LogLevel, moves_at};
+use crate::error::{Error, Result};
+use imsim_systems::Params;
+use imsim_systems::digest::Digest;
+use imsim_systems::records::{EvalRecord, TrialRecord};
+use mcap::{MAGIC, MessageStream, Summary};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// One channel of a log: what it carries and how much.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct ChannelSummary {
+    /// Topic, e.g. `/eval`.
+    pub topic: String,
+    /// Schema name, e.g. `imsim.Evaluation`.
+    pub schema: String,
+    /// Schema encoding (`jsonschema`, `protobuf`).
+    pub schema_encoding: String,
+    /// Message encoding (`json`, `protobuf`).
+    pub message_encoding: String,
+    /// Messages on the channel.
+    pub messages: u64,
+    /// `log_time` of its first message (ns since the Unix epoch).
+    pub first_time: Option<u64>,
+    /// `log_time` of its last message.
+    pub last_time: Option<u64>,
+}
+
+/// What a log holds, decoded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LogContents {
+    /// The replication the log belongs to.
+    pub identity: LogIdentity,
+    /// The full resolved configuration of the run.
+    pub params: Params,
+    /// Version of imsim that wrote the log.
+    pub imsim_version: String,
+    /// The log level it was written at.
+    pub level: LogLevel,
+    /// `--log-every` of the run (the sampling of `steps`).
+    pub log_every: u64,
+    /// Every channel, by channel id.
+    pub channels: Vec<ChannelSummary>,
+    /// Every evaluation, rebuilt from `/eval`, in order.
+    pub evals: Vec<EvalRecord>,
+    /// Every training trial, rebuilt from `/trial` (empty below level `trials`).
+    pub trials: Vec<TrialRecord>,
+    /// Messages in the file.
+    pub messages: u64,
+    /// Digest of every message in file order (topic, times, sequence,
+    /// payload): equal for equal decoded content, whatever wrote the bytes
+    /// around them.
+    pub digest: u64,
+}
+
+fn input(path: &Path, what: impl std::fmt::Display) -> Error {
+    Error::Input(format!("{}: {what}", path.display()))
+}
+
+/// How many messages a damaged file still yields, for the error message.
+fn readable_messages(bytes: &[u8]) -> u64 {
+    match MessageStream::new(bytes) {
+        Ok(stream) => stream.take_while(|m| m.is_ok()).count() as u64,
+        Err(_) => 0,
+    }
+}
+
+fn truncated(path: &Path, bytes: &[u8], why: impl std::fmt::Display) -> Error {
+    input(
+        path,
+        format!(
+            "truncated or damaged MCAP file ({why}): {} messages could be read; `mcap recover` (the mcap CLI) can rebuild a readable file from what is left",
+            readable_messages(bytes)
+        ),
+    )
+}
+
+/// Mixes `bytes` into `d`, 8 bytes a word, with the length first.
+fn digest_bytes(d: &mut Digest, bytes: &[u8]) {
+    d.word(bytes.len() as u64);
+    for chunk in bytes.chunks(8) {
+        let mut w = [0u8; 8];
+        w[..chunk.len()].copy_from_slice(chunk);
+        d.word(u64::from_le_bytes(w));
+    }
+}
+
+/// Reads the imsim log at `path`. A file that is empty, not MCAP, truncated
+/// or damaged, or an MCAP file imsim did not write, gives a one-line
+/// [`Error::Input`] saying which.
+pub fn read_log(path: &Path) -> Result<LogContents> {
+    let bytes = std::fs::read(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => input(path, "missing (no such file)"),
+        _ => input(path, format!("cannot read: {e}")),
+    })?;
+    if bytes.is_empty() {
+        return Err(input(path, "empty file, not an MCAP file"));
+    }
+    if bytes.len() < MAGIC.len() && MAGIC.starts_with(&bytes) {
+        return Err(truncated(path, &bytes, format!("only {} bytes", bytes.len())));
+    }
+    if !bytes.starts_with(MAGIC) {
+        return Err(input(path, "not an MCAP file (it does not start with the MCAP magic bytes)"));
+    }
+    let summary = match Summary::read(&bytes) {
+        Ok(Some(s)) => s,
+        Ok(None) => return Err(truncated(path, &bytes, "no summary section")),
+        Err(e) => return Err(truncated(path, &bytes, format!("no valid footer: {e}"))),
+    };
+    let mut by_id: Vec<_> = summary.channels.values().cloned().collect();
+    by_id.sort_by_key(|c| c.id);
+    let topics: Vec<&str> = by_id.iter().map(|c| c.topic.as_str()).collect();
+    let foreign = |why: &str| {
+        input(path, format!("an MCAP file not written by imsim ({why}; channels: {})", topics.join(", ")))
+    };
+    let index = summary
+        .metadata_indexes
+        .iter()
+        .find(|m| m.name == METADATA_NAME)
+        .ok_or_else(|| foreign("no `imsim` metadata record"))?;
+    let metadata = mcap::read::metadata(&bytes, index)
+        .map_err(|e| truncated(path, &bytes, format!("unreadable metadata: {e}")))?
+        .metadata;
+    let eval_channel = by_id
+        .iter()
+        .find(|c| {
+            c.topic == EVAL_TOPIC && c.schema.as_ref().is_some_and(|s| s.name == EVALUATION_SCHEMA_NAME)
+        })
+        .ok_or_else(|| foreign("no /eval channel of schema imsim.Evaluation"))?
+        .id;
+    let field = |key: &str| {
+        metadata
+            .get(key)
+            .map(String::as_str)
+            .ok_or_else(|| input(path, format!("imsim metadata lacks `{key}`")))
+    };
+    fn parse<T: std::str::FromStr>(path: &Path, key: &str, v: &str) -> Result<T> {
+        v.parse().map_err(|_| input(path, format!("imsim metadata `{key}` = {v:?} is not valid")))
+    }
+    let identity = LogIdentity {
+        condition: field("condition")?
+            .parse()
+            .map_err(|e: String| input(path, format!("imsim metadata `condition`: {e}")))?,
+        predictor_lr: parse(path, "predictor_lr", field("predictor_lr")?)?,
+        replication: parse(path, "replication", field("replication")?)?,
+        seed: parse(path, "seed", field("seed")?)?,
+    };
+    let params: Params = serde_json::from_str(field("config")?)
+        .map_err(|e| input(path, format!("imsim metadata `config` is not a valid configuration: {e}")))?;
+    params.validate().map_err(|e| input(path, format!("imsim metadata `config`: {e}")))?;
+    let level = <LogLevel as clap::ValueEnum>::from_str(field("level")?, false)
+        .map_err(|e| input(path, format!("imsim metadata `level`: {e}")))?;
+    let log_every = parse(path, "log_every", field("log_every")?)?;
+
+    let mut counts: BTreeMap<u16, (u64, Option<u64>, Option<u64>)> = BTreeMap::new();
+    let (mut evals, mut trials) = (Vec::new(), Vec::new());
+    let mut digest = Digest::default();
+    let mut messages = 0u64;
+    let stream = MessageStream::new(&bytes).map_err(|e| truncated(path, &bytes, e))?;
+    for m in stream {
+        let m = m.map_err(|e| truncated(path, &bytes, e))?;
+        messages += 1;
+        let entry = counts.entry(m.channel.id).or_default();
+        entry.0 += 1;
+        entry.1.get_or_insert(m.log_time);
+        entry.2 = Some(m.log_time);
+        digest_bytes(&mut digest, m.channel.topic.as_bytes());
+        digest.word(m.log_time);
+        digest.word(m.publish_time);
+        digest.word(u64::from(m.sequence));
+        digest_bytes(&mut digest, &m.data);
+        let bad = |e: &dyn std::fmt::Display| {
+            input(path, format!("{} message {} does not decode: {e}", m.channel.topic, m.sequence))
+        };
+        if m.channel.id == eval_channel {
+            let e: Evaluation = serde_json::from_slice(&m.data).map_err(|e| bad(&e))?;
+            evals.push(e.to_record().map_err(|e| bad(&e))?);
+        } else if m.channel.topic == TRIAL_TOPIC {
+            let t: Trial = serde_json::from_slice(&m.data).map_err(|e| bad(&e))?;
+            trials.push(t.to_record(moves_at(m.log_time)));
+        }
+    }
+    if let Some(stats) = &summary.stats
+        && stats.message_count != messages
+    {
+        return Err(truncated(
+            path,
+            &bytes,
+            format!("the summary counts {} messages, the data section holds {messages}", stats.message_count),
+        ));
+    }
+    let channels = by_id
+        .iter()
+        .map(|c| {
+            let (n, first, last) = counts.get(&c.id).copied().unwrap_or_default();
+            let (schema, schema_encoding) = c
+                .schema
+                .as_ref()
+                .map_or((String::new(), String::new()), |s| (s.name.clone(), s.encoding.clone()));
+            ChannelSummary {
+                topic: c.topic.clone(),
+                schema,
+                schema_encoding,
+                message_encoding: c.message_encoding.clone(),
+                messages: n,
+                first_time: first,
+                last_time: last,
+            }
+        })
+        .collect();
+    Ok(LogContents {
+        identity,
+        params,
+        imsim_version: field("imsim_version")?.to_string(),
+        level,
+        log_every,
+        channels,
+        evals,
+        trials,
+        messages,
+        digest: digest.value(),
+    })
+}

@@ -1,0 +1,393 @@
+//! [`LogSink`]: writes each replication's records into its own MCAP file as
+//! the batch drains them.
+//!
+//! Every file of a sink stays open until [`LogSink::finish`] (one file
+//! descriptor, one chunk buffer of at most [`CHUNK_SIZE`] bytes and one zstd
+//! context each), so one sink can log as many replications as the process
+//! may open files (`ulimit -n`; a file that cannot be created says so).
+//! `imsim run` makes one sink per world (`--world-size`, default 64), so at
+//! most world size × threads files are open at once. What is written never
+//! depends on it.
+
+use super::foxglove::{EVENTS_TOPIC, JOINTS_TOPIC, SCENE_TOPIC, event, joints, scene};
+use super::messages::{
+    EVAL_TOPIC, EVALUATION_SCHEMA, EVALUATION_SCHEMA_NAME, Evaluation, TRIAL_SCHEMA, TRIAL_SCHEMA_NAME,
+    TRIAL_TOPIC, Trial,
+};
+use super::{LogIdentity, LogLevel, log_path, meets_criterion, sim_time};
+use crate::batch::RecordSink;
+use crate::error::{Error, Result};
+use ::foxglove::Encode;
+use ::foxglove::messages::{JointStates, Log, SceneUpdate};
+use imsim_systems::Params;
+use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
+use mcap::records::{MessageHeader, Metadata};
+use mcap::{Compression, WriteOptions, Writer};
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+/// Name of the metadata record that marks a file as an imsim log.
+pub const METADATA_NAME: &str = "imsim";
+
+/// Uncompressed bytes per chunk: 256 KiB (the `mcap` default is 1 MiB; a
+/// quarter of it holds less memory per open log and compresses as well).
+pub const CHUNK_SIZE: u64 = 256 * 1024;
+
+/// The library string every log carries.
+pub fn library() -> String {
+    format!("imsim/{}", env!("CARGO_PKG_VERSION"))
+}
+
+/// A channel of one file: its id and the next sequence number.
+#[derive(Clone, Copy)]
+struct Channel {
+    id: u16,
+    sequence: u32,
+}
+
+/// The open log of one replication.
+struct ReplicationLog {
+    path: PathBuf,
+    identity: LogIdentity,
+    writer: Writer<BufWriter<File>>,
+    eval: Channel,
+    events: Channel,
+    trial: Option<Channel>,
+    joints: Option<Channel>,
+    scene: Option<Channel>,
+    /// Simulated time of the last message written.
+    last_time: u64,
+    last_eval: Option<EvalRecord>,
+    criterion: Option<u64>,
+    buf: Vec<u8>,
+}
+
+/// Writes one MCAP file per replication of a batch (index = position in the
+/// batch), at `log_path(dir, identity)`. Call [`LogSink::finish`] at the end:
+/// it writes every file's summary and reports the first error of the run.
+pub struct LogSink {
+    logs: Vec<ReplicationLog>,
+    params: Params,
+    error: Option<Error>,
+}
+
+fn mcap_error(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Output(format!("cannot write log {}: {e}", path.display()))
+}
+
+fn add_channel(
+    w: &mut Writer<BufWriter<File>>,
+    topic: &str,
+    schema: (&str, &str, &[u8]),
+    msg_enc: &str,
+) -> mcap::McapResult<Channel> {
+    let sid = w.add_schema(schema.0, schema.1, schema.2)?;
+    let id = w.add_channel(sid, topic, msg_enc, &BTreeMap::new())?;
+    Ok(Channel { id, sequence: 1 })
+}
+
+fn add_foxglove_channel<T: Encode>(
+    w: &mut Writer<BufWriter<File>>,
+    topic: &str,
+) -> mcap::McapResult<Channel> {
+    let s = T::get_schema().expect("foxglove's well-known types carry their schema");
+    add_channel(w, topic, (&s.name, &s.encoding, &s.data), &T::get_message_encoding())
+}
+
+impl ReplicationLog {
+    fn create(
+        dir: &Path,
+        params: &Params,
+        level: LogLevel,
+        log_every: u64,
+        identity: LogIdentity,
+        config_json: &str,
+    ) -> Result<Self> {
+        let path = log_path(dir, &identity);
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent).map_err(|e| {
+                Error::Output(format!("cannot create log directory {}: {e}", parent.display()))
+            })?;
+        }
+        let file = File::create(&path).map_err(|e| {
+            let hint = if e.raw_os_error() == Some(24) {
+                " (too many open files: one log per replication stays open; raise `ulimit -n` or run fewer replications per batch)"
+            } else {
+                ""
+            };
+            Error::Output(format!("cannot create log {}: {e}{hint}", path.display()))
+        })?;
+        let fail = |e: mcap::McapError| mcap_error(&path, e);
+        let mut writer = WriteOptions::new()
+            .library(library())
+            .compression(Some(Compression::Zstd))
+            .compression_threads(0)
+            .chunk_size(Some(CHUNK_SIZE))
+            .create(BufWriter::new(file))
+            .map_err(fail)?;
+        let json = |name: &'static str, schema: &'static str| (name, "jsonschema", schema.as_bytes());
+        let eval =
+            add_channel(&mut writer, EVAL_TOPIC, json(EVALUATION_SCHEMA_NAME, EVALUATION_SCHEMA), "json")
+                .map_err(fail)?;
+        let events = add_foxglove_channel::<Log>(&mut writer, EVENTS_TOPIC).map_err(fail)?;
+        let trial = if level >= LogLevel::Trials {
+            Some(
+                add_channel(&mut writer, TRIAL_TOPIC, json(TRIAL_SCHEMA_NAME, TRIAL_SCHEMA), "json")
+                    .map_err(fail)?,
+            )
+        } else {
+            None
+        };
+        let (joints, scene) = if level >= LogLevel::Steps {
+            (
+                Some(add_foxglove_channel::<JointStates>(&mut writer, JOINTS_TOPIC).map_err(fail)?),
+                Some(add_foxglove_channel::<SceneUpdate>(&mut writer, SCENE_TOPIC).map_err(fail)?),
+            )
+        } else {
+            (None, None)
+        };
+        let metadata = BTreeMap::from([
+            ("imsim_version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+            ("condition".to_string(), identity.condition.name().to_string()),
+            ("predictor_lr".to_string(), identity.predictor_lr.to_string()),
+            ("replication".to_string(), identity.replication.to_string()),
+            ("seed".to_string(), identity.seed.to_string()),
+            ("level".to_string(), level.name().to_string()),
+            ("log_every".to_string(), log_every.to_string()),
+            ("epoch_ns".to_string(), super::EPOCH_NS.to_string()),
+            ("move_ns".to_string(), super::MOVE_NS.to_string()),
+            ("config".to_string(), config_json.to_string()),
+        ]);
+        writer.write_metadata(&Metadata { name: METADATA_NAME.to_string(), metadata }).map_err(fail)?;
+        let mut log = Self {
+            path,
+            identity,
+            writer,
+            eval,
+            events,
+            trial,
+            joints,
+            scene,
+            last_time: sim_time(0),
+            last_eval: None,
+            criterion: None,
+            buf: Vec::new(),
+        };
+        let id = identity;
+        let start = format!(
+            "run start: condition {}, η_p {}, replication {}, seed {}, {} tasks, log level {level}",
+            id.condition,
+            id.predictor_lr,
+            id.replication,
+            id.seed,
+            params.objects.len()
+        );
+        log.write_event(sim_time(0), start)?;
+        Ok(log)
+    }
+
+    /// Writes the payload in `self.buf` on `channel` at simulated time `t`.
+    fn write(&mut self, channel: Channel, t: u64) -> Result<Channel> {
+        if t < self.last_time {
+            return Err(Error::Output(format!(
+                "log {}: a record at {t} ns comes after one at {} ns (records must be in time order)",
+                self.path.display(),
+                self.last_time
+            )));
+        }
+        self.last_time = t;
+        let header = MessageHeader {
+            channel_id: channel.id,
+            sequence: channel.sequence,
+            log_time: t,
+            publish_time: t,
+        };
+        self.writer.write_to_known_channel(&header, &self.buf).map_err(|e| mcap_error(&self.path, e))?;
+        Ok(Channel { sequence: channel.sequence.wrapping_add(1), ..channel })
+    }
+
+    fn write_json<T: serde::Serialize>(&mut self, channel: Channel, t: u64, msg: &T) -> Result<Channel> {
+        self.buf.clear();
+        serde_json::to_writer(&mut self.buf, msg).map_err(|e| mcap_error(&self.path, e))?;
+        self.write(channel, t)
+    }
+
+    fn write_proto<T: Encode>(&mut self, channel: Channel, t: u64, msg: &T) -> Result<Channel> {
+        self.buf.clear();
+        msg.encode(&mut self.buf).map_err(|e| mcap_error(&self.path, e))?;
+        self.write(channel, t)
+    }
+
+    fn write_event(&mut self, t: u64, message: String) -> Result<()> {
+        self.events = self.write_proto(self.events, t, &event(t, message))?;
+        Ok(())
+    }
+
+    fn eval(&mut self, params: &Params, r: &EvalRecord) -> Result<()> {
+        let t = sim_time(r.moves);
+        self.eval = self.write_json(self.eval, t, &Evaluation::from(r))?;
+        self.last_eval = Some(*r);
+        if self.criterion.is_none() && meets_criterion(params, r) {
+            self.criterion = Some(r.trial);
+            let perf: Vec<String> =
+                r.performance[..usize::from(r.n_tasks)].iter().map(|p| format!("{p}")).collect();
+            self.write_event(
+                t,
+                format!("criterion reached at trial {}: performance [{}]", r.trial, perf.join(", ")),
+            )?;
+        }
+        Ok(())
+    }
+
+    fn trial(&mut self, r: &TrialRecord) -> Result<()> {
+        if let Some(ch) = self.trial {
+            self.trial = Some(self.write_json(ch, sim_time(r.moves_total), &Trial::from(r))?);
+        }
+        Ok(())
+    }
+
+    fn movement(&mut self, params: &Params, r: &MoveRecord) -> Result<()> {
+        let t = sim_time(r.moves_total);
+        if let (Some(j), Some(s)) = (self.joints, self.scene) {
+            self.joints = Some(self.write_proto(j, t, &joints(r))?);
+            self.scene = Some(self.write_proto(s, t, &scene(params, r))?);
+        }
+        Ok(())
+    }
+
+    /// Writes the run-end event, the summary and the footer, and flushes.
+    fn finish(mut self) -> Result<()> {
+        let end = match self.last_eval {
+            Some(e) => format!(
+                "run end: {} training trials, {} training moves, trials to criterion {}",
+                e.trial,
+                e.moves,
+                self.criterion.map_or("not reached".to_string(), |t| t.to_string())
+            ),
+            None => "run end: no evaluation".to_string(),
+        };
+        let t = self.last_time;
+        let written = self.write_event(t, end);
+        let finished = self.writer.finish().map_err(|e| mcap_error(&self.path, e));
+        let flushed = self
+            .writer
+            .into_inner()
+            .into_inner()
+            .map_err(|e| mcap_error(&self.path, e.into_error()))
+            .and_then(|f| f.sync_all().map_err(|e| mcap_error(&self.path, e)));
+        written.and(finished.map(|_| ())).and(flushed)
+    }
+}
+
+impl LogSink {
+    /// Creates one log per identity (the batch's replications, in batch
+    /// order) under `dir`, writing the schemas, channels, the `imsim`
+    /// metadata record and the run-start event. `log_every` is the sampling
+    /// of `steps` (one trial in `log_every`, at least 1); other levels record
+    /// it only.
+    pub fn create(
+        dir: &Path,
+        params: &Params,
+        level: LogLevel,
+        log_every: u64,
+        identities: Vec<LogIdentity>,
+    ) -> Result<Self> {
+        if level == LogLevel::Steps && log_every == 0 {
+            return Err(Error::Input("--log-every must be >= 1 with --log steps".to_string()));
+        }
+        let config_json = serde_json::to_string(params)
+            .map_err(|e| Error::Output(format!("cannot encode the configuration: {e}")))?;
+        let logs = identities
+            .into_iter()
+            .map(|id| ReplicationLog::create(dir, params, level, log_every, id, &config_json))
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Self { logs, params: params.clone(), error: None })
+    }
+
+    /// A sink whose creation failed: it drops every record and returns
+    /// `error` from [`LogSink::finish`] (for callers that must build a sink
+    /// where no error can be returned, such as a world's sink factory).
+    pub fn failed(error: Error) -> Self {
+        Self { logs: Vec::new(), params: Params::default(), error: Some(error) }
+    }
+
+    /// Checks, before a run, what [`LogSink::create`] will need: valid
+    /// options and writable log directories for every identity.
+    pub fn check(
+        dir: &Path,
+        params: &Params,
+        level: LogLevel,
+        log_every: u64,
+        identities: &[LogIdentity],
+    ) -> Result<()> {
+        let _ = params;
+        if level == LogLevel::Steps && log_every == 0 {
+            return Err(Error::Input("--log-every must be >= 1 with --log steps".to_string()));
+        }
+        for id in identities {
+            if let Some(parent) = log_path(dir, id).parent() {
+                std::fs::create_dir_all(parent).map_err(|e| {
+                    Error::Output(format!("cannot create log directory {}: {e}", parent.display()))
+                })?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The path of each replication's log, in batch order.
+    pub fn paths(&self) -> Vec<PathBuf> {
+        self.logs.iter().map(|l| l.path.clone()).collect()
+    }
+
+    /// The identity of each replication's log, in batch order.
+    pub fn identities(&self) -> Vec<LogIdentity> {
+        self.logs.iter().map(|l| l.identity).collect()
+    }
+
+    fn keep(&mut self, r: Result<()>) {
+        if let Err(e) = r
+            && self.error.is_none()
+        {
+            self.error = Some(e);
+        }
+    }
+
+    /// Closes every file (summary, indexes, footer) and returns the first
+    /// error met while writing or closing, if any.
+    pub fn finish(self) -> Result<()> {
+        let mut first = self.error;
+        for log in self.logs {
+            if let Err(e) = log.finish()
+                && first.is_none()
+            {
+                first = Some(e);
+            }
+        }
+        first.map_or(Ok(()), Err)
+    }
+}
+
+impl RecordSink for LogSink {
+    fn eval(&mut self, index: usize, record: &EvalRecord) {
+        if let Some(log) = self.logs.get_mut(index) {
+            let r = log.eval(&self.params, record);
+            self.keep(r);
+        }
+    }
+
+    fn trial(&mut self, index: usize, record: &TrialRecord) {
+        if let Some(log) = self.logs.get_mut(index) {
+            let r = log.trial(record);
+            self.keep(r);
+        }
+    }
+
+    fn movement(&mut self, index: usize, record: &MoveRecord) {
+        if let Some(log) = self.logs.get_mut(index) {
+            let r = log.movement(&self.params, record);
+            self.keep(r);
+        }
+    }
+}
