@@ -93,16 +93,26 @@ fn a_small_experiment_runs_end_to_end_and_its_rows_equal_imsim_run() {
         stderr(&again)
     );
 
-    // `imsim plot DIR` redraws fig3 from cells.csv, the same bytes; Figures
-    // 4–5 need the MCAP logs, which this build does not write.
-    let fig3 = std::fs::read(out.join("fig3.png")).unwrap();
-    std::fs::remove_file(out.join("fig3.png")).unwrap();
+    // `imsim plot DIR` redraws every figure from the files in DIR, the same
+    // bytes: fig3 from cells.csv, Figures 4–5 from the representative
+    // replications' MCAP logs (level summary, one per replication).
+    let figures = ["fig3.png", "fig4-5-tp.png", "fig4-5-sap-td.png"];
+    let before: Vec<Vec<u8>> = figures.iter().map(|f| std::fs::read(out.join(f)).unwrap()).collect();
+    for f in figures {
+        std::fs::remove_file(out.join(f)).unwrap();
+    }
     let plot = imsim(&["plot", o]);
-    assert_eq!(std::fs::read(out.join("fig3.png")).unwrap(), fig3);
-    let err = stderr(&plot);
-    assert_eq!(plot.status.code(), Some(2), "{err}");
-    assert!(err.contains("logs/") && err.contains(".mcap: missing"), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(plot.status.success(), "{}", stderr(&plot));
+    for (f, bytes) in figures.iter().zip(&before) {
+        assert_eq!(&std::fs::read(out.join(f)).unwrap(), bytes, "{f} redrawn from the files in DIR");
+    }
+    assert_eq!(std::fs::read_dir(out.join("logs/tp/lr-0.02")).unwrap().count(), 2);
+
+    // `imsim plot FILE.mcap` draws one replication's Figures 4–5 beside it.
+    let log = out.join("logs/sap-td/lr-0.05/rep-1.mcap");
+    let one = imsim(&["plot", log.to_str().unwrap()]);
+    assert!(one.status.success(), "{}", stderr(&one));
+    assert_eq!(png_size(&log.with_extension("png")), FIG45_SIZE);
 }
 
 #[test]

@@ -120,7 +120,7 @@ fn run_one(
     let total = experiment.total_replications();
     let bar = bar(experiment.total_trials(), total);
     let start = Instant::now();
-    let logs = open_logs(out, experiment);
+    let logs = open_logs(out, experiment)?;
     let (finished, logs) = experiment::run(
         experiment,
         args.world_size,

@@ -11,6 +11,7 @@ pub mod file;
 use crate::batch::{RecordSink, Recording};
 use crate::commands::run::cell_inits;
 use crate::error::{Error, Result};
+use crate::log::{LogIdentity, LogLevel, LogSink};
 use crate::results::ReplicationResult;
 use crate::runner::{self, Plan};
 use imsim_systems::components::Model;
@@ -248,7 +249,7 @@ impl RecordSink for EvalKeeper {
 /// Where replication `k` of cell (`condition`, `lr`) writes its MCAP log
 /// inside an experiment's output directory.
 pub fn log_path(dir: &Path, condition: Condition, lr: f64, k: u32) -> PathBuf {
-    dir.join("logs").join(condition.name()).join(format!("lr-{lr}")).join(format!("rep-{k}.mcap"))
+    crate::log::log_path(dir, &LogIdentity { condition, predictor_lr: lr, replication: k, seed: 0 })
 }
 
 /// What picking a representative replication needs to know of each.
@@ -359,11 +360,57 @@ pub fn learnable_tasks(params: &Params) -> Vec<(usize, imsim_systems::params::Ta
 
 /// The MCAP log hook: opens the logs of the world holding replications
 /// `range` (experiment-wide indices) of `experiment` in `dir`, one file per
-/// replication at [`log_path`], level summary. This build has no MCAP writer
-/// yet (`src/log/`), so there is none to open and no logs are written.
-pub fn open_logs(dir: &Path, experiment: &Experiment) -> Option<Box<OpenLogs>> {
-    let _ = (dir, experiment);
-    None
+/// replication at [`log_path`], level summary. The log directories are
+/// created (and checked) now, so a directory that cannot be written fails
+/// before anything runs.
+pub fn open_logs(dir: &Path, experiment: &Experiment) -> Result<Option<Box<OpenLogs>>> {
+    let ids: Vec<LogIdentity> = experiment
+        .inits()
+        .iter()
+        .map(|(c, init)| {
+            let cell = &experiment.cells[*c];
+            LogIdentity {
+                condition: cell.condition,
+                predictor_lr: cell.predictor_lr,
+                replication: init.id,
+                seed: init.seed,
+            }
+        })
+        .collect();
+    let params = experiment.params.clone();
+    LogSink::check(dir, &params, LogLevel::Summary, 1, &ids)?;
+    let dir = dir.to_path_buf();
+    Ok(Some(Box::new(move |range: Range<usize>| {
+        let sink = LogSink::create(&dir, &params, LogLevel::Summary, 1, ids[range.clone()].to_vec())
+            .unwrap_or_else(LogSink::failed);
+        Box::new(WorldLogs { base: range.start, sink }) as Box<dyn ReplicationLogs + Send>
+    })))
+}
+
+/// One world's logs, addressed by experiment-wide replication indices.
+struct WorldLogs {
+    base: usize,
+    sink: LogSink,
+}
+
+impl RecordSink for WorldLogs {
+    fn eval(&mut self, index: usize, record: &EvalRecord) {
+        self.sink.eval(index - self.base, record);
+    }
+
+    fn trial(&mut self, index: usize, record: &TrialRecord) {
+        self.sink.trial(index - self.base, record);
+    }
+
+    fn movement(&mut self, index: usize, record: &MoveRecord) {
+        self.sink.movement(index - self.base, record);
+    }
+}
+
+impl ReplicationLogs for WorldLogs {
+    fn finish(self: Box<Self>) -> Result<()> {
+        self.sink.finish()
+    }
 }
 
 /// Opens the logs of the world holding the replications of a range.
