@@ -102,6 +102,19 @@ pub fn csv_row(r: &ReplicationResult) -> String {
     cols.join(",")
 }
 
+/// Creates the output directory `dir`, refusing one that already holds
+/// finished results (its `marker` file exists) unless `force`.
+pub fn prepare_out_dir(dir: &Path, marker: &str, force: bool) -> Result<()> {
+    if dir.join(marker).exists() && !force {
+        return Err(Error::Input(format!(
+            "{} already holds results; pass --force to overwrite them or choose another --out",
+            dir.display()
+        )));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Error::Output(format!("cannot create output directory {}: {e}", dir.display())))
+}
+
 /// Writes `bytes` to `path` atomically: a temporary file beside it, synced,
 /// then renamed over it. Errors name the file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {

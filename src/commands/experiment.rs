@@ -8,7 +8,7 @@ use crate::experiment::file::{self, Overriding};
 use crate::experiment::{
     self, Experiment, FIG45_TRIALS, Progress, RepKey, learnable_tasks, open_logs, representatives,
 };
-use crate::results::{ReplicationResult, fault_error, write_atomic, write_csv};
+use crate::results::{ReplicationResult, fault_error, prepare_out_dir, write_atomic, write_csv};
 use crate::{plot, threads};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -186,17 +186,4 @@ pub fn fig45_title(key: &RepKey) -> String {
         |t| format!("95% at {t} trials"),
     );
     format!("{}, η = {}, replication {}: {outcome}", key.condition.name(), key.predictor_lr, key.replication)
-}
-
-/// Creates `dir`, refusing one that holds a finished experiment (its `marker`
-/// file exists) unless `force`.
-fn prepare_out_dir(dir: &Path, marker: &str, force: bool) -> Result<()> {
-    if dir.join(marker).exists() && !force {
-        return Err(Error::Input(format!(
-            "{} already holds a finished experiment; pass --force to overwrite it or choose another --out",
-            dir.display()
-        )));
-    }
-    std::fs::create_dir_all(dir)
-        .map_err(|e| Error::Output(format!("cannot create output directory {}: {e}", dir.display())))
 }

@@ -3,7 +3,7 @@
 use crate::cli::RunArgs;
 use crate::error::{Error, Result};
 use crate::log::{LogIdentity, LogSink, recording};
-use crate::results::{ReplicationResult, fault_error, table, write_atomic, write_csv};
+use crate::results::{ReplicationResult, fault_error, prepare_out_dir, table, write_atomic, write_csv};
 use crate::runner::{self, Plan};
 use crate::{config, progress, threads};
 use imsim_systems::components::Model;
@@ -36,7 +36,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("out/run-{condition}-lr-{lr}-seed-{}", args.model.seed)));
-    prepare_out_dir(&out, args.force)?;
+    prepare_out_dir(&out, "results.json", args.force)?;
     let threads = threads::init(args.model.threads);
 
     let inits = cell_inits(condition, lr, args.replications, args.trials, args.model.seed);
@@ -142,16 +142,4 @@ fn predictor_lr(condition: Condition, lr: f64) -> Result<f64> {
         return Err(Error::Input(format!("--predictor-lr must be a finite number >= 0, got {lr}")));
     }
     Ok(if condition.has_predictor() { lr } else { 0.0 })
-}
-
-/// Creates `dir`, refusing one that already holds results unless `force`.
-pub fn prepare_out_dir(dir: &Path, force: bool) -> Result<()> {
-    if dir.join("results.json").exists() && !force {
-        return Err(Error::Input(format!(
-            "{} already holds results; pass --force to overwrite them or choose another --out",
-            dir.display()
-        )));
-    }
-    std::fs::create_dir_all(dir)
-        .map_err(|e| Error::Output(format!("cannot create output directory {}: {e}", dir.display())))
 }
