@@ -133,7 +133,7 @@ fn performance_of(model: &Model, expert: &Expert, task: usize, rng: &mut Xoshiro
     let mut phi = [0.0; NF];
     let mut touches = 0u32;
     for _ in 0..model.eval_trials {
-        let mut angles = model.start_posture(rng);
+        let mut angles = model.start_posture(model.eval_start, rng);
         for _ in 0..model.max_moves {
             model.state_rbf.features_into(angles[0], angles[1], &mut phi);
             let (_, step) = model.explore(expert, &phi, rng);

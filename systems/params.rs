@@ -40,6 +40,28 @@ pub enum StartPosture {
     Random,
 }
 
+/// What V(s') is at the time-out (SPEC §2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TimeoutRule {
+    /// Bootstrapped as usual (default).
+    Bootstrap,
+    /// Treated as terminal: V(s') = 0.
+    Terminal,
+}
+
+/// Where evaluation trials start (SPEC §5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EvalStart {
+    /// By the training rule `arm.start` (default).
+    Training,
+    /// Always at `arm.start_deg`.
+    Fixed,
+    /// Drawn uniformly from the joint square (evaluation stream).
+    Random,
+}
+
 /// A task's difficulty class (SPEC §1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -116,6 +138,11 @@ pub struct ExpertParams {
     pub critic_lr: f64,
     /// Actor learning rate η_a (default: 0.8).
     pub actor_lr: f64,
+    /// Initial weights are drawn from U[−w, w) on the training stream at
+    /// spawn; 0 keeps them all zero (default: 0).
+    pub init_half_width: f64,
+    /// V(s') at the time-out (default: bootstrap).
+    pub timeout: TimeoutRule,
 }
 
 /// The softmax selector (SPEC §3).
@@ -152,6 +179,8 @@ pub struct EvaluationParams {
     pub trials: u32,
     /// Performance every learnable task must reach (default: 0.95).
     pub criterion: f64,
+    /// Start posture of evaluation trials (default: training).
+    pub start: EvalStart,
 }
 
 /// Environment variants (SPEC §4).
@@ -275,6 +304,7 @@ impl Params {
         c.within("expert.gamma", e.gamma, 0.0, 1.0, false);
         c.non_negative("expert.critic_lr", e.critic_lr);
         c.non_negative("expert.actor_lr", e.actor_lr);
+        c.within("expert.init_half_width", e.init_half_width, 0.0, 1.0, false);
         c.positive("selector.tau", self.selector.tau);
         c.within("selector.alpha", self.selector.alpha, 0.0, 1.0, true);
         let p = &self.predictor;

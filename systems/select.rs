@@ -51,7 +51,7 @@ pub fn select(
             SelectionRule::Uniform => ((n as f64 * uniform(&mut streams.train)) as usize).min(n - 1),
             SelectionRule::Fixed(t) => t as usize,
         };
-        let angles = model.start_posture(&mut streams.train);
+        let angles = model.start_posture(model.start, &mut streams.train);
         let (elbow, hand) = model.geometry.forward(angles);
         *arm = Arm { angles, elbow, hand };
         let trial = &mut *trial;

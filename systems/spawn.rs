@@ -1,15 +1,17 @@
 //! Building a replication entity with the components of its role.
 
+use crate::components::Model;
 use crate::components::{
     Arm, Competence, Experts, NXI, Outbox, ReplicaId, SapPredictor, SapTdPredictor, SelectionRule, Selector,
     SpPredictor, SpTdPredictor, Streams, TpPiPredictor, TpPredictor, TrialState,
 };
 use crate::condition::Condition;
 use crate::model::MAX_TASKS;
-use crate::model::random::streams;
+use crate::model::random::{streams, uniform_in};
 use crate::model::rbf::NF;
 use bevy_ecs::entity::Entity;
 use bevy_ecs::world::World;
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// What a replication learns under.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,10 +38,28 @@ pub struct ReplicationInit {
     pub stop_at_criterion: bool,
 }
 
+/// The experts' initial weights: all zero when `half_width` is 0 (no draw);
+/// else every weight drawn from U[−w, w) on `train`, expert by expert, in the
+/// order critic, actor row 0, actor row 1, biases.
+pub fn initial_experts(half_width: f64, train: &mut Xoshiro256PlusPlus) -> Experts {
+    let mut experts = Experts::default();
+    if half_width > 0.0 {
+        for e in &mut experts.0 {
+            let weights = e.critic.iter_mut().chain(e.actor.as_flattened_mut()).chain(e.bias.iter_mut());
+            for w in weights {
+                *w = uniform_in(train, -half_width, half_width);
+            }
+        }
+    }
+    experts
+}
+
 /// Spawns one replication entity with all-zero weights and the trial-0
 /// evaluation due.
 pub fn spawn_replication(world: &mut World, init: &ReplicationInit) -> Entity {
-    let (train, eval) = streams(init.seed);
+    let (mut train, eval) = streams(init.seed);
+    let half_width = world.get_resource::<Model>().map_or(0.0, |m| m.init_half_width);
+    let experts = initial_experts(half_width, &mut train);
     let rule = match init.role {
         Role::Condition(Condition::Random, _) => SelectionRule::Uniform,
         Role::Condition(..) => SelectionRule::Softmax,
@@ -48,7 +68,7 @@ pub fn spawn_replication(world: &mut World, init: &ReplicationInit) -> Entity {
     let mut entity = world.spawn((
         ReplicaId(init.id),
         Arm::default(),
-        Experts::default(),
+        experts,
         Selector { k: [0.0; MAX_TASKS], rule },
         Streams { train, eval },
         TrialState::default(),
@@ -85,4 +105,34 @@ pub fn spawn_replication(world: &mut World, init: &ReplicationInit) -> Entity {
         }
     }
     entity.id()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::random::uniform;
+
+    #[test]
+    fn zero_width_draws_nothing_and_a_positive_width_draws_every_weight_in_order() {
+        let (mut train, _) = streams(5);
+        assert_eq!(initial_experts(0.0, &mut train), Experts::default());
+        assert_eq!(uniform(&mut train), uniform(&mut streams(5).0), "no draw at width 0");
+
+        let (mut train, _) = streams(5);
+        let experts = initial_experts(0.1, &mut train);
+        let (mut reference, _) = streams(5);
+        let first = uniform_in(&mut reference, -0.1, 0.1);
+        assert_eq!(experts.0[0].critic[0], first, "the first draw is expert 0's first critic weight");
+        let all: Vec<f64> = experts
+            .0
+            .iter()
+            .flat_map(|e| e.critic.iter().chain(e.actor.as_flattened()).chain(&e.bias).copied())
+            .collect();
+        assert_eq!(all.len(), MAX_TASKS * (NF * 3 + 2));
+        assert!(all.iter().all(|w| (-0.1..0.1).contains(w)));
+        for _ in 1..all.len() {
+            uniform(&mut reference);
+        }
+        assert_eq!(uniform(&mut train), uniform(&mut reference), "exactly one draw per weight");
+    }
 }

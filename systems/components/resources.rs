@@ -3,7 +3,7 @@ use crate::model::expert::{Action, Expert, Rates};
 use crate::model::kinematics::Geometry;
 use crate::model::random::uniform_in;
 use crate::model::rbf::Rbf2;
-use crate::params::{Params, StartPosture};
+use crate::params::{EvalStart, Params, StartPosture, TimeoutRule};
 use bevy_ecs::resource::Resource;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::sync::atomic::{AtomicBool, AtomicU32};
@@ -14,8 +14,14 @@ use std::sync::atomic::{AtomicBool, AtomicU32};
 pub struct Model {
     /// Arm geometry and joint range.
     pub geometry: Geometry,
-    /// Start posture rule.
+    /// Start posture rule of training trials.
     pub start: StartPosture,
+    /// Start posture rule of evaluation trials.
+    pub eval_start: StartPosture,
+    /// Half-width of the initial weights' uniform draw (0: all zero).
+    pub init_half_width: f64,
+    /// Whether V(s') = 0 at the time-out.
+    pub timeout_terminal: bool,
     /// Fixed start posture (degrees).
     pub start_deg: [f64; 2],
     /// Moves before a time-out.
@@ -78,6 +84,13 @@ impl Model {
                 joint_max: hi,
             },
             start: p.arm.start,
+            eval_start: match p.evaluation.start {
+                EvalStart::Training => p.arm.start,
+                EvalStart::Fixed => StartPosture::Fixed,
+                EvalStart::Random => StartPosture::Random,
+            },
+            init_half_width: p.expert.init_half_width,
+            timeout_terminal: p.expert.timeout == TimeoutRule::Terminal,
             start_deg: p.arm.start_deg,
             max_moves: p.arm.max_moves,
             n_tasks,
@@ -100,11 +113,11 @@ impl Model {
         }
     }
 
-    /// A trial's start posture: the fixed one, or α then β drawn uniformly
-    /// from the joint range on `rng`.
+    /// A trial's start posture under `rule`: the fixed one, or α then β
+    /// drawn uniformly from the joint range on `rng`.
     #[inline]
-    pub fn start_posture(&self, rng: &mut Xoshiro256PlusPlus) -> [f64; 2] {
-        match self.start {
+    pub fn start_posture(&self, rule: StartPosture, rng: &mut Xoshiro256PlusPlus) -> [f64; 2] {
+        match rule {
             StartPosture::Fixed => self.start_deg,
             StartPosture::Random => {
                 let (lo, hi) = (self.geometry.joint_min, self.geometry.joint_max);
