@@ -151,7 +151,7 @@ pub fn read_log(path: &Path) -> Result<LogContents> {
         replication: parse(path, "replication", field("replication")?)?,
         seed: parse(path, "seed", field("seed")?)?,
     };
-    let params: Params = serde_json::from_str(field("config")?)
+    let params = config_of(field("config")?)
         .map_err(|e| input(path, format!("imsim metadata `config` is not a valid configuration: {e}")))?;
     params.validate().map_err(|e| input(path, format!("imsim metadata `config`: {e}")))?;
     let level = <LogLevel as clap::ValueEnum>::from_str(field("level")?, false)
@@ -226,4 +226,32 @@ pub fn read_log(path: &Path) -> Result<LogContents> {
         messages,
         digest: digest.value(),
     })
+}
+
+/// The configuration stored in a log's metadata, merged onto the embedded
+/// default like a `--config` file: a log written before a configuration key
+/// existed reads with that key's default (which is what the run used, since
+/// every new key defaults to the earlier behaviour).
+fn config_of(json: &str) -> std::result::Result<Params, String> {
+    let value: serde_json::Value = serde_json::from_str(json).map_err(|e| e.to_string())?;
+    let table = <toml::Table as serde::Deserialize>::deserialize(value).map_err(|e| e.to_string())?;
+    let layer = crate::config::Overrides { table, source: "the log's config".into(), prefix: String::new() };
+    crate::config::load_with(&[layer], &[]).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_config_from_before_a_key_existed_reads_with_that_keys_default() {
+        let mut json: serde_json::Value = serde_json::to_value(Params::default()).unwrap();
+        json["expert"].as_object_mut().unwrap().remove("init_half_width");
+        json["selector"]["tau"] = serde_json::json!(0.02);
+        let params = config_of(&json.to_string()).unwrap();
+        assert_eq!(params.expert.init_half_width, 0.0);
+        assert_eq!(params.selector.tau, 0.02);
+        json["selector"]["tau"] = serde_json::json!(-1.0);
+        assert!(config_of(&json.to_string()).unwrap_err().contains("selector.tau must be > 0"));
+    }
 }
