@@ -5,7 +5,8 @@ use crate::cli::PlotArgs;
 use crate::commands::experiment::{fig45_name, fig45_title};
 use crate::error::{Error, Result};
 use crate::experiment::cells::read_cells;
-use crate::experiment::{FIG45_TRIALS, learnable_tasks, log_path, read_rep_keys, representatives};
+use crate::experiment::{FIG45_TRIALS, learnable_tasks, read_rep_keys, representatives};
+use crate::log::replication_log_path;
 use crate::plot;
 use imsim_systems::Params;
 use imsim_systems::records::EvalRecord;
@@ -44,7 +45,7 @@ fn plot_dir(dir: &Path) -> Result<()> {
     let keys = read_rep_keys(&dir.join("replications.csv"))?;
     for i in representatives(&keys) {
         let k = &keys[i];
-        let log = log_path(dir, k.condition, k.predictor_lr, k.replication);
+        let log = replication_log_path(dir, k.condition, k.predictor_lr, k.replication);
         let (evals, _) = read_replication_log(&log)?;
         let png = dir.join(fig45_name(k));
         plot::fig45(&png, &evals, &tasks, &fig45_title(k), FIG45_TRIALS)?;

@@ -21,7 +21,7 @@ use imsim_systems::{Condition, Params};
 use serde::Serialize;
 use std::cmp::Ordering;
 use std::ops::Range;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering as AtomicOrdering};
 
 /// Figures 4–5 show the first this many trials.
@@ -246,12 +246,6 @@ impl RecordSink for EvalKeeper {
     fn trial(&mut self, _: usize, _: &TrialRecord) {}
 }
 
-/// Where replication `k` of cell (`condition`, `lr`) writes its MCAP log
-/// inside an experiment's output directory.
-pub fn log_path(dir: &Path, condition: Condition, lr: f64, k: u32) -> PathBuf {
-    crate::log::log_path(dir, &LogIdentity { condition, predictor_lr: lr, replication: k, seed: 0 })
-}
-
 /// What picking a representative replication needs to know of each.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RepKey {
@@ -360,7 +354,7 @@ pub fn learnable_tasks(params: &Params) -> Vec<(usize, imsim_systems::params::Ta
 
 /// The MCAP log hook: opens the logs of the world holding replications
 /// `range` (experiment-wide indices) of `experiment` in `dir`, one file per
-/// replication at [`log_path`], level summary. The log directories are
+/// replication at [`crate::log::log_path`], level summary. The log directories are
 /// created (and checked) now, so a directory that cannot be written fails
 /// before anything runs.
 pub fn open_logs(dir: &Path, experiment: &Experiment) -> Result<Option<Box<OpenLogs>>> {
@@ -452,11 +446,5 @@ mod tests {
         // tp: 100, 200, 300, never → lower median 200 (index 4);
         // sp: none reached, ranked by final performance 0.7, 0.6, 0.5 → 0.6.
         assert_eq!(representatives(&keys), [4, 6]);
-    }
-
-    #[test]
-    fn log_paths_name_condition_lr_and_replication() {
-        let p = log_path(Path::new("out"), Condition::SapTd, 0.05, 3);
-        assert_eq!(p, Path::new("out/logs/sap-td/lr-0.05/rep-3.mcap"));
     }
 }

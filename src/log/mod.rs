@@ -84,10 +84,13 @@ pub struct LogIdentity {
 /// Where the log of `id` lives under the output directory `dir`:
 /// `dir/logs/<condition>/lr-<η_p>/rep-<k>.mcap`.
 pub fn log_path(dir: &Path, id: &LogIdentity) -> PathBuf {
-    dir.join("logs")
-        .join(id.condition.name())
-        .join(format!("lr-{}", id.predictor_lr))
-        .join(format!("rep-{}.mcap", id.replication))
+    replication_log_path(dir, id.condition, id.predictor_lr, id.replication)
+}
+
+/// Where replication `k` of cell (`condition`, `lr`) writes its log under
+/// `dir` (the seed does not enter the path).
+pub fn replication_log_path(dir: &Path, condition: Condition, lr: f64, k: u32) -> PathBuf {
+    dir.join("logs").join(condition.name()).join(format!("lr-{lr}")).join(format!("rep-{k}.mcap"))
 }
 
 /// Simulated time of move 0, in ns since the Unix epoch (2023-11-14): a
