@@ -9,6 +9,9 @@ use imsim_systems::components::{Competence, Model, Outbox, Parallelism, Signals,
 use imsim_systems::digest::replication_digest;
 use imsim_systems::model::MAX_TASKS;
 use imsim_systems::records::{EvalRecord, MoveRecord, Record, TrialRecord};
+use imsim_systems::snapshot::{
+    Decoded, Decoder, Encoder, SnapshotError, restore_replication, save_replication,
+};
 use imsim_systems::spawn::{ReplicationInit, spawn_replication};
 use std::sync::atomic::Ordering;
 
@@ -92,6 +95,8 @@ pub struct Batch {
     world: World,
     schedule: Schedule,
     entities: Vec<Entity>,
+    /// Each replication's (id, seed), in batch order.
+    names: Vec<(u32, u64)>,
     n_tasks: usize,
 }
 
@@ -112,7 +117,52 @@ impl Batch {
         let threads = bevy_tasks::ComputeTaskPool::try_get().map_or(1, |p| p.thread_num());
         world.insert_resource(Parallelism::for_batch(inits.len(), threads));
         let entities = inits.iter().map(|init| spawn_replication(&mut world, init)).collect();
-        Self { world, schedule: build_step_schedule(), entities, n_tasks }
+        let names = inits.iter().map(|i| (i.id, i.seed)).collect();
+        Self { world, schedule: build_step_schedule(), entities, names, n_tasks }
+    }
+
+    /// Rebuilds a batch from a [`Batch::snapshot`] of the same replications
+    /// (the same `inits`, in the same order) under the same model.
+    pub fn restore(
+        model: Model,
+        inits: &[ReplicationInit],
+        recording: Recording,
+        d: &mut Decoder,
+    ) -> Decoded<Self> {
+        let mut batch = Self::new(model, inits, recording);
+        let n = d.u64()?;
+        if n != inits.len() as u64 {
+            return Err(SnapshotError(format!(
+                "the snapshot holds {n} replications, the world {}",
+                inits.len()
+            )));
+        }
+        let mut finished = 0;
+        for (init, &entity) in inits.iter().zip(&batch.entities) {
+            let (id, seed) = (d.u32()?, d.u64()?);
+            if (id, seed) != (init.id, init.seed) {
+                return Err(SnapshotError(format!(
+                    "the snapshot holds replication {id} (seed {seed}) where the run has {} (seed {})",
+                    init.id, init.seed
+                )));
+            }
+            restore_replication(&mut batch.world, entity, d)?;
+            let phase = batch.world.get::<TrialState>(entity).map(|t| t.phase);
+            finished += u32::from(phase == Some(TrialPhase::Finished));
+        }
+        batch.world.resource::<Signals>().finished.store(finished, Ordering::Relaxed);
+        Ok(batch)
+    }
+
+    /// Writes the state of every replication, in batch order, for
+    /// [`Batch::restore`]. Call it between steps, after [`Batch::drain`].
+    pub fn snapshot(&self, e: &mut Encoder) {
+        e.u64(self.entities.len() as u64);
+        for (&entity, &(id, seed)) in self.entities.iter().zip(&self.names) {
+            e.u32(id);
+            e.u64(seed);
+            save_replication(self.world.entity(entity), e);
+        }
     }
 
     /// Number of replications.

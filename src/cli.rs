@@ -28,6 +28,34 @@ pub enum Command {
     Plot(PlotArgs),
     /// Print what an imsim log (FILE.mcap) holds and the run's numbers recomputed from it.
     Inspect(InspectArgs),
+    /// Continue an interrupted `run` or `experiment` from its checkpoints (results bit-identical to an uninterrupted run).
+    Resume(ResumeArgs),
+}
+
+/// Checkpoint options of the commands that can be interrupted and resumed.
+#[derive(Debug, Args)]
+pub struct CheckpointArgs {
+    /// Write each world's state every N training trials (per replication;
+    /// 0: only on SIGINT/SIGTERM). `imsim resume DIR` continues from it.
+    #[arg(long, value_name = "N", default_value_t = crate::checkpoint::DEFAULT_EVERY)]
+    pub checkpoint_every: u64,
+    /// Testing: behave as if SIGINT arrived once a world has made N moves.
+    #[arg(long, value_name = "N", hide = true)]
+    pub halt_after: Option<u64>,
+}
+
+/// `imsim resume`.
+#[derive(Debug, Args)]
+pub struct ResumeArgs {
+    /// The output directory of the interrupted run (it holds checkpoint/manifest.json).
+    #[arg(value_name = "DIR")]
+    pub dir: PathBuf,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub threads: Option<u32>,
+    /// Testing: behave as if SIGINT arrived once a world has made N moves.
+    #[arg(long, value_name = "N", hide = true)]
+    pub halt_after: Option<u64>,
 }
 
 /// Options every simulating command shares.
@@ -59,6 +87,35 @@ fn world_size(s: &str) -> Result<usize, String> {
     }
 }
 
+/// Part `k` (1-based) of `n` of a run's replications.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Shard {
+    /// Which part, 1..=n.
+    pub k: u32,
+    /// How many parts.
+    pub n: u32,
+}
+
+impl Shard {
+    /// The replication indices of this part of `replications`: contiguous,
+    /// the parts' sizes differing by at most one.
+    pub fn range(self, replications: u32) -> std::ops::Range<u32> {
+        let at = |i: u32| (u64::from(i) * u64::from(replications) / u64::from(self.n)) as u32;
+        at(self.k - 1)..at(self.k)
+    }
+}
+
+/// Parses a shard: K/N with 1 <= K <= N.
+fn shard(s: &str) -> Result<Shard, String> {
+    let bad = || format!("expected K/N with 1 <= K <= N (e.g. 2/4), got '{s}'");
+    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+    let (k, n) = (k.trim().parse::<u32>().map_err(|_| bad())?, n.trim().parse::<u32>().map_err(|_| bad())?);
+    if k == 0 || k > n {
+        return Err(bad());
+    }
+    Ok(Shard { k, n })
+}
+
 /// `imsim run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
@@ -74,6 +131,10 @@ pub struct RunArgs {
     /// Training trials per replication.
     #[arg(long, default_value_t = 400_000)]
     pub trials: u64,
+    /// Run only part K of N of the replications (contiguous, by index), e.g.
+    /// on N machines; each replication's row is the one the whole run gives.
+    #[arg(long, value_name = "K/N", value_parser = shard)]
+    pub shard: Option<Shard>,
     /// Output directory (default: out/run-<condition>-lr-<η_p>-seed-<seed>).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -89,6 +150,9 @@ pub struct RunArgs {
     /// Model options.
     #[command(flatten)]
     pub model: ModelArgs,
+    /// Checkpoint options.
+    #[command(flatten)]
+    pub checkpoints: CheckpointArgs,
 }
 
 /// `imsim experiment`.
@@ -121,6 +185,9 @@ pub struct ExperimentArgs {
     /// Replications per world (cells share worlds). Results do not depend on it.
     #[arg(long, default_value_t = crate::runner::DEFAULT_WORLD_SIZE, value_parser = world_size)]
     pub world_size: usize,
+    /// Checkpoint options.
+    #[command(flatten)]
+    pub checkpoints: CheckpointArgs,
 }
 
 /// `imsim plot`.

@@ -12,6 +12,14 @@ pub enum Error {
     /// A check the command performs failed, e.g. the calibration rule (exit code 1).
     #[error("{0}")]
     Check(String),
+    /// A signal stopped the run after a checkpoint (exit code 128 + the signal).
+    #[error("{message}")]
+    Interrupted {
+        /// What happened and how to go on.
+        message: String,
+        /// The signal.
+        signal: i32,
+    },
 }
 
 impl Error {
@@ -20,6 +28,7 @@ impl Error {
         match self {
             Error::Input(_) => 2,
             Error::Output(_) | Error::Check(_) => 1,
+            Error::Interrupted { signal, .. } => crate::interrupt::exit_status(*signal),
         }
     }
 }

@@ -4,11 +4,13 @@
 #![deny(missing_docs)]
 
 pub mod batch;
+pub mod checkpoint;
 pub mod cli;
 pub mod commands;
 pub mod config;
 pub mod error;
 pub mod experiment;
+pub mod interrupt;
 pub mod log;
 pub mod plot;
 pub mod progress;
@@ -27,5 +29,6 @@ pub fn run(cli: cli::Cli) -> Result<()> {
         cli::Command::Experiment(args) => commands::experiment::experiment(&args),
         cli::Command::Plot(args) => commands::plot::plot(&args),
         cli::Command::Inspect(args) => commands::inspect::inspect(&args),
+        cli::Command::Resume(args) => commands::resume::resume(&args),
     }
 }

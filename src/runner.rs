@@ -4,12 +4,20 @@
 //! independent (SPEC §7), so neither the world size nor the thread count
 //! changes a bit of any result; only the speed.
 
-use crate::batch::{Batch, Outcome, RecordSink, Recording};
+use crate::batch::{Batch, History, Outcome, RecordSink, Recording};
+use crate::checkpoint::{self, Checkpointing};
+use crate::error::{Error, Result};
+use crate::interrupt;
 use imsim_systems::components::Model;
+use imsim_systems::snapshot::{Decoder, Encoder, SnapshotError};
 use imsim_systems::spawn::ReplicationInit;
 use std::ops::Range;
+use std::path::Path;
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+/// How many moves of a world pass between two progress reports.
+const PROGRESS_EVERY: u64 = 256;
 
 /// Replications per world when the caller does not choose: measured fastest
 /// on the 2-core machine (`cargo bench --bench step`: 64 replications per
@@ -27,6 +35,40 @@ pub struct Plan {
     pub recording: Recording,
 }
 
+/// A world's record sink, as the runner needs it for checkpoints.
+pub trait WorldSink: RecordSink + Send {
+    /// For a checkpoint: makes every record received so far durable and
+    /// writes what the sink needs to go on from here (the runner passes it
+    /// back to the sink factory on resume). Returns the first error the sink
+    /// met since the previous call, if any.
+    fn save(&mut self, e: &mut Encoder) -> Result<()>;
+    /// The world's run is over, or was interrupted (`interrupted` says why):
+    /// closes what the sink holds open, e.g. finishes its log files.
+    fn close(&mut self, interrupted: Option<&str>) -> Result<()>;
+}
+
+impl WorldSink for History {
+    /// A history lives in memory only: it is not carried across a
+    /// checkpoint (commands that checkpoint use sinks that are).
+    fn save(&mut self, _: &mut Encoder) -> Result<()> {
+        Ok(())
+    }
+
+    fn close(&mut self, _: Option<&str>) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// How a run ended.
+pub enum Ran<S> {
+    /// Every world finished: the outcomes in the order of the inits, and
+    /// the (closed) sinks in shard order with their ranges.
+    Done(Vec<Outcome>, Vec<(Range<usize>, S)>),
+    /// A signal stopped the run; every world that had started wrote a
+    /// checkpoint and closed its sink.
+    Interrupted(i32),
+}
+
 /// The result of running one world: its replications' outcomes and its sink.
 struct Done<S> {
     shard: usize,
@@ -34,48 +76,78 @@ struct Done<S> {
     sink: S,
 }
 
-/// Runs `inits` as `plan` says. `make_sink(range)` creates the record sink of
-/// the world holding `inits[range]`; it receives indices local to that world
-/// (0..range.len()). `progress(delta)` is called from the workers with the
-/// training trials done since their previous call. Returns the outcomes in
-/// the order of `inits` and the sinks in shard order with their ranges.
+/// How one world's run ended.
+enum WorldEnd<S> {
+    Finished(Done<S>),
+    Interrupted(i32),
+}
+
+/// Runs `inits` as `plan` says. `make_sink(range, saved)` creates the record
+/// sink of the world holding `inits[range]`; it receives indices local to
+/// that world (0..range.len()) and, when the world resumes from a
+/// checkpoint, the state its [`WorldSink::save`] wrote. With `checkpoints`,
+/// each world writes its state as [`Checkpointing`] says and stops at the
+/// next move boundary after SIGINT/SIGTERM (see [`crate::interrupt`]).
+/// `progress(delta)` is called from the workers with the training trials
+/// done since their previous call. The first error of any world (a sink
+/// that cannot write, a checkpoint that cannot be read or written) stops the
+/// other worlds at their next move, with a checkpoint, and is returned.
 pub fn run<S, F>(
     model: &Model,
     inits: &[ReplicationInit],
     plan: Plan,
+    checkpoints: Option<&Checkpointing>,
     make_sink: F,
     progress: &(dyn Fn(u64) + Sync),
-) -> (Vec<Outcome>, Vec<(Range<usize>, S)>)
+) -> Result<Ran<S>>
 where
-    S: RecordSink + Send,
-    F: Fn(Range<usize>) -> S + Sync,
+    S: WorldSink,
+    F: Fn(Range<usize>, Option<&mut Decoder>) -> Result<S> + Sync,
 {
     let size = plan.world_size.max(1);
     let shards: Vec<Range<usize>> =
         (0..inits.len()).step_by(size).map(|start| start..(start + size).min(inits.len())).collect();
     let next = AtomicUsize::new(0);
-    let done: Mutex<Vec<Done<S>>> = Mutex::new(Vec::with_capacity(shards.len()));
+    let failed = AtomicBool::new(false);
+    let ends: Mutex<Vec<Result<WorldEnd<S>>>> = Mutex::new(Vec::with_capacity(shards.len()));
     let workers = plan.threads.clamp(1, shards.len().max(1));
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| {
                 loop {
+                    if failed.load(Ordering::Relaxed)
+                        || (checkpoints.is_some() && interrupt::requested().is_some())
+                    {
+                        break;
+                    }
                     let shard = next.fetch_add(1, Ordering::Relaxed);
                     let Some(range) = shards.get(shard) else { break };
-                    let mut batch = Batch::new(model.clone(), &inits[range.clone()], plan.recording);
-                    let mut sink = make_sink(range.clone());
-                    let mut reported = 0;
-                    batch.run(&mut sink, &mut |trials| {
-                        progress(trials - reported);
-                        reported = trials;
-                    });
-                    let outcomes = (0..batch.len()).map(|i| batch.outcome(i)).collect();
-                    done.lock().expect("a worker panicked").push(Done { shard, outcomes, sink });
+                    let world =
+                        World { shard, range: range.clone(), model, inits: &inits[range.clone()], plan };
+                    let end = world.run(checkpoints, &make_sink, progress, &failed);
+                    if end.is_err() {
+                        failed.store(true, Ordering::Relaxed);
+                    }
+                    ends.lock().expect("a worker panicked").push(end);
                 }
             });
         }
     });
-    let mut done = done.into_inner().expect("a worker panicked");
+    let mut done = Vec::with_capacity(shards.len());
+    let (mut first_error, mut signal) = (None, None);
+    for end in ends.into_inner().expect("a worker panicked") {
+        match end {
+            Ok(WorldEnd::Finished(d)) => done.push(d),
+            Ok(WorldEnd::Interrupted(s)) => signal = Some(s),
+            Err(e) => first_error = first_error.or(Some(e)),
+        }
+    }
+    if let Some(e) = first_error {
+        return Err(e);
+    }
+    if let Some(s) = signal.or_else(|| (done.len() < shards.len()).then(interrupt::requested).flatten()) {
+        return Ok(Ran::Interrupted(s));
+    }
     done.sort_by_key(|d| d.shard);
     let mut outcomes = Vec::with_capacity(inits.len());
     let mut sinks = Vec::with_capacity(done.len());
@@ -83,5 +155,129 @@ where
         outcomes.extend(d.outcomes);
         sinks.push((shards[d.shard].clone(), d.sink));
     }
-    (outcomes, sinks)
+    Ok(Ran::Done(outcomes, sinks))
+}
+
+/// One world of a run: which replications it holds and under what.
+struct World<'a> {
+    shard: usize,
+    range: Range<usize>,
+    model: &'a Model,
+    inits: &'a [ReplicationInit],
+    plan: Plan,
+}
+
+impl World<'_> {
+    /// Builds the world (from its checkpoint when resuming) and steps it to
+    /// the end of its run or to an interruption.
+    fn run<S, F>(
+        &self,
+        checkpoints: Option<&Checkpointing>,
+        make_sink: &F,
+        progress: &(dyn Fn(u64) + Sync),
+        failed: &AtomicBool,
+    ) -> Result<WorldEnd<S>>
+    where
+        S: WorldSink,
+        F: Fn(Range<usize>, Option<&mut Decoder>) -> Result<S>,
+    {
+        let file = checkpoints.map(|c| checkpoint::world_file(&c.dir, self.shard));
+        let saved = match (&file, checkpoints) {
+            (Some(f), Some(c)) if c.resume => checkpoint::read_world(f)?,
+            _ => None,
+        };
+        let (mut batch, mut sink) = match &saved {
+            Some(payload) => {
+                let bad = |e: SnapshotError| {
+                    let f = file.as_deref().unwrap_or(Path::new("?"));
+                    Error::Input(format!("checkpoint {}: {e}", f.display()))
+                };
+                let mut d = Decoder::new(payload);
+                let world = d.bytes().map_err(bad)?;
+                let mut wd = Decoder::new(world);
+                let batch = Batch::restore(self.model.clone(), self.inits, self.plan.recording, &mut wd)
+                    .map_err(bad)?;
+                wd.finish().map_err(bad)?;
+                let sink_state = d.bytes().map_err(bad)?;
+                let mut sd = Decoder::new(sink_state);
+                let sink = make_sink(self.range.clone(), Some(&mut sd))?;
+                sd.finish().map_err(bad)?;
+                d.finish().map_err(bad)?;
+                (batch, sink)
+            }
+            None => (
+                Batch::new(self.model.clone(), self.inits, self.plan.recording),
+                make_sink(self.range.clone(), None)?,
+            ),
+        };
+        let was_finished = batch.is_finished();
+        let len = batch.len().max(1) as u64;
+        let every = checkpoints.map_or(0, |c| c.every);
+        let halt_after = checkpoints.and_then(|c| c.halt_after);
+        // The next multiple of `every` trials per replication (never, for 0).
+        let next_after =
+            |trials: u64| trials.checked_div(every).map_or(u64::MAX, |k| (k + 1).saturating_mul(every));
+        let mut next_checkpoint = next_after(batch.trials_done() / len);
+        let mut reported = 0;
+        let mut report = |trials: u64| {
+            progress(trials - reported);
+            reported = trials;
+        };
+        report(batch.trials_done());
+        let mut moves = 0u64;
+        while !batch.is_finished() {
+            if let Some(c) = checkpoints {
+                if halt_after == Some(moves) {
+                    interrupt::simulate(signal_hook::consts::SIGINT);
+                }
+                let stop = interrupt::requested().or_else(|| failed.load(Ordering::Relaxed).then_some(0));
+                if let Some(signal) = stop {
+                    self.save(c, &batch, &mut sink)?;
+                    let why = match signal {
+                        0 => "another world of the run failed".to_string(),
+                        s => format!(
+                            "{} at trial {} (of the world's replications, on average)",
+                            interrupt::name(s),
+                            batch.trials_done() / len
+                        ),
+                    };
+                    sink.close(Some(&format!("{why}; continue with `imsim resume`")))?;
+                    return Ok(WorldEnd::Interrupted(signal));
+                }
+            }
+            batch.step();
+            batch.drain(&mut sink);
+            moves += 1;
+            if moves.is_multiple_of(PROGRESS_EVERY) {
+                report(batch.trials_done());
+            }
+            if batch.trials_done() / len >= next_checkpoint
+                && let Some(c) = checkpoints
+            {
+                self.save(c, &batch, &mut sink)?;
+                next_checkpoint = next_after(batch.trials_done() / len);
+            }
+        }
+        report(batch.trials_done());
+        sink.close(None)?;
+        if let Some(c) = checkpoints
+            && !was_finished
+        {
+            self.save(c, &batch, &mut sink)?;
+        }
+        let outcomes = (0..batch.len()).map(|i| batch.outcome(i)).collect();
+        Ok(WorldEnd::Finished(Done { shard: self.shard, outcomes, sink }))
+    }
+
+    /// Writes the world's checkpoint file: the batch, then the sink's state.
+    fn save<S: WorldSink>(&self, c: &Checkpointing, batch: &Batch, sink: &mut S) -> Result<()> {
+        let mut world = Encoder::default();
+        batch.snapshot(&mut world);
+        let mut state = Encoder::default();
+        sink.save(&mut state)?;
+        let mut e = Encoder::default();
+        e.bytes(&world.into_bytes());
+        e.bytes(&state.into_bytes());
+        checkpoint::write_world(&checkpoint::world_file(&c.dir, self.shard), &e.into_bytes())
+    }
 }

@@ -1,5 +1,6 @@
 //! The bad-input corpus: every file in `tests/bad-inputs/` is a broken
 //! configuration whose first line says `# expect: <the error it must give>`.
+//! `tests/bad-inputs/experiments/` holds broken experiment files the same way.
 //! Each must fail with exit code 2 and exactly one line on stderr that names
 //! the file and contains the expected text; nothing may panic. Bad
 //! command-line arguments are checked the same way.
@@ -7,9 +8,11 @@
 use crate::common::{imsim, scratch, stderr};
 use std::path::PathBuf;
 
-fn corpus() -> Vec<(PathBuf, String)> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/bad-inputs");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+/// The files of a corpus directory with their expected errors.
+fn corpus(dir: &str) -> Vec<(PathBuf, String)> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(dir);
+    let mut files: Vec<PathBuf> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).filter(|p| p.is_file()).collect();
     files.sort();
     files
         .into_iter()
@@ -35,7 +38,7 @@ fn assert_input_error(args: &[&str], expected: &str, context: &str) {
 
 #[test]
 fn every_broken_config_in_the_corpus_gets_its_one_line_error() {
-    let cases = corpus();
+    let cases = corpus("tests/bad-inputs");
     assert!(cases.len() >= 30, "the corpus holds {} files", cases.len());
     let out = scratch("bad-inputs");
     let out = out.to_str().unwrap();
@@ -49,13 +52,30 @@ fn every_broken_config_in_the_corpus_gets_its_one_line_error() {
 }
 
 #[test]
+fn every_broken_experiment_file_in_the_corpus_gets_its_one_line_error() {
+    let cases = corpus("tests/bad-inputs/experiments");
+    assert!(cases.len() >= 15, "the corpus holds {} files", cases.len());
+    let out = scratch("bad-experiments");
+    let out = out.to_str().unwrap();
+    for (path, expected) in &cases {
+        let name = path.file_name().unwrap().to_str().unwrap();
+        let args = ["experiment", path.to_str().unwrap(), "--out", out, "--force"];
+        assert_input_error(&args, &format!("{name}: {expected}"), name);
+    }
+}
+
+#[test]
 fn bad_arguments_get_one_line_errors() {
     let dir = scratch("bad-args");
     let done = dir.join("done");
     std::fs::create_dir_all(&done).unwrap();
     std::fs::write(done.join("results.json"), "{}").unwrap();
     let done = done.to_str().unwrap();
-    let cases: [(&[&str], &str); 10] = [
+    let cases: [(&[&str], &str); 14] = [
+        (&["run", "--shard", "0/2"], "invalid value '0/2' for '--shard <K/N>': expected K/N with 1 <= K <= N"),
+        (&["run", "--shard", "3/2"], "invalid value '3/2' for '--shard <K/N>'"),
+        (&["run", "--shard", "half"], "invalid value 'half' for '--shard <K/N>'"),
+        (&["run", "--replications", "2", "--shard", "1/3"], "--shard 1/3: 3 parts of 2 replications"),
         (&["run", "--threads", "0"], "invalid value '0' for '--threads"),
         (&["run", "--world-size", "0"], "invalid value '0' for '--world-size"),
         (&["run", "--replications", "0"], "invalid value '0' for '--replications"),

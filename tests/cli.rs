@@ -27,6 +27,20 @@ fn run_writes_results_and_refuses_to_overwrite_them() {
     let mut forced = args.to_vec();
     forced.push("--force");
     assert!(imsim(&forced).status.success());
+
+    // Shards of the run give exactly its rows, part by part.
+    let mut parts = Vec::new();
+    for k in ["1/2", "2/2"] {
+        let part = dir.join(format!("shard-{}", &k[..1]));
+        let mut sharded = args[..args.len() - 1].to_vec();
+        sharded.extend([part.to_str().unwrap(), "--shard", k]);
+        let out = imsim(&sharded);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let csv = std::fs::read_to_string(part.join("replications.csv")).unwrap();
+        parts.extend(csv.lines().skip(1).map(String::from).collect::<Vec<_>>());
+    }
+    let whole = std::fs::read_to_string(dir.join("replications.csv")).unwrap();
+    assert_eq!(parts, whole.lines().skip(1).map(String::from).collect::<Vec<_>>());
 }
 
 #[test]

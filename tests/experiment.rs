@@ -116,12 +116,12 @@ fn rows_and_evaluations_do_not_depend_on_the_grouping_into_worlds() {
     let e = parse(SMALL, "small", "small", &Overriding { trials: Some(1500), ..Default::default() }).unwrap();
     let run = |world_size: usize, threads: usize| {
         let last = Mutex::new(experiment::Progress::default());
-        let (done, logs) = experiment::run(&e, world_size, threads, FIG45_TRIALS, None, &|p| {
+        let done = experiment::run(&e, world_size, threads, FIG45_TRIALS, None, None, &|p| {
             let mut l = last.lock().unwrap();
             l.trials = l.trials.max(p.trials);
             l.replications = l.replications.max(p.replications);
         });
-        assert!(logs.is_empty());
+        let done = done.unwrap().expect("not interrupted");
         assert_eq!(*last.lock().unwrap(), experiment::Progress { trials: 8 * 1500, replications: 8 });
         done
     };
@@ -141,7 +141,8 @@ fn rows_and_evaluations_do_not_depend_on_the_grouping_into_worlds() {
 fn fig45_draws_one_replication_from_its_evaluations() {
     let e =
         parse(SMALL, "small", "small", &Overriding { replications: Some(1), ..Default::default() }).unwrap();
-    let (done, _) = experiment::run(&e, 8, 1, FIG45_TRIALS, None, &|_| {});
+    let done =
+        experiment::run(&e, 8, 1, FIG45_TRIALS, None, None, &|_| {}).unwrap().expect("not interrupted");
     let dir = scratch("experiment-fig45");
     let path = dir.join("fig.png");
     fig45(&path, &done.evals[0], &learnable_tasks(&e.params), "tp", FIG45_TRIALS).unwrap();

@@ -7,4 +7,5 @@ mod determinism;
 mod experiment;
 mod golden;
 mod logs;
+mod resume;
 mod schedule;

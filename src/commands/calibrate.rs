@@ -11,6 +11,7 @@ use crate::{config, progress, threads};
 use imsim_systems::components::Model;
 use imsim_systems::model::random::replication_seed;
 use imsim_systems::params::TaskClass;
+use imsim_systems::snapshot::Decoder;
 use imsim_systems::spawn::{ReplicationInit, Role};
 
 /// Joint-square samples per joint for the reachability check (0.25° apart
@@ -78,7 +79,11 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
     }
     let plan = Plan { world_size: args.model.world_size, threads, recording: Default::default() };
     let bar = progress::trials_bar(args.max_trials * inits.len() as u64, "calibrate");
-    let (outcomes, _) = runner::run(&model, &inits, plan, |r| History::new(r.len()), &|d| bar.inc(d));
+    let sink = |r: std::ops::Range<usize>, _: Option<&mut Decoder>| Ok(History::new(r.len()));
+    let ran = runner::run(&model, &inits, plan, None, sink, &|d| bar.inc(d))?;
+    let runner::Ran::Done(outcomes, _) = ran else {
+        unreachable!("a run without checkpoints is never interrupted");
+    };
     bar.finish_and_clear();
 
     let mut tasks: Vec<TaskCalibration> = (0..n)

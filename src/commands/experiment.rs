@@ -1,17 +1,20 @@
 //! `imsim experiment`: every cell of an experiment file (default: the paper's
 //! matrix), its per-replication and per-cell results, and Figures 3–5.
 
+use crate::checkpoint::{self, Checkpointing};
 use crate::cli::ExperimentArgs;
+use crate::commands::resume::Job;
+use crate::commands::run::{interrupted, kept, refuse_interrupted};
 use crate::error::{Error, Result};
-use crate::experiment::cells::{CellSummary, cells_csv, summarize, table, write_cells};
+use crate::experiment::cells::{CellSummary, cells_csv, read_cells, summarize, table, write_cells};
 use crate::experiment::file::{self, Overriding};
 use crate::experiment::{
     self, Experiment, FIG45_TRIALS, Progress, RepKey, learnable_tasks, open_logs, representatives,
 };
 use crate::results::{ReplicationResult, fault_error, prepare_out_dir, write_atomic, write_csv};
-use crate::{plot, threads};
+use crate::{interrupt, plot, threads};
 use indicatif::{ProgressBar, ProgressStyle};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -22,6 +25,18 @@ struct ExperimentFile<'a> {
     command: &'static str,
     #[serde(flatten)]
     experiment: &'a Experiment,
+}
+
+/// A resolved `imsim experiment`, as the checkpoint manifest stores it for
+/// `imsim resume`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ExperimentJob {
+    /// The experiment, every override applied.
+    pub experiment: Experiment,
+    /// Replications per world (a checkpoint holds whole worlds).
+    pub world_size: usize,
+    /// `--checkpoint-every`.
+    pub checkpoint_every: u64,
 }
 
 /// Runs the experiment: every cell (under each variant, if the file has
@@ -37,27 +52,84 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from(format!("out/experiment-{}-seed-{}", experiment.name, experiment.seed))
     });
-    let threads = threads::init(args.threads);
-    if experiment.variants.is_empty() {
-        prepare_out_dir(&out, "cells.csv", args.force)?;
-        let (_, fault) = run_one(&experiment, &out, args, threads)?;
-        return fault.map_or(Ok(()), Err);
+    let marker = if experiment.variants.is_empty() { "cells.csv" } else { "variants.csv" };
+    prepare_out_dir(&out, marker, args.force)?;
+    refuse_interrupted(&out, args.force)?;
+    let job = ExperimentJob {
+        experiment,
+        world_size: args.world_size,
+        checkpoint_every: args.checkpoints.checkpoint_every,
+    };
+    if args.force {
+        checkpoint::remove(&checkpoint::dir_of(&out))?;
+        for (name, _) in job.experiment.variant_runs() {
+            let dir = name.map_or_else(|| out.clone(), |n| out.join(n));
+            checkpoint::remove(&checkpoint::dir_of(&dir))?;
+            std::fs::remove_file(dir.join("cells.csv")).or_else(|e| match e.kind() {
+                std::io::ErrorKind::NotFound => Ok(()),
+                _ => Err(Error::Output(format!("cannot remove old results in {}: {e}", dir.display()))),
+            })?;
+        }
     }
-    prepare_out_dir(&out, "variants.csv", args.force)?;
-    write_experiment_json(&out, &experiment)?;
+    checkpoint::write_manifest(&checkpoint::dir_of(&out), &Job::Experiment(job.clone()))?;
+    execute(&job, &out, args.threads, false, args.checkpoints.halt_after)
+}
+
+/// Runs (or, with `resume`, continues from its checkpoints) a resolved
+/// experiment into `out`. A variant whose `cells.csv` is written is done and
+/// is not run again on resume.
+pub fn execute(
+    job: &ExperimentJob,
+    out: &Path,
+    threads: Option<u32>,
+    resume: bool,
+    halt_after: Option<u64>,
+) -> Result<()> {
+    let threads = threads::init(threads);
+    let experiment = &job.experiment;
+    let ctx = Context { job, out, threads, resume, halt_after };
+    let result = if experiment.variants.is_empty() {
+        run_one(experiment, out, &ctx).map(|(_, fault)| fault)
+    } else {
+        run_variants(out, &ctx)
+    };
+    let fault = result?;
+    checkpoint::remove(&checkpoint::dir_of(out))?;
+    fault.map_or(Ok(()), Err)
+}
+
+/// What every variant's run shares.
+struct Context<'a> {
+    job: &'a ExperimentJob,
+    /// The experiment's output directory (what `imsim resume` takes).
+    out: &'a Path,
+    threads: usize,
+    resume: bool,
+    halt_after: Option<u64>,
+}
+
+fn run_variants(out: &Path, ctx: &Context) -> Result<Option<Error>> {
+    let experiment = &ctx.job.experiment;
+    write_experiment_json(out, experiment)?;
     let mut summaries = Vec::new();
     let mut first_fault = None;
     for (name, run) in experiment.variant_runs() {
         let name = name.unwrap_or_default();
-        println!("variant {name}:");
         let dir = out.join(&name);
+        if ctx.resume && dir.join("cells.csv").exists() && !checkpoint::dir_of(&dir).exists() {
+            println!("variant {name}: done before the interruption");
+            summaries.push((name, read_cells(&dir.join("cells.csv"))?));
+            continue;
+        }
+        println!("variant {name}:");
         prepare_out_dir(&dir, "cells.csv", true)?;
-        let (cells, fault) = run_one(&run, &dir, args, threads)?;
+        let (cells, fault) = run_one(&run, &dir, ctx)?;
+        checkpoint::remove(&checkpoint::dir_of(&dir))?;
         first_fault = first_fault.or(fault);
         summaries.push((name, cells));
     }
-    write_variants(&out, &summaries)?;
-    first_fault.map_or(Ok(()), Err)
+    write_variants(out, &summaries)?;
+    Ok(first_fault)
 }
 
 /// Writes `experiment.json`: the resolved experiment.
@@ -110,32 +182,36 @@ fn write_variants(dir: &Path, summaries: &[(String, Vec<CellSummary>)]) -> Resul
 /// `replications.csv`, the figures, then `cells.csv` (whose presence marks
 /// the directory finished). Returns the cells and, if some replications
 /// stopped on a non-finite value, the error to report once all is written.
-fn run_one(
-    experiment: &Experiment,
-    out: &Path,
-    args: &ExperimentArgs,
-    threads: usize,
-) -> Result<(Vec<CellSummary>, Option<Error>)> {
+fn run_one(experiment: &Experiment, out: &Path, ctx: &Context) -> Result<(Vec<CellSummary>, Option<Error>)> {
     write_experiment_json(out, experiment)?;
     let total = experiment.total_replications();
     let bar = bar(experiment.total_trials(), total);
     let start = Instant::now();
     let logs = open_logs(out, experiment)?;
-    let (finished, logs) = experiment::run(
+    let checkpoints = Checkpointing {
+        dir: checkpoint::dir_of(out),
+        every: ctx.job.checkpoint_every,
+        resume: ctx.resume,
+        halt_after: ctx.halt_after,
+    };
+    interrupt::install();
+    let finished = experiment::run(
         experiment,
-        args.world_size,
-        threads,
+        ctx.job.world_size,
+        ctx.threads,
         FIG45_TRIALS,
-        logs.as_deref(),
+        Some(&*logs),
+        Some(&checkpoints),
         &|p: Progress| {
             bar.set_position(p.trials);
             bar.set_message(format!("{}/{total} replications", p.replications));
         },
     );
     bar.finish_and_clear();
-    for l in logs {
-        l.finish()?;
-    }
+    let Some(finished) = finished.map_err(|e| kept(e, ctx.out))? else {
+        let signal = interrupt::requested().unwrap_or(signal_hook::consts::SIGINT);
+        return Err(interrupted(signal, ctx.out));
+    };
     let (rows, evals) = (finished.rows, finished.evals);
     let wall = start.elapsed().as_secs_f64();
 
@@ -153,8 +229,9 @@ fn run_one(
     print!("{}", table(&cells));
     let steps: u64 = rows.iter().map(|r: &ReplicationResult| r.steps).sum();
     println!(
-        "{total} replications in {} cells in {wall:.1} s on {threads} threads: {:.2} M training moves/s",
+        "{total} replications in {} cells in {wall:.1} s on {} threads: {:.2} M training moves/s",
         cells.len(),
+        ctx.threads,
         steps as f64 / wall.max(1e-9) / 1e6
     );
     println!("results written to {}", out.display());

@@ -4,4 +4,5 @@ pub mod calibrate;
 pub mod experiment;
 pub mod inspect;
 pub mod plot;
+pub mod resume;
 pub mod run;

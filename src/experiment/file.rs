@@ -88,7 +88,16 @@ pub fn parse(text: &str, source: &str, name: &str, overriding: &Overriding) -> R
             source: source.to_string(),
             prefix: format!("variants[{i}].params"),
         };
-        let params = config::load_with(&[overrides.clone(), layer], &overriding.sets)?;
+        // A value out of range names the variant it is wrong in.
+        let params =
+            config::load_with(&[overrides.clone(), layer], &overriding.sets).map_err(|e| match e {
+                Error::Input(m) if !m.contains("variants[") => Error::Input(m.replacen(
+                    &format!("{source}: "),
+                    &format!("{source}: variants[{i}] ({name}): "),
+                    1,
+                )),
+                e => e,
+            })?;
         variants.push(Variant { name, params });
     }
 

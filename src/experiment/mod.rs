@@ -9,16 +9,18 @@ pub mod cells;
 pub mod file;
 
 use crate::batch::{RecordSink, Recording};
+use crate::checkpoint::Checkpointing;
 use crate::commands::run::cell_inits;
 use crate::error::{Error, Result};
 use crate::log::{LogIdentity, LogLevel, LogSink};
 use crate::results::ReplicationResult;
-use crate::runner::{self, Plan};
+use crate::runner::{self, Plan, Ran, WorldSink};
 use imsim_systems::components::Model;
 use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
+use imsim_systems::snapshot::{Decoder, Encoder, SnapshotError, load_eval, save_eval};
 use imsim_systems::spawn::ReplicationInit;
 use imsim_systems::{Condition, Params};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
 use std::ops::Range;
 use std::path::Path;
@@ -28,7 +30,7 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering as AtomicOrdering};
 pub const FIG45_TRIALS: u64 = 150_000;
 
 /// One cell of the matrix.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Cell {
     /// The condition.
     pub condition: Condition,
@@ -41,7 +43,7 @@ pub struct Cell {
 }
 
 /// A resolved experiment.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Experiment {
     /// Short name (the file's stem; `paper` for the embedded one).
     pub name: String,
@@ -61,7 +63,7 @@ pub struct Experiment {
 /// A named model configuration the whole matrix of cells runs under, e.g.
 /// one touch probability ρ of the stochastic study. A replication's seed does
 /// not depend on the variant: every variant sees the same random streams.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Variant {
     /// Name, also the variant's output directory.
     pub name: String,
@@ -134,34 +136,65 @@ pub struct Finished {
 /// most `world_size` consecutive replications (in [`Experiment::inits`]
 /// order; cells share worlds) on `threads` workers. Keeps each
 /// replication's evaluations at trials ≤ `horizon`, feeds `logs` (one sink
-/// per world, experiment-wide indices) and reports `progress` (totals) from
-/// the workers. Neither the grouping nor the thread count changes a result.
+/// per world, experiment-wide indices), checkpoints as `checkpoints` says and
+/// reports `progress` (totals) from the workers. Neither the grouping, the
+/// thread count nor an interruption and resume changes a result. `None`:
+/// the run was interrupted (every started world wrote a checkpoint).
 pub fn run(
     experiment: &Experiment,
     world_size: usize,
     threads: usize,
     horizon: u64,
     logs: Option<&OpenLogs>,
+    checkpoints: Option<&Checkpointing>,
     progress: &(dyn Fn(Progress) + Sync),
-) -> (Finished, Vec<Box<dyn ReplicationLogs + Send>>) {
+) -> Result<Option<Finished>> {
     let all = experiment.inits();
     let inits: Vec<ReplicationInit> =
         all.iter().enumerate().map(|(i, (_, init))| ReplicationInit { id: i as u32, ..*init }).collect();
     let trials_done = AtomicU64::new(0);
     let finished = AtomicUsize::new(0);
     let plan = Plan { world_size: world_size.max(1), threads, recording: Recording::default() };
-    let make_sink = |range: Range<usize>| ShardSink {
-        base: range.start,
-        run_length: inits[range.clone()].iter().map(|i| i.trials).collect(),
-        keeper: EvalKeeper::new(range.len(), horizon),
-        logs: logs.map(|open| open(range.clone())),
-        finished: &finished,
+    let make_sink = |range: Range<usize>, saved: Option<&mut Decoder>| {
+        let mut sink = ShardSink {
+            run_length: inits[range.clone()].iter().map(|i| i.trials).collect(),
+            keeper: EvalKeeper::new(range.len(), horizon),
+            logs: None,
+            done: 0,
+            finished: &finished,
+        };
+        match saved {
+            None => sink.logs = logs.map(|open| open(range.clone(), None)).transpose()?,
+            Some(d) => {
+                let bad = |e: SnapshotError| {
+                    Error::Input(format!("cannot resume the experiment: bad checkpoint ({e})"))
+                };
+                sink.done = d.u64().map_err(bad)?;
+                finished.fetch_add(sink.done as usize, AtomicOrdering::Relaxed);
+                for evals in &mut sink.keeper.evals {
+                    for _ in 0..d.u64().map_err(bad)? {
+                        evals.push(load_eval(d).map_err(bad)?);
+                    }
+                }
+                if d.bool().map_err(bad)? {
+                    let open = logs.ok_or_else(|| {
+                        Error::Input("cannot resume: the checkpoint has logs, the run none".into())
+                    })?;
+                    sink.logs = Some(open(range.clone(), Some(d))?);
+                }
+            }
+        }
+        Ok(sink)
     };
     let report = |delta: u64| {
         let trials = trials_done.fetch_add(delta, AtomicOrdering::Relaxed) + delta;
         progress(Progress { trials, replications: finished.load(AtomicOrdering::Relaxed) });
     };
-    let (outcomes, sinks) = runner::run(&Model::new(&experiment.params), &inits, plan, make_sink, &report);
+    let model = Model::new(&experiment.params);
+    let (outcomes, sinks) = match runner::run(&model, &inits, plan, checkpoints, make_sink, &report)? {
+        Ran::Done(outcomes, sinks) => (outcomes, sinks),
+        Ran::Interrupted(_) => return Ok(None),
+    };
     let rows = all
         .iter()
         .zip(&outcomes)
@@ -178,21 +211,20 @@ pub fn run(
         })
         .collect();
     let mut evals = Vec::with_capacity(all.len());
-    let mut log_sinks = Vec::new();
     for (_, sink) in sinks {
         evals.extend(sink.keeper.evals);
-        log_sinks.extend(sink.logs);
     }
-    (Finished { rows, evals }, log_sinks)
+    Ok(Some(Finished { rows, evals }))
 }
 
 /// One world's sink: its evaluations kept in memory, its logs, and the count
 /// of replications finished (a replication's last evaluation is at its run length).
 struct ShardSink<'a> {
-    base: usize,
     run_length: Vec<u64>,
     keeper: EvalKeeper,
-    logs: Option<Box<dyn ReplicationLogs + Send>>,
+    logs: Option<Box<dyn WorldSink>>,
+    /// Replications of this world finished so far.
+    done: u64,
     finished: &'a AtomicUsize,
 }
 
@@ -200,23 +232,40 @@ impl RecordSink for ShardSink<'_> {
     fn eval(&mut self, index: usize, record: &EvalRecord) {
         self.keeper.eval(index, record);
         if let Some(l) = self.logs.as_mut() {
-            l.eval(self.base + index, record);
+            l.eval(index, record);
         }
         if record.trial >= self.run_length[index] {
+            self.done += 1;
             self.finished.fetch_add(1, AtomicOrdering::Relaxed);
         }
     }
 
     fn trial(&mut self, index: usize, record: &TrialRecord) {
         if let Some(l) = self.logs.as_mut() {
-            l.trial(self.base + index, record);
+            l.trial(index, record);
         }
     }
 
     fn movement(&mut self, index: usize, record: &MoveRecord) {
         if let Some(l) = self.logs.as_mut() {
-            l.movement(self.base + index, record);
+            l.movement(index, record);
         }
+    }
+}
+
+impl WorldSink for ShardSink<'_> {
+    fn save(&mut self, e: &mut Encoder) -> Result<()> {
+        e.u64(self.done);
+        for evals in &self.keeper.evals {
+            e.u64(evals.len() as u64);
+            evals.iter().for_each(|r| save_eval(e, r));
+        }
+        e.bool(self.logs.is_some());
+        self.logs.as_mut().map_or(Ok(()), |l| l.save(e))
+    }
+
+    fn close(&mut self, interrupted: Option<&str>) -> Result<()> {
+        self.logs.as_mut().map_or(Ok(()), |l| l.close(interrupted))
     }
 }
 
@@ -352,12 +401,13 @@ pub fn learnable_tasks(params: &Params) -> Vec<(usize, imsim_systems::params::Ta
         .collect()
 }
 
-/// The MCAP log hook: opens the logs of the world holding replications
-/// `range` (experiment-wide indices) of `experiment` in `dir`, one file per
-/// replication at [`crate::log::log_path`], level summary. The log directories are
-/// created (and checked) now, so a directory that cannot be written fails
-/// before anything runs.
-pub fn open_logs(dir: &Path, experiment: &Experiment) -> Result<Option<Box<OpenLogs>>> {
+/// The MCAP log hook: opens (or, given a checkpoint's state, resumes) the
+/// logs of the world holding replications `range` (experiment-wide indices)
+/// of `experiment` in `dir`, one file per replication at
+/// [`crate::log::log_path`], level summary. The log directories are created
+/// (and checked) now, so a directory that cannot be written fails before
+/// anything runs.
+pub fn open_logs(dir: &Path, experiment: &Experiment) -> Result<Box<OpenLogs>> {
     let ids: Vec<LogIdentity> = experiment
         .inits()
         .iter()
@@ -374,49 +424,19 @@ pub fn open_logs(dir: &Path, experiment: &Experiment) -> Result<Option<Box<OpenL
     let params = experiment.params.clone();
     LogSink::check(dir, &params, LogLevel::Summary, 1, &ids)?;
     let dir = dir.to_path_buf();
-    Ok(Some(Box::new(move |range: Range<usize>| {
-        let sink = LogSink::create(&dir, &params, LogLevel::Summary, 1, ids[range.clone()].to_vec())
-            .unwrap_or_else(LogSink::failed);
-        Box::new(WorldLogs { base: range.start, sink }) as Box<dyn ReplicationLogs + Send>
-    })))
+    Ok(Box::new(move |range: Range<usize>, saved: Option<&mut Decoder>| {
+        let ids = ids[range].to_vec();
+        let sink = match saved {
+            None => LogSink::create(&dir, &params, LogLevel::Summary, 1, ids)?,
+            Some(d) => LogSink::resume(&dir, &params, LogLevel::Summary, 1, ids, d)?,
+        };
+        Ok(Box::new(sink) as Box<dyn WorldSink>)
+    }))
 }
 
-/// One world's logs, addressed by experiment-wide replication indices.
-struct WorldLogs {
-    base: usize,
-    sink: LogSink,
-}
-
-impl RecordSink for WorldLogs {
-    fn eval(&mut self, index: usize, record: &EvalRecord) {
-        self.sink.eval(index - self.base, record);
-    }
-
-    fn trial(&mut self, index: usize, record: &TrialRecord) {
-        self.sink.trial(index - self.base, record);
-    }
-
-    fn movement(&mut self, index: usize, record: &MoveRecord) {
-        self.sink.movement(index - self.base, record);
-    }
-}
-
-impl ReplicationLogs for WorldLogs {
-    fn finish(self: Box<Self>) -> Result<()> {
-        self.sink.finish()
-    }
-}
-
-/// Opens the logs of the world holding the replications of a range.
-pub type OpenLogs = dyn Fn(Range<usize>) -> Box<dyn ReplicationLogs + Send> + Sync;
-
-/// The logs of one world's replications, fed as a [`RecordSink`] under
-/// experiment-wide indices and finished once the run is over. Errors while
-/// writing are kept and returned by `finish`.
-pub trait ReplicationLogs: RecordSink {
-    /// Flushes and closes every log, returning the first error met.
-    fn finish(self: Box<Self>) -> Result<()>;
-}
+/// Opens (or resumes from a checkpoint's state) the logs of the world
+/// holding the replications of a range; they take indices local to the world.
+pub type OpenLogs = dyn Fn(Range<usize>, Option<&mut Decoder>) -> Result<Box<dyn WorldSink>> + Sync;
 
 #[cfg(test)]
 mod tests {

@@ -21,6 +21,7 @@ use ::foxglove::Encode;
 use ::foxglove::messages::{JointStates, Log, SceneUpdate};
 use imsim_systems::Params;
 use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
+use imsim_systems::snapshot::{Decoded, Decoder, Encoder, SnapshotError, load_eval, save_eval};
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
 use std::collections::BTreeMap;
@@ -41,7 +42,7 @@ pub fn library() -> String {
 }
 
 /// A channel of one file: its id and the next sequence number.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct Channel {
     id: u16,
     sequence: u32,
@@ -52,6 +53,10 @@ struct ReplicationLog {
     path: PathBuf,
     identity: LogIdentity,
     writer: Writer<BufWriter<File>>,
+    /// The same file, to sync it at checkpoints.
+    file: File,
+    /// Messages written.
+    messages: u64,
     eval: Channel,
     events: Channel,
     trial: Option<Channel>,
@@ -71,10 +76,21 @@ pub struct LogSink {
     logs: Vec<ReplicationLog>,
     params: Params,
     error: Option<Error>,
+    /// The files are closed (the world's run is over or was interrupted).
+    closed: bool,
 }
 
 fn mcap_error(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::Output(format!("cannot write log {}: {e}", path.display()))
+}
+
+/// What an MCAP error says, with the operating system's words for an I/O
+/// error (e.g. "No space left on device").
+fn disk(e: mcap::McapError) -> String {
+    match e {
+        mcap::McapError::Io(io) => io.to_string(),
+        other => other.to_string(),
+    }
 }
 
 fn add_channel(
@@ -96,6 +112,50 @@ fn add_foxglove_channel<T: Encode>(
     add_channel(w, topic, (&s.name, &s.encoding, &s.data), &T::get_message_encoding())
 }
 
+/// Where a replication's log stood at a checkpoint: what it had written and
+/// the writer's counters, so [`LogSink::resume`] can rebuild the file from
+/// its first `messages` messages and go on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct LogState {
+    messages: u64,
+    channels: [Option<Channel>; 5],
+    last_time: u64,
+    last_eval: Option<EvalRecord>,
+    criterion: Option<u64>,
+}
+
+impl LogState {
+    fn save(&self, e: &mut Encoder) {
+        e.u64(self.messages);
+        for c in &self.channels {
+            e.bool(c.is_some());
+            let c = c.unwrap_or(Channel { id: 0, sequence: 0 });
+            e.u32(u32::from(c.id));
+            e.u32(c.sequence);
+        }
+        e.u64(self.last_time);
+        e.bool(self.last_eval.is_some());
+        if let Some(r) = &self.last_eval {
+            save_eval(e, r);
+        }
+        e.opt_u64(self.criterion);
+    }
+
+    fn load(d: &mut Decoder) -> Decoded<Self> {
+        let messages = d.u64()?;
+        let mut channels = [None; 5];
+        for c in &mut channels {
+            let some = d.bool()?;
+            let id = u16::try_from(d.u32()?).map_err(|_| SnapshotError("bad channel id".into()))?;
+            let sequence = d.u32()?;
+            *c = some.then_some(Channel { id, sequence });
+        }
+        let last_time = d.u64()?;
+        let last_eval = if d.bool()? { Some(load_eval(d)?) } else { None };
+        Ok(Self { messages, channels, last_time, last_eval, criterion: d.opt_u64()? })
+    }
+}
+
 impl ReplicationLog {
     fn create(
         dir: &Path,
@@ -106,20 +166,136 @@ impl ReplicationLog {
         config_json: &str,
     ) -> Result<Self> {
         let path = log_path(dir, &identity);
+        let mut log = Self::open(path.clone(), &path, level, log_every, identity, config_json)?;
+        let id = identity;
+        let start = format!(
+            "run start: condition {}, η_p {}, replication {}, seed {}, {} tasks, log level {level}",
+            id.condition,
+            id.predictor_lr,
+            id.replication,
+            id.seed,
+            params.objects.len()
+        );
+        log.write_event(sim_time(0), start)?;
+        Ok(log)
+    }
+
+    /// Rebuilds the log of `identity` from the first `state.messages`
+    /// messages of the file an interrupted run left (complete or not):
+    /// they go into a new file beside it, which then replaces it.
+    fn resume(
+        dir: &Path,
+        level: LogLevel,
+        log_every: u64,
+        identity: LogIdentity,
+        config_json: &str,
+        state: &LogState,
+    ) -> Result<Self> {
+        let path = log_path(dir, &identity);
+        let old = std::fs::read(&path).map_err(|e| {
+            Error::Input(format!("cannot resume: cannot read the interrupted log {}: {e}", path.display()))
+        })?;
+        let part = path.with_extension("mcap.part");
+        let mut log = Self::open(path.clone(), &part, level, log_every, identity, config_json)?;
+        let short = |read: u64| {
+            Error::Input(format!(
+                "cannot resume: {} holds {read} readable messages, its checkpoint counts {}",
+                path.display(),
+                state.messages
+            ))
+        };
+        let mut stream = mcap::read::RawMessageStream::new(&old).map_err(|_| short(0))?;
+        let topics: Vec<(u16, &str)> = log.channels().iter().flatten().map(|(c, t)| (c.id, *t)).collect();
+        for read in 0..state.messages {
+            let m = stream.next().and_then(|m| m.ok()).ok_or_else(|| short(read))?;
+            let topic = stream.get_channel(m.header.channel_id).map(|c| c.topic.clone());
+            if topic.as_deref() != topics.iter().find(|(id, _)| *id == m.header.channel_id).map(|(_, t)| *t) {
+                return Err(Error::Input(format!(
+                    "cannot resume: {} does not match its checkpoint (message {read} is on an unknown channel)",
+                    path.display()
+                )));
+            }
+            log.writer.write_to_known_channel(&m.header, &m.data).map_err(|e| mcap_error(&part, disk(e)))?;
+        }
+        let [eval, events, trial, joints, scene] = state.channels;
+        let mismatch = || {
+            Error::Input(format!(
+                "cannot resume: {} does not match its checkpoint's channels",
+                path.display()
+            ))
+        };
+        let same = |ours: Option<Channel>, saved: Option<Channel>| match (ours, saved) {
+            (Some(o), Some(s)) if o.id == s.id => Ok(Some(s)),
+            (None, None) => Ok(None),
+            _ => Err(mismatch()),
+        };
+        log.eval = same(Some(log.eval), eval)?.ok_or_else(mismatch)?;
+        log.events = same(Some(log.events), events)?.ok_or_else(mismatch)?;
+        log.trial = same(log.trial, trial)?;
+        log.joints = same(log.joints, joints)?;
+        log.scene = same(log.scene, scene)?;
+        log.messages = state.messages;
+        log.last_time = state.last_time;
+        log.last_eval = state.last_eval;
+        log.criterion = state.criterion;
+        log.sync()?;
+        std::fs::rename(&part, &path).map_err(|e| mcap_error(&path, e))?;
+        Ok(log)
+    }
+
+    /// The file's channels with their topics, in the order of [`LogState::channels`].
+    fn channels(&self) -> [Option<(Channel, &'static str)>; 5] {
+        [
+            Some((self.eval, EVAL_TOPIC)),
+            Some((self.events, EVENTS_TOPIC)),
+            self.trial.map(|c| (c, TRIAL_TOPIC)),
+            self.joints.map(|c| (c, JOINTS_TOPIC)),
+            self.scene.map(|c| (c, SCENE_TOPIC)),
+        ]
+    }
+
+    fn state(&self) -> LogState {
+        LogState {
+            messages: self.messages,
+            channels: self.channels().map(|c| c.map(|(c, _)| c)),
+            last_time: self.last_time,
+            last_eval: self.last_eval,
+            criterion: self.criterion,
+        }
+    }
+
+    /// Ends the current chunk and makes everything written so far durable,
+    /// so that a reader of the file finds at least [`LogState::messages`] messages.
+    fn sync(&mut self) -> Result<()> {
+        self.writer.flush().map_err(|e| mcap_error(&self.path, disk(e)))?;
+        self.file.sync_data().map_err(|e| mcap_error(&self.path, e))
+    }
+
+    /// Opens a new file at `at` for the log of `identity` (whose final path
+    /// is `path`) and writes the schemas, channels and metadata.
+    fn open(
+        path: PathBuf,
+        at: &Path,
+        level: LogLevel,
+        log_every: u64,
+        identity: LogIdentity,
+        config_json: &str,
+    ) -> Result<Self> {
         if let Some(parent) = path.parent() {
             std::fs::create_dir_all(parent).map_err(|e| {
                 Error::Output(format!("cannot create log directory {}: {e}", parent.display()))
             })?;
         }
-        let file = File::create(&path).map_err(|e| {
+        let file = File::create(at).map_err(|e| {
             let hint = if e.raw_os_error() == Some(24) {
                 " (too many open files: one log per replication stays open; raise `ulimit -n` or run fewer replications per batch)"
             } else {
                 ""
             };
-            Error::Output(format!("cannot create log {}: {e}{hint}", path.display()))
+            Error::Output(format!("cannot create log {}: {e}{hint}", at.display()))
         })?;
-        let fail = |e: mcap::McapError| mcap_error(&path, e);
+        let fail = |e: mcap::McapError| mcap_error(&path, disk(e));
+        let handle = file.try_clone().map_err(|e| mcap_error(&path, e))?;
         let mut writer = WriteOptions::new()
             .library(library())
             .compression(Some(Compression::Zstd))
@@ -161,10 +337,12 @@ impl ReplicationLog {
             ("config".to_string(), config_json.to_string()),
         ]);
         writer.write_metadata(&Metadata { name: METADATA_NAME.to_string(), metadata }).map_err(fail)?;
-        let mut log = Self {
+        Ok(Self {
             path,
             identity,
             writer,
+            file: handle,
+            messages: 0,
             eval,
             events,
             trial,
@@ -174,18 +352,7 @@ impl ReplicationLog {
             last_eval: None,
             criterion: None,
             buf: Vec::new(),
-        };
-        let id = identity;
-        let start = format!(
-            "run start: condition {}, η_p {}, replication {}, seed {}, {} tasks, log level {level}",
-            id.condition,
-            id.predictor_lr,
-            id.replication,
-            id.seed,
-            params.objects.len()
-        );
-        log.write_event(sim_time(0), start)?;
-        Ok(log)
+        })
     }
 
     /// Writes the payload in `self.buf` on `channel` at simulated time `t`.
@@ -204,7 +371,10 @@ impl ReplicationLog {
             log_time: t,
             publish_time: t,
         };
-        self.writer.write_to_known_channel(&header, &self.buf).map_err(|e| mcap_error(&self.path, e))?;
+        self.writer
+            .write_to_known_channel(&header, &self.buf)
+            .map_err(|e| mcap_error(&self.path, disk(e)))?;
+        self.messages += 1;
         Ok(Channel { sequence: channel.sequence.wrapping_add(1), ..channel })
     }
 
@@ -258,8 +428,11 @@ impl ReplicationLog {
     }
 
     /// Writes the run-end event, the summary and the footer, and flushes.
-    fn finish(mut self) -> Result<()> {
+    /// Writes the run-end event (or, when `interrupted` says why, an
+    /// interruption event), the summary and the footer, and syncs the file.
+    fn finish(mut self, interrupted: Option<&str>) -> Result<()> {
         let end = match self.last_eval {
+            _ if interrupted.is_some() => format!("run interrupted: {}", interrupted.unwrap_or_default()),
             Some(e) => format!(
                 "run end: {} training trials, {} training moves, trials to criterion {}",
                 e.trial,
@@ -270,7 +443,7 @@ impl ReplicationLog {
         };
         let t = self.last_time;
         let written = self.write_event(t, end);
-        let finished = self.writer.finish().map_err(|e| mcap_error(&self.path, e));
+        let finished = self.writer.finish().map_err(|e| mcap_error(&self.path, disk(e)));
         let flushed = self
             .writer
             .into_inner()
@@ -303,14 +476,73 @@ impl LogSink {
             .into_iter()
             .map(|id| ReplicationLog::create(dir, params, level, log_every, id, &config_json))
             .collect::<Result<Vec<_>>>()?;
-        Ok(Self { logs, params: params.clone(), error: None })
+        Ok(Self { logs, params: params.clone(), error: None, closed: false })
     }
 
-    /// A sink whose creation failed: it drops every record and returns
-    /// `error` from [`LogSink::finish`] (for callers that must build a sink
-    /// where no error can be returned, such as a world's sink factory).
-    pub fn failed(error: Error) -> Self {
-        Self { logs: Vec::new(), params: Params::default(), error: Some(error) }
+    /// Goes on with the logs of an interrupted run from the state a
+    /// [`LogSink::save`] wrote: each file is rebuilt from its first messages
+    /// (those the checkpoint counts; later ones are dropped, as the run
+    /// makes them again), or nothing is opened if the sink had closed.
+    pub fn resume(
+        dir: &Path,
+        params: &Params,
+        level: LogLevel,
+        log_every: u64,
+        identities: Vec<LogIdentity>,
+        d: &mut Decoder,
+    ) -> Result<Self> {
+        let bad = |e: SnapshotError| Error::Input(format!("cannot resume the logs: bad checkpoint ({e})"));
+        let mut sink =
+            Self { logs: Vec::new(), params: params.clone(), error: None, closed: d.bool().map_err(bad)? };
+        if sink.closed {
+            return Ok(sink);
+        }
+        let n = d.u64().map_err(bad)?;
+        if n != identities.len() as u64 {
+            return Err(bad(SnapshotError(format!("{n} logs saved for {} replications", identities.len()))));
+        }
+        let config_json = serde_json::to_string(params)
+            .map_err(|e| Error::Output(format!("cannot encode the configuration: {e}")))?;
+        for id in identities {
+            let state = LogState::load(d).map_err(bad)?;
+            sink.logs.push(ReplicationLog::resume(dir, level, log_every, id, &config_json, &state)?);
+        }
+        Ok(sink)
+    }
+
+    /// For a checkpoint: makes every message written so far durable (ends
+    /// each file's chunk and syncs it) and writes the state
+    /// [`LogSink::resume`] needs. Returns the first error met while writing.
+    pub fn save(&mut self, e: &mut Encoder) -> Result<()> {
+        if let Some(err) = self.error.take() {
+            return Err(err);
+        }
+        e.bool(self.closed);
+        if self.closed {
+            return Ok(());
+        }
+        e.u64(self.logs.len() as u64);
+        for log in &mut self.logs {
+            log.sync()?;
+            log.state().save(e);
+        }
+        Ok(())
+    }
+
+    /// Closes every file (summary, indexes, footer; after an interruption
+    /// event when `interrupted` says why) and returns the first error met
+    /// while writing or closing. Closing a closed sink does nothing.
+    pub fn close(&mut self, interrupted: Option<&str>) -> Result<()> {
+        let mut first = self.error.take();
+        self.closed = true;
+        for log in std::mem::take(&mut self.logs) {
+            if let Err(e) = log.finish(interrupted)
+                && first.is_none()
+            {
+                first = Some(e);
+            }
+        }
+        first.map_or(Ok(()), Err)
     }
 
     /// Checks, before a run, what [`LogSink::create`] will need: valid
@@ -356,16 +588,8 @@ impl LogSink {
 
     /// Closes every file (summary, indexes, footer) and returns the first
     /// error met while writing or closing, if any.
-    pub fn finish(self) -> Result<()> {
-        let mut first = self.error;
-        for log in self.logs {
-            if let Err(e) = log.finish()
-                && first.is_none()
-            {
-                first = Some(e);
-            }
-        }
-        first.map_or(Ok(()), Err)
+    pub fn finish(mut self) -> Result<()> {
+        self.close(None)
     }
 }
 
@@ -389,5 +613,15 @@ impl RecordSink for LogSink {
             let r = log.movement(&self.params, record);
             self.keep(r);
         }
+    }
+}
+
+impl crate::runner::WorldSink for LogSink {
+    fn save(&mut self, e: &mut Encoder) -> Result<()> {
+        LogSink::save(self, e)
+    }
+
+    fn close(&mut self, interrupted: Option<&str>) -> Result<()> {
+        LogSink::close(self, interrupted)
     }
 }

@@ -51,6 +51,13 @@ impl ErrorWindow {
         (&self.errors, self.head as usize)
     }
 
+    /// A window rebuilt from what [`ErrorWindow::slots`] and
+    /// [`ErrorWindow::len`] returned; `None` if `len` or `head` is out of range.
+    pub fn from_parts(errors: [f64; 2 * MAX_WINDOW], len: usize, head: usize) -> Option<Self> {
+        let fits = len <= 2 * MAX_WINDOW && head < 2 * MAX_WINDOW;
+        fits.then_some(Self { errors, len: len as u16, head: head as u16 })
+    }
+
     /// Whether no error is stored yet.
     pub fn is_empty(&self) -> bool {
         self.len == 0

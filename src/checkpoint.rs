@@ -1,0 +1,203 @@
+//! Checkpoints: what an interrupted run needs to go on bit-identically.
+//!
+//! A run's checkpoint directory (`DIR/checkpoint/`) holds `manifest.json`
+//! (the resolved job: what `imsim resume DIR` runs again) and one file per
+//! world, `world-NNNNN.ckpt`, rewritten atomically (temp file, fsync,
+//! rename) every `--checkpoint-every` trials and when the run is
+//! interrupted. A world file is the format magic, the format version, the
+//! payload's length and checksum, then the payload: the state of every
+//! replication of the world (every component, both random streams) and the
+//! state of its record sink (e.g. how many messages each log holds).
+
+use crate::error::{Error, Result};
+use crate::results::write_atomic;
+use imsim_systems::digest::Digest;
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use std::path::{Path, PathBuf};
+
+/// The first bytes of every world file.
+const MAGIC: &[u8; 8] = b"IMSIMCKP";
+
+/// The layout of world files this build writes and reads.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Bytes before the payload: magic, version, length, checksum.
+const HEADER: usize = 8 + 4 + 8 + 8;
+
+/// Trials per replication between two checkpoints when the user does not choose.
+pub const DEFAULT_EVERY: u64 = 10_000;
+
+/// How a run checkpoints its worlds.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Checkpointing {
+    /// The checkpoint directory (`DIR/checkpoint`).
+    pub dir: PathBuf,
+    /// Trials per replication (on average over its world) between two
+    /// checkpoints of a world; 0: only when interrupted.
+    pub every: u64,
+    /// Start each world from its checkpoint file, if it has one (resume).
+    pub resume: bool,
+    /// Act as if SIGINT arrived once a world has made this many moves in
+    /// this process (for tests of interruption at exact points).
+    pub halt_after: Option<u64>,
+}
+
+/// The checkpoint directory of an output directory.
+pub fn dir_of(out: &Path) -> PathBuf {
+    out.join("checkpoint")
+}
+
+/// The checkpoint file of world `shard`.
+pub fn world_file(dir: &Path, shard: usize) -> PathBuf {
+    dir.join(format!("world-{shard:05}.ckpt"))
+}
+
+/// The manifest of a checkpoint directory.
+pub fn manifest_file(dir: &Path) -> PathBuf {
+    dir.join("manifest.json")
+}
+
+fn checksum(payload: &[u8]) -> u64 {
+    let mut d = Digest::default();
+    d.word(payload.len() as u64);
+    for chunk in payload.chunks(8) {
+        let mut word = [0u8; 8];
+        word[..chunk.len()].copy_from_slice(chunk);
+        d.word(u64::from_le_bytes(word));
+    }
+    d.value()
+}
+
+/// Writes a world file atomically.
+pub fn write_world(path: &Path, payload: &[u8]) -> Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| {
+            Error::Output(format!("cannot create checkpoint directory {}: {e}", dir.display()))
+        })?;
+    }
+    let mut bytes = Vec::with_capacity(HEADER + payload.len());
+    bytes.extend_from_slice(MAGIC);
+    bytes.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    bytes.extend_from_slice(&checksum(payload).to_le_bytes());
+    bytes.extend_from_slice(payload);
+    write_atomic(path, &bytes).map_err(|e| Error::Output(format!("checkpoint: {e}")))
+}
+
+/// Reads a world file's payload; `None` if the world has no checkpoint yet.
+/// A file that is not a checkpoint, of another format version, truncated or
+/// damaged is an error naming it.
+pub fn read_world(path: &Path) -> Result<Option<Vec<u8>>> {
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(Error::Input(format!("cannot read checkpoint {}: {e}", path.display()))),
+    };
+    let bad = |why: String| Error::Input(format!("checkpoint {}: {why}", path.display()));
+    if bytes.len() < HEADER || &bytes[..8] != MAGIC {
+        return Err(bad("not an imsim checkpoint file".into()));
+    }
+    let word = |at: usize| u64::from_le_bytes(bytes[at..at + 8].try_into().expect("8 bytes"));
+    let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+    if version != FORMAT_VERSION {
+        return Err(bad(format!(
+            "format version {version}, this imsim reads version {FORMAT_VERSION}; resume it with the imsim that wrote it"
+        )));
+    }
+    let (len, sum) = (word(12), word(20));
+    let payload = &bytes[HEADER..];
+    if payload.len() as u64 != len {
+        return Err(bad(format!("truncated ({} of {len} payload bytes)", payload.len())));
+    }
+    if checksum(payload) != sum {
+        return Err(bad("damaged (checksum mismatch)".into()));
+    }
+    Ok(Some(payload.to_vec()))
+}
+
+/// Writes the manifest: the job `imsim resume` runs again, with the version
+/// of imsim that started it.
+pub fn write_manifest<T: Serialize>(dir: &Path, job: &T) -> Result<()> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Error::Output(format!("cannot create checkpoint directory {}: {e}", dir.display())))?;
+    let manifest = serde_json::json!({
+        "imsim_version": env!("CARGO_PKG_VERSION"),
+        "format_version": FORMAT_VERSION,
+        "job": job,
+    });
+    let text = serde_json::to_vec_pretty(&manifest)
+        .map_err(|e| Error::Output(format!("cannot encode the checkpoint manifest: {e}")))?;
+    write_atomic(&manifest_file(dir), &text)
+}
+
+/// Reads the manifest of `out`'s checkpoint directory: the job to resume.
+pub fn read_manifest<T: DeserializeOwned>(out: &Path) -> Result<T> {
+    let path = manifest_file(&dir_of(out));
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        let hint = if out.join("results.json").exists() || out.join("cells.csv").exists() {
+            "; the run finished, there is nothing to resume"
+        } else {
+            "; only a run started with this imsim can be resumed"
+        };
+        Error::Input(format!(
+            "no checkpoint to resume in {}: cannot read {}: {e}{hint}",
+            out.display(),
+            path.display()
+        ))
+    })?;
+    let bad = |why: String| Error::Input(format!("checkpoint manifest {}: {why}", path.display()));
+    let value: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(format!("not valid JSON: {e}")))?;
+    let version = value.get("imsim_version").and_then(|v| v.as_str()).unwrap_or("unknown");
+    if version != env!("CARGO_PKG_VERSION") {
+        return Err(bad(format!(
+            "written by imsim {version}, this is imsim {}: resume it with the imsim that started it",
+            env!("CARGO_PKG_VERSION")
+        )));
+    }
+    let job = value.get("job").cloned().ok_or_else(|| bad("no `job`".into()))?;
+    serde_json::from_value(job).map_err(|e| bad(format!("bad job: {e}")))
+}
+
+/// Removes a finished run's checkpoint directory (its results are written).
+pub fn remove(dir: &Path) -> Result<()> {
+    match std::fs::remove_dir_all(dir) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => {
+            Err(Error::Output(format!("cannot remove the finished run's checkpoints {}: {e}", dir.display())))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_world_file_reads_back_and_damage_is_an_error() {
+        let dir = std::env::temp_dir().join(format!("imsim-ckpt-unit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = world_file(&dir, 3);
+        assert_eq!(read_world(&path).unwrap(), None, "no file yet");
+        let payload: Vec<u8> = (0..1000u32).map(|i| (i * 7) as u8).collect();
+        write_world(&path, &payload).unwrap();
+        assert_eq!(read_world(&path).unwrap().as_deref(), Some(&payload[..]));
+
+        let good = std::fs::read(&path).unwrap();
+        let mut flipped = good.clone();
+        flipped[HEADER + 500] ^= 1;
+        std::fs::write(&path, &flipped).unwrap();
+        assert!(read_world(&path).unwrap_err().to_string().contains("checksum"));
+        std::fs::write(&path, &good[..good.len() - 10]).unwrap();
+        assert!(read_world(&path).unwrap_err().to_string().contains("truncated"));
+        let mut other = good.clone();
+        other[8] = 9;
+        std::fs::write(&path, &other).unwrap();
+        assert!(read_world(&path).unwrap_err().to_string().contains("format version 9"));
+        std::fs::write(&path, b"hello").unwrap();
+        assert!(read_world(&path).unwrap_err().to_string().contains("not an imsim checkpoint"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

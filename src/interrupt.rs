@@ -1,0 +1,56 @@
+//! Interruption: SIGINT and SIGTERM ask the run to stop at the next move
+//! boundary, write a checkpoint and close its logs (a second signal exits at
+//! once). SIGXFSZ is caught so that a file-size limit (`ulimit -f`) turns
+//! into a write error with a message instead of killing the process.
+
+use signal_hook::consts::{SIGINT, SIGTERM, SIGXFSZ};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+/// The signal that asked the run to stop (0: none).
+static REQUESTED: AtomicUsize = AtomicUsize::new(0);
+/// Set by the first signal; arms the immediate exit on the second.
+static ARMED: AtomicBool = AtomicBool::new(false);
+/// Set by SIGXFSZ (only so the signal does not kill the process).
+static FILE_TOO_LARGE: AtomicBool = AtomicBool::new(false);
+
+/// Installs the handlers (once per process; later calls do nothing). A
+/// handler that cannot be installed leaves that signal's default behaviour.
+pub fn install() {
+    static DONE: std::sync::Once = std::sync::Once::new();
+    DONE.call_once(|| {
+        for (signal, status) in [(SIGINT, 130), (SIGTERM, 143)] {
+            // Order matters: the exit checks the flag the first signal sets.
+            let _ = signal_hook::flag::register_conditional_shutdown(signal, status, &ARMED);
+            let _ = signal_hook::flag::register_usize(signal, &REQUESTED, signal as usize);
+            let _ = signal_hook::flag::register(signal, &ARMED);
+        }
+        let _ = signal_hook::flag::register(SIGXFSZ, &FILE_TOO_LARGE);
+    });
+}
+
+/// The signal that asked the run to stop, if one did.
+pub fn requested() -> Option<i32> {
+    match REQUESTED.load(Ordering::Relaxed) {
+        0 => None,
+        s => Some(s as i32),
+    }
+}
+
+/// The signal's conventional exit status (128 + its number).
+pub fn exit_status(signal: i32) -> u8 {
+    u8::try_from(128 + signal).unwrap_or(1)
+}
+
+/// The signal's name, for messages.
+pub fn name(signal: i32) -> &'static str {
+    match signal {
+        SIGINT => "SIGINT",
+        SIGTERM => "SIGTERM",
+        _ => "a signal",
+    }
+}
+
+/// Acts as if `signal` had arrived (for tests of interruption at exact points).
+pub fn simulate(signal: i32) {
+    REQUESTED.store(signal as usize, Ordering::Relaxed);
+}
