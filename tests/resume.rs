@@ -269,7 +269,16 @@ fn sigint_sigterm_and_kill_9_lose_nothing_that_resume_cannot_redo() {
                 assert_interrupted(&ended, c);
                 assert!(!log_digests(&out).is_empty(), "the logs are complete files");
             }
-            None => assert_eq!(ended.status.code(), None, "killed by the signal"),
+            None => {
+                assert_eq!(ended.status.code(), None, "killed by the signal");
+                // Each log is complete or readable up to a synced chunk, and says so.
+                for entry in std::fs::read_dir(out.join("logs/sap-td/lr-0.05")).unwrap() {
+                    if let Err(e) = read_log(&entry.unwrap().path()) {
+                        let e = e.to_string();
+                        assert!(e.contains("messages could be read") && e.contains("mcap recover"), "{e}");
+                    }
+                }
+            }
         }
         let resumed = imsim(&["resume", out.to_str().unwrap()]);
         assert!(resumed.status.success(), "{signal}: {}", stderr(&resumed));
