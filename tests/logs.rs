@@ -5,6 +5,7 @@ use crate::common::{imsim, init, params_every, scratch, stderr};
 use foxglove::Decode;
 use foxglove::messages::{JointStates, Log, SceneUpdate};
 use imsim::batch::{Batch, History, RecordSink};
+use imsim::log::messages::trial_precision;
 use imsim::log::{LogIdentity, LogLevel, LogSink, log_path, read_log, recording, sim_time};
 use imsim_systems::components::{Model, Parallelism};
 use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
@@ -18,7 +19,7 @@ use std::path::{Path, PathBuf};
 /// --log-every 50`. A change is a change of the log's content: make it only
 /// on purpose, and regenerate it with
 ///     IMSIM_PRINT_GOLDEN=1 cargo test golden_log -- --nocapture
-const GOLDEN_LOG_DIGEST: u64 = 0x498e6076d00354b0;
+const GOLDEN_LOG_DIGEST: u64 = 0xba4c307448b6ee17;
 
 /// Sends every record to two sinks.
 struct Tee<'a>(&'a mut dyn RecordSink, &'a mut dyn RecordSink);
@@ -145,17 +146,30 @@ fn reading_back_gives_exactly_the_records_the_run_produced() {
         assert_eq!(log.params, params);
         assert_eq!((log.level, log.log_every), (LogLevel::Steps, 50));
         assert_eq!(log.evals, history.evals[i], "/eval of replication {i}");
-        assert_eq!(log.trials, history.trials[i], "/trial of replication {i}");
+        // p and R_s are stored to six decimals; everything else exactly.
+        let rounded: Vec<TrialRecord> = history.trials[i]
+            .iter()
+            .map(|r| TrialRecord {
+                prediction: trial_precision(r.prediction),
+                reinforcement: trial_precision(r.reinforcement),
+                ..*r
+            })
+            .collect();
+        assert_eq!(log.trials, rounded, "/trial of replication {i}");
+        assert_eq!(log.trials.len(), 600);
+        assert!(history.trials[i].iter().any(|r| r.prediction != trial_precision(r.prediction)));
         assert_eq!(log.evals.len(), 4, "trials 0, 200, 400, 600");
 
         let bytes = std::fs::read(path).unwrap();
         let (mut joints, mut scenes, mut events) = (Vec::new(), Vec::new(), Vec::new());
         let mut last = 0;
+        let mut sequences: BTreeMap<String, Vec<u32>> = BTreeMap::new();
         for m in mcap::MessageStream::new(&bytes).unwrap() {
             let m = m.unwrap();
             assert!(m.log_time >= last && m.log_time >= sim_time(0), "time never goes back");
             assert_eq!(m.publish_time, m.log_time);
             last = m.log_time;
+            sequences.entry(m.channel.topic.clone()).or_default().push(m.sequence);
             match m.channel.topic.as_str() {
                 "/arm/joints" => joints.push((m.log_time, JointStates::decode(&m.data[..]).unwrap())),
                 "/arm/scene" => scenes.push((m.log_time, SceneUpdate::decode(&m.data[..]).unwrap())),
@@ -166,6 +180,12 @@ fn reading_back_gives_exactly_the_records_the_run_produced() {
                 }
                 _ => {}
             }
+        }
+        // `/trial` leaves the sequence unset (0); every other channel counts from 1.
+        for (topic, seq) in &sequences {
+            let want: Vec<u32> =
+                if topic == "/trial" { vec![0; seq.len()] } else { (1..=seq.len() as u32).collect() };
+            assert_eq!(seq, &want, "sequence numbers of {topic}");
         }
         let moves = &history.moves[i];
         assert!(!moves.is_empty() && moves.iter().all(|m| m.trial % 50 == 0), "one trial in 50");
@@ -221,6 +241,18 @@ fn golden_log_digest_is_unchanged_and_a_replication_logs_the_same_alone_or_in_a_
     let digests: Vec<u64> = paths.iter().map(|p| read_log(p).unwrap().digest).collect();
     assert_eq!(digests[2], solo);
     assert_ne!(digests[0], digests[1], "different replications log different content");
+}
+
+#[test]
+fn a_400k_trial_log_at_level_trials_stays_under_16_mb() {
+    // The two conditions with the largest `/trial` logs (README, "Logs").
+    let dir = scratch("logs-size");
+    let inits = [init(0, Condition::SpTd, 0.05, 0, 400_000), init(1, Condition::Sap, 0.05, 0, 400_000)];
+    let (_, paths) = run_logged(&dir, &Params::default(), &inits, &[0, 0], LogLevel::Trials, 1000);
+    for path in &paths {
+        let size = std::fs::metadata(path).unwrap().len();
+        assert!(size <= 16_000_000, "{}: {size} bytes", path.display());
+    }
 }
 
 /// Runs the binary at `threads` on a batch large enough to iterate in

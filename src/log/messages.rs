@@ -20,6 +20,24 @@ pub const EVALUATION_SCHEMA: &str = include_str!("../../schemas/imsim.Evaluation
 /// The JSON schema of `/trial` (`schemas/imsim.Trial.json`).
 pub const TRIAL_SCHEMA: &str = include_str!("../../schemas/imsim.Trial.json");
 
+/// Decimal places of the two floats of a `/trial` message (p and R_s).
+pub const TRIAL_DECIMALS: u32 = 6;
+
+/// `x` as a `/trial` message stores it: rounded to [`TRIAL_DECIMALS`]
+/// decimal places (the nearest `f64` to `round(x · 10⁶) / 10⁶`, so an
+/// absolute error of at most 5·10⁻⁷), with −0 written as 0. JSON writes it as
+/// the shortest decimal that reads back to it (`0.715328`), and applying it
+/// again changes nothing.
+///
+/// p and R_s are of order 1 (p predicts a touch, R_s is in [0, 1]), so six
+/// decimals are far below anything a plot or a per-trial analysis resolves;
+/// the selector state they feed is in `/eval` at full precision. Written
+/// exactly, the two would be a third of a 400,000-trial log (README, "Logs").
+pub fn trial_precision(x: f64) -> f64 {
+    const SCALE: f64 = 10u64.pow(TRIAL_DECIMALS) as f64;
+    (x * SCALE).round() / SCALE + 0.0
+}
+
 /// One `/eval` message: an [`EvalRecord`] with its arrays cut to `n_tasks`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -90,7 +108,8 @@ impl Evaluation {
 }
 
 /// One `/trial` message: a [`TrialRecord`] without its clock, which is the
-/// message's `log_time` (see [`Trial::to_record`]).
+/// message's `log_time` (see [`Trial::to_record`]), and with p and R_s
+/// rounded by [`trial_precision`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Trial {
@@ -102,9 +121,9 @@ pub struct Trial {
     pub touched: bool,
     /// Moves it took.
     pub moves: u32,
-    /// The prediction p used in R_s.
+    /// The prediction p used in R_s, to [`TRIAL_DECIMALS`] decimals.
     pub prediction: f64,
-    /// The intrinsic reinforcement R_s.
+    /// The intrinsic reinforcement R_s, to [`TRIAL_DECIMALS`] decimals.
     pub reinforcement: f64,
 }
 
@@ -115,15 +134,16 @@ impl From<&TrialRecord> for Trial {
             task: r.task,
             touched: r.touched,
             moves: r.moves,
-            prediction: r.prediction,
-            reinforcement: r.reinforcement,
+            prediction: trial_precision(r.prediction),
+            reinforcement: trial_precision(r.reinforcement),
         }
     }
 }
 
 impl Trial {
     /// The record back, given the training moves done at its end (the
-    /// message's `log_time` as [`moves_at`](super::moves_at) reads it).
+    /// message's `log_time` as [`moves_at`](super::moves_at) reads it), with
+    /// p and R_s as the message stores them (see [`trial_precision`]).
     pub fn to_record(&self, moves_total: u64) -> TrialRecord {
         let t = self;
         TrialRecord {
@@ -217,6 +237,45 @@ mod tests {
         assert!(json.contains("\"performance\":[0.0,0.95,0.0,0.0,0.0]"), "{json}");
         let back: Evaluation = serde_json::from_str(&json).unwrap();
         assert_eq!(back.to_record().unwrap(), r);
+    }
+
+    #[test]
+    fn trials_store_p_and_r_s_to_six_decimals() {
+        let r = TrialRecord {
+            trial: 200_001,
+            moves_total: 2_696_520,
+            task: 1,
+            touched: true,
+            moves: 2,
+            prediction: 0.7153278737740517,
+            reinforcement: 0.2846721262259483,
+        };
+        let json = serde_json::to_string(&Trial::from(&r)).unwrap();
+        assert_eq!(
+            json,
+            r#"{"trial":200001,"task":1,"touched":true,"moves":2,"prediction":0.715328,"reinforcement":0.284672}"#
+        );
+        let back: Trial = serde_json::from_str(&json).unwrap();
+        let want = TrialRecord { prediction: 0.715328, reinforcement: 0.284672, ..r };
+        assert_eq!(back.to_record(r.moves_total), want);
+        // Tiny and negative-zero values are written as 0, halves round away from 0.
+        for (x, stored) in [(1.1102230246251565e-15, 0.0), (-1e-9, 0.0), (0.9999999999999989, 1.0)] {
+            assert_eq!(trial_precision(x).to_bits(), f64::to_bits(stored), "{x}");
+        }
+        assert_eq!(trial_precision(0.0000015), 0.000002);
+        assert_eq!(trial_precision(0.1234567891), 0.123457);
+        assert_eq!(serde_json::to_string(&trial_precision(1.0 / 3.0)).unwrap(), "0.333333");
+        // Rounding what was read back changes nothing.
+        let mut x = 0x2545_F491_4F6C_DD1Du64;
+        for _ in 0..10_000 {
+            x = imsim_systems::model::random::splitmix64(x);
+            let v = (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 0.5;
+            let once = trial_precision(v);
+            let read: f64 = serde_json::from_str(&serde_json::to_string(&once).unwrap()).unwrap();
+            assert_eq!(read.to_bits(), once.to_bits(), "{v}");
+            assert_eq!(trial_precision(read).to_bits(), once.to_bits(), "{v}");
+            assert!((once - v).abs() <= 5.000001e-7, "{v} -> {once}");
+        }
     }
 
     #[test]

@@ -49,7 +49,9 @@ pub struct LogContents {
     pub channels: Vec<ChannelSummary>,
     /// Every evaluation, rebuilt from `/eval`, in order.
     pub evals: Vec<EvalRecord>,
-    /// Every training trial, rebuilt from `/trial` (empty below level `trials`).
+    /// Every training trial, rebuilt from `/trial` (empty below level
+    /// `trials`), p and R_s as the log stores them: to six decimals (see
+    /// [`trial_precision`](super::messages::trial_precision)).
     pub trials: Vec<TrialRecord>,
     /// Messages in the file.
     pub messages: u64,
@@ -170,13 +172,15 @@ pub fn read_log(path: &Path) -> Result<LogContents> {
         entry.0 += 1;
         entry.1.get_or_insert(m.log_time);
         entry.2 = Some(m.log_time);
+        // The message's place on its channel: `/trial` messages carry sequence 0.
+        let nth = entry.0;
         digest_bytes(&mut digest, m.channel.topic.as_bytes());
         digest.word(m.log_time);
         digest.word(m.publish_time);
         digest.word(u64::from(m.sequence));
         digest_bytes(&mut digest, &m.data);
         let bad = |e: &dyn std::fmt::Display| {
-            input(path, format!("{} message {} does not decode: {e}", m.channel.topic, m.sequence))
+            input(path, format!("{} message {nth} does not decode: {e}", m.channel.topic))
         };
         if m.channel.id == eval_channel {
             let e: Evaluation = serde_json::from_slice(&m.data).map_err(|e| bad(&e))?;

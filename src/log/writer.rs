@@ -243,7 +243,9 @@ impl ReplicationLog {
 
     fn trial(&mut self, r: &TrialRecord) -> Result<()> {
         if let Some(ch) = self.trial {
-            self.trial = Some(self.write_json(ch, sim_time(r.moves_total), &Trial::from(r))?);
+            // Sequence 0 ("not set" to the MCAP libraries): the `trial` field numbers
+            // the messages, and a counter costs 3.5 B a message after zstd (README, "Logs").
+            self.write_json(Channel { sequence: 0, ..ch }, sim_time(r.moves_total), &Trial::from(r))?;
         }
         Ok(())
     }
