@@ -72,7 +72,10 @@ fn bad_arguments_get_one_line_errors() {
     std::fs::write(done.join("results.json"), "{}").unwrap();
     let done = done.to_str().unwrap();
     let cases: [(&[&str], &str); 14] = [
-        (&["run", "--shard", "0/2"], "invalid value '0/2' for '--shard <K/N>': expected K/N with 1 <= K <= N"),
+        (
+            &["run", "--shard", "0/2"],
+            "invalid value '0/2' for '--shard <K/N>': expected K/N with 1 <= K <= N",
+        ),
         (&["run", "--shard", "3/2"], "invalid value '3/2' for '--shard <K/N>'"),
         (&["run", "--shard", "half"], "invalid value 'half' for '--shard <K/N>'"),
         (&["run", "--replications", "2", "--shard", "1/3"], "--shard 1/3: 3 parts of 2 replications"),

@@ -294,7 +294,7 @@ mod tests {
             ),
             (
                 "[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \"v\"\nparams = { environment.touch_probability = 2 }",
-                "x.toml: environment.touch_probability must be in [0, 1], got 2",
+                "x.toml: variants[0] (v): environment.touch_probability must be in [0, 1], got 2",
             ),
             ("[[cells]\n", "x.toml: invalid TOML at line 3"),
             ("cells = 3", "x.toml: cells: "),
