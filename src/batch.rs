@@ -5,7 +5,7 @@ use bevy_ecs::entity::Entity;
 use bevy_ecs::schedule::Schedule;
 use bevy_ecs::world::World;
 use imsim_systems::build_step_schedule;
-use imsim_systems::components::{Competence, Model, Outbox, Parallelism, Signals, TrialPhase, TrialState};
+use imsim_systems::components::{Competence, Model, Outbox, Signals, TrialPhase, TrialState};
 use imsim_systems::digest::replication_digest;
 use imsim_systems::model::MAX_TASKS;
 use imsim_systems::records::{EvalRecord, MoveRecord, Record, TrialRecord};
@@ -90,35 +90,91 @@ pub struct Outcome {
     pub fault: Option<(u64, imsim_systems::components::Fault)>,
 }
 
-/// Many replications in one world.
+/// Replications per chunk: one bevy world of this many replications is
+/// about 2 MB for the largest predictor (`sap-td`), so it stays in a core's
+/// L2 while every system of a move runs over it (measured fastest, see
+/// docs/performance.md).
+pub const CHUNK: usize = 64;
+
+/// Moves a chunk makes in a row before the next chunk's turn in
+/// [`Batch::advance`] (its working set stays in cache across them).
+pub const BURST: u64 = 64;
+
+/// Many replications stepped in lockstep. They live in chunks of
+/// [`CHUNK`] replications, one bevy world each, so that the working set of
+/// every system pass stays cache-resident whatever the batch size; on a
+/// pool of several threads, chunks step side by side. A replication's bits
+/// do not depend on its chunk (SPEC §7).
 pub struct Batch {
+    chunks: Vec<Chunk>,
+    len: usize,
+    n_tasks: usize,
+}
+
+/// One world of a batch: up to [`CHUNK`] replications and their schedule.
+struct Chunk {
     world: World,
     schedule: Schedule,
     entities: Vec<Entity>,
     /// Each replication's (id, seed), in batch order.
     names: Vec<(u32, u64)>,
-    n_tasks: usize,
 }
 
-/// How many schedule runs pass between two progress reports.
-const PROGRESS_EVERY: u64 = 256;
-
-impl Batch {
-    /// Spawns the replications, in the order given, into a new world.
-    pub fn new(model: Model, inits: &[ReplicationInit], recording: Recording) -> Self {
+impl Chunk {
+    fn new(model: Model, inits: &[ReplicationInit], recording: Recording) -> Self {
         let mut world = World::new();
-        let n_tasks = model.n_tasks;
         world.insert_resource(model);
         world.insert_resource(Signals {
             record_trials: recording.trials,
             record_moves_every: recording.moves_every,
             ..Default::default()
         });
-        let threads = bevy_tasks::ComputeTaskPool::try_get().map_or(1, |p| p.thread_num());
-        world.insert_resource(Parallelism::for_batch(inits.len(), threads));
         let entities = inits.iter().map(|init| spawn_replication(&mut world, init)).collect();
         let names = inits.iter().map(|i| (i.id, i.seed)).collect();
-        Self { world, schedule: build_step_schedule(), entities, names, n_tasks }
+        Self { world, schedule: build_step_schedule(), entities, names }
+    }
+
+    fn is_finished(&self) -> bool {
+        self.world.resource::<Signals>().finished.load(Ordering::Relaxed) as usize >= self.entities.len()
+    }
+
+    /// Up to `moves` schedule runs, fewer if the chunk finishes.
+    fn advance(&mut self, moves: u64) {
+        for _ in 0..moves {
+            if self.is_finished() {
+                break;
+            }
+            self.schedule.run(&mut self.world);
+        }
+    }
+
+    fn drain(&mut self, base: usize, sink: &mut dyn RecordSink) {
+        let pending = &self.world.resource::<Signals>().outbox_pending;
+        if !pending.swap(false, Ordering::Relaxed) {
+            return;
+        }
+        for (index, &entity) in self.entities.iter().enumerate() {
+            let mut outbox = self.world.get_mut::<Outbox>(entity).expect("replications have an outbox");
+            for r in outbox.0.drain(..) {
+                match r {
+                    Record::Eval(r) => sink.eval(base + index, &r),
+                    Record::Trial(r) => sink.trial(base + index, &r),
+                    Record::Move(r) => sink.movement(base + index, &r),
+                }
+            }
+        }
+    }
+}
+
+/// How many moves pass between two progress reports of [`Batch::run`].
+const PROGRESS_EVERY: u64 = 256;
+
+impl Batch {
+    /// Spawns the replications, in the order given, into new chunks.
+    pub fn new(model: Model, inits: &[ReplicationInit], recording: Recording) -> Self {
+        let n_tasks = model.n_tasks;
+        let chunks = inits.chunks(CHUNK).map(|c| Chunk::new(model.clone(), c, recording)).collect();
+        Self { chunks, len: inits.len(), n_tasks }
     }
 
     /// Rebuilds a batch from a [`Batch::snapshot`] of the same replications
@@ -137,88 +193,104 @@ impl Batch {
                 inits.len()
             )));
         }
-        let mut finished = 0;
-        for (init, &entity) in inits.iter().zip(&batch.entities) {
-            let (id, seed) = (d.u32()?, d.u64()?);
-            if (id, seed) != (init.id, init.seed) {
-                return Err(SnapshotError(format!(
-                    "the snapshot holds replication {id} (seed {seed}) where the run has {} (seed {})",
-                    init.id, init.seed
-                )));
+        for chunk in &mut batch.chunks {
+            let mut finished = 0;
+            for i in 0..chunk.entities.len() {
+                let ((id, seed), entity) = (chunk.names[i], chunk.entities[i]);
+                let (saved_id, saved_seed) = (d.u32()?, d.u64()?);
+                if (saved_id, saved_seed) != (id, seed) {
+                    return Err(SnapshotError(format!(
+                        "the snapshot holds replication {saved_id} (seed {saved_seed}) where the run has {id} (seed {seed})"
+                    )));
+                }
+                restore_replication(&mut chunk.world, entity, d)?;
+                let phase = chunk.world.get::<TrialState>(entity).map(|t| t.phase);
+                finished += u32::from(phase == Some(TrialPhase::Finished));
             }
-            restore_replication(&mut batch.world, entity, d)?;
-            let phase = batch.world.get::<TrialState>(entity).map(|t| t.phase);
-            finished += u32::from(phase == Some(TrialPhase::Finished));
+            chunk.world.resource::<Signals>().finished.store(finished, Ordering::Relaxed);
         }
-        batch.world.resource::<Signals>().finished.store(finished, Ordering::Relaxed);
         Ok(batch)
     }
 
     /// Writes the state of every replication, in batch order, for
     /// [`Batch::restore`]. Call it between steps, after [`Batch::drain`].
     pub fn snapshot(&self, e: &mut Encoder) {
-        e.u64(self.entities.len() as u64);
-        for (&entity, &(id, seed)) in self.entities.iter().zip(&self.names) {
-            e.u32(id);
-            e.u64(seed);
-            save_replication(self.world.entity(entity), e);
+        e.u64(self.len as u64);
+        for chunk in &self.chunks {
+            for (&entity, &(id, seed)) in chunk.entities.iter().zip(&chunk.names) {
+                e.u32(id);
+                e.u64(seed);
+                save_replication(chunk.world.entity(entity), e);
+            }
         }
     }
 
     /// Number of replications.
     pub fn len(&self) -> usize {
-        self.entities.len()
+        self.len
     }
 
     /// Whether the batch holds no replication.
     pub fn is_empty(&self) -> bool {
-        self.entities.is_empty()
+        self.len == 0
     }
 
     /// Whether every replication has finished its run.
     pub fn is_finished(&self) -> bool {
-        self.world.resource::<Signals>().finished.load(Ordering::Relaxed) as usize >= self.entities.len()
+        self.chunks.iter().all(Chunk::is_finished)
     }
 
-    /// One schedule run: every unfinished replication makes one move.
+    /// One move of every unfinished replication.
     pub fn step(&mut self) {
-        self.schedule.run(&mut self.world);
+        self.advance(1);
+    }
+
+    /// `moves` moves of every unfinished replication (fewer for those that
+    /// finish): each chunk makes up to [`BURST`] moves in a row, so its
+    /// working set stays in cache; chunks step side by side on the compute
+    /// pool's threads. Records wait in the outboxes for [`Batch::drain`].
+    pub fn advance(&mut self, moves: u64) {
+        let threads = bevy_tasks::ComputeTaskPool::try_get().map_or(1, |p| p.thread_num());
+        let mut left = moves;
+        while left > 0 {
+            let burst = left.min(BURST);
+            if threads > 1 && self.chunks.len() > 1 {
+                let per = self.chunks.len().div_ceil(threads);
+                bevy_tasks::ComputeTaskPool::get().scope(|scope| {
+                    for group in self.chunks.chunks_mut(per) {
+                        scope.spawn(async move { group.iter_mut().for_each(|c| c.advance(burst)) });
+                    }
+                });
+            } else {
+                self.chunks.iter_mut().for_each(|c| c.advance(burst));
+            }
+            left -= burst;
+        }
     }
 
     /// Moves every pending record to `sink`, replication by replication in
     /// batch order, each replication's records in the order they were made
     /// (non-decreasing simulated time).
     pub fn drain(&mut self, sink: &mut dyn RecordSink) {
-        let pending = &self.world.resource::<Signals>().outbox_pending;
-        if !pending.swap(false, Ordering::Relaxed) {
-            return;
-        }
-        for (index, &entity) in self.entities.iter().enumerate() {
-            let mut outbox = self.world.get_mut::<Outbox>(entity).expect("replications have an outbox");
-            for r in outbox.0.drain(..) {
-                match r {
-                    Record::Eval(r) => sink.eval(index, &r),
-                    Record::Trial(r) => sink.trial(index, &r),
-                    Record::Move(r) => sink.movement(index, &r),
-                }
-            }
+        for (c, chunk) in self.chunks.iter_mut().enumerate() {
+            chunk.drain(c * CHUNK, sink);
         }
     }
 
     /// Training trials done, summed over the batch.
     pub fn trials_done(&self) -> u64 {
-        self.entities.iter().map(|&e| self.competence(e).trials_done).sum()
+        self.chunks.iter().flat_map(|c| c.entities.iter().map(|&e| competence(&c.world, e).trials_done)).sum()
     }
 
     /// Steps until every replication has finished, draining records after
-    /// every step and reporting the batch's trials done now and then.
+    /// every burst of moves and reporting the batch's trials done now and then.
     pub fn run(&mut self, sink: &mut dyn RecordSink, progress: &mut dyn FnMut(u64)) {
-        let mut runs = 0u64;
+        let mut moves = 0u64;
         while !self.is_finished() {
-            self.step();
+            self.advance(BURST);
             self.drain(sink);
-            runs += 1;
-            if runs.is_multiple_of(PROGRESS_EVERY) {
+            moves += BURST;
+            if moves.is_multiple_of(PROGRESS_EVERY) {
                 progress(self.trials_done());
             }
         }
@@ -227,10 +299,11 @@ impl Batch {
 
     /// The final state of replication `index`.
     pub fn outcome(&self, index: usize) -> Outcome {
-        let entity = self.entities[index];
-        let c = self.competence(entity);
+        let chunk = &self.chunks[index / CHUNK];
+        let (world, entity) = (&chunk.world, chunk.entities[index % CHUNK]);
+        let c = competence(world, entity);
         let n = self.n_tasks.min(MAX_TASKS);
-        debug_assert_eq!(self.world.get::<TrialState>(entity).map(|t| t.phase), Some(TrialPhase::Finished));
+        debug_assert_eq!(world.get::<TrialState>(entity).map(|t| t.phase), Some(TrialPhase::Finished));
         Outcome {
             trials_to_criterion: c.trials_to_criterion,
             performance: c.performance[..n].to_vec(),
@@ -238,22 +311,17 @@ impl Batch {
             moves: c.moves_done,
             evaluations: c.evaluations,
             first_touch: c.first_touch[..n].to_vec(),
-            digest: replication_digest(self.world.entity(entity)),
+            digest: replication_digest(world.entity(entity)),
             fault: c.fault,
         }
     }
 
-    fn competence(&self, entity: Entity) -> &Competence {
-        self.world.get::<Competence>(entity).expect("replications have a competence record")
+    /// The world of each chunk, in batch order (for tests and inspection).
+    pub fn worlds(&self) -> impl Iterator<Item = &World> {
+        self.chunks.iter().map(|c| &c.world)
     }
+}
 
-    /// The world, for tests and inspection.
-    pub fn world(&self) -> &World {
-        &self.world
-    }
-
-    /// The step schedule, for tests and inspection.
-    pub fn schedule(&self) -> &Schedule {
-        &self.schedule
-    }
+fn competence(world: &World, entity: Entity) -> &Competence {
+    world.get::<Competence>(entity).expect("replications have a competence record")
 }

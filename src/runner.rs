@@ -4,7 +4,7 @@
 //! independent (SPEC §7), so neither the world size nor the thread count
 //! changes a bit of any result; only the speed.
 
-use crate::batch::{Batch, History, Outcome, RecordSink, Recording};
+use crate::batch::{BURST, Batch, History, Outcome, RecordSink, Recording};
 use crate::checkpoint::{self, Checkpointing};
 use crate::error::{Error, Result};
 use crate::interrupt;
@@ -224,7 +224,7 @@ impl World<'_> {
             reported = trials;
         };
         report(batch.trials_done());
-        let mut moves = 0u64;
+        let (mut moves, mut since_report) = (0u64, 0u64);
         while !batch.is_finished() {
             if let Some(c) = checkpoints {
                 if halt_after == Some(moves) {
@@ -245,10 +245,14 @@ impl World<'_> {
                     return Ok(WorldEnd::Interrupted(signal));
                 }
             }
-            batch.step();
+            // A burst of moves, cut short to stop exactly at `halt_after`.
+            let burst = halt_after.map_or(BURST, |h| h.saturating_sub(moves).clamp(1, BURST));
+            batch.advance(burst);
             batch.drain(&mut sink);
-            moves += 1;
-            if moves.is_multiple_of(PROGRESS_EVERY) {
+            moves += burst;
+            since_report += burst;
+            if since_report >= PROGRESS_EVERY {
+                since_report = 0;
                 report(batch.trials_done());
             }
             if batch.trials_done() / len >= next_checkpoint

@@ -1,17 +1,13 @@
 //! `act`: the selected expert's actor, the exploration noise (q₁ then q₂ from
 //! the training stream), the move and the joint clamp (SPEC §2).
 
-use crate::components::{Arm, Experts, Model, Parallelism, Streams, TrialPhase, TrialState};
+use crate::components::{Arm, Experts, Model, Streams, TrialPhase, TrialState};
 use bevy_ecs::prelude::*;
 
 /// Makes one move for every replication inside a trial.
-pub fn act(
-    parallel: Res<Parallelism>,
-    model: Res<Model>,
-    mut q: Query<(&mut TrialState, &mut Arm, &Experts, &mut Streams)>,
-) {
+pub fn act(model: Res<Model>, mut q: Query<(&mut TrialState, &mut Arm, &Experts, &mut Streams)>) {
     let model = &*model;
-    crate::each_replication!(parallel, q, |(mut trial, mut arm, experts, mut streams)| {
+    q.iter_mut().for_each(|(mut trial, mut arm, experts, mut streams)| {
         if trial.phase != TrialPhase::Moving {
             return;
         }
@@ -20,5 +16,5 @@ pub fn act(
         trial.action = action;
         trial.step = step;
         model.geometry.apply_move(&mut arm.angles, step);
-    },);
+    });
 }

@@ -4,8 +4,8 @@
 //! criterion is checked and the record pushed to the outbox.
 
 use crate::components::{
-    Competence, Experts, Model, Outbox, Parallelism, SelectionRule, Selector, Signals, Streams,
-    TpPiPredictor, TpPredictor, TrialPhase, TrialState,
+    Competence, Experts, Model, Outbox, SelectionRule, Selector, Signals, Streams, TpPiPredictor,
+    TpPredictor, TrialPhase, TrialState,
 };
 use crate::digest::Digest;
 use crate::model::MAX_TASKS;
@@ -19,7 +19,6 @@ use std::sync::atomic::Ordering;
 
 /// Runs the evaluations that are due and finishes the runs that are over.
 pub fn evaluate(
-    parallel: Res<Parallelism>,
     model: Res<Model>,
     signals: Res<Signals>,
     mut q: Query<(
@@ -35,41 +34,34 @@ pub fn evaluate(
 ) {
     let model = &*model;
     let signals = &*signals;
-    crate::each_replication!(parallel, q, |(
-        mut trial,
-        mut competence,
-        mut streams,
-        mut outbox,
-        experts,
-        selector,
-        tp,
-        pi,
-    )| {
-        if !competence.eval_due {
-            return;
-        }
-        let c = &mut *competence;
-        let task_u = tp.map(|p| &p.u).or(pi.map(|p| &p.u));
-        let record = evaluation(model, c, experts, selector, task_u, &mut streams.eval);
-        c.eval_due = false;
-        c.evaluations += 1;
-        c.performance = record.performance;
-        let reached = (0..model.n_tasks)
-            .filter(|&t| model.learnable[t] && evaluated(selector, t))
-            .all(|t| record.performance[t] >= model.criterion);
-        if reached && c.trials_to_criterion.is_none() {
-            c.trials_to_criterion = Some(c.trials_done);
-        }
-        c.record_digest = digest_record(c.record_digest, &record);
-        c.window_trials = [0; MAX_TASKS];
-        c.window_prediction = [0.0; MAX_TASKS];
-        outbox.0.push(Record::Eval(record));
-        signals.outbox_pending.store(true, Ordering::Relaxed);
-        if c.trials_done >= c.trials_target || (c.stop_at_criterion && reached) {
-            trial.phase = TrialPhase::Finished;
-            signals.finished.fetch_add(1, Ordering::Relaxed);
-        }
-    },);
+    q.iter_mut().for_each(
+        |(mut trial, mut competence, mut streams, mut outbox, experts, selector, tp, pi)| {
+            if !competence.eval_due {
+                return;
+            }
+            let c = &mut *competence;
+            let task_u = tp.map(|p| &p.u).or(pi.map(|p| &p.u));
+            let record = evaluation(model, c, experts, selector, task_u, &mut streams.eval);
+            c.eval_due = false;
+            c.evaluations += 1;
+            c.performance = record.performance;
+            let reached = (0..model.n_tasks)
+                .filter(|&t| model.learnable[t] && evaluated(selector, t))
+                .all(|t| record.performance[t] >= model.criterion);
+            if reached && c.trials_to_criterion.is_none() {
+                c.trials_to_criterion = Some(c.trials_done);
+            }
+            c.record_digest = digest_record(c.record_digest, &record);
+            c.window_trials = [0; MAX_TASKS];
+            c.window_prediction = [0.0; MAX_TASKS];
+            outbox.0.push(Record::Eval(record));
+            signals.outbox_pending.store(true, Ordering::Relaxed);
+            if c.trials_done >= c.trials_target || (c.stop_at_criterion && reached) {
+                trial.phase = TrialPhase::Finished;
+                signals.finished.fetch_add(1, Ordering::Relaxed);
+            }
+        },
+    );
 }
 
 /// Whether task `t` is evaluated: every task, or a lone expert's own task.

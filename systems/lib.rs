@@ -35,7 +35,6 @@ mod trial_end;
 pub use condition::Condition;
 pub use params::{Params, ParamsError};
 
-use bevy_ecs::batching::BatchingStrategy;
 use bevy_ecs::schedule::{
     IntoScheduleConfigs, LogLevel, Schedule, ScheduleBuildSettings, ScheduleLabel, SingleThreadedExecutor,
     SystemSet,
@@ -66,29 +65,10 @@ pub enum StepPhase {
     TrialEnd,
 }
 
-/// How many entities one parallel task takes at least. Replications are
-/// independent, so the split changes only speed, never results.
-pub(crate) const BATCHING: BatchingStrategy = BatchingStrategy::new().min_batch_size(64);
-
-/// Runs `$body` (a closure over one entity's query item) on every item of
-/// `$query`: in parallel through `par_iter_mut` when the world's
-/// [`Parallelism`](components::Parallelism) says so, else sequentially (a
-/// small batch does not pay the dispatch). Per-entity work is independent, so
-/// both give the same bits.
-macro_rules! each_replication {
-    ($parallel:expr, $query:expr, $body:expr $(,)?) => {
-        if $parallel.0 {
-            $query.par_iter_mut().batching_strategy($crate::BATCHING).for_each($body)
-        } else {
-            $query.iter_mut().for_each($body)
-        }
-    };
-}
-pub(crate) use each_replication;
-
 /// Builds the schedule of one move: every system, in the one order of
-/// [`StepPhase`], on the single-threaded executor (parallelism lives inside the
-/// systems, in `par_iter_mut`), with ambiguity detection set to error.
+/// [`StepPhase`], on the single-threaded executor (a world is small and
+/// cache-resident; parallelism is across worlds, in the application), with
+/// ambiguity detection set to error.
 pub fn build_step_schedule() -> Schedule {
     let mut schedule = Schedule::new(Step);
     schedule.set_executor(SingleThreadedExecutor::new());

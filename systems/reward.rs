@@ -1,18 +1,14 @@
 //! `reward`: the touch test of the selected object after the move; with
 //! ρ < 1, one training uniform decides whether the touch succeeds (SPEC §4).
 
-use crate::components::{Arm, Model, Parallelism, Streams, TrialPhase, TrialState};
+use crate::components::{Arm, Model, Streams, TrialPhase, TrialState};
 use crate::model::random::uniform;
 use bevy_ecs::prelude::*;
 
 /// Sets contact, success and the end of the trial.
-pub fn reward(
-    parallel: Res<Parallelism>,
-    model: Res<Model>,
-    mut q: Query<(&mut TrialState, &Arm, &mut Streams)>,
-) {
+pub fn reward(model: Res<Model>, mut q: Query<(&mut TrialState, &Arm, &mut Streams)>) {
     let model = &*model;
-    crate::each_replication!(parallel, q, |(mut trial, arm, mut streams)| {
+    q.iter_mut().for_each(|(mut trial, arm, mut streams)| {
         if trial.phase != TrialPhase::Moving {
             return;
         }
@@ -28,7 +24,6 @@ pub fn reward(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::components::Parallelism;
     use crate::model::random::{streams, uniform};
     use crate::params::Params;
     use bevy_ecs::system::RunSystemOnce;
@@ -39,7 +34,6 @@ mod tests {
         params.environment.touch_probability = rho;
         let mut w = World::new();
         w.insert_resource(Model::new(&params));
-        w.insert_resource(Parallelism(false));
         let hand = if contact { [0.25, 0.65] } else { [0.5, 0.5] };
         let arm = Arm { hand, ..Default::default() };
         let (train, eval) = streams(9);

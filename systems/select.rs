@@ -2,8 +2,8 @@
 //! (SPEC §2 draw order: u for the choice, then α and β if the start is random).
 
 use crate::components::{
-    Arm, Competence, Experts, Model, Outbox, Parallelism, SelectionRule, Selector, Signals, Streams,
-    TrialPhase, TrialState,
+    Arm, Competence, Experts, Model, Outbox, SelectionRule, Selector, Signals, Streams, TrialPhase,
+    TrialState,
 };
 use crate::model::MAX_TASKS;
 use crate::model::random::uniform;
@@ -14,7 +14,6 @@ use bevy_ecs::prelude::*;
 /// Starts a trial for every replication between trials: chooses the task,
 /// sets the start posture, and computes φ(s₀) and V(s₀) fresh.
 pub fn select(
-    parallel: Res<Parallelism>,
     model: Res<Model>,
     signals: Res<Signals>,
     mut q: Query<(
@@ -29,41 +28,35 @@ pub fn select(
 ) {
     let model = &*model;
     let signals = &*signals;
-    crate::each_replication!(parallel, q, |(
-        mut trial,
-        mut arm,
-        mut competence,
-        mut outbox,
-        experts,
-        selector,
-        mut streams,
-    )| {
-        if trial.phase != TrialPhase::Between {
-            return;
-        }
-        let n = model.n_tasks;
-        let task = match selector.rule {
-            SelectionRule::Softmax => {
-                let mut p = [0.0; MAX_TASKS];
-                probabilities(&selector.k[..n], model.tau, &mut p[..n]);
-                choose(&p[..n], uniform(&mut streams.train))
+    q.iter_mut().for_each(
+        |(mut trial, mut arm, mut competence, mut outbox, experts, selector, mut streams)| {
+            if trial.phase != TrialPhase::Between {
+                return;
             }
-            SelectionRule::Uniform => ((n as f64 * uniform(&mut streams.train)) as usize).min(n - 1),
-            SelectionRule::Fixed(t) => t as usize,
-        };
-        let angles = model.start_posture(model.start, &mut streams.train);
-        let (elbow, hand) = model.geometry.forward(angles);
-        *arm = Arm { angles, elbow, hand };
-        let trial = &mut *trial;
-        model.state_rbf.features_into(angles[0], angles[1], &mut trial.phi);
-        trial.value = experts.0[task].value(&trial.phi);
-        trial.task = task as u8;
-        trial.moves = 0;
-        trial.phase = TrialPhase::Moving;
-        competence.window_trials[task] += 1;
-        let index = competence.trials_done + 1;
-        if signals.records_moves_of(index) {
-            signals.record_move(&mut outbox, move_record(trial, &arm, index, competence.moves_done));
-        }
-    },);
+            let n = model.n_tasks;
+            let task = match selector.rule {
+                SelectionRule::Softmax => {
+                    let mut p = [0.0; MAX_TASKS];
+                    probabilities(&selector.k[..n], model.tau, &mut p[..n]);
+                    choose(&p[..n], uniform(&mut streams.train))
+                }
+                SelectionRule::Uniform => ((n as f64 * uniform(&mut streams.train)) as usize).min(n - 1),
+                SelectionRule::Fixed(t) => t as usize,
+            };
+            let angles = model.start_posture(model.start, &mut streams.train);
+            let (elbow, hand) = model.geometry.forward(angles);
+            *arm = Arm { angles, elbow, hand };
+            let trial = &mut *trial;
+            model.state_rbf.features_into(angles[0], angles[1], &mut trial.phi);
+            trial.value = experts.0[task].value(&trial.phi);
+            trial.task = task as u8;
+            trial.moves = 0;
+            trial.phase = TrialPhase::Moving;
+            competence.window_trials[task] += 1;
+            let index = competence.trials_done + 1;
+            if signals.records_moves_of(index) {
+                signals.record_move(&mut outbox, move_record(trial, &arm, index, competence.moves_done));
+            }
+        },
+    );
 }

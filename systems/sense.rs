@@ -1,12 +1,12 @@
 //! `sense`: forward kinematics and the RBF features φ(s') of the new posture.
 
-use crate::components::{Arm, Model, Parallelism, TrialPhase, TrialState};
+use crate::components::{Arm, Model, TrialPhase, TrialState};
 use bevy_ecs::prelude::*;
 
 /// Computes the hand position and φ(s') after the move.
-pub fn sense(parallel: Res<Parallelism>, model: Res<Model>, mut q: Query<(&mut TrialState, &mut Arm)>) {
+pub fn sense(model: Res<Model>, mut q: Query<(&mut TrialState, &mut Arm)>) {
     let model = &*model;
-    crate::each_replication!(parallel, q, |(mut trial, mut arm)| {
+    q.iter_mut().for_each(|(mut trial, mut arm)| {
         if trial.phase != TrialPhase::Moving {
             return;
         }

@@ -3,18 +3,14 @@
 //! after a contact V(s') = 0; at the time-out it is bootstrapped as usual
 //! (or 0 with `expert.timeout = "terminal"`).
 
-use crate::components::{Experts, Model, Parallelism, TrialPhase, TrialState};
+use crate::components::{Experts, Model, TrialPhase, TrialState};
 use crate::model::expert::td_error;
 use bevy_ecs::prelude::*;
 
 /// Updates the selected expert's critic and actor from this move's δ.
-pub fn td_update(
-    parallel: Res<Parallelism>,
-    model: Res<Model>,
-    mut q: Query<(&mut TrialState, &mut Experts)>,
-) {
+pub fn td_update(model: Res<Model>, mut q: Query<(&mut TrialState, &mut Experts)>) {
     let model = &*model;
-    crate::each_replication!(parallel, q, |(mut trial, mut experts)| {
+    q.iter_mut().for_each(|(mut trial, mut experts)| {
         if trial.phase != TrialPhase::Moving {
             return;
         }
@@ -32,7 +28,6 @@ pub fn td_update(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::components::Parallelism;
     use crate::params::{Params, TimeoutRule};
     use bevy_ecs::system::RunSystemOnce;
 
@@ -43,7 +38,6 @@ mod tests {
         params.expert.timeout = rule;
         let mut w = World::new();
         w.insert_resource(Model::new(&params));
-        w.insert_resource(Parallelism(false));
         let mut trial = TrialState {
             phase: TrialPhase::Moving,
             moves: 19,

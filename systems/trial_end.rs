@@ -3,8 +3,8 @@
 //! trial's records.
 
 use crate::components::{
-    Arm, Competence, Experts, Fault, Model, Outbox, Parallelism, SelectionRule, Selector, Signals,
-    TpPiPredictor, TpPredictor, TrialPhase, TrialState,
+    Arm, Competence, Experts, Fault, Model, Outbox, SelectionRule, Selector, Signals, TpPiPredictor,
+    TpPredictor, TrialPhase, TrialState,
 };
 use crate::records::{MoveRecord, Record, TrialRecord};
 use bevy_ecs::prelude::*;
@@ -12,7 +12,6 @@ use std::sync::atomic::Ordering;
 
 /// Advances the move count and closes the trials that ended.
 pub fn trial_end(
-    parallel: Res<Parallelism>,
     model: Res<Model>,
     signals: Res<Signals>,
     mut q: Query<(
@@ -28,16 +27,7 @@ pub fn trial_end(
 ) {
     let model = &*model;
     let signals = &*signals;
-    crate::each_replication!(parallel, q, |(
-        mut trial,
-        mut selector,
-        mut competence,
-        mut outbox,
-        arm,
-        experts,
-        tp,
-        pi,
-    )| {
+    q.iter_mut().for_each(|(mut trial, mut selector, mut competence, mut outbox, arm, experts, tp, pi)| {
         if trial.phase != TrialPhase::Moving {
             return;
         }
@@ -106,7 +96,7 @@ pub fn trial_end(
         }
         c.eval_due = c.trials_done % model.eval_every == 0 || c.trials_done >= c.trials_target;
         trial.phase = TrialPhase::Between;
-    },);
+    });
 }
 
 /// The move record of the arm's current posture in trial `trial`.
@@ -125,7 +115,7 @@ pub(crate) fn move_record(trial: &TrialState, arm: &Arm, trial_index: u64, moves
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::components::{Parallelism, SelectionRule};
+    use crate::components::SelectionRule;
     use crate::model::MAX_TASKS;
     use crate::params::Params;
     use bevy_ecs::system::RunSystemOnce;
@@ -134,7 +124,6 @@ mod tests {
     fn a_touch_reinforces_the_selector_with_one_minus_the_prediction() {
         let mut w = World::new();
         w.insert_resource(Model::new(&Params::default()));
-        w.insert_resource(Parallelism(false));
         w.insert_resource(Signals { record_trials: true, ..Default::default() });
         let trial = TrialState {
             phase: TrialPhase::Moving,
@@ -176,7 +165,6 @@ mod tests {
     fn a_miss_gives_zero_reinforcement_and_the_last_trial_is_evaluated() {
         let mut w = World::new();
         w.insert_resource(Model::new(&Params::default()));
-        w.insert_resource(Parallelism(false));
         w.insert_resource(Signals::default());
         let mut k = [0.0; MAX_TASKS];
         k[0] = 0.5;
@@ -205,7 +193,7 @@ mod tests {
 #[cfg(test)]
 mod tp_pi_tests {
     use super::*;
-    use crate::components::{Parallelism, SelectionRule};
+    use crate::components::SelectionRule;
     use crate::model::MAX_TASKS;
     use crate::params::Params;
     use bevy_ecs::system::RunSystemOnce;
@@ -230,7 +218,6 @@ mod tp_pi_tests {
         params.predictor.window = 2;
         let mut w = World::new();
         w.insert_resource(Model::new(&params));
-        w.insert_resource(Parallelism(false));
         w.insert_resource(Signals::default());
         let pi = TpPiPredictor { lr: 0.5, u: [0.0; MAX_TASKS], windows: Default::default() };
         let selector = Selector { k: [0.0; MAX_TASKS], rule: SelectionRule::Softmax };

@@ -2,7 +2,7 @@
 
 use crate::common::{imsim, init, mixed, params_every, run, scratch, stderr};
 use imsim_systems::Condition;
-use imsim_systems::components::{Experts, Parallelism, ReplicaId, Selector};
+use imsim_systems::components::{Experts, ReplicaId, Selector};
 
 #[test]
 fn the_same_run_twice_gives_identical_bits() {
@@ -58,21 +58,29 @@ fn eval_every_does_not_change_the_training_trajectory() {
     assert_eq!(coarse.moves, fine.moves, "arm trajectories of sampled trials");
     assert!(fine.evals[0].len() > 10 * coarse.evals[0].len());
     let state = |b: &imsim::batch::Batch| {
-        let mut q = b.world().try_query::<(&ReplicaId, &Selector, &Experts)>().unwrap();
-        let mut rows: Vec<_> = q.iter(b.world()).map(|(id, s, e)| (*id, *s, e.clone())).collect();
+        let mut rows: Vec<_> = b
+            .worlds()
+            .flat_map(|w| {
+                let mut q = w.try_query::<(&ReplicaId, &Selector, &Experts)>().unwrap();
+                q.iter(w).map(|(id, s, e)| (*id, *s, e.clone())).collect::<Vec<_>>()
+            })
+            .collect();
         rows.sort_by_key(|r| r.0);
         rows
     };
     assert_eq!(state(&coarse_batch), state(&fine_batch), "selector K and expert weights");
 }
 
-/// Runs the binary on `Parallelism::MIN_REPLICATIONS` replications in worlds
-/// of `world_size` and returns its `replications.csv` (which holds every
-/// replication's digest). One world of that size iterates in parallel inside
-/// (`par_iter_mut`); smaller worlds run side by side on the threads.
+/// Replications of the thread tests: a world of them holds four chunks.
+const REPLICATIONS: usize = 4 * imsim::batch::CHUNK;
+
+/// Runs the binary on [`REPLICATIONS`] replications in worlds of
+/// `world_size` and returns its `replications.csv` (which holds every
+/// replication's digest). A world of several chunks steps them side by side
+/// on the threads; smaller worlds run side by side on the threads.
 fn csv_at_threads(condition: &str, threads: u32, world_size: usize, rho: f64) -> String {
     let dir = scratch(&format!("threads-{condition}-{threads}-{world_size}-{rho}"));
-    let reps = Parallelism::MIN_REPLICATIONS.to_string();
+    let reps = REPLICATIONS.to_string();
     let (t, w, r) =
         (threads.to_string(), world_size.to_string(), format!("environment.touch_probability={rho}"));
     #[rustfmt::skip]
@@ -87,7 +95,7 @@ fn csv_at_threads(condition: &str, threads: u32, world_size: usize, rho: f64) ->
 
 #[test]
 fn thread_counts_and_world_sizes_give_identical_bits() {
-    let whole = Parallelism::MIN_REPLICATIONS;
+    let whole = REPLICATIONS;
     // Every condition with deterministic touches, and the stochastic-touch
     // path (ρ < 1: one more training draw per contact) for tp and tp-pi.
     let runs =

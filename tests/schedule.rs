@@ -3,14 +3,13 @@
 use bevy_ecs::world::World;
 use imsim_systems::Params;
 use imsim_systems::build_step_schedule;
-use imsim_systems::components::{Model, Parallelism, Signals};
+use imsim_systems::components::{Model, Signals};
 
 #[test]
 fn the_schedule_has_no_ambiguity_and_runs_in_the_documented_order() {
     let mut world = World::new();
     world.insert_resource(Model::new(&Params::default()));
     world.insert_resource(Signals::default());
-    world.insert_resource(Parallelism(false));
     let mut schedule = build_step_schedule();
     schedule.initialize(&mut world).expect("ambiguity detection is on and finds nothing");
     let names: Vec<String> = schedule

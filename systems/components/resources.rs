@@ -186,18 +186,3 @@ impl Signals {
         self.outbox_pending.store(true, std::sync::atomic::Ordering::Relaxed);
     }
 }
-
-/// Whether the systems iterate in parallel (`par_iter_mut`) or sequentially.
-/// Only speed depends on it: a small batch runs faster sequentially.
-#[derive(Resource, Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Parallelism(pub bool);
-
-impl Parallelism {
-    /// Fewest replications for which a world iterates in parallel.
-    pub const MIN_REPLICATIONS: usize = 256;
-
-    /// Parallel when the pool has several threads and the batch is large enough.
-    pub fn for_batch(replications: usize, threads: usize) -> Self {
-        Parallelism(threads > 1 && replications >= Self::MIN_REPLICATIONS)
-    }
-}

@@ -41,7 +41,7 @@ mod tests {
     //! Each predictor system alone on one entity, against hand-computed updates.
     use super::*;
     use crate::components::{
-        Experts, Model, Parallelism, SapTdPredictor, SpPredictor, SpTdPredictor, TrialPhase, TrialState,
+        Experts, Model, SapTdPredictor, SpPredictor, SpTdPredictor, TrialPhase, TrialState,
     };
     use crate::model::MAX_TASKS;
     use crate::params::Params;
@@ -51,7 +51,6 @@ mod tests {
     fn world() -> World {
         let mut w = World::new();
         w.insert_resource(Model::new(&Params::default()));
-        w.insert_resource(Parallelism(false));
         w
     }
 

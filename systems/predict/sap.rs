@@ -2,18 +2,14 @@
 //! move; u_e += η_p (touch − y) [φ(s); ψ(Δ)].
 
 use super::{outcome, state_action};
-use crate::components::{Fault, Model, Parallelism, SapPredictor, TrialPhase, TrialState};
+use crate::components::{Fault, Model, SapPredictor, TrialPhase, TrialState};
 use crate::model::lanes::{all_finite, axpy, dot};
 use bevy_ecs::prelude::*;
 
 /// Predicts and learns one move.
-pub fn sap(
-    parallel: Res<Parallelism>,
-    model: Res<Model>,
-    mut q: Query<(&mut TrialState, &mut SapPredictor)>,
-) {
+pub fn sap(model: Res<Model>, mut q: Query<(&mut TrialState, &mut SapPredictor)>) {
     let model = &*model;
-    crate::each_replication!(parallel, q, |(mut trial, mut pred)| {
+    q.iter_mut().for_each(|(mut trial, mut pred)| {
         if trial.phase != TrialPhase::Moving {
             return;
         }

@@ -6,19 +6,15 @@
 //! weights after this move's TD update).
 
 use super::{outcome, state_action};
-use crate::components::{Experts, Fault, Model, Parallelism, SapTdPredictor, TrialPhase, TrialState};
+use crate::components::{Experts, Fault, Model, SapTdPredictor, TrialPhase, TrialState};
 use crate::model::lanes::{all_finite, axpy, dot};
 use bevy_ecs::prelude::*;
 
 /// Predicts this move, completes the previous move's update, and learns the
 /// move itself when the trial ends.
-pub fn sap_td(
-    parallel: Res<Parallelism>,
-    model: Res<Model>,
-    mut q: Query<(&mut TrialState, &mut SapTdPredictor, &Experts)>,
-) {
+pub fn sap_td(model: Res<Model>, mut q: Query<(&mut TrialState, &mut SapTdPredictor, &Experts)>) {
     let model = &*model;
-    crate::each_replication!(parallel, q, |(mut trial, mut pred, experts)| {
+    q.iter_mut().for_each(|(mut trial, mut pred, experts)| {
         if trial.phase != TrialPhase::Moving {
             return;
         }

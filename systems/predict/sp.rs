@@ -2,13 +2,13 @@
 //! u_e += η_p (touch − y) φ(s).
 
 use super::outcome;
-use crate::components::{Fault, Parallelism, SpPredictor, TrialPhase, TrialState};
+use crate::components::{Fault, SpPredictor, TrialPhase, TrialState};
 use crate::model::lanes::{all_finite, axpy, dot};
 use bevy_ecs::prelude::*;
 
 /// Predicts and learns one move.
-pub fn sp(parallel: Res<Parallelism>, mut q: Query<(&mut TrialState, &mut SpPredictor)>) {
-    crate::each_replication!(parallel, q, |(mut trial, mut pred)| {
+pub fn sp(mut q: Query<(&mut TrialState, &mut SpPredictor)>) {
+    q.iter_mut().for_each(|(mut trial, mut pred)| {
         if trial.phase != TrialPhase::Moving {
             return;
         }

@@ -4,18 +4,14 @@
 //! before the update (bootstrapped at the time-out too).
 
 use super::outcome;
-use crate::components::{Fault, Model, Parallelism, SpTdPredictor, TrialPhase, TrialState};
+use crate::components::{Fault, Model, SpTdPredictor, TrialPhase, TrialState};
 use crate::model::lanes::{all_finite, axpy, dot};
 use bevy_ecs::prelude::*;
 
 /// Predicts and learns one move.
-pub fn sp_td(
-    parallel: Res<Parallelism>,
-    model: Res<Model>,
-    mut q: Query<(&mut TrialState, &mut SpTdPredictor)>,
-) {
+pub fn sp_td(model: Res<Model>, mut q: Query<(&mut TrialState, &mut SpTdPredictor)>) {
     let model = &*model;
-    crate::each_replication!(parallel, q, |(mut trial, mut pred)| {
+    q.iter_mut().for_each(|(mut trial, mut pred)| {
         if trial.phase != TrialPhase::Moving {
             return;
         }
