@@ -1,0 +1,62 @@
+//! Training arm-moves per second through the runner (`imsim::runner::run`,
+//! what `imsim run` and `imsim experiment` use), per condition, on 1 and 2
+//! worker threads.
+//!
+//!     cargo bench --bench runner
+//!
+//! Names: `runner/<condition>/<threads>t`. One iteration runs 128
+//! replications × 1,000 training trials from scratch in worlds of 64 (the
+//! default world size; each world iterates sequentially, the worker threads
+//! run worlds side by side). The throughput is the training moves of the run
+//! (`Outcome::moves`, the figure `imsim run` prints); the evaluations at
+//! trials 0 and 1,000 (8 tasks × 20 trials each) run too but are not counted.
+//!
+//! `IMSIM_BENCH_CLOCK=cpu` measures the process's CPU time (all threads)
+//! instead of wall time (group `runner-cpu`): moves per CPU-second, the cost
+//! per core on a machine shared with other work (it cannot show scaling).
+
+mod common;
+
+use common::{Discard, clock_suffix, inits, main_with_clock, model};
+use criterion::measurement::Measurement;
+use criterion::{BenchmarkId, Criterion, Throughput};
+use imsim::runner::{DEFAULT_WORLD_SIZE, Plan, run};
+use imsim_systems::Condition;
+use imsim_systems::spawn::ReplicationInit;
+use std::time::Duration;
+
+/// Replications per iteration: two worlds of 64.
+const REPLICATIONS: u32 = 128;
+
+/// Training trials per replication.
+const TRIALS: u64 = 1000;
+
+/// Runs `inits` on `threads` workers; returns the training moves done.
+fn run_all(inits: &[ReplicationInit], threads: usize) -> u64 {
+    let plan = Plan { world_size: DEFAULT_WORLD_SIZE, threads, recording: Default::default() };
+    let (outcomes, _) = run(&model(), inits, plan, |_| Discard, &|_| {});
+    outcomes.iter().map(|o| o.moves).sum()
+}
+
+fn runner<M: Measurement>(c: &mut Criterion<M>) {
+    let mut group = c.benchmark_group(format!("runner{}", clock_suffix()));
+    group.sample_size(10);
+    group.warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_secs(5));
+    for condition in Condition::ALL {
+        let inits = inits(condition, REPLICATIONS, TRIALS);
+        // The run is deterministic: its move count is that of every iteration.
+        let moves = run_all(&inits, 2);
+        group.throughput(Throughput::Elements(moves));
+        for threads in [1, 2] {
+            group.bench_function(BenchmarkId::new(condition.name(), format!("{threads}t")), |b| {
+                b.iter(|| run_all(&inits, threads));
+            });
+        }
+    }
+    group.finish();
+}
+
+fn main() {
+    main_with_clock(runner, runner);
+}
