@@ -11,7 +11,8 @@
 //! - `trials-discard`: trial records collected but dropped (what collecting
 //!   the records costs without MCAP).
 //!
-//! One iteration runs 128 replications × 1,000 training trials in worlds of
+//! One iteration runs 128 replications × 1,000 training trials
+//! (`IMSIM_BENCH_TRIALS`) in worlds of
 //! 64 on 2 worker threads (what `imsim run --threads 2` does); the
 //! throughput is the training moves of the run. The overhead of a level is
 //! its time over `none`'s. `IMSIM_BENCH_CLOCK=cpu` measures CPU time
@@ -33,8 +34,11 @@ use std::time::Duration;
 /// Replications per iteration: two worlds of 64.
 const REPLICATIONS: u32 = 128;
 
-/// Training trials per replication.
-const TRIALS: u64 = 1000;
+/// Training trials per replication (`IMSIM_BENCH_TRIALS` overrides it, e.g.
+/// to see the fixed cost per log file amortised over a longer run).
+fn trials() -> u64 {
+    std::env::var("IMSIM_BENCH_TRIALS").ok().and_then(|s| s.parse().ok()).unwrap_or(1000)
+}
 
 /// The sampling of `--log steps` (the command line's default).
 const LOG_EVERY: u64 = 1000;
@@ -125,7 +129,7 @@ fn logging<M: Measurement>(c: &mut Criterion<M>) {
         ("steps", Mode::Log(LogLevel::Steps)),
     ];
     for condition in [Condition::Tp, Condition::Sap] {
-        let inits = inits(condition, REPLICATIONS, TRIALS);
+        let inits = inits(condition, REPLICATIONS, trials());
         let ids = identities(&inits);
         let moves = run_mode(&inits, &ids, &params, &dir, modes[0].1);
         group.throughput(Throughput::Elements(moves));
