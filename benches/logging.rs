@@ -20,12 +20,12 @@
 
 mod common;
 
-use common::{Discard, clock_suffix, inits, main_with_clock, model};
+use common::{Discard, clock_suffix, inits, main_with_clock, model, run_worlds};
 use criterion::measurement::Measurement;
 use criterion::{BenchmarkId, Criterion, Throughput};
 use imsim::batch::RecordSink;
 use imsim::log::{LogIdentity, LogLevel, LogSink, recording};
-use imsim::runner::{DEFAULT_WORLD_SIZE, Plan, run};
+use imsim::runner::{DEFAULT_WORLD_SIZE, Plan, WorldSink};
 use imsim_systems::spawn::{ReplicationInit, Role};
 use imsim_systems::{Condition, Params};
 use std::path::Path;
@@ -82,6 +82,22 @@ impl RecordSink for Sink {
     }
 }
 
+impl WorldSink for Sink {
+    fn save(&mut self, e: &mut imsim_systems::snapshot::Encoder) -> imsim::error::Result<()> {
+        match self {
+            Sink::Discard(s) => s.save(e),
+            Sink::Log(s) => WorldSink::save(s.as_mut(), e),
+        }
+    }
+
+    fn close(&mut self, interrupted: Option<&str>) -> imsim::error::Result<()> {
+        match self {
+            Sink::Discard(s) => s.close(interrupted),
+            Sink::Log(s) => WorldSink::close(s.as_mut(), interrupted),
+        }
+    }
+}
+
 fn identities(inits: &[ReplicationInit]) -> Vec<LogIdentity> {
     inits
         .iter()
@@ -105,12 +121,7 @@ fn run_mode(inits: &[ReplicationInit], ids: &[LogIdentity], params: &Params, dir
                 .expect("the bench can write logs"),
         )),
     };
-    let (outcomes, sinks) = run(&model(), inits, plan, make_sink, &|_| {});
-    for (_, sink) in sinks {
-        if let Sink::Log(s) = sink {
-            s.finish().expect("the bench's logs finish");
-        }
-    }
+    let (outcomes, _) = run_worlds(&model(), inits, plan, make_sink);
     outcomes.iter().map(|o| o.moves).sum()
 }
 

@@ -9,13 +9,13 @@
 //! Not a criterion bench: it prints one table. The world holds
 //! `IMSIM_BENCH_REPLICATIONS` replications (default 100,000) of each
 //! condition in `IMSIM_BENCH_CONDITIONS` (comma-separated, default all),
-//! built one after the other, then stepped 100 times (training moves only,
+//! built one after the other, then advanced 2 bursts of 64 moves (training moves only,
 //! `common::training_model`); run it under `/usr/bin/time -v` with one
 //! condition for the peak RSS of that world.
 
 mod common;
 
-use common::{Discard, inits, step, training_model};
+use common::{Discard, burst, inits, training_model};
 use imsim::batch::Batch;
 use imsim_systems::Condition;
 use imsim_systems::components::{
@@ -103,8 +103,8 @@ fn main() {
             Batch::new(training_model(), &inits(condition, replications, u64::MAX), Default::default());
         let built_s = start.elapsed().as_secs_f64();
         let built = rss().saturating_sub(before);
-        for _ in 0..100 {
-            step(&mut batch, &mut Discard);
+        for _ in 0..2 {
+            burst(&mut batch, &mut Discard);
         }
         let stepped = rss().saturating_sub(before);
         drop(batch);

@@ -1,6 +1,6 @@
-//! Arm-moves per second of one schedule run (one move of every replication
-//! of one warm world), per condition and world size, and the per-move cost
-//! against the world size (the cache curve).
+//! Arm-moves per second of one burst (`Batch::advance(BURST)`: 64 moves of
+//! every replication of one warm world, chunk by chunk), per condition and
+//! world size, and the per-move cost against the world size (the cache curve).
 //!
 //!     cargo bench --bench step                         # in-world pool: all cores
 //!     IMSIM_BENCH_THREADS=1 cargo bench --bench step   # in-world pool: 1 thread
@@ -9,10 +9,9 @@
 //! 1,024, 16,384 and 100,000 replications) and `scale-<t>t/tp/<replications>`
 //! (`tp` from 1 to 100,000 replications, every world warmed by the same 50
 //! schedule runs, so only the size differs). `<t>` is the size of bevy's
-//! `ComputeTaskPool`, which is process-wide and set once: worlds of at least
-//! 256 replications split their systems over it (`par_iter_mut`), smaller
-//! ones run sequentially on the calling thread. Criterion reports elements
-//! (= arm moves) per second.
+//! `ComputeTaskPool`, which is process-wide and set once: a world of several
+//! chunks (64 replications each) steps groups of chunks side by side on it.
+//! Criterion reports elements (= arm moves) per second.
 //!
 //! `IMSIM_BENCH_CLOCK=cpu` measures the process's CPU time instead of wall
 //! time (groups `step-<t>t-cpu`, `scale-<t>t-cpu`): the cost per core on a
@@ -23,7 +22,7 @@
 
 mod common;
 
-use common::{Discard, clock_suffix, main_with_clock, pool_threads, step, warm_batch};
+use common::{Discard, burst, clock_suffix, main_with_clock, pool_threads, warm_batch};
 use criterion::measurement::Measurement;
 use criterion::{BenchmarkGroup, BenchmarkId, Criterion, Throughput};
 use imsim::batch::Batch;
@@ -59,10 +58,10 @@ fn configure<M: Measurement>(group: &mut BenchmarkGroup<'_, M>, replications: u3
     group.sample_size(samples);
     group.warm_up_time(Duration::from_secs_f64(warm_up));
     group.measurement_time(Duration::from_secs_f64(measure));
-    group.throughput(Throughput::Elements(u64::from(replications)));
+    group.throughput(Throughput::Elements(u64::from(replications) * imsim::batch::BURST));
 }
 
-/// Benches one schedule run of a world built on first use.
+/// Benches one burst of moves of a world built on first use.
 fn bench_world<M: Measurement>(
     group: &mut BenchmarkGroup<'_, M>,
     condition: Condition,
@@ -73,7 +72,7 @@ fn bench_world<M: Measurement>(
     let mut batch: Option<Batch> = None;
     group.bench_function(BenchmarkId::new(condition.name(), replications), |b| {
         let batch = batch.get_or_insert_with(|| warm_batch(condition, replications, warm));
-        b.iter(|| step(batch, &mut Discard));
+        b.iter(|| burst(batch, &mut Discard));
     });
 }
 

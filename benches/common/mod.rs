@@ -62,10 +62,11 @@ pub fn warm_batch(condition: Condition, replications: u32, warm_steps: usize) ->
     batch
 }
 
-/// One schedule run and the drain of its records (what the runner does per move).
+/// A burst of [`imsim::batch::BURST`] moves of every replication and the
+/// drain of its records (what `Batch::run` and the runner do).
 #[inline]
-pub fn step(batch: &mut Batch, sink: &mut dyn RecordSink) {
-    batch.step();
+pub fn burst(batch: &mut Batch, sink: &mut dyn RecordSink) {
+    batch.advance(imsim::batch::BURST);
     batch.drain(sink);
 }
 
@@ -76,6 +77,31 @@ pub struct Discard;
 impl RecordSink for Discard {
     fn eval(&mut self, _: usize, _: &EvalRecord) {}
     fn trial(&mut self, _: usize, _: &TrialRecord) {}
+}
+
+impl imsim::runner::WorldSink for Discard {
+    fn save(&mut self, _: &mut imsim_systems::snapshot::Encoder) -> imsim::error::Result<()> {
+        Ok(())
+    }
+
+    fn close(&mut self, _: Option<&str>) -> imsim::error::Result<()> {
+        Ok(())
+    }
+}
+
+/// Runs `inits` through the runner without checkpoints, one `make_sink`
+/// sink per world; returns the outcomes and the sinks (closed).
+pub fn run_worlds<S: imsim::runner::WorldSink>(
+    model: &imsim_systems::components::Model,
+    inits: &[imsim_systems::spawn::ReplicationInit],
+    plan: imsim::runner::Plan,
+    make_sink: impl Fn(std::ops::Range<usize>) -> S + Sync,
+) -> (Vec<imsim::batch::Outcome>, Vec<S>) {
+    let sink = |r: std::ops::Range<usize>, _: Option<&mut imsim_systems::snapshot::Decoder>| Ok(make_sink(r));
+    match imsim::runner::run(model, inits, plan, None, sink, &|_| {}).expect("the bench's run writes") {
+        imsim::runner::Ran::Done(outcomes, sinks) => (outcomes, sinks.into_iter().map(|(_, s)| s).collect()),
+        imsim::runner::Ran::Interrupted(_) => unreachable!("a run without checkpoints is never interrupted"),
+    }
 }
 
 /// Threads of the in-world pool (`ComputeTaskPool`): `IMSIM_BENCH_THREADS`
