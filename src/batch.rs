@@ -248,17 +248,19 @@ impl Batch {
     /// `moves` moves of every unfinished replication (fewer for those that
     /// finish): each chunk makes up to [`BURST`] moves in a row, so its
     /// working set stays in cache; chunks step side by side on the compute
-    /// pool's threads. Records wait in the outboxes for [`Batch::drain`].
+    /// pool's threads, one task each. Records wait in the outboxes for
+    /// [`Batch::drain`].
     pub fn advance(&mut self, moves: u64) {
         let threads = bevy_tasks::ComputeTaskPool::try_get().map_or(1, |p| p.thread_num());
         let mut left = moves;
         while left > 0 {
             let burst = left.min(BURST);
             if threads > 1 && self.chunks.len() > 1 {
-                let per = self.chunks.len().div_ceil(threads);
+                // One task per chunk: a burst of a chunk is long (≈ 1 ms), so
+                // the pool's work stealing balances chunks that evaluate.
                 bevy_tasks::ComputeTaskPool::get().scope(|scope| {
-                    for group in self.chunks.chunks_mut(per) {
-                        scope.spawn(async move { group.iter_mut().for_each(|c| c.advance(burst)) });
+                    for chunk in &mut self.chunks {
+                        scope.spawn(async move { chunk.advance(burst) });
                     }
                 });
             } else {
