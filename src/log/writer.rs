@@ -36,6 +36,9 @@ pub const METADATA_NAME: &str = "imsim";
 /// quarter of it holds less memory per open log and compresses as well).
 pub const CHUNK_SIZE: u64 = 256 * 1024;
 
+/// zstd level of the chunks (0: the library default, 3).
+const LEVEL: u32 = 1;
+
 /// The library string every log carries.
 pub fn library() -> String {
     format!("imsim/{}", env!("CARGO_PKG_VERSION"))
@@ -300,6 +303,7 @@ impl ReplicationLog {
             .library(library())
             .compression(Some(Compression::Zstd))
             .compression_threads(0)
+            .compression_level(LEVEL)
             .chunk_size(Some(CHUNK_SIZE))
             .create(BufWriter::new(file))
             .map_err(fail)?;
