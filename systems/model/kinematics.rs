@@ -24,10 +24,11 @@ impl Geometry {
     /// Elbow and hand positions for the joint angles `deg` = (α, β).
     #[inline]
     pub fn forward(&self, deg: [f64; 2]) -> ([f64; 2], [f64; 2]) {
-        let a = deg[0] * DEG;
-        let elbow = [self.upper * libm::cos(a), self.upper * libm::sin(a)];
-        let g = (deg[0] + deg[1] - 180.0) * DEG;
-        let hand = [elbow[0] + self.fore * libm::cos(g), elbow[1] + self.fore * libm::sin(g)];
+        // sincos shares the argument reduction: the bits of sin and cos (tested below).
+        let (sa, ca) = libm::sincos(deg[0] * DEG);
+        let elbow = [self.upper * ca, self.upper * sa];
+        let (sg, cg) = libm::sincos((deg[0] + deg[1] - 180.0) * DEG);
+        let hand = [elbow[0] + self.fore * cg, elbow[1] + self.fore * sg];
         (elbow, hand)
     }
 
