@@ -261,7 +261,9 @@ fn sigint_sigterm_and_kill_9_lose_nothing_that_resume_cannot_redo() {
         let out = dir.join(format!("signal{signal}"));
         let child = spawn_long(&out);
         wait_for_checkpoint(&out);
-        let sent = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
+        // The shell's builtin kill: no procps needed on a minimal machine.
+        let kill = format!("kill {signal} {}", child.id());
+        let sent = Command::new("sh").args(["-c", &kill]).status().unwrap();
         assert!(sent.success());
         let ended = child.wait_with_output().unwrap();
         match code {
