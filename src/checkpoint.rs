@@ -135,7 +135,8 @@ pub fn write_manifest<T: Serialize>(dir: &Path, job: &T) -> Result<()> {
 pub fn read_manifest<T: DeserializeOwned>(out: &Path) -> Result<T> {
     let path = manifest_file(&dir_of(out));
     let text = std::fs::read_to_string(&path).map_err(|e| {
-        let hint = if out.join("results.json").exists() || out.join("cells.csv").exists() {
+        let finished = ["results.json", "cells.csv", "variants.csv"].iter().any(|m| out.join(m).exists());
+        let hint = if finished {
             "; the run finished, there is nothing to resume"
         } else {
             "; only a run started with this imsim can be resumed"

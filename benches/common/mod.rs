@@ -5,9 +5,8 @@
 
 use imsim::batch::{Batch, RecordSink};
 use imsim_systems::components::Model;
-use imsim_systems::model::random::replication_seed;
 use imsim_systems::records::{EvalRecord, TrialRecord};
-use imsim_systems::spawn::{ReplicationInit, Role};
+use imsim_systems::spawn::ReplicationInit;
 use imsim_systems::{Condition, Params};
 
 /// η_p of every bench (the paper's middle value, the default).
@@ -19,15 +18,7 @@ pub const SEED: u64 = 7;
 /// `replications` inits of `condition`, seeded as `imsim run --seed 7` seeds them.
 pub fn inits(condition: Condition, replications: u32, trials: u64) -> Vec<ReplicationInit> {
     let lr = if condition.has_predictor() { LR } else { 0.0 };
-    (0..replications)
-        .map(|k| ReplicationInit {
-            id: k,
-            seed: replication_seed(SEED, condition.name(), lr, k),
-            role: Role::Condition(condition, lr),
-            trials,
-            stop_at_criterion: false,
-        })
-        .collect()
+    imsim::commands::run::cell_inits(condition, lr, replications, trials, SEED)
 }
 
 /// The default model.
