@@ -20,6 +20,7 @@ pub mod digest;
 pub mod model;
 pub mod params;
 pub mod records;
+pub mod simd;
 pub mod snapshot;
 pub mod spawn;
 

@@ -1,0 +1,138 @@
+//! The instruction sets a lockstep kernel can run on, detected at start and
+//! forced with `IMSIM_ISA`.
+
+use std::cell::Cell;
+use std::sync::OnceLock;
+
+thread_local! {
+    /// An instruction set forced for this thread by [`Isa::with`].
+    static FORCED: Cell<Option<Isa>> = const { Cell::new(None) };
+}
+
+/// An instruction set for the 8-lane operations. Every one gives the same
+/// bits; they differ in speed only.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Isa {
+    /// x86-64 AVX-512F: one 512-bit register per 8 lanes.
+    Avx512,
+    /// x86-64 AVX2: two 256-bit registers per 8 lanes.
+    Avx2,
+    /// x86-64 SSE2 (the baseline): four 128-bit registers per 8 lanes.
+    Sse2,
+    /// Plain scalar code over arrays of 8 (any target; the compiler may
+    /// vectorise it at any width without changing a bit).
+    Portable,
+}
+
+impl Isa {
+    /// Every instruction set, fastest first.
+    pub const ALL: [Isa; 4] = [Isa::Avx512, Isa::Avx2, Isa::Sse2, Isa::Portable];
+
+    /// The name `IMSIM_ISA` takes and `inspect` prints.
+    pub fn name(self) -> &'static str {
+        match self {
+            Isa::Avx512 => "avx512",
+            Isa::Avx2 => "avx2",
+            Isa::Sse2 => "sse2",
+            Isa::Portable => "portable",
+        }
+    }
+
+    /// Whether this CPU can run it.
+    pub fn available(self) -> bool {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            Isa::Sse2 => true,
+            Isa::Portable => true,
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// The fastest instruction set this CPU has.
+    pub fn best() -> Isa {
+        Isa::ALL.into_iter().find(|i| i.available()).unwrap_or(Isa::Portable)
+    }
+
+    /// `self` if the CPU has it, else the fastest one it has.
+    #[inline]
+    pub fn usable(self) -> Isa {
+        if self.available() { self } else { Isa::best() }
+    }
+
+    /// The instruction set of this process: `IMSIM_ISA` (`avx512`, `avx2`,
+    /// `sse2` or `portable`) if set and available, else [`Isa::best`]. Read
+    /// once; a bad or unavailable value is reported on stderr, once.
+    pub fn active() -> Isa {
+        static ACTIVE: OnceLock<Isa> = OnceLock::new();
+        *ACTIVE.get_or_init(|| match std::env::var("IMSIM_ISA") {
+            Err(_) => Isa::best(),
+            Ok(name) => match name.parse::<Isa>() {
+                Ok(isa) if isa.available() => isa,
+                Ok(isa) => {
+                    let best = Isa::best();
+                    eprintln!("imsim: warning: IMSIM_ISA={isa}: this CPU lacks it; using {best}");
+                    best
+                }
+                Err(e) => {
+                    let best = Isa::best();
+                    eprintln!("imsim: warning: {e}; using {best}");
+                    best
+                }
+            },
+        })
+    }
+}
+
+impl Isa {
+    /// The instruction set lockstep work started on this thread uses: the
+    /// one [`Isa::with`] forces, else [`Isa::active`].
+    pub fn current() -> Isa {
+        FORCED.with(Cell::get).map_or_else(Isa::active, Isa::usable)
+    }
+
+    /// Runs `f` with [`Isa::current`] forced to `self` on this thread (for
+    /// tests and benches that compare instruction sets in one process).
+    pub fn with<R>(self, f: impl FnOnce() -> R) -> R {
+        let before = FORCED.with(|c| c.replace(Some(self)));
+        let r = f();
+        FORCED.with(|c| c.set(before));
+        r
+    }
+}
+
+impl std::fmt::Display for Isa {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Isa {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Isa::ALL.into_iter().find(|i| i.name() == s).ok_or_else(|| {
+            format!("IMSIM_ISA={s} is not an instruction set (expected avx512, avx2, sse2 or portable)")
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_the_baseline_is_always_there() {
+        for isa in Isa::ALL {
+            assert_eq!(isa.name().parse::<Isa>().unwrap(), isa);
+        }
+        assert!("avx".parse::<Isa>().unwrap_err().contains("IMSIM_ISA=avx"));
+        assert!(Isa::Portable.available());
+        assert!(Isa::best().available());
+        assert_eq!(Isa::Portable.usable(), Isa::Portable);
+    }
+}
