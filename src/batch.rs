@@ -4,7 +4,6 @@
 use bevy_ecs::entity::Entity;
 use bevy_ecs::schedule::Schedule;
 use bevy_ecs::world::World;
-use imsim_systems::build_step_schedule;
 use imsim_systems::components::{Competence, Model, Outbox, Signals, TrialPhase, TrialState};
 use imsim_systems::digest::replication_digest;
 use imsim_systems::model::MAX_TASKS;
@@ -13,6 +12,7 @@ use imsim_systems::snapshot::{
     Decoded, Decoder, Encoder, SnapshotError, restore_replication, save_replication,
 };
 use imsim_systems::spawn::{ReplicationInit, spawn_replication};
+use imsim_systems::{build_step_schedule, lockstep};
 use std::sync::atomic::Ordering;
 
 /// Where drained records go, by the replication's index in the batch.
@@ -138,14 +138,21 @@ impl Chunk {
         self.world.resource::<Signals>().finished.load(Ordering::Relaxed) as usize >= self.entities.len()
     }
 
-    /// Up to `moves` schedule runs, fewer if the chunk finishes.
+    /// Up to `moves` schedule runs, fewer if the chunk finishes: one burst
+    /// of the lockstep form, the replications inside a trial in packets from
+    /// its start to its end (the components are the whole state outside).
     fn advance(&mut self, moves: u64) {
+        if self.is_finished() {
+            return;
+        }
+        lockstep::begin(&mut self.world);
         for _ in 0..moves {
             if self.is_finished() {
                 break;
             }
             self.schedule.run(&mut self.world);
         }
+        lockstep::end(&mut self.world);
     }
 
     fn drain(&mut self, base: usize, sink: &mut dyn RecordSink) {

@@ -8,11 +8,13 @@ use crate::components::{
 use crate::model::MAX_TASKS;
 use crate::model::random::uniform;
 use crate::model::softmax::{choose, probabilities};
+use crate::params::StartPosture;
 use crate::trial_end::move_record;
 use bevy_ecs::prelude::*;
 
 /// Starts a trial for every replication between trials: chooses the task,
-/// sets the start posture, and computes φ(s₀) and V(s₀) fresh.
+/// sets the start posture, and computes V(s₀) fresh (φ(s₀) of the fixed
+/// start posture is the model's, computed once).
 pub fn select(
     model: Res<Model>,
     signals: Res<Signals>,
@@ -44,10 +46,16 @@ pub fn select(
                 SelectionRule::Fixed(t) => t as usize,
             };
             let angles = model.start_posture(model.start, &mut streams.train);
-            let (elbow, hand) = model.geometry.forward(angles);
-            *arm = Arm { angles, elbow, hand };
             let trial = &mut *trial;
-            model.state_rbf.features_into(angles[0], angles[1], &mut trial.phi);
+            if model.start == StartPosture::Fixed {
+                let s = &model.start_state;
+                *arm = Arm { angles, elbow: s.elbow, hand: s.hand };
+                trial.phi = s.phi;
+            } else {
+                let (elbow, hand) = model.geometry.forward(angles);
+                *arm = Arm { angles, elbow, hand };
+                model.state_rbf.features_into(angles[0], angles[1], &mut trial.phi);
+            }
             trial.value = experts.0[task].value(&trial.phi);
             trial.task = task as u8;
             trial.moves = 0;

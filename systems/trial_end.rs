@@ -10,7 +10,8 @@ use crate::records::{MoveRecord, Record, TrialRecord};
 use bevy_ecs::prelude::*;
 use std::sync::atomic::Ordering;
 
-/// Advances the move count and closes the trials that ended.
+/// Advances the move count and closes the trials that ended (the
+/// per-replication form, after the per-replication move systems).
 pub fn trial_end(
     model: Res<Model>,
     signals: Res<Signals>,
@@ -39,64 +40,106 @@ pub fn trial_end(
         if signals.records_moves_of(index) {
             signals.record_move(&mut outbox, move_record(trial, arm, index, competence.moves_done));
         }
-        if !trial.ended {
-            return;
+        if trial.ended {
+            close(model, signals, trial, &mut selector, &mut competence, &mut outbox, experts, tp, pi);
         }
-        let task = trial.task as usize;
-        let touched = if trial.touched { 1.0 } else { 0.0 };
-        // TP (and tp-pi) predict u_e at the trial's start; u_e has not moved since.
-        let (prediction, reinforcement) = match (tp, pi) {
-            (Some(mut tp), _) => {
-                let u = tp.u[task];
-                tp.u[task] += tp.lr * (touched - u);
-                (u, if trial.touched { 1.0 - u.clamp(0.0, 1.0) } else { 0.0 })
-            }
-            (None, Some(mut pi)) => {
-                let u = pi.u[task];
-                pi.u[task] += pi.lr * (touched - u);
-                (u, pi.windows[task].push((touched - u).abs(), model.pi_window))
-            }
-            (None, None) => {
-                let p = trial.prediction;
-                (p, if trial.touched { 1.0 - p.clamp(0.0, 1.0) } else { 0.0 })
-            }
-        };
-        if selector.rule == SelectionRule::Softmax {
-            selector.k[task] += model.alpha * (reinforcement - selector.k[task]);
-        }
-        let t = trial.task;
-        let fault = trial
-            .fault
-            .or_else(|| (!experts.0[task].is_finite()).then_some(Fault::Expert(t)))
-            .or_else(|| (!selector.k[task].is_finite()).then_some(Fault::Selector(t)))
-            .or_else(|| (!prediction.is_finite()).then_some(Fault::Predictor(t)));
-        if let Some(fault) = fault {
-            competence.fault = Some((index, fault));
-            trial.phase = TrialPhase::Finished;
-            signals.finished.fetch_add(1, Ordering::Relaxed);
-            return;
-        }
-        let c = &mut *competence;
-        c.trials_done += 1;
-        c.window_prediction[task] += prediction;
-        if trial.touched && c.first_touch[task].is_none() {
-            c.first_touch[task] = Some(c.trials_done);
-        }
-        if signals.record_trials {
-            outbox.0.push(Record::Trial(TrialRecord {
-                trial: c.trials_done,
-                moves_total: c.moves_done,
-                task: trial.task,
-                touched: trial.touched,
-                moves: trial.moves,
-                prediction,
-                reinforcement,
-            }));
-            signals.outbox_pending.store(true, Ordering::Relaxed);
-        }
-        c.eval_due = c.trials_done % model.eval_every == 0 || c.trials_done >= c.trials_target;
-        trial.phase = TrialPhase::Between;
     });
+}
+
+/// Closes the trials that ended in this move's lockstep pass (its per-move
+/// part, counters and move records, ran in the pass).
+pub fn close_trials(
+    model: Res<Model>,
+    signals: Res<Signals>,
+    packets: Option<Res<crate::lockstep::Packets>>,
+    mut q: Query<(
+        &mut TrialState,
+        &mut Selector,
+        &mut Competence,
+        &mut Outbox,
+        &Experts,
+        Option<&mut TpPredictor>,
+        Option<&mut TpPiPredictor>,
+    )>,
+) {
+    let Some(packets) = packets else { return };
+    for &entity in &packets.ended {
+        if let Ok((mut trial, mut selector, mut competence, mut outbox, experts, tp, pi)) = q.get_mut(entity)
+        {
+            close(&model, &signals, &mut trial, &mut selector, &mut competence, &mut outbox, experts, tp, pi);
+        }
+    }
+}
+
+/// The end of a trial: the Task Predictor's prediction and update, the
+/// selector update with R_s, the fault check, the counters and the records.
+#[allow(clippy::too_many_arguments)]
+fn close(
+    model: &Model,
+    signals: &Signals,
+    trial: &mut TrialState,
+    selector: &mut Selector,
+    competence: &mut Competence,
+    outbox: &mut Outbox,
+    experts: &Experts,
+    tp: Option<Mut<TpPredictor>>,
+    pi: Option<Mut<TpPiPredictor>>,
+) {
+    let index = competence.trials_done + 1;
+    let task = trial.task as usize;
+    let touched = if trial.touched { 1.0 } else { 0.0 };
+    // TP (and tp-pi) predict u_e at the trial's start; u_e has not moved since.
+    let (prediction, reinforcement) = match (tp, pi) {
+        (Some(mut tp), _) => {
+            let u = tp.u[task];
+            tp.u[task] += tp.lr * (touched - u);
+            (u, if trial.touched { 1.0 - u.clamp(0.0, 1.0) } else { 0.0 })
+        }
+        (None, Some(mut pi)) => {
+            let u = pi.u[task];
+            pi.u[task] += pi.lr * (touched - u);
+            (u, pi.windows[task].push((touched - u).abs(), model.pi_window))
+        }
+        (None, None) => {
+            let p = trial.prediction;
+            (p, if trial.touched { 1.0 - p.clamp(0.0, 1.0) } else { 0.0 })
+        }
+    };
+    if selector.rule == SelectionRule::Softmax {
+        selector.k[task] += model.alpha * (reinforcement - selector.k[task]);
+    }
+    let t = trial.task;
+    let fault = trial
+        .fault
+        .or_else(|| (!experts.0[task].is_finite()).then_some(Fault::Expert(t)))
+        .or_else(|| (!selector.k[task].is_finite()).then_some(Fault::Selector(t)))
+        .or_else(|| (!prediction.is_finite()).then_some(Fault::Predictor(t)));
+    if let Some(fault) = fault {
+        competence.fault = Some((index, fault));
+        trial.phase = TrialPhase::Finished;
+        signals.finished.fetch_add(1, Ordering::Relaxed);
+        return;
+    }
+    let c = &mut *competence;
+    c.trials_done += 1;
+    c.window_prediction[task] += prediction;
+    if trial.touched && c.first_touch[task].is_none() {
+        c.first_touch[task] = Some(c.trials_done);
+    }
+    if signals.record_trials {
+        outbox.0.push(Record::Trial(TrialRecord {
+            trial: c.trials_done,
+            moves_total: c.moves_done,
+            task: trial.task,
+            touched: trial.touched,
+            moves: trial.moves,
+            prediction,
+            reinforcement,
+        }));
+        signals.outbox_pending.store(true, Ordering::Relaxed);
+    }
+    c.eval_due = c.trials_done % model.eval_every == 0 || c.trials_done >= c.trials_target;
+    trial.phase = TrialPhase::Between;
 }
 
 /// The move record of the arm's current posture in trial `trial`.

@@ -4,6 +4,7 @@
 //!     IMSIM_PRINT_GOLDEN=1 cargo test golden -- --nocapture
 
 use crate::common::{mixed, params_every, run};
+use imsim_systems::simd::Isa;
 
 /// (condition, replication) → digest of the final state and evaluation record
 /// after 3,000 trials, master seed 1, η_p = 0.05, evaluations every 500 trials.
@@ -42,4 +43,18 @@ fn golden_digests_are_unchanged() {
         }
     }
     assert_eq!(got, GOLDEN, "results changed: see this file's header");
+}
+
+#[test]
+fn golden_digests_are_the_same_on_every_instruction_set_of_this_cpu() {
+    // One world of 14: the batch steps it on this thread, where `Isa::with` holds.
+    let inits = mixed(2, 3000);
+    let want: Vec<u64> = GOLDEN.iter().map(|g| g.2).collect();
+    let isas: Vec<Isa> = Isa::ALL.into_iter().filter(|i| i.available()).collect();
+    assert!(isas.contains(&Isa::Portable), "the portable form runs everywhere");
+    for isa in isas {
+        let (outcomes, _, _) = isa.with(|| run(&params_every(500), &inits, false));
+        let got: Vec<u64> = outcomes.iter().map(|o| o.digest).collect();
+        assert_eq!(got, want, "results on {isa} differ from the golden table");
+    }
 }

@@ -1,24 +1,34 @@
-//! The step schedule: no ambiguous system order, and the documented order.
+//! The step schedules: no ambiguous system order, and the documented order.
 
+use bevy_ecs::schedule::Schedule;
 use bevy_ecs::world::World;
 use imsim_systems::Params;
-use imsim_systems::build_step_schedule;
 use imsim_systems::components::{Model, Signals};
+use imsim_systems::{build_reference_schedule, build_step_schedule};
 
-#[test]
-fn the_schedule_has_no_ambiguity_and_runs_in_the_documented_order() {
+/// The systems of `schedule`, in the order it runs them.
+fn names(mut schedule: Schedule) -> Vec<String> {
     let mut world = World::new();
     world.insert_resource(Model::new(&Params::default()));
     world.insert_resource(Signals::default());
-    let mut schedule = build_step_schedule();
     schedule.initialize(&mut world).expect("ambiguity detection is on and finds nothing");
-    let names: Vec<String> = schedule
+    schedule
         .systems()
         .unwrap()
         .map(|(_, s)| s.name().as_string().rsplit("::").next().unwrap().to_string())
-        .collect();
+        .collect()
+}
+
+#[test]
+fn the_schedule_has_no_ambiguity_and_runs_in_the_documented_order() {
+    // act, sense, reward, TD update and predict are one fused pass: `step`.
+    assert_eq!(names(build_step_schedule()), ["evaluate", "select", "load", "step", "close_trials"]);
+}
+
+#[test]
+fn the_reference_schedule_runs_one_system_per_stage_in_the_same_order() {
     assert_eq!(
-        names,
+        names(build_reference_schedule()),
         [
             "evaluate",
             "select",

@@ -2,7 +2,7 @@ use crate::model::MAX_TASKS;
 use crate::model::expert::{Action, Expert, Rates};
 use crate::model::kinematics::Geometry;
 use crate::model::random::uniform_in;
-use crate::model::rbf::Rbf2;
+use crate::model::rbf::{NF, Rbf2};
 use crate::params::{EvalStart, Params, StartPosture, TimeoutRule};
 use bevy_ecs::resource::Resource;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -24,6 +24,9 @@ pub struct Model {
     pub timeout_terminal: bool,
     /// Fixed start posture (degrees).
     pub start_deg: [f64; 2],
+    /// The fixed start posture's elbow, hand and RBF features φ(s₀),
+    /// computed once (the same bits as computing them at every trial start).
+    pub start_state: StartState,
     /// Moves before a time-out.
     pub max_moves: u32,
     /// Number of tasks in use.
@@ -76,13 +79,14 @@ impl Model {
         }
         let [lo, hi] = p.arm.joint_range_deg;
         let half = p.expert.move_range_deg / 2.0;
+        let geometry =
+            Geometry { upper: p.arm.upper_length, fore: p.arm.fore_length, joint_min: lo, joint_max: hi };
+        let state_rbf = Rbf2::square(lo, hi, p.expert.rbf_sigma_deg);
+        let (elbow, hand) = geometry.forward(p.arm.start_deg);
+        let mut phi = [0.0; NF];
+        state_rbf.features_into(p.arm.start_deg[0], p.arm.start_deg[1], &mut phi);
         Self {
-            geometry: Geometry {
-                upper: p.arm.upper_length,
-                fore: p.arm.fore_length,
-                joint_min: lo,
-                joint_max: hi,
-            },
+            geometry,
             start: p.arm.start,
             eval_start: match p.evaluation.start {
                 EvalStart::Training => p.arm.start,
@@ -92,12 +96,13 @@ impl Model {
             init_half_width: p.expert.init_half_width,
             timeout_terminal: p.expert.timeout == TimeoutRule::Terminal,
             start_deg: p.arm.start_deg,
+            start_state: StartState { elbow, hand, phi },
             max_moves: p.arm.max_moves,
             n_tasks,
             centres,
             radii,
             learnable,
-            state_rbf: Rbf2::square(lo, hi, p.expert.rbf_sigma_deg),
+            state_rbf,
             move_rbf: Rbf2::square(-half, half, p.predictor.move_rbf_sigma_deg),
             noise: p.expert.noise,
             move_range: p.expert.move_range_deg,
@@ -156,6 +161,17 @@ impl Model {
     pub fn touches(&self, hand: [f64; 2], task: usize) -> bool {
         crate::model::kinematics::inside(hand, self.centres[task], self.radii[task])
     }
+}
+
+/// A posture's derived state: elbow, hand and RBF features.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StartState {
+    /// Elbow position.
+    pub elbow: [f64; 2],
+    /// Hand position.
+    pub hand: [f64; 2],
+    /// φ(s).
+    pub phi: [f64; NF],
 }
 
 /// Signals from the systems to the application, through order-independent

@@ -12,6 +12,8 @@
 //! multiplication in a fixed order, so the result is as portable as libm's;
 //! it agrees with ten direct exponentials to a few ulps (tested below).
 
+use crate::simd::{F8, Lane, exp};
+
 /// Centres per input dimension.
 pub const GRID: usize = 10;
 /// Features of one 2-D grid.
@@ -74,6 +76,37 @@ impl Rbf1 {
     }
 }
 
+impl Rbf1 {
+    /// [`Rbf1::eval`] in every lane: the same IEEE operations per lane. The
+    /// nearest centre k differs per lane, so both recurrences run the whole
+    /// grid from g_k, and each output picks its term by a select on k.
+    #[inline(always)]
+    pub(crate) fn eval_lanes<V: Lane>(&self, x: V) -> [V; GRID] {
+        let top = V::splat((GRID - 1) as f64);
+        let y = ((x - V::splat(self.lo)) / V::splat(self.step)).clamp(V::splat(0.0), top);
+        // y ≤ 9, so ⌊y + ½⌋ ≤ 9: the scalar code's `min` never binds.
+        let k = (y + V::splat(0.5)).trunc_small();
+        // centres[k] = lo + step · k, computed as `new` computes it.
+        let d = x - (V::splat(self.lo) + V::splat(self.step) * k);
+        let gk = exp(-(d * d) * V::splat(self.inv_two_var));
+        let up = exp(d * V::splat(self.ratio_rate));
+        let down = V::splat(1.0) / up;
+        let (mut above, mut below) = ([gk; GRID], [gk; GRID]);
+        let (mut acc_up, mut acc_down) = (gk, gk);
+        for m in 1..GRID {
+            acc_up = acc_up * up;
+            above[m] = acc_up * V::splat(self.falloff[m]);
+            acc_down = acc_down * down;
+            below[m] = acc_down * V::splat(self.falloff[m]);
+        }
+        let at: [V::Mask; GRID] = core::array::from_fn(|c| k.eq(V::splat(c as f64)));
+        core::array::from_fn(|i| {
+            let term = |c: usize| if i >= c { above[i - c] } else { below[c - i] };
+            (1..GRID).fold(term(0), |g, c| V::select(at[c], term(c), g))
+        })
+    }
+}
+
 /// A 10×10 grid of Gaussians over two inputs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rbf2 {
@@ -98,6 +131,20 @@ impl Rbf2 {
         for (row, ai) in out.as_chunks_mut::<GRID>().0.iter_mut().zip(a) {
             for (o, bj) in row.iter_mut().zip(b) {
                 *o = ai * bj;
+            }
+        }
+    }
+}
+
+impl Rbf2 {
+    /// [`Rbf2::features_into`] in every lane.
+    #[inline(always)]
+    pub(crate) fn features_lanes<V: Lane>(&self, x: V, y: V, out: &mut [F8]) {
+        let a = self.first.eval_lanes(x);
+        let b = self.second.eval_lanes(y);
+        for (row, ai) in out.chunks_exact_mut(GRID).zip(a) {
+            for (o, bj) in row.iter_mut().zip(b) {
+                (ai * bj).store(o);
             }
         }
     }

@@ -1,0 +1,313 @@
+//! A packet: [`L`] replications of one predictor kind in structure-of-arrays
+//! form, everything a move reads or writes, and the copies between a lane and
+//! its replication's components (at a trial's start, at its end, and at the
+//! edges of a burst).
+
+use crate::components::{
+    Arm, Competence, Experts, Fault, Model, NXI, SapPredictor, SapTdPredictor, Signals, SpPredictor,
+    SpTdPredictor, Streams, TrialState,
+};
+use crate::model::rbf::NF;
+use crate::simd::{F8, L};
+use bevy_ecs::entity::Entity;
+use bevy_ecs::world::Mut;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rand_xoshiro::rand_core::SeedableRng;
+
+/// Which predictor a packet's replications have (one kind per packet).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Kind {
+    /// No per-move predictor (`tp`, `tp-pi`, `random`, lone experts).
+    None,
+    /// `sp`.
+    Sp,
+    /// `sp-td`.
+    SpTd,
+    /// `sap`.
+    Sap,
+    /// `sap-td`.
+    SapTd,
+}
+
+/// The per-move state of up to [`L`] replications, lane `i` holding one
+/// replication's values of every field.
+pub struct Packet {
+    /// The predictor kind of every lane.
+    pub kind: Kind,
+    /// The replication of each lane (`Entity::PLACEHOLDER` for padding).
+    pub entity: [Entity; L],
+    /// Lanes inside a trial: their state here is the current one.
+    pub active: u8,
+    /// Lanes that will never move again (padding, finished runs).
+    pub done: u8,
+    /// Lanes whose trial's moves are recorded.
+    pub record: u8,
+    /// Selected task.
+    pub task: [usize; L],
+    /// Moves made in the trial.
+    pub moves: [u32; L],
+    /// Training moves of the run.
+    pub moves_done: [u64; L],
+    /// The trial's 1-based index.
+    pub trial: [u64; L],
+    /// The training streams.
+    pub rng: [Xoshiro256PlusPlus; L],
+    /// Joint angles (degrees).
+    pub angles: [F8; 2],
+    /// Elbow position.
+    pub elbow: [F8; 2],
+    /// Hand position.
+    pub hand: [F8; 2],
+    /// Centre of the selected object.
+    pub centre: [F8; 2],
+    /// Radius of the selected object.
+    pub radius: F8,
+    /// φ(s) and φ(s′), double-buffered: `phi[cur]` is the current state's.
+    pub phi: [[F8; NF]; 2],
+    /// Which buffer of `phi` holds φ(s).
+    pub cur: usize,
+    /// V(s).
+    pub value: F8,
+    /// Noise-free actor outputs.
+    pub out: [F8; 2],
+    /// Executed actor outputs.
+    pub noisy: [F8; 2],
+    /// The move Δ (degrees).
+    pub step: [F8; 2],
+    /// Lanes in contact with the selected object after the move.
+    pub contact: u8,
+    /// Lanes whose contact succeeded.
+    pub touched: u8,
+    /// Lanes whose trial ended with the move.
+    pub ended: u8,
+    /// The predictor's latest y.
+    pub prediction: F8,
+    /// The selected expert's critic weights (a working copy for the trial).
+    pub critic: [F8; NF],
+    /// The selected expert's actor weights.
+    pub actor: [[F8; NF]; 2],
+    /// The selected expert's actor biases.
+    pub bias: [F8; 2],
+    /// η_p.
+    pub lr: F8,
+    /// The selected task's predictor weights (the first NF for `sp`, `sp-td`).
+    pub w: [F8; NXI],
+    /// `sap-td`: the input of the previous move.
+    pub pending: [F8; NXI],
+    /// `sap-td`: y of the previous move.
+    pub pending_y: F8,
+    /// `sap-td`: lanes with a previous move waiting.
+    pub has_pending: u8,
+    /// `sp-td`: y(s) of the current state.
+    pub y: F8,
+}
+
+impl Packet {
+    /// An empty packet of `kind` (every lane padding).
+    pub fn new(kind: Kind) -> Box<Self> {
+        let zero = F8::default();
+        Box::new(Self {
+            kind,
+            entity: [Entity::PLACEHOLDER; L],
+            active: 0,
+            done: u8::MAX,
+            record: 0,
+            task: [0; L],
+            moves: [0; L],
+            moves_done: [0; L],
+            trial: [0; L],
+            rng: core::array::from_fn(|_| Xoshiro256PlusPlus::seed_from_u64(0)),
+            angles: [zero; 2],
+            elbow: [zero; 2],
+            hand: [zero; 2],
+            centre: [zero; 2],
+            radius: zero,
+            phi: [[zero; NF]; 2],
+            cur: 0,
+            value: zero,
+            out: [zero; 2],
+            noisy: [zero; 2],
+            step: [zero; 2],
+            contact: 0,
+            touched: 0,
+            ended: 0,
+            prediction: zero,
+            critic: [zero; NF],
+            actor: [[zero; NF]; 2],
+            bias: [zero; 2],
+            lr: zero,
+            w: [zero; NXI],
+            pending: [zero; NXI],
+            pending_y: zero,
+            has_pending: 0,
+            y: zero,
+        })
+    }
+
+    /// Empties the packet for a new layout of `kind`.
+    pub fn reset(&mut self, kind: Kind) {
+        self.kind = kind;
+        self.entity = [Entity::PLACEHOLDER; L];
+        self.active = 0;
+        self.done = u8::MAX;
+    }
+
+    /// Puts replication `entity` in lane `i`, waiting to be loaded.
+    pub fn assign(&mut self, i: usize, entity: Entity) {
+        self.entity[i] = entity;
+        self.done &= !(1 << i);
+    }
+}
+
+/// The components of a replication a lane copies from and to.
+pub struct Replica<'a> {
+    /// The trial.
+    pub trial: Mut<'a, TrialState>,
+    /// The arm.
+    pub arm: Mut<'a, Arm>,
+    /// All experts.
+    pub experts: Mut<'a, Experts>,
+    /// The random streams.
+    pub streams: Mut<'a, Streams>,
+    /// The competence record.
+    pub competence: Mut<'a, Competence>,
+    /// `sp`'s predictor.
+    pub sp: Option<Mut<'a, SpPredictor>>,
+    /// `sap`'s predictor.
+    pub sap: Option<Mut<'a, SapPredictor>>,
+    /// `sp-td`'s predictor.
+    pub sp_td: Option<Mut<'a, SpTdPredictor>>,
+    /// `sap-td`'s predictor.
+    pub sap_td: Option<Mut<'a, SapTdPredictor>>,
+}
+
+/// Writes `x` into lane `i` of each element of `to`.
+#[inline]
+fn put(to: &mut [F8], i: usize, x: &[f64]) {
+    for (t, &v) in to.iter_mut().zip(x) {
+        t.0[i] = v;
+    }
+}
+
+/// Reads lane `i` of each element of `from` into `x`.
+#[inline]
+fn get(from: &[F8], i: usize, x: &mut [f64]) {
+    for (v, f) in x.iter_mut().zip(from) {
+        *v = f.0[i];
+    }
+}
+
+/// Bit `i` of `bits`.
+#[inline]
+pub fn bit(bits: u8, i: usize) -> bool {
+    bits >> i & 1 == 1
+}
+
+impl Packet {
+    /// Copies a replication inside a trial into lane `i` and activates it.
+    pub fn load(&mut self, i: usize, r: &Replica<'_>, model: &Model, signals: &Signals) {
+        let t = &*r.trial;
+        let task = t.task as usize;
+        self.task[i] = task;
+        self.moves[i] = t.moves;
+        self.moves_done[i] = r.competence.moves_done;
+        self.trial[i] = r.competence.trials_done + 1;
+        let flag = 1u8 << i;
+        self.record = (self.record & !flag) | if signals.records_moves_of(self.trial[i]) { flag } else { 0 };
+        self.rng[i] = r.streams.train.clone();
+        for j in 0..2 {
+            self.angles[j].0[i] = r.arm.angles[j];
+            self.elbow[j].0[i] = r.arm.elbow[j];
+            self.hand[j].0[i] = r.arm.hand[j];
+            self.centre[j].0[i] = model.centres[task][j];
+            self.out[j].0[i] = t.action.out[j];
+            self.noisy[j].0[i] = t.action.noisy[j];
+            self.step[j].0[i] = t.step[j];
+        }
+        self.radius.0[i] = model.radii[task];
+        put(&mut self.phi[self.cur], i, &t.phi);
+        self.value.0[i] = t.value;
+        self.prediction.0[i] = t.prediction;
+        let e = &r.experts.0[task];
+        put(&mut self.critic, i, &e.critic);
+        put(&mut self.actor[0], i, &e.actor[0]);
+        put(&mut self.actor[1], i, &e.actor[1]);
+        put(&mut self.bias, i, &e.bias);
+        if let Some(p) = &r.sp {
+            self.lr.0[i] = p.lr;
+            put(&mut self.w, i, &p.w[task]);
+        }
+        if let Some(p) = &r.sap {
+            self.lr.0[i] = p.lr;
+            put(&mut self.w, i, &p.w[task]);
+        }
+        if let Some(p) = &r.sp_td {
+            self.lr.0[i] = p.lr;
+            put(&mut self.w, i, &p.w[task]);
+            self.y.0[i] = p.y;
+        }
+        if let Some(p) = &r.sap_td {
+            self.lr.0[i] = p.lr;
+            put(&mut self.w, i, &p.w[task]);
+            put(&mut self.pending, i, &p.pending);
+            self.pending_y.0[i] = p.pending_y;
+            self.has_pending = (self.has_pending & !flag) | if p.has_pending { flag } else { 0 };
+        }
+        self.active |= flag;
+    }
+
+    /// Copies lane `i` back into its replication's components, as the
+    /// per-replication systems would have left them after the same moves
+    /// (φ(s) = φ(s′) at a move boundary); at a trial's end, a non-finite
+    /// predictor row is the trial's fault, as the predictor systems set it.
+    pub fn store(&self, i: usize, r: &mut Replica<'_>) {
+        let task = self.task[i];
+        let t = &mut *r.trial;
+        t.moves = self.moves[i];
+        get(&self.phi[self.cur], i, &mut t.phi);
+        t.phi_next = t.phi;
+        t.value = self.value.0[i];
+        for j in 0..2 {
+            t.action.out[j] = self.out[j].0[i];
+            t.action.noisy[j] = self.noisy[j].0[i];
+            t.step[j] = self.step[j].0[i];
+            r.arm.angles[j] = self.angles[j].0[i];
+            r.arm.elbow[j] = self.elbow[j].0[i];
+            r.arm.hand[j] = self.hand[j].0[i];
+        }
+        t.contact = bit(self.contact, i);
+        t.touched = bit(self.touched, i);
+        t.ended = bit(self.ended, i);
+        t.prediction = self.prediction.0[i];
+        r.competence.moves_done = self.moves_done[i];
+        r.streams.train = self.rng[i].clone();
+        let e = &mut r.experts.0[task];
+        get(&self.critic, i, &mut e.critic);
+        get(&self.actor[0], i, &mut e.actor[0]);
+        get(&self.actor[1], i, &mut e.actor[1]);
+        get(&self.bias, i, &mut e.bias);
+        let row = if let Some(p) = &mut r.sp {
+            get(&self.w, i, &mut p.w[task]);
+            Some(&p.w[task][..])
+        } else if let Some(p) = &mut r.sap {
+            get(&self.w, i, &mut p.w[task]);
+            Some(&p.w[task][..])
+        } else if let Some(p) = &mut r.sp_td {
+            get(&self.w, i, &mut p.w[task]);
+            p.y = self.y.0[i];
+            Some(&p.w[task][..])
+        } else if let Some(p) = &mut r.sap_td {
+            let p = &mut **p;
+            get(&self.w, i, &mut p.w[task]);
+            get(&self.pending, i, &mut p.pending);
+            p.pending_y = self.pending_y.0[i];
+            p.has_pending = bit(self.has_pending, i);
+            Some(&p.w[task][..])
+        } else {
+            None
+        };
+        if t.ended && row.is_some_and(|w| !crate::model::lanes::all_finite(w)) {
+            t.fault = Some(Fault::Predictor(task as u8));
+        }
+    }
+}

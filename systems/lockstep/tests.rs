@@ -1,0 +1,93 @@
+//! The lockstep form against the per-replication reference, bit for bit:
+//! the same replications of every condition (and a lone expert) stepped by
+//! both schedules, under the default model and models that take the rare
+//! branches (ρ < 1, random starts, terminal time-outs, random initial
+//! weights, 1- and 3-move trials), on every instruction set this CPU has,
+//! in bursts of several lengths; after every burst each replication's
+//! digest and records must agree.
+
+use crate::components::{Model, Outbox, ReplicaId, Signals};
+use crate::digest::replication_digest;
+use crate::params::{Params, StartPosture, TimeoutRule};
+use crate::records::Record;
+use crate::simd::Isa;
+use crate::spawn::{ReplicationInit, Role, spawn_replication};
+use crate::{Condition, build_reference_schedule, build_step_schedule};
+use bevy_ecs::prelude::*;
+
+/// A world of `n` replications cycling through every role, with every
+/// record collected.
+fn world(model: &Model, n: u32) -> World {
+    let mut w = World::new();
+    w.insert_resource(model.clone());
+    w.insert_resource(Signals { record_trials: true, record_moves_every: 3, ..Default::default() });
+    let roles: Vec<Role> = Condition::ALL
+        .into_iter()
+        .map(|c| Role::Condition(c, 0.05 + 0.01 * c.name().len() as f64))
+        .chain([Role::LoneExpert(2)])
+        .collect();
+    for id in 0..n {
+        let role = roles[id as usize % roles.len()];
+        let init = ReplicationInit { id, seed: 1000 + u64::from(id), role, trials: 40, stop_at_criterion: false };
+        spawn_replication(&mut w, &init);
+    }
+    w
+}
+
+/// Every replication's digest and records (drained), in id order.
+fn state(w: &mut World) -> Vec<(u32, u64, Vec<String>)> {
+    let mut rows: Vec<(u32, u64, Vec<String>)> = Vec::new();
+    let mut q = w.query::<(Entity, &ReplicaId)>();
+    let mut ids: Vec<(u32, Entity)> = q.iter(w).map(|(e, id)| (id.0, e)).collect();
+    ids.sort();
+    for (id, e) in ids {
+        let digest = replication_digest(w.entity(e));
+        let records = w.get_mut::<Outbox>(e).unwrap().0.drain(..).map(|r: Record| format!("{r:?}")).collect();
+        rows.push((id, digest, records));
+    }
+    rows
+}
+
+fn compare(model: &Model, bursts: &[u64], n: u32) {
+    for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
+        let (mut a, mut b) = (world(model, n), world(model, n));
+        let (mut sa, mut sb) = (build_reference_schedule(), build_step_schedule());
+        for (k, &burst) in bursts.iter().cycle().take(40).enumerate() {
+            for _ in 0..burst {
+                sa.run(&mut a);
+            }
+            isa.with(|| {
+                crate::lockstep::begin(&mut b);
+                for _ in 0..burst {
+                    sb.run(&mut b);
+                }
+                crate::lockstep::end(&mut b);
+            });
+            let (x, y) = (state(&mut a), state(&mut b));
+            for (r, l) in x.iter().zip(&y) {
+                assert_eq!(r, l, "{isa}: replication {} differs after burst {k}", r.0);
+            }
+        }
+    }
+}
+
+#[test]
+fn lockstep_equals_the_reference_under_the_default_model() {
+    compare(&Model::new(&Params::default()), &[1, 7, 64, 3], 19);
+}
+
+#[test]
+fn lockstep_equals_the_reference_on_the_rare_branches() {
+    let mut p = Params::default();
+    p.environment.touch_probability = 0.6;
+    p.arm.start = StartPosture::Random;
+    p.expert.timeout = TimeoutRule::Terminal;
+    p.expert.init_half_width = 0.3;
+    p.arm.max_moves = 3;
+    p.evaluation.every = 5;
+    p.evaluation.trials = 2;
+    compare(&Model::new(&p), &[5, 1, 16], 23);
+    p.arm.max_moves = 1;
+    p.expert.timeout = TimeoutRule::Bootstrap;
+    compare(&Model::new(&p), &[2, 9], 9);
+}
