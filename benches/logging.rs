@@ -25,7 +25,7 @@ use criterion::measurement::Measurement;
 use criterion::{BenchmarkId, Criterion, Throughput};
 use imsim::batch::RecordSink;
 use imsim::log::{LogIdentity, LogLevel, LogSink, recording};
-use imsim::runner::{DEFAULT_WORLD_SIZE, Plan, WorldSink};
+use imsim::runner::{DEFAULT_GROUP_SIZE, GroupSink, Plan};
 use imsim_systems::spawn::{ReplicationInit, Role};
 use imsim_systems::{Condition, Params};
 use std::path::Path;
@@ -82,18 +82,18 @@ impl RecordSink for Sink {
     }
 }
 
-impl WorldSink for Sink {
+impl GroupSink for Sink {
     fn save(&mut self, e: &mut imsim_systems::snapshot::Encoder) -> imsim::error::Result<()> {
         match self {
             Sink::Discard(s) => s.save(e),
-            Sink::Log(s) => WorldSink::save(s.as_mut(), e),
+            Sink::Log(s) => GroupSink::save(s.as_mut(), e),
         }
     }
 
     fn close(&mut self, interrupted: Option<&str>) -> imsim::error::Result<()> {
         match self {
             Sink::Discard(s) => s.close(interrupted),
-            Sink::Log(s) => WorldSink::close(s.as_mut(), interrupted),
+            Sink::Log(s) => GroupSink::close(s.as_mut(), interrupted),
         }
     }
 }
@@ -113,7 +113,7 @@ fn run_mode(inits: &[ReplicationInit], ids: &[LogIdentity], params: &Params, dir
     let level = match mode {
         Mode::Discard(l) | Mode::Log(l) => l,
     };
-    let plan = Plan { world_size: DEFAULT_WORLD_SIZE, threads: 2, recording: recording(level, LOG_EVERY) };
+    let plan = Plan { group_size: DEFAULT_GROUP_SIZE, threads: 2, recording: recording(level, LOG_EVERY) };
     let make_sink = |r: std::ops::Range<usize>| match mode {
         Mode::Discard(_) => Sink::Discard(Discard),
         Mode::Log(level) => Sink::Log(Box::new(

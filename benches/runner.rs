@@ -25,7 +25,7 @@ mod common;
 use common::{Discard, clock_suffix, inits, main_with_clock, model, run_worlds, training_model};
 use criterion::measurement::Measurement;
 use criterion::{BenchmarkId, Criterion, Throughput};
-use imsim::runner::{DEFAULT_WORLD_SIZE, Plan};
+use imsim::runner::{DEFAULT_GROUP_SIZE, Plan};
 use imsim_systems::Condition;
 use imsim_systems::components::Model;
 use imsim_systems::spawn::ReplicationInit;
@@ -39,7 +39,7 @@ const TRIALS: u64 = 1000;
 
 /// Runs `inits` of `model` on `threads` workers; returns the training moves done.
 fn run_all(model: &Model, inits: &[ReplicationInit], threads: usize) -> u64 {
-    let plan = Plan { world_size: DEFAULT_WORLD_SIZE, threads, recording: Default::default() };
+    let plan = Plan { group_size: DEFAULT_GROUP_SIZE, threads, recording: Default::default() };
     let (outcomes, _) = run_worlds(model, inits, plan, |_| Discard);
     outcomes.iter().map(|o| o.moves).sum()
 }

@@ -1,5 +1,7 @@
-//! A batch: one bevy world holding many replications, stepped in lockstep by
-//! the step schedule until every replication has finished its run.
+//! A batch: many replications in chunks of [`CHUNK`] (one bevy world and
+//! step schedule each), stepped until every replication has finished its
+//! run, with its records drained in replication order and its state
+//! snapshotted for checkpoints.
 
 use bevy_ecs::entity::Entity;
 use bevy_ecs::schedule::Schedule;

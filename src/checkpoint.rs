@@ -2,25 +2,25 @@
 //!
 //! A run's checkpoint directory (`DIR/checkpoint/`) holds `manifest.json`
 //! (the resolved job: what `imsim resume DIR` runs again) and one file per
-//! world, `world-NNNNN.ckpt`, rewritten atomically (temp file, fsync,
-//! rename) every `--checkpoint-every` trials and when the run is
-//! interrupted. A world file is the format magic, the format version, the
-//! payload's length and checksum, then the payload: the state of every
-//! replication of the world (every component, both random streams) and the
+//! group of the runner, `group-NNNNN.ckpt`, rewritten atomically (temp
+//! file, fsync, rename) every `--checkpoint-every` trials and when the run
+//! is interrupted. A group file is the format magic, the format version,
+//! the payload's length and checksum, then the payload: the state of every
+//! replication of the group (every component, both random streams) and the
 //! state of its record sink (e.g. how many messages each log holds).
 
 use crate::error::{Error, Result};
-use crate::results::write_atomic;
+use crate::outdir::write_atomic;
 use imsim_systems::digest::Digest;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use std::path::{Path, PathBuf};
 
-/// The first bytes of every world file.
+/// The first bytes of every group file.
 const MAGIC: &[u8; 8] = b"IMSIMCKP";
 
-/// The layout of world files this build writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+/// The layout of group files this build writes and reads.
+pub const FORMAT_VERSION: u32 = 2;
 
 /// Bytes before the payload: magic, version, length, checksum.
 const HEADER: usize = 8 + 4 + 8 + 8;
@@ -28,17 +28,17 @@ const HEADER: usize = 8 + 4 + 8 + 8;
 /// Trials per replication between two checkpoints when the user does not choose.
 pub const DEFAULT_EVERY: u64 = 10_000;
 
-/// How a run checkpoints its worlds.
+/// How a run checkpoints its groups.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Checkpointing {
     /// The checkpoint directory (`DIR/checkpoint`).
     pub dir: PathBuf,
-    /// Trials per replication (on average over its world) between two
-    /// checkpoints of a world; 0: only when interrupted.
+    /// Trials per replication (on average over its group) between two
+    /// checkpoints of a group; 0: only when interrupted.
     pub every: u64,
-    /// Start each world from its checkpoint file, if it has one (resume).
+    /// Start each group from its checkpoint file, if it has one (resume).
     pub resume: bool,
-    /// Act as if SIGINT arrived once a world has made this many moves in
+    /// Act as if SIGINT arrived once a group has made this many moves in
     /// this process (for tests of interruption at exact points).
     pub halt_after: Option<u64>,
 }
@@ -48,9 +48,9 @@ pub fn dir_of(out: &Path) -> PathBuf {
     out.join("checkpoint")
 }
 
-/// The checkpoint file of world `shard`.
-pub fn world_file(dir: &Path, shard: usize) -> PathBuf {
-    dir.join(format!("world-{shard:05}.ckpt"))
+/// The checkpoint file of group `group` (the runner's groups of `--group-size` replications).
+pub fn group_file(dir: &Path, group: usize) -> PathBuf {
+    dir.join(format!("group-{group:05}.ckpt"))
 }
 
 /// The manifest of a checkpoint directory.
@@ -60,17 +60,12 @@ pub fn manifest_file(dir: &Path) -> PathBuf {
 
 fn checksum(payload: &[u8]) -> u64 {
     let mut d = Digest::default();
-    d.word(payload.len() as u64);
-    for chunk in payload.chunks(8) {
-        let mut word = [0u8; 8];
-        word[..chunk.len()].copy_from_slice(chunk);
-        d.word(u64::from_le_bytes(word));
-    }
+    d.bytes(payload);
     d.value()
 }
 
-/// Writes a world file atomically.
-pub fn write_world(path: &Path, payload: &[u8]) -> Result<()> {
+/// Writes a group file atomically.
+pub fn write_group(path: &Path, payload: &[u8]) -> Result<()> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(|e| {
             Error::Output(format!("cannot create checkpoint directory {}: {e}", dir.display()))
@@ -85,10 +80,10 @@ pub fn write_world(path: &Path, payload: &[u8]) -> Result<()> {
     write_atomic(path, &bytes).map_err(|e| Error::Output(format!("checkpoint: {e}")))
 }
 
-/// Reads a world file's payload; `None` if the world has no checkpoint yet.
+/// Reads a group file's payload; `None` if the group has no checkpoint yet.
 /// A file that is not a checkpoint, of another format version, truncated or
 /// damaged is an error naming it.
-pub fn read_world(path: &Path) -> Result<Option<Vec<u8>>> {
+pub fn read_group(path: &Path) -> Result<Option<Vec<u8>>> {
     let bytes = match std::fs::read(path) {
         Ok(b) => b,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
@@ -163,13 +158,7 @@ pub fn read_manifest<T: DeserializeOwned>(out: &Path) -> Result<T> {
 
 /// Removes a finished run's checkpoint directory (its results are written).
 pub fn remove(dir: &Path) -> Result<()> {
-    match std::fs::remove_dir_all(dir) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(e) => {
-            Err(Error::Output(format!("cannot remove the finished run's checkpoints {}: {e}", dir.display())))
-        }
-    }
+    crate::outdir::remove_dir(dir, "the finished run's checkpoints")
 }
 
 #[cfg(test)]
@@ -177,28 +166,28 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_world_file_reads_back_and_damage_is_an_error() {
+    fn a_group_file_reads_back_and_damage_is_an_error() {
         let dir = std::env::temp_dir().join(format!("imsim-ckpt-unit-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let path = world_file(&dir, 3);
-        assert_eq!(read_world(&path).unwrap(), None, "no file yet");
+        let path = group_file(&dir, 3);
+        assert_eq!(read_group(&path).unwrap(), None, "no file yet");
         let payload: Vec<u8> = (0..1000u32).map(|i| (i * 7) as u8).collect();
-        write_world(&path, &payload).unwrap();
-        assert_eq!(read_world(&path).unwrap().as_deref(), Some(&payload[..]));
+        write_group(&path, &payload).unwrap();
+        assert_eq!(read_group(&path).unwrap().as_deref(), Some(&payload[..]));
 
         let good = std::fs::read(&path).unwrap();
         let mut flipped = good.clone();
         flipped[HEADER + 500] ^= 1;
         std::fs::write(&path, &flipped).unwrap();
-        assert!(read_world(&path).unwrap_err().to_string().contains("checksum"));
+        assert!(read_group(&path).unwrap_err().to_string().contains("checksum"));
         std::fs::write(&path, &good[..good.len() - 10]).unwrap();
-        assert!(read_world(&path).unwrap_err().to_string().contains("truncated"));
+        assert!(read_group(&path).unwrap_err().to_string().contains("truncated"));
         let mut other = good.clone();
         other[8] = 9;
         std::fs::write(&path, &other).unwrap();
-        assert!(read_world(&path).unwrap_err().to_string().contains("format version 9"));
+        assert!(read_group(&path).unwrap_err().to_string().contains("format version 9"));
         std::fs::write(&path, b"hello").unwrap();
-        assert!(read_world(&path).unwrap_err().to_string().contains("not an imsim checkpoint"));
+        assert!(read_group(&path).unwrap_err().to_string().contains("not an imsim checkpoint"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

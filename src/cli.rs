@@ -35,11 +35,11 @@ pub enum Command {
 /// Checkpoint options of the commands that can be interrupted and resumed.
 #[derive(Debug, Args)]
 pub struct CheckpointArgs {
-    /// Write each world's state every N training trials (per replication;
+    /// Write each group's state every N training trials (per replication;
     /// 0: only on SIGINT/SIGTERM). `imsim resume DIR` continues from it.
     #[arg(long, value_name = "N", default_value_t = crate::checkpoint::DEFAULT_EVERY)]
     pub checkpoint_every: u64,
-    /// Testing: behave as if SIGINT arrived once a world has made N moves.
+    /// Testing: behave as if SIGINT arrived once a group has made N moves.
     #[arg(long, value_name = "N", hide = true)]
     pub halt_after: Option<u64>,
 }
@@ -53,7 +53,7 @@ pub struct ResumeArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub threads: Option<u32>,
-    /// Testing: behave as if SIGINT arrived once a world has made N moves.
+    /// Testing: behave as if SIGINT arrived once a group has made N moves.
     #[arg(long, value_name = "N", hide = true)]
     pub halt_after: Option<u64>,
 }
@@ -73,14 +73,14 @@ pub struct ModelArgs {
     /// Master seed of the run.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Replications per world. Results do not depend on it; small worlds
-    /// stay in cache, a world of 256 or more iterates in parallel inside.
-    #[arg(long, default_value_t = crate::runner::DEFAULT_WORLD_SIZE, value_parser = world_size)]
-    pub world_size: usize,
+    /// Replications per group (the runner's unit: a group runs to completion
+    /// on one thread and checkpoints as one file). Results do not depend on it.
+    #[arg(long, alias = "world-size", default_value_t = crate::runner::DEFAULT_GROUP_SIZE, value_parser = group_size)]
+    pub group_size: usize,
 }
 
-/// Parses a world size: a whole number ≥ 1.
-fn world_size(s: &str) -> Result<usize, String> {
+/// Parses a group size: a whole number ≥ 1.
+fn group_size(s: &str) -> Result<usize, String> {
     match s.parse::<usize>() {
         Ok(n) if n >= 1 => Ok(n),
         _ => Err(format!("expected a whole number >= 1, got '{s}'")),
@@ -182,9 +182,9 @@ pub struct ExperimentArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub threads: Option<u32>,
-    /// Replications per world (cells share worlds). Results do not depend on it.
-    #[arg(long, default_value_t = crate::runner::DEFAULT_WORLD_SIZE, value_parser = world_size)]
-    pub world_size: usize,
+    /// Replications per group (cells share groups). Results do not depend on it.
+    #[arg(long, alias = "world-size", default_value_t = crate::runner::DEFAULT_GROUP_SIZE, value_parser = group_size)]
+    pub group_size: usize,
     /// Checkpoint options.
     #[command(flatten)]
     pub checkpoints: CheckpointArgs,
@@ -284,14 +284,14 @@ mod tests {
     fn parses_the_experiment_command() {
         let cli = Cli::try_parse_from(["imsim", "experiment"]).unwrap();
         let Command::Experiment(e) = cli.command else { panic!("not experiment") };
-        assert_eq!((e.file, e.world_size, e.force), (None, crate::runner::DEFAULT_WORLD_SIZE, false));
+        assert_eq!((e.file, e.group_size, e.force), (None, crate::runner::DEFAULT_GROUP_SIZE, false));
         let cli = Cli::try_parse_from([
             "imsim",
             "experiment",
             "small.toml",
             "--out",
             "DIR",
-            "--world-size",
+            "--group-size",
             "3",
             "--set",
             "selector.tau=0.02",
@@ -302,7 +302,7 @@ mod tests {
         .unwrap();
         let Command::Experiment(e) = cli.command else { panic!("not experiment") };
         assert_eq!(e.file.as_deref(), Some(std::path::Path::new("small.toml")));
-        assert_eq!((e.world_size, e.trials, e.sets.len(), e.force), (3, Some(2000), 1, true));
+        assert_eq!((e.group_size, e.trials, e.sets.len(), e.force), (3, Some(2000), 1, true));
     }
 
     #[test]
@@ -312,7 +312,7 @@ mod tests {
         assert_eq!(kind(&["imsim", "run", "--threads", "0"]), ErrorKind::ValueValidation);
         assert_eq!(kind(&["imsim", "run", "--replications", "0"]), ErrorKind::ValueValidation);
         assert_eq!(kind(&["imsim", "frobnicate"]), ErrorKind::InvalidSubcommand);
-        assert_eq!(kind(&["imsim", "experiment", "--world-size", "0"]), ErrorKind::ValueValidation);
+        assert_eq!(kind(&["imsim", "experiment", "--group-size", "0"]), ErrorKind::ValueValidation);
         assert_eq!(kind(&["imsim", "experiment", "--trials", "0"]), ErrorKind::ValueValidation);
         assert_eq!(kind(&["imsim", "plot"]), ErrorKind::MissingRequiredArgument);
     }

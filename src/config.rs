@@ -159,6 +159,11 @@ fn edit_distance(a: &str, b: &str) -> usize {
     row[b.len()]
 }
 
+/// Whether `lr` is a predictor learning rate η_p imsim accepts: finite and >= 0.
+pub fn valid_predictor_lr(lr: f64) -> bool {
+    lr.is_finite() && lr >= 0.0
+}
+
 /// Collapses a multi-line parser message into one line.
 pub fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")

@@ -1,6 +1,7 @@
 //! imsim: the application around the ECS model of `imsim-systems`: the
-//! configuration, batches (world building and the stepping loop), results,
-//! MCAP logs and the command line.
+//! configuration, batches (chunks of replications and the stepping loop),
+//! the runner (groups of replications on threads, checkpoints), the jobs
+//! (`run`, `experiment`) and their results, MCAP logs and the command line.
 #![deny(missing_docs)]
 
 pub mod batch;
@@ -11,9 +12,12 @@ pub mod config;
 pub mod error;
 pub mod experiment;
 pub mod interrupt;
+pub mod job;
 pub mod log;
+pub mod outdir;
 pub mod plot;
 pub mod progress;
+pub mod report;
 pub mod results;
 pub mod runner;
 pub mod stats;

@@ -4,6 +4,7 @@
 //! (one replication's learnable-task performance and selection probabilities).
 
 use crate::error::{Error, Result};
+use crate::experiment::RepKey;
 use crate::experiment::cells::CellSummary;
 use imsim_systems::Condition;
 use imsim_systems::params::TaskClass;
@@ -240,4 +241,18 @@ pub fn fig45(
     }
     root.present().map_err(&err)?;
     Ok(())
+}
+
+/// The file name of a representative replication's Figures 4–5.
+pub fn fig45_name(key: &RepKey) -> String {
+    format!("fig4-5-{}.png", key.condition.name())
+}
+
+/// The title of a representative replication's Figures 4–5.
+pub fn fig45_title(key: &RepKey) -> String {
+    let outcome = key.trials_to_criterion.map_or_else(
+        || format!("95% not reached (final {:.2})", key.final_learnable_mean),
+        |t| format!("95% at {t} trials"),
+    );
+    format!("{}, η = {}, replication {}: {outcome}", key.condition.name(), key.predictor_lr, key.replication)
 }

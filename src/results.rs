@@ -3,9 +3,9 @@
 
 use crate::batch::Outcome;
 use crate::error::{Error, Result};
+use crate::outdir::write_atomic;
 use imsim_systems::{Condition, Params};
 use serde::Serialize;
-use std::io::Write;
 use std::path::Path;
 
 /// One replication's identity and final state.
@@ -30,7 +30,7 @@ pub struct ReplicationResult {
     /// Training trials done.
     pub trials: u64,
     /// Training moves simulated.
-    pub steps: u64,
+    pub moves: u64,
     /// Digest of the final state and evaluation record, hex.
     pub digest: String,
     /// Why the replication stopped early, if a learned quantity became non-finite.
@@ -64,7 +64,7 @@ impl ReplicationResult {
             final_performance: o.performance.clone(),
             first_touch: o.first_touch.clone(),
             trials: o.trials,
-            steps: o.moves,
+            moves: o.moves,
             digest: format!("{:016x}", o.digest),
             fault: o.fault.map(|(trial, what)| format!("{what} became non-finite at trial {trial}")),
         }
@@ -79,7 +79,7 @@ pub fn csv_header(n_tasks: usize) -> String {
         .collect::<Vec<_>>();
     cols.extend((0..n_tasks).map(|t| format!("perf_{t}")));
     cols.push("final_learnable_mean".into());
-    cols.push("steps".into());
+    cols.push("moves".into());
     cols.push("digest".into());
     cols.push("fault".into());
     cols.join(",")
@@ -96,35 +96,10 @@ pub fn csv_row(r: &ReplicationResult) -> String {
     ];
     cols.extend(r.final_performance.iter().map(|p| p.to_string()));
     cols.push(r.final_learnable_mean.to_string());
-    cols.push(r.steps.to_string());
+    cols.push(r.moves.to_string());
     cols.push(r.digest.clone());
     cols.push(r.fault.clone().unwrap_or_default());
     cols.join(",")
-}
-
-/// Creates the output directory `dir`, refusing one that already holds
-/// finished results (its `marker` file exists) unless `force`.
-pub fn prepare_out_dir(dir: &Path, marker: &str, force: bool) -> Result<()> {
-    if dir.join(marker).exists() && !force {
-        return Err(Error::Input(format!(
-            "{} already holds results; pass --force to overwrite them or choose another --out",
-            dir.display()
-        )));
-    }
-    std::fs::create_dir_all(dir)
-        .map_err(|e| Error::Output(format!("cannot create output directory {}: {e}", dir.display())))
-}
-
-/// Writes `bytes` to `path` atomically: a temporary file beside it, synced,
-/// then renamed over it. Errors name the file.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let fail = |e: std::io::Error| Error::Output(format!("cannot write {}: {e}", path.display()));
-    let tmp =
-        path.with_extension(format!("{}.tmp", path.extension().and_then(|e| e.to_str()).unwrap_or("out")));
-    let mut f = std::fs::File::create(&tmp).map_err(fail)?;
-    f.write_all(bytes).map_err(fail)?;
-    f.sync_all().map_err(fail)?;
-    std::fs::rename(&tmp, path).map_err(fail)
 }
 
 /// Writes `replications.csv` for `rows` into `dir`.

@@ -1,8 +1,9 @@
-//! Running many replications fast: shard them into small worlds (a few dozen
-//! replications each, so a world's working set stays cache-resident) and run
-//! the worlds on worker threads, each world to completion. Replications are
-//! independent (SPEC §7), so neither the world size nor the thread count
-//! changes a bit of any result; only the speed.
+//! Running many replications fast: split them into groups of
+//! `--group-size` consecutive replications (each group one [`Batch`], whose
+//! chunks stay cache-resident) and run the groups on worker threads, each
+//! group to completion, with its own checkpoint file and record sink.
+//! Replications are independent (SPEC §7), so neither the group size nor the
+//! thread count changes a bit of any result; only the speed.
 
 use crate::batch::{BURST, Batch, History, Outcome, RecordSink, Recording};
 use crate::checkpoint::{self, Checkpointing};
@@ -16,38 +17,38 @@ use std::path::Path;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-/// How many moves of a world pass between two progress reports.
+/// How many moves of a group pass between two progress reports.
 const PROGRESS_EVERY: u64 = 256;
 
-/// Replications per world when the caller does not choose: measured fastest
+/// Replications per group when the caller does not choose: measured fastest
 /// on the 2-core machine (`cargo bench --bench step`: 64 replications per
-/// world ran 45% more moves per second per thread than 1,024).
-pub const DEFAULT_WORLD_SIZE: usize = 64;
+/// group ran 45% more moves per second per thread than 1,024).
+pub const DEFAULT_GROUP_SIZE: usize = 64;
 
 /// How a set of replications is split and run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Plan {
-    /// Replications per world (the last world may hold fewer).
-    pub world_size: usize,
-    /// Worker threads running worlds side by side.
+    /// Replications per group (the last group may hold fewer).
+    pub group_size: usize,
+    /// Worker threads running groups side by side.
     pub threads: usize,
-    /// Which records beyond evaluations the worlds collect.
+    /// Which records beyond evaluations the groups collect.
     pub recording: Recording,
 }
 
-/// A world's record sink, as the runner needs it for checkpoints.
-pub trait WorldSink: RecordSink + Send {
+/// A group's record sink, as the runner needs it for checkpoints.
+pub trait GroupSink: RecordSink + Send {
     /// For a checkpoint: makes every record received so far durable and
     /// writes what the sink needs to go on from here (the runner passes it
     /// back to the sink factory on resume). Returns the first error the sink
     /// met since the previous call, if any.
     fn save(&mut self, e: &mut Encoder) -> Result<()>;
-    /// The world's run is over, or was interrupted (`interrupted` says why):
+    /// The group's run is over, or was interrupted (`interrupted` says why):
     /// closes what the sink holds open, e.g. finishes its log files.
     fn close(&mut self, interrupted: Option<&str>) -> Result<()>;
 }
 
-impl WorldSink for History {
+impl GroupSink for History {
     /// A history lives in memory only: it is not carried across a
     /// checkpoint (commands that checkpoint use sinks that are).
     fn save(&mut self, _: &mut Encoder) -> Result<()> {
@@ -60,38 +61,55 @@ impl WorldSink for History {
 }
 
 /// How a run ended.
-pub enum Ran<S> {
-    /// Every world finished: the outcomes in the order of the inits, and
-    /// the (closed) sinks in shard order with their ranges.
-    Done(Vec<Outcome>, Vec<(Range<usize>, S)>),
-    /// A signal stopped the run; every world that had started wrote a
+pub enum Ran<T> {
+    /// Every group finished.
+    Done(T),
+    /// A signal stopped the run; every group that had started wrote a
     /// checkpoint and closed its sink.
     Interrupted(i32),
 }
 
-/// The result of running one world: its replications' outcomes and its sink.
+impl<T> Ran<T> {
+    /// What the run returned, if it was not interrupted.
+    pub fn done(self) -> Option<T> {
+        match self {
+            Ran::Done(t) => Some(t),
+            Ran::Interrupted(_) => None,
+        }
+    }
+}
+
+/// What a finished run returns.
+pub struct Finished<S> {
+    /// Every replication's outcome, in the order of the inits.
+    pub outcomes: Vec<Outcome>,
+    /// Each group's (closed) sink with the range of inits it held, in order.
+    pub sinks: Vec<(Range<usize>, S)>,
+}
+
+/// The result of running one group: its replications' outcomes and its sink.
 struct Done<S> {
-    shard: usize,
+    group: usize,
     outcomes: Vec<Outcome>,
     sink: S,
 }
 
-/// How one world's run ended.
-enum WorldEnd<S> {
+/// How one group's run ended.
+enum GroupEnd<S> {
     Finished(Done<S>),
     Interrupted(i32),
 }
 
 /// Runs `inits` as `plan` says. `make_sink(range, saved)` creates the record
-/// sink of the world holding `inits[range]`; it receives indices local to
-/// that world (0..range.len()) and, when the world resumes from a
-/// checkpoint, the state its [`WorldSink::save`] wrote. With `checkpoints`,
-/// each world writes its state as [`Checkpointing`] says and stops at the
+/// sink of the group holding `inits[range]`; it receives indices local to
+/// that group (0..range.len()) and, when the group resumes from a
+/// checkpoint, the state its [`GroupSink::save`] wrote. With `checkpoints`,
+/// each group writes its state as [`Checkpointing`] says and stops at the
 /// next move boundary after SIGINT/SIGTERM (see [`crate::interrupt`]).
 /// `progress(delta)` is called from the workers with the training trials
-/// done since their previous call. The first error of any world (a sink
+/// done since their previous call. The first error of any group (a sink
 /// that cannot write, a checkpoint that cannot be read or written) stops the
-/// other worlds at their next move, with a checkpoint, and is returned.
+/// other groups at their next move, with a checkpoint, and is returned.
 pub fn run<S, F>(
     model: &Model,
     inits: &[ReplicationInit],
@@ -99,18 +117,18 @@ pub fn run<S, F>(
     checkpoints: Option<&Checkpointing>,
     make_sink: F,
     progress: &(dyn Fn(u64) + Sync),
-) -> Result<Ran<S>>
+) -> Result<Ran<Finished<S>>>
 where
-    S: WorldSink,
+    S: GroupSink,
     F: Fn(Range<usize>, Option<&mut Decoder>) -> Result<S> + Sync,
 {
-    let size = plan.world_size.max(1);
-    let shards: Vec<Range<usize>> =
+    let size = plan.group_size.max(1);
+    let groups: Vec<Range<usize>> =
         (0..inits.len()).step_by(size).map(|start| start..(start + size).min(inits.len())).collect();
     let next = AtomicUsize::new(0);
     let failed = AtomicBool::new(false);
-    let ends: Mutex<Vec<Result<WorldEnd<S>>>> = Mutex::new(Vec::with_capacity(shards.len()));
-    let workers = plan.threads.clamp(1, shards.len().max(1));
+    let ends: Mutex<Vec<Result<GroupEnd<S>>>> = Mutex::new(Vec::with_capacity(groups.len()));
+    let workers = plan.threads.clamp(1, groups.len().max(1));
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| {
@@ -120,11 +138,16 @@ where
                     {
                         break;
                     }
-                    let shard = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(range) = shards.get(shard) else { break };
-                    let world =
-                        World { shard, range: range.clone(), model, inits: &inits[range.clone()], plan };
-                    let end = world.run(checkpoints, &make_sink, progress, &failed);
+                    let group = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(range) = groups.get(group) else { break };
+                    let group = Group {
+                        index: group,
+                        range: range.clone(),
+                        model,
+                        inits: &inits[range.clone()],
+                        plan,
+                    };
+                    let end = group.run(checkpoints, &make_sink, progress, &failed);
                     if end.is_err() {
                         failed.store(true, Ordering::Relaxed);
                     }
@@ -133,57 +156,57 @@ where
             });
         }
     });
-    let mut done = Vec::with_capacity(shards.len());
+    let mut done = Vec::with_capacity(groups.len());
     let (mut first_error, mut signal) = (None, None);
     for end in ends.into_inner().expect("a worker panicked") {
         match end {
-            Ok(WorldEnd::Finished(d)) => done.push(d),
-            Ok(WorldEnd::Interrupted(s)) => signal = Some(s),
+            Ok(GroupEnd::Finished(d)) => done.push(d),
+            Ok(GroupEnd::Interrupted(s)) => signal = Some(s),
             Err(e) => first_error = first_error.or(Some(e)),
         }
     }
     if let Some(e) = first_error {
         return Err(e);
     }
-    if let Some(s) = signal.or_else(|| (done.len() < shards.len()).then(interrupt::requested).flatten()) {
+    if let Some(s) = signal.or_else(|| (done.len() < groups.len()).then(interrupt::requested).flatten()) {
         return Ok(Ran::Interrupted(s));
     }
-    done.sort_by_key(|d| d.shard);
+    done.sort_by_key(|d| d.group);
     let mut outcomes = Vec::with_capacity(inits.len());
     let mut sinks = Vec::with_capacity(done.len());
     for d in done {
         outcomes.extend(d.outcomes);
-        sinks.push((shards[d.shard].clone(), d.sink));
+        sinks.push((groups[d.group].clone(), d.sink));
     }
-    Ok(Ran::Done(outcomes, sinks))
+    Ok(Ran::Done(Finished { outcomes, sinks }))
 }
 
-/// One world of a run: which replications it holds and under what.
-struct World<'a> {
-    shard: usize,
+/// One group of a run: which replications it holds and under what.
+struct Group<'a> {
+    index: usize,
     range: Range<usize>,
     model: &'a Model,
     inits: &'a [ReplicationInit],
     plan: Plan,
 }
 
-impl World<'_> {
-    /// Builds the world (from its checkpoint when resuming) and steps it to
-    /// the end of its run or to an interruption.
+impl Group<'_> {
+    /// Builds the group's batch (from its checkpoint when resuming) and steps
+    /// it to the end of its run or to an interruption.
     fn run<S, F>(
         &self,
         checkpoints: Option<&Checkpointing>,
         make_sink: &F,
         progress: &(dyn Fn(u64) + Sync),
         failed: &AtomicBool,
-    ) -> Result<WorldEnd<S>>
+    ) -> Result<GroupEnd<S>>
     where
-        S: WorldSink,
+        S: GroupSink,
         F: Fn(Range<usize>, Option<&mut Decoder>) -> Result<S>,
     {
-        let file = checkpoints.map(|c| checkpoint::world_file(&c.dir, self.shard));
+        let file = checkpoints.map(|c| checkpoint::group_file(&c.dir, self.index));
         let saved = match (&file, checkpoints) {
-            (Some(f), Some(c)) if c.resume => checkpoint::read_world(f)?,
+            (Some(f), Some(c)) if c.resume => checkpoint::read_group(f)?,
             _ => None,
         };
         let (mut batch, mut sink) = match &saved {
@@ -234,15 +257,15 @@ impl World<'_> {
                 if let Some(signal) = stop {
                     self.save(c, &batch, &mut sink)?;
                     let why = match signal {
-                        0 => "another world of the run failed".to_string(),
+                        0 => "another group of the run failed".to_string(),
                         s => format!(
-                            "{} at trial {} (of the world's replications, on average)",
+                            "{} at trial {} (of the group's replications, on average)",
                             interrupt::name(s),
                             batch.trials_done() / len
                         ),
                     };
                     sink.close(Some(&format!("{why}; continue with `imsim resume`")))?;
-                    return Ok(WorldEnd::Interrupted(signal));
+                    return Ok(GroupEnd::Interrupted(signal));
                 }
             }
             // A burst of moves, cut short to stop exactly at `halt_after`.
@@ -270,11 +293,11 @@ impl World<'_> {
             self.save(c, &batch, &mut sink)?;
         }
         let outcomes = (0..batch.len()).map(|i| batch.outcome(i)).collect();
-        Ok(WorldEnd::Finished(Done { shard: self.shard, outcomes, sink }))
+        Ok(GroupEnd::Finished(Done { group: self.index, outcomes, sink }))
     }
 
-    /// Writes the world's checkpoint file: the batch, then the sink's state.
-    fn save<S: WorldSink>(&self, c: &Checkpointing, batch: &Batch, sink: &mut S) -> Result<()> {
+    /// Writes the group's checkpoint file: the batch, then the sink's state.
+    fn save<S: GroupSink>(&self, c: &Checkpointing, batch: &Batch, sink: &mut S) -> Result<()> {
         let mut world = Encoder::default();
         batch.snapshot(&mut world);
         let mut state = Encoder::default();
@@ -282,6 +305,6 @@ impl World<'_> {
         let mut e = Encoder::default();
         e.bytes(&world.into_bytes());
         e.bytes(&state.into_bytes());
-        checkpoint::write_world(&checkpoint::world_file(&c.dir, self.shard), &e.into_bytes())
+        checkpoint::write_group(&checkpoint::group_file(&c.dir, self.index), &e.into_bytes())
     }
 }

@@ -1,5 +1,7 @@
-//! The worker pool the systems' parallel queries run on. It is process-wide
-//! (bevy's `ComputeTaskPool`) and set once; results never depend on its size.
+//! The worker pool: the runner's groups run on this many threads, and a
+//! batch of several chunks steps them side by side on it. It is
+//! process-wide (bevy's `ComputeTaskPool`) and set once; results never
+//! depend on its size.
 
 use bevy_tasks::{ComputeTaskPool, TaskPoolBuilder};
 

@@ -58,6 +58,12 @@ impl Condition {
     pub fn has_predictor(self) -> bool {
         !matches!(self, Condition::Random)
     }
+
+    /// η_p as this condition uses it: `lr`, or 0 for a condition without a
+    /// predictor, so that its seeds and log paths do not depend on an unused rate.
+    pub fn predictor_lr(self, lr: f64) -> f64 {
+        if self.has_predictor() { lr } else { 0.0 }
+    }
 }
 
 impl std::fmt::Display for Condition {

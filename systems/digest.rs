@@ -2,6 +2,9 @@
 //! and determinism tests: any change of a bit changes the digest.
 
 use crate::model::random::splitmix64;
+use crate::state::{Cover, Given, ReplicationState, Visitor, describe};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rand_xoshiro::rand_core::Rng;
 
 /// A running digest: each word is mixed in with SplitMix64.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -34,83 +37,75 @@ impl Digest {
         }
     }
 
+    /// Mixes in a byte string: its length, then 8 bytes a word (little
+    /// endian, the last word padded with zeros).
+    pub fn bytes(&mut self, bytes: &[u8]) {
+        self.word(bytes.len() as u64);
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.word(u64::from_le_bytes(word));
+        }
+    }
+
     /// The digest so far.
     pub fn value(self) -> u64 {
         self.0
     }
 }
 
-/// The digest of one replication's whole state, in a fixed order: every float
-/// of every component (arm, experts, selector, predictor, trial state), the
-/// counters and the running digest of its evaluation records, and the next
-/// draw of each random stream (which pins the streams' positions).
+/// The digest of one replication's whole state: every field
+/// [`describe`] marks [`Cover::Digest`], in its order (every float of every
+/// component, the counters and the running digest of its evaluation
+/// records, and the next draw of each random stream, which pins the
+/// streams' positions).
 pub fn replication_digest(entity: bevy_ecs::world::EntityRef<'_>) -> u64 {
-    use crate::components::*;
-    use rand_xoshiro::rand_core::Rng;
     let mut d = Digest::default();
-    if let Some(arm) = entity.get::<Arm>() {
-        d.floats(&arm.angles);
-        d.floats(&arm.elbow);
-        d.floats(&arm.hand);
-    }
-    if let Some(experts) = entity.get::<Experts>() {
-        for e in &experts.0 {
-            d.floats(&e.critic);
-            d.floats(e.actor.as_flattened());
-            d.floats(&e.bias);
-        }
-    }
-    if let Some(s) = entity.get::<Selector>() {
-        d.floats(&s.k);
-    }
-    if let Some(p) = entity.get::<TpPredictor>() {
-        d.floats(&p.u);
-    }
-    if let Some(p) = entity.get::<TpPiPredictor>() {
-        d.floats(&p.u);
-        for w in &p.windows {
-            let (slots, head) = w.slots();
-            d.floats(slots);
-            d.word(w.len() as u64 | (head as u64) << 32);
-        }
-    }
-    if let Some(p) = entity.get::<SpPredictor>() {
-        d.floats(p.w.as_flattened());
-    }
-    if let Some(p) = entity.get::<SapPredictor>() {
-        d.floats(p.w.as_flattened());
-    }
-    if let Some(p) = entity.get::<SpTdPredictor>() {
-        d.floats(p.w.as_flattened());
-        d.float(p.y);
-    }
-    if let Some(p) = entity.get::<SapTdPredictor>() {
-        d.floats(p.w.as_flattened());
-        d.floats(&p.pending);
-        d.float(p.pending_y);
-        d.word(u64::from(p.has_pending));
-    }
-    if let Some(t) = entity.get::<TrialState>() {
-        d.word(u64::from(t.task) | (u64::from(t.moves) << 8));
-        d.floats(&t.phi);
-        d.floats(&t.phi_next);
-        d.float(t.value);
-        d.floats(&t.action.out);
-        d.floats(&t.action.noisy);
-        d.floats(&t.step);
-        d.float(t.prediction);
-    }
-    if let Some(c) = entity.get::<Competence>() {
-        d.word(c.trials_done);
-        d.word(c.moves_done);
-        d.word(c.trials_to_criterion.map_or(u64::MAX, |t| t));
-        d.word(c.record_digest);
-    }
-    if let Some(s) = entity.get::<Streams>() {
-        d.word(s.train.clone().next_u64());
-        d.word(s.eval.clone().next_u64());
-    }
+    describe(&mut ReplicationState::of(entity), &mut d);
     d.value()
+}
+
+/// Mixes in the fields of a replication's state that the digest covers.
+impl Visitor for Digest {
+    fn u8(&mut self, x: &mut u8, cover: Cover) {
+        self.u64(&mut u64::from(*x), cover);
+    }
+
+    fn u32(&mut self, x: &mut u32, cover: Cover) {
+        self.u64(&mut u64::from(*x), cover);
+    }
+
+    fn u64(&mut self, x: &mut u64, cover: Cover) {
+        if cover == Cover::Digest {
+            self.word(*x);
+        }
+    }
+
+    fn bool(&mut self, x: &mut bool, cover: Cover) {
+        self.u64(&mut u64::from(*x), cover);
+    }
+
+    fn f64s(&mut self, xs: &mut [f64], cover: Cover) {
+        if cover == Cover::Digest {
+            self.floats(xs);
+        }
+    }
+
+    fn opt_u64(&mut self, x: &mut Option<u64>, cover: Cover) {
+        self.u64(&mut x.unwrap_or(u64::MAX), cover);
+    }
+
+    fn packed(&mut self, lo: &mut u32, hi: &mut u32, shift: u32, cover: Cover) {
+        self.u64(&mut (u64::from(*lo) | u64::from(*hi) << shift), cover);
+    }
+
+    fn stream(&mut self, rng: &mut Xoshiro256PlusPlus, cover: Cover) {
+        self.u64(&mut rng.clone().next_u64(), cover);
+    }
+
+    fn agree(&mut self, _: u64, _: Given) {}
+
+    fn invalid(&mut self, _: &str) {}
 }
 
 #[cfg(test)]

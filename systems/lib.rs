@@ -22,6 +22,7 @@ pub mod params;
 pub mod records;
 pub mod snapshot;
 pub mod spawn;
+pub mod state;
 
 mod act;
 mod evaluate;

@@ -1,14 +1,12 @@
-//! Snapshots of replications: every component of a replication entity as
-//! bytes, in a fixed order, so a run can stop at a move boundary and go on
-//! bit-identically (checkpoint and resume, SPEC §7). Floats are stored as
-//! their bits; nothing is rounded, NaN payloads included.
+//! Snapshots of replications: every field of a replication's state as
+//! bytes, in the one order of [`crate::state::describe`], so a run can stop
+//! at a move boundary and go on bit-identically (checkpoint and resume,
+//! docs/model.md §7). Floats are stored as their bits; nothing is rounded,
+//! NaN payloads included.
 
-use crate::components::{
-    Arm, Competence, Experts, Fault, Outbox, SapPredictor, SapTdPredictor, Selector, SpPredictor,
-    SpTdPredictor, Streams, TpPiPredictor, TpPredictor, TrialPhase, TrialState,
-};
-use crate::model::improvement::ErrorWindow;
+use crate::components::Outbox;
 use crate::records::EvalRecord;
+use crate::state::{Cover, Given, ReplicationState, Visitor, describe};
 use bevy_ecs::entity::Entity;
 use bevy_ecs::world::{EntityRef, World};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -194,271 +192,134 @@ fn load_stream(d: &mut Decoder) -> Decoded<Xoshiro256PlusPlus> {
     serde_json::from_value(value).map_err(|e| SnapshotError(format!("bad random stream state: {e}")))
 }
 
-fn save_fault(e: &mut Encoder, f: Option<Fault>) {
-    let (tag, task) = match f {
-        None => (0, 0),
-        Some(Fault::Expert(t)) => (1, t),
-        Some(Fault::Selector(t)) => (2, t),
-        Some(Fault::Predictor(t)) => (3, t),
-    };
-    e.u8(tag);
-    e.u8(task);
+/// Writes every field of a replication's state, in [`describe`]'s order.
+impl Visitor for Encoder {
+    fn u8(&mut self, x: &mut u8, _: Cover) {
+        Encoder::u8(self, *x);
+    }
+
+    fn u32(&mut self, x: &mut u32, _: Cover) {
+        Encoder::u32(self, *x);
+    }
+
+    fn u64(&mut self, x: &mut u64, _: Cover) {
+        Encoder::u64(self, *x);
+    }
+
+    fn bool(&mut self, x: &mut bool, _: Cover) {
+        Encoder::bool(self, *x);
+    }
+
+    fn f64s(&mut self, xs: &mut [f64], _: Cover) {
+        Encoder::f64s(self, xs);
+    }
+
+    fn opt_u64(&mut self, x: &mut Option<u64>, _: Cover) {
+        Encoder::opt_u64(self, *x);
+    }
+
+    fn packed(&mut self, lo: &mut u32, hi: &mut u32, _: u32, _: Cover) {
+        Encoder::u32(self, *lo);
+        Encoder::u32(self, *hi);
+    }
+
+    fn stream(&mut self, rng: &mut Xoshiro256PlusPlus, _: Cover) {
+        save_stream(self, rng);
+    }
+
+    fn agree(&mut self, x: u64, _: Given) {
+        Encoder::u64(self, x);
+    }
+
+    fn invalid(&mut self, _: &str) {}
 }
 
-fn load_fault(d: &mut Decoder) -> Decoded<Option<Fault>> {
-    let (tag, task) = (d.u8()?, d.u8()?);
-    match tag {
-        0 => Ok(None),
-        1 => Ok(Some(Fault::Expert(task))),
-        2 => Ok(Some(Fault::Selector(task))),
-        3 => Ok(Some(Fault::Predictor(task))),
-        _ => Err(SnapshotError(format!("bad fault tag {tag}"))),
+/// Reads a replication's state back into its fields, in [`describe`]'s
+/// order, keeping the first error (after which it reads nothing more).
+struct Reader<'d, 'a> {
+    d: &'d mut Decoder<'a>,
+    error: Option<SnapshotError>,
+}
+
+impl<'a> Reader<'_, 'a> {
+    fn read<T>(&mut self, read: impl FnOnce(&mut Decoder<'a>) -> Decoded<T>, into: impl FnOnce(T)) {
+        if self.error.is_none() {
+            match read(self.d) {
+                Ok(x) => into(x),
+                Err(e) => self.error = Some(e),
+            }
+        }
     }
 }
 
-/// Which predictor component a replication carries (one at most).
-const PREDICTORS: [&str; 7] = ["none", "tp", "tp-pi", "sp", "sap", "sp-td", "sap-td"];
+impl Visitor for Reader<'_, '_> {
+    fn u8(&mut self, x: &mut u8, _: Cover) {
+        self.read(Decoder::u8, |v| *x = v);
+    }
 
-fn predictor_kind(entity: &EntityRef<'_>) -> u8 {
-    let has = [
-        entity.contains::<TpPredictor>(),
-        entity.contains::<TpPiPredictor>(),
-        entity.contains::<SpPredictor>(),
-        entity.contains::<SapPredictor>(),
-        entity.contains::<SpTdPredictor>(),
-        entity.contains::<SapTdPredictor>(),
-    ];
-    has.iter().position(|&h| h).map_or(0, |i| i as u8 + 1)
-}
+    fn u32(&mut self, x: &mut u32, _: Cover) {
+        self.read(Decoder::u32, |v| *x = v);
+    }
 
-fn save_window(e: &mut Encoder, w: &ErrorWindow) {
-    let (slots, head) = w.slots();
-    e.f64s(slots);
-    e.u32(w.len() as u32);
-    e.u32(head as u32);
-}
+    fn u64(&mut self, x: &mut u64, _: Cover) {
+        self.read(Decoder::u64, |v| *x = v);
+    }
 
-fn load_window(d: &mut Decoder) -> Decoded<ErrorWindow> {
-    let mut slots = [0.0; 2 * crate::model::improvement::MAX_WINDOW];
-    d.f64s(&mut slots)?;
-    let (len, head) = (d.u32()? as usize, d.u32()? as usize);
-    ErrorWindow::from_parts(slots, len, head)
-        .ok_or_else(|| SnapshotError(format!("bad error window ({len}, {head})")))
+    fn bool(&mut self, x: &mut bool, _: Cover) {
+        self.read(Decoder::bool, |v| *x = v);
+    }
+
+    fn f64s(&mut self, xs: &mut [f64], _: Cover) {
+        self.read(|d| d.f64s(xs), |()| ());
+    }
+
+    fn opt_u64(&mut self, x: &mut Option<u64>, _: Cover) {
+        self.read(Decoder::opt_u64, |v| *x = v);
+    }
+
+    fn packed(&mut self, lo: &mut u32, hi: &mut u32, _: u32, _: Cover) {
+        self.read(Decoder::u32, |v| *lo = v);
+        self.read(Decoder::u32, |v| *hi = v);
+    }
+
+    fn stream(&mut self, rng: &mut Xoshiro256PlusPlus, _: Cover) {
+        self.read(load_stream, |v| *rng = v);
+    }
+
+    fn agree(&mut self, x: u64, what: Given) {
+        let mut stored = x;
+        self.read(Decoder::u64, |v| stored = v);
+        if stored != x {
+            self.invalid(&format!("{} in the snapshot, {} in the run", what.show(stored), what.show(x)));
+        }
+    }
+
+    fn invalid(&mut self, what: &str) {
+        if self.error.is_none() {
+            self.error = Some(SnapshotError(format!("the snapshot does not match the replication: {what}")));
+        }
+    }
 }
 
 /// Writes every component of a replication entity. Its outbox must be empty
 /// (drained): a snapshot is taken between schedule runs.
 pub fn save_replication(entity: EntityRef<'_>, e: &mut Encoder) {
     debug_assert!(entity.get::<Outbox>().is_none_or(|o| o.0.is_empty()), "snapshot of an undrained outbox");
-    let arm = entity.get::<Arm>().expect("replications have an arm");
-    e.f64s(&arm.angles);
-    e.f64s(&arm.elbow);
-    e.f64s(&arm.hand);
-    for x in &entity.get::<Experts>().expect("replications have experts").0 {
-        e.f64s(&x.critic);
-        e.f64s(x.actor.as_flattened());
-        e.f64s(&x.bias);
-    }
-    e.f64s(&entity.get::<Selector>().expect("replications have a selector").k);
-    let kind = predictor_kind(&entity);
-    e.u8(kind);
-    if let Some(p) = entity.get::<TpPredictor>() {
-        e.f64(p.lr);
-        e.f64s(&p.u);
-    }
-    if let Some(p) = entity.get::<TpPiPredictor>() {
-        e.f64(p.lr);
-        e.f64s(&p.u);
-        p.windows.iter().for_each(|w| save_window(e, w));
-    }
-    if let Some(p) = entity.get::<SpPredictor>() {
-        e.f64(p.lr);
-        e.f64s(p.w.as_flattened());
-    }
-    if let Some(p) = entity.get::<SapPredictor>() {
-        e.f64(p.lr);
-        e.f64s(p.w.as_flattened());
-    }
-    if let Some(p) = entity.get::<SpTdPredictor>() {
-        e.f64(p.lr);
-        e.f64s(p.w.as_flattened());
-        e.f64(p.y);
-    }
-    if let Some(p) = entity.get::<SapTdPredictor>() {
-        e.f64(p.lr);
-        e.f64s(p.w.as_flattened());
-        e.f64s(&p.pending);
-        e.f64(p.pending_y);
-        e.bool(p.has_pending);
-    }
-    let s = entity.get::<Streams>().expect("replications have streams");
-    save_stream(e, &s.train);
-    save_stream(e, &s.eval);
-    save_trial(e, entity.get::<TrialState>().expect("replications have a trial state"));
-    save_competence(e, entity.get::<Competence>().expect("replications have a competence record"));
-}
-
-fn save_trial(e: &mut Encoder, t: &TrialState) {
-    e.u8(match t.phase {
-        TrialPhase::Between => 0,
-        TrialPhase::Moving => 1,
-        TrialPhase::Finished => 2,
-    });
-    e.u8(t.task);
-    e.u32(t.moves);
-    e.f64s(&t.phi);
-    e.f64s(&t.phi_next);
-    e.f64(t.value);
-    e.f64s(&t.action.out);
-    e.f64s(&t.action.noisy);
-    e.f64s(&t.step);
-    e.bool(t.contact);
-    e.bool(t.touched);
-    e.bool(t.ended);
-    e.f64(t.prediction);
-    save_fault(e, t.fault);
-}
-
-fn load_trial(d: &mut Decoder, t: &mut TrialState) -> Decoded<()> {
-    t.phase = match d.u8()? {
-        0 => TrialPhase::Between,
-        1 => TrialPhase::Moving,
-        2 => TrialPhase::Finished,
-        b => return Err(SnapshotError(format!("bad trial phase {b}"))),
-    };
-    t.task = d.u8()?;
-    t.moves = d.u32()?;
-    d.f64s(&mut t.phi)?;
-    d.f64s(&mut t.phi_next)?;
-    t.value = d.f64()?;
-    d.f64s(&mut t.action.out)?;
-    d.f64s(&mut t.action.noisy)?;
-    d.f64s(&mut t.step)?;
-    t.contact = d.bool()?;
-    t.touched = d.bool()?;
-    t.ended = d.bool()?;
-    t.prediction = d.f64()?;
-    t.fault = load_fault(d)?;
-    Ok(())
-}
-
-fn save_competence(e: &mut Encoder, c: &Competence) {
-    e.u64(c.trials_done);
-    e.u64(c.trials_target);
-    e.u64(c.moves_done);
-    e.bool(c.eval_due);
-    e.bool(c.stop_at_criterion);
-    e.u32(c.evaluations);
-    e.f64s(&c.performance);
-    e.opt_u64(c.trials_to_criterion);
-    c.first_touch.iter().for_each(|&t| e.opt_u64(t));
-    c.window_trials.iter().for_each(|&n| e.u32(n));
-    e.f64s(&c.window_prediction);
-    e.u64(c.record_digest);
-    e.opt_u64(c.fault.map(|(trial, _)| trial));
-    save_fault(e, c.fault.map(|(_, f)| f));
-}
-
-fn load_competence(d: &mut Decoder, c: &mut Competence) -> Decoded<()> {
-    c.trials_done = d.u64()?;
-    c.trials_target = d.u64()?;
-    c.moves_done = d.u64()?;
-    c.eval_due = d.bool()?;
-    c.stop_at_criterion = d.bool()?;
-    c.evaluations = d.u32()?;
-    d.f64s(&mut c.performance)?;
-    c.trials_to_criterion = d.opt_u64()?;
-    for t in &mut c.first_touch {
-        *t = d.opt_u64()?;
-    }
-    for n in &mut c.window_trials {
-        *n = d.u32()?;
-    }
-    d.f64s(&mut c.window_prediction)?;
-    c.record_digest = d.u64()?;
-    let trial = d.opt_u64()?;
-    let fault = load_fault(d)?;
-    c.fault = match (trial, fault) {
-        (Some(t), Some(f)) => Some((t, f)),
-        (None, None) => None,
-        _ => return Err(SnapshotError("a fault without its trial".into())),
-    };
-    Ok(())
+    describe(&mut ReplicationState::of(entity), e);
 }
 
 /// Overwrites the components of `entity` (spawned from the same
-/// replication's init, so it has the right predictor type) with a snapshot
-/// written by [`save_replication`].
+/// replication's init, so it has the right predictor type and run length)
+/// with a snapshot written by [`save_replication`]; nothing is changed if
+/// the snapshot does not read back whole.
 pub fn restore_replication(world: &mut World, entity: Entity, d: &mut Decoder) -> Decoded<()> {
-    let mut e = world.entity_mut(entity);
-    let mismatch = |what: &str| SnapshotError(format!("the snapshot does not match the replication: {what}"));
-    {
-        let mut arm = e.get_mut::<Arm>().ok_or_else(|| mismatch("no arm"))?;
-        d.f64s(&mut arm.angles)?;
-        d.f64s(&mut arm.elbow)?;
-        d.f64s(&mut arm.hand)?;
+    let mut state = ReplicationState::of(world.entity(entity));
+    let mut reader = Reader { d, error: None };
+    describe(&mut state, &mut reader);
+    if let Some(e) = reader.error {
+        return Err(e);
     }
-    {
-        let mut experts = e.get_mut::<Experts>().ok_or_else(|| mismatch("no experts"))?;
-        for x in &mut experts.0 {
-            d.f64s(&mut x.critic)?;
-            d.f64s(x.actor.as_flattened_mut())?;
-            d.f64s(&mut x.bias)?;
-        }
-    }
-    d.f64s(&mut e.get_mut::<Selector>().ok_or_else(|| mismatch("no selector"))?.k)?;
-    let kind = d.u8()?;
-    let own = predictor_kind(&e.as_readonly());
-    if kind != own {
-        let name = |k: u8| PREDICTORS.get(usize::from(k)).copied().unwrap_or("unknown");
-        return Err(mismatch(&format!("predictor {} in the snapshot, {} in the run", name(kind), name(own))));
-    }
-    let lr_matches = |lr: f64, stored: f64| {
-        if lr.to_bits() == stored.to_bits() { Ok(()) } else { Err(mismatch("predictor learning rate")) }
-    };
-    if let Some(mut p) = e.get_mut::<TpPredictor>() {
-        lr_matches(p.lr, d.f64()?)?;
-        d.f64s(&mut p.u)?;
-    }
-    if let Some(mut p) = e.get_mut::<TpPiPredictor>() {
-        lr_matches(p.lr, d.f64()?)?;
-        d.f64s(&mut p.u)?;
-        for w in &mut p.windows {
-            *w = load_window(d)?;
-        }
-    }
-    if let Some(mut p) = e.get_mut::<SpPredictor>() {
-        lr_matches(p.lr, d.f64()?)?;
-        d.f64s(p.w.as_flattened_mut())?;
-    }
-    if let Some(mut p) = e.get_mut::<SapPredictor>() {
-        lr_matches(p.lr, d.f64()?)?;
-        d.f64s(p.w.as_flattened_mut())?;
-    }
-    if let Some(mut p) = e.get_mut::<SpTdPredictor>() {
-        lr_matches(p.lr, d.f64()?)?;
-        d.f64s(p.w.as_flattened_mut())?;
-        p.y = d.f64()?;
-    }
-    if let Some(mut p) = e.get_mut::<SapTdPredictor>() {
-        lr_matches(p.lr, d.f64()?)?;
-        d.f64s(p.w.as_flattened_mut())?;
-        d.f64s(&mut p.pending)?;
-        p.pending_y = d.f64()?;
-        p.has_pending = d.bool()?;
-    }
-    let (train, eval) = (load_stream(d)?, load_stream(d)?);
-    *e.get_mut::<Streams>().ok_or_else(|| mismatch("no streams"))? = Streams { train, eval };
-    load_trial(d, &mut *e.get_mut::<TrialState>().ok_or_else(|| mismatch("no trial state"))?)?;
-    let mut c = e.get_mut::<Competence>().ok_or_else(|| mismatch("no competence record"))?;
-    let target = c.trials_target;
-    load_competence(d, &mut c)?;
-    if c.trials_target != target {
-        return Err(mismatch(&format!(
-            "run length {} in the snapshot, {target} in the run",
-            c.trials_target
-        )));
-    }
+    state.apply(&mut world.entity_mut(entity));
     Ok(())
 }
 

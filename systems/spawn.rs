@@ -7,7 +7,7 @@ use crate::components::{
 };
 use crate::condition::Condition;
 use crate::model::MAX_TASKS;
-use crate::model::random::{streams, uniform_in};
+use crate::model::random::{replication_seed, streams, uniform_in};
 use crate::model::rbf::NF;
 use bevy_ecs::entity::Entity;
 use bevy_ecs::world::World;
@@ -26,7 +26,8 @@ pub enum Role {
 /// Everything that names and sizes one replication.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReplicationInit {
-    /// Position in the world's list (the sort key).
+    /// The replication's index within its cell (what results and logs call
+    /// `replication`; with the cell and the master seed it names the seed).
     pub id: u32,
     /// The replication's seed (SPEC §7).
     pub seed: u64,
@@ -36,6 +37,27 @@ pub struct ReplicationInit {
     pub trials: u64,
     /// Stop at the first evaluation meeting the criterion.
     pub stop_at_criterion: bool,
+}
+
+/// The inits of one cell's replications 0..`replications`, each seeded by
+/// (master seed, condition, η_p, index) alone (docs/model.md §7), so a
+/// replication's run does not depend on which others run beside it.
+pub fn cell_inits(
+    condition: Condition,
+    lr: f64,
+    replications: u32,
+    trials: u64,
+    master: u64,
+) -> Vec<ReplicationInit> {
+    (0..replications)
+        .map(|k| ReplicationInit {
+            id: k,
+            seed: replication_seed(master, condition.name(), lr, k),
+            role: Role::Condition(condition, lr),
+            trials,
+            stop_at_criterion: false,
+        })
+        .collect()
 }
 
 /// The experts' initial weights: all zero when `half_width` is 0 (no draw);

@@ -80,7 +80,7 @@ fn bad_arguments_get_one_line_errors() {
         (&["run", "--shard", "half"], "invalid value 'half' for '--shard <K/N>'"),
         (&["run", "--replications", "2", "--shard", "1/3"], "--shard 1/3: 3 parts of 2 replications"),
         (&["run", "--threads", "0"], "invalid value '0' for '--threads"),
-        (&["run", "--world-size", "0"], "invalid value '0' for '--world-size"),
+        (&["run", "--group-size", "0"], "invalid value '0' for '--group-size"),
         (&["run", "--replications", "0"], "invalid value '0' for '--replications"),
         (&["run", "--condition", "tp4"], "unknown condition 'tp4'"),
         (&["run", "--trials"], "a value is required for '--trials"),

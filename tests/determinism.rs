@@ -75,18 +75,18 @@ fn eval_every_does_not_change_the_training_trajectory() {
 const REPLICATIONS: usize = 4 * imsim::batch::CHUNK;
 
 /// Runs the binary on [`REPLICATIONS`] replications in worlds of
-/// `world_size` and returns its `replications.csv` (which holds every
+/// `group_size` and returns its `replications.csv` (which holds every
 /// replication's digest). A world of several chunks steps them side by side
 /// on the threads; smaller worlds run side by side on the threads.
-fn csv_at_threads(condition: &str, threads: u32, world_size: usize, rho: f64) -> String {
-    let dir = scratch(&format!("threads-{condition}-{threads}-{world_size}-{rho}"));
+fn csv_at_threads(condition: &str, threads: u32, group_size: usize, rho: f64) -> String {
+    let dir = scratch(&format!("threads-{condition}-{threads}-{group_size}-{rho}"));
     let reps = REPLICATIONS.to_string();
     let (t, w, r) =
-        (threads.to_string(), world_size.to_string(), format!("environment.touch_probability={rho}"));
+        (threads.to_string(), group_size.to_string(), format!("environment.touch_probability={rho}"));
     #[rustfmt::skip]
     let out = imsim(&[
         "run", "--condition", condition, "--replications", &reps, "--trials", "200",
-        "--set", "evaluation.every=100", "--set", &r, "--threads", &t, "--world-size", &w,
+        "--set", "evaluation.every=100", "--set", &r, "--threads", &t, "--group-size", &w,
         "--out", dir.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
@@ -94,7 +94,7 @@ fn csv_at_threads(condition: &str, threads: u32, world_size: usize, rho: f64) ->
 }
 
 #[test]
-fn thread_counts_and_world_sizes_give_identical_bits() {
+fn thread_counts_and_group_sizes_give_identical_bits() {
     let whole = REPLICATIONS;
     // Every condition with deterministic touches, and the stochastic-touch
     // path (ρ < 1: one more training draw per contact) for tp and tp-pi.

@@ -33,7 +33,7 @@ fn a_small_experiment_runs_end_to_end_and_its_rows_equal_imsim_run() {
     std::fs::write(&file, SMALL).unwrap();
     let out = dir.join("out");
     let (f, o) = (file.to_str().unwrap(), out.to_str().unwrap());
-    let run = imsim(&["experiment", f, "--out", o, "--world-size", "3"]);
+    let run = imsim(&["experiment", f, "--out", o, "--group-size", "3"]);
     assert!(run.status.success(), "{}", stderr(&run));
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(stdout.contains("8 replications in 4 cells"), "{stdout}");
@@ -114,24 +114,24 @@ fn a_small_experiment_runs_end_to_end_and_its_rows_equal_imsim_run() {
 #[test]
 fn rows_and_evaluations_do_not_depend_on_the_grouping_into_worlds() {
     let e = parse(SMALL, "small", "small", &Overriding { trials: Some(1500), ..Default::default() }).unwrap();
-    let run = |world_size: usize, threads: usize| {
+    let run = |group_size: usize, threads: usize| {
         let last = Mutex::new(experiment::Progress::default());
-        let done = experiment::run(&e, world_size, threads, FIG45_TRIALS, None, None, &|p| {
+        let done = experiment::run(&e, group_size, threads, FIG45_TRIALS, None, None, &|p| {
             let mut l = last.lock().unwrap();
             l.trials = l.trials.max(p.trials);
             l.replications = l.replications.max(p.replications);
         });
-        let done = done.unwrap().expect("not interrupted");
+        let done = done.unwrap().done().expect("not interrupted");
         assert_eq!(*last.lock().unwrap(), experiment::Progress { trials: 8 * 1500, replications: 8 });
         done
     };
     let all = run(usize::MAX, 1);
     assert_eq!(all.rows.len(), 8);
     assert!(all.evals.iter().all(|e| e.len() == 3), "evaluations at trials 0, 1000 and the end");
-    for (world_size, threads) in [(1, 2), (3, 2), (3, 1)] {
-        let other = run(world_size, threads);
-        assert_eq!(other.rows, all.rows, "world size {world_size}, {threads} threads");
-        assert_eq!(other.evals, all.evals, "world size {world_size}, {threads} threads");
+    for (group_size, threads) in [(1, 2), (3, 2), (3, 1)] {
+        let other = run(group_size, threads);
+        assert_eq!(other.rows, all.rows, "world size {group_size}, {threads} threads");
+        assert_eq!(other.evals, all.evals, "world size {group_size}, {threads} threads");
     }
     let ids: Vec<(String, u32)> = all.rows.iter().map(|r| (r.condition.to_string(), r.replication)).collect();
     assert_eq!(ids[..3], [("tp".into(), 0), ("tp".into(), 1), ("tp".into(), 0)]);
@@ -141,8 +141,10 @@ fn rows_and_evaluations_do_not_depend_on_the_grouping_into_worlds() {
 fn fig45_draws_one_replication_from_its_evaluations() {
     let e =
         parse(SMALL, "small", "small", &Overriding { replications: Some(1), ..Default::default() }).unwrap();
-    let done =
-        experiment::run(&e, 8, 1, FIG45_TRIALS, None, None, &|_| {}).unwrap().expect("not interrupted");
+    let done = experiment::run(&e, 8, 1, FIG45_TRIALS, None, None, &|_| {})
+        .unwrap()
+        .done()
+        .expect("not interrupted");
     let dir = scratch("experiment-fig45");
     let path = dir.join("fig.png");
     fig45(&path, &done.evals[0], &learnable_tasks(&e.params), "tp", FIG45_TRIALS).unwrap();

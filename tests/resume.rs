@@ -56,7 +56,7 @@ const RUN: [&str; 14] = [
     "6",
     "--trials",
     "2500",
-    "--world-size",
+    "--group-size",
     "4",
     "--log",
     "trials",
@@ -153,7 +153,7 @@ fn a_started_run_is_not_overwritten_by_accident() {
     assert_eq!(again.status.code(), Some(2));
     assert!(stderr(&again).contains("holds an interrupted run"), "{}", stderr(&again));
     // Damaged checkpoints are refused with the file's name.
-    let world = out.join("checkpoint/world-00000.ckpt");
+    let world = out.join("checkpoint/group-00000.ckpt");
     let mut bytes = std::fs::read(&world).unwrap();
     let n = bytes.len();
     bytes[n - 3] ^= 0xff;
@@ -176,7 +176,7 @@ fn an_interrupted_experiment_resumes_to_the_same_results() {
     std::fs::write(&file, EXPERIMENT).unwrap();
     let experiment = |out: &Path, extra: &[&str]| {
         let mut args = vec!["experiment", file.to_str().unwrap(), "--out", out.to_str().unwrap()];
-        args.extend(["--world-size", "4", "--checkpoint-every", "300"]);
+        args.extend(["--group-size", "4", "--checkpoint-every", "300"]);
         args.extend(extra);
         imsim(&args)
     };
@@ -202,10 +202,10 @@ fn an_interrupted_experiment_resumes_to_the_same_results() {
     let world_moves = |v: &str| -> Vec<u64> {
         let csv = std::fs::read_to_string(reference.join(v).join("replications.csv")).unwrap();
         let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-        let col = header.iter().position(|h| *h == "steps").unwrap();
-        let steps: Vec<u64> =
+        let col = header.iter().position(|h| *h == "moves").unwrap();
+        let moves: Vec<u64> =
             csv.lines().skip(1).map(|l| l.split(',').nth(col).unwrap().parse().unwrap()).collect();
-        steps.chunks(4).map(|w| *w.iter().max().unwrap()).collect()
+        moves.chunks(4).map(|w| *w.iter().max().unwrap()).collect()
     };
     let first_stop = 2000;
     let a = world_moves("a");
@@ -229,7 +229,7 @@ fn an_interrupted_experiment_resumes_to_the_same_results() {
 fn spawn_long(out: &Path) -> Child {
     Command::new(env!("CARGO_BIN_EXE_imsim"))
         .args(["run", "--condition", "sap-td", "--replications", "4", "--trials", "60000", "--threads", "1"])
-        .args(["--world-size", "2", "--checkpoint-every", "1000", "--force", "--out", out.to_str().unwrap()])
+        .args(["--group-size", "2", "--checkpoint-every", "1000", "--force", "--out", out.to_str().unwrap()])
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
@@ -246,7 +246,7 @@ fn long_reference(dir: &Path) -> (String, Vec<(PathBuf, u64, u64)>) {
 /// Waits until the first world has written a checkpoint.
 fn wait_for_checkpoint(out: &Path) {
     let start = Instant::now();
-    let file = out.join("checkpoint/world-00000.ckpt");
+    let file = out.join("checkpoint/group-00000.ckpt");
     while !file.exists() {
         assert!(start.elapsed() < Duration::from_secs(120), "no checkpoint appeared");
         std::thread::sleep(Duration::from_millis(5));

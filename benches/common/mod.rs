@@ -17,8 +17,7 @@ pub const SEED: u64 = 7;
 
 /// `replications` inits of `condition`, seeded as `imsim run --seed 7` seeds them.
 pub fn inits(condition: Condition, replications: u32, trials: u64) -> Vec<ReplicationInit> {
-    let lr = if condition.has_predictor() { LR } else { 0.0 };
-    imsim::commands::run::cell_inits(condition, lr, replications, trials, SEED)
+    imsim_systems::spawn::cell_inits(condition, condition.predictor_lr(LR), replications, trials, SEED)
 }
 
 /// The default model.
@@ -70,7 +69,7 @@ impl RecordSink for Discard {
     fn trial(&mut self, _: usize, _: &TrialRecord) {}
 }
 
-impl imsim::runner::WorldSink for Discard {
+impl imsim::runner::GroupSink for Discard {
     fn save(&mut self, _: &mut imsim_systems::snapshot::Encoder) -> imsim::error::Result<()> {
         Ok(())
     }
@@ -82,7 +81,7 @@ impl imsim::runner::WorldSink for Discard {
 
 /// Runs `inits` through the runner without checkpoints, one `make_sink`
 /// sink per world; returns the outcomes and the sinks (closed).
-pub fn run_worlds<S: imsim::runner::WorldSink>(
+pub fn run_worlds<S: imsim::runner::GroupSink>(
     model: &imsim_systems::components::Model,
     inits: &[imsim_systems::spawn::ReplicationInit],
     plan: imsim::runner::Plan,
@@ -90,7 +89,7 @@ pub fn run_worlds<S: imsim::runner::WorldSink>(
 ) -> (Vec<imsim::batch::Outcome>, Vec<S>) {
     let sink = |r: std::ops::Range<usize>, _: Option<&mut imsim_systems::snapshot::Decoder>| Ok(make_sink(r));
     match imsim::runner::run(model, inits, plan, None, sink, &|_| {}).expect("the bench's run writes") {
-        imsim::runner::Ran::Done(outcomes, sinks) => (outcomes, sinks.into_iter().map(|(_, s)| s).collect()),
+        imsim::runner::Ran::Done(done) => (done.outcomes, done.sinks.into_iter().map(|(_, s)| s).collect()),
         imsim::runner::Ran::Interrupted(_) => unreachable!("a run without checkpoints is never interrupted"),
     }
 }

@@ -77,11 +77,11 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
             });
         }
     }
-    let plan = Plan { world_size: args.model.world_size, threads, recording: Default::default() };
+    let plan = Plan { group_size: args.model.group_size, threads, recording: Default::default() };
     let bar = progress::trials_bar(args.max_trials * inits.len() as u64, "calibrate");
     let sink = |r: std::ops::Range<usize>, _: Option<&mut Decoder>| Ok(History::new(r.len()));
     let ran = runner::run(&model, &inits, plan, None, sink, &|d| bar.inc(d))?;
-    let runner::Ran::Done(outcomes, _) = ran else {
+    let Some(runner::Finished { outcomes, .. }) = ran.done() else {
         unreachable!("a run without checkpoints is never interrupted");
     };
     bar.finish_and_clear();

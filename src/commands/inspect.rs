@@ -124,7 +124,7 @@ impl Inspection {
             final_performance: self.final_performance.clone(),
             first_touch: Vec::new(),
             trials: self.trials,
-            steps: self.moves,
+            moves: self.moves,
             digest: self.digest.clone(),
             fault: None,
         };

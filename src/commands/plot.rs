@@ -2,7 +2,6 @@
 //! directory, or Figures 4–5 of one replication from its MCAP log.
 
 use crate::cli::PlotArgs;
-use crate::commands::experiment::{fig45_name, fig45_title};
 use crate::error::{Error, Result};
 use crate::experiment::cells::read_cells;
 use crate::experiment::{FIG45_TRIALS, learnable_tasks, read_rep_keys, representatives};
@@ -47,8 +46,8 @@ fn plot_dir(dir: &Path) -> Result<()> {
         let k = &keys[i];
         let log = replication_log_path(dir, k.condition, k.predictor_lr, k.replication);
         let (evals, _) = read_replication_log(&log)?;
-        let png = dir.join(fig45_name(k));
-        plot::fig45(&png, &evals, &tasks, &fig45_title(k), FIG45_TRIALS)?;
+        let png = dir.join(plot::fig45_name(k));
+        plot::fig45(&png, &evals, &tasks, &plot::fig45_title(k), FIG45_TRIALS)?;
         println!("wrote {}", png.display());
     }
     Ok(())

@@ -1,30 +1,11 @@
 //! `imsim resume DIR`: continues an interrupted `run` or `experiment` from
 //! the checkpoints in `DIR/checkpoint/`, with the job its manifest holds.
 
-use crate::checkpoint;
 use crate::cli::ResumeArgs;
-use crate::commands::experiment::ExperimentJob;
-use crate::commands::run::RunJob;
 use crate::error::Result;
-use serde::{Deserialize, Serialize};
+use crate::job::Job;
 
-/// What a checkpoint manifest says to run again.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "command", rename_all = "lowercase")]
-pub enum Job {
-    /// An `imsim run`.
-    Run(RunJob),
-    /// An `imsim experiment`.
-    Experiment(ExperimentJob),
-}
-
-/// Reads the manifest and continues the job where its worlds stopped.
+/// Continues the job in `args.dir` where its groups stopped.
 pub fn resume(args: &ResumeArgs) -> Result<()> {
-    let job: Job = checkpoint::read_manifest(&args.dir)?;
-    match job {
-        Job::Run(job) => crate::commands::run::execute(&job, &args.dir, args.threads, true, args.halt_after),
-        Job::Experiment(job) => {
-            crate::commands::experiment::execute(&job, &args.dir, args.threads, true, args.halt_after)
-        }
-    }
+    Job::resume(&args.dir, args.threads, args.halt_after)
 }

@@ -5,7 +5,8 @@
 
 use super::{Cell, Experiment};
 use crate::error::{Error, Result};
-use crate::results::{ReplicationResult, write_atomic};
+use crate::outdir::write_atomic;
+use crate::results::ReplicationResult;
 use crate::stats::{MeanCi, RESAMPLES, bootstrap_mean};
 use imsim_systems::Condition;
 use imsim_systems::model::random::{fnv1a, replication_seed, splitmix64};
@@ -104,9 +105,12 @@ pub fn cells_csv(cells: &[CellSummary]) -> String {
     text
 }
 
+/// The file of an experiment's cells; its presence marks the directory finished.
+pub const CELLS_CSV: &str = "cells.csv";
+
 /// Writes `cells.csv` into `dir`.
 pub fn write_cells(dir: &Path, cells: &[CellSummary]) -> Result<()> {
-    write_atomic(&dir.join("cells.csv"), cells_csv(cells).as_bytes())
+    write_atomic(&dir.join(CELLS_CSV), cells_csv(cells).as_bytes())
 }
 
 /// Reads a `cells.csv` written by [`write_cells`].
@@ -188,7 +192,7 @@ mod tests {
             final_performance: vec![],
             first_touch: vec![],
             trials: 1000,
-            steps: 0,
+            moves: 0,
             digest: String::new(),
             fault: None,
         }

@@ -127,7 +127,7 @@ pub fn parse(text: &str, source: &str, name: &str, overriding: &Overriding) -> R
             if lrs.is_empty() {
                 return Err(Error::Input(format!("{source}: {key} is empty; give at least one η_p")));
             }
-            if let Some(bad) = lrs.iter().find(|l| !l.is_finite() || **l < 0.0) {
+            if let Some(bad) = lrs.iter().find(|l| !config::valid_predictor_lr(**l)) {
                 return Err(Error::Input(format!(
                     "{source}: {key} must hold finite numbers >= 0, got {bad}"
                 )));

@@ -1,7 +1,7 @@
 //! An experiment: cells (condition × η_p, each with its replications and run
 //! length) under one model configuration and master seed. Every cell's
-//! replications go through the runner (`crate::runner`): worlds of
-//! `--world-size` replications, cells sharing worlds, run side by side on the
+//! replications go through the runner (`crate::runner`): groups of
+//! `--group-size` replications, cells sharing groups, run side by side on the
 //! worker threads; replication k of a cell is seeded exactly as in
 //! `imsim run`, so its row does not depend on the grouping (SPEC §7).
 
@@ -10,15 +10,14 @@ pub mod file;
 
 use crate::batch::{RecordSink, Recording};
 use crate::checkpoint::Checkpointing;
-use crate::commands::run::cell_inits;
 use crate::error::{Error, Result};
-use crate::log::{LogIdentity, LogLevel, LogSink};
+use crate::log::{self, LogIdentity, LogLevel};
 use crate::results::ReplicationResult;
-use crate::runner::{self, Plan, Ran, WorldSink};
+use crate::runner::{self, GroupSink, Plan, Ran};
 use imsim_systems::components::Model;
 use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
 use imsim_systems::snapshot::{Decoder, Encoder, SnapshotError, load_eval, save_eval};
-use imsim_systems::spawn::ReplicationInit;
+use imsim_systems::spawn::{ReplicationInit, cell_inits};
 use imsim_systems::{Condition, Params};
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
@@ -72,8 +71,8 @@ pub struct Variant {
 }
 
 impl Experiment {
-    /// Every replication's init, cells in order and replications by index
-    /// within each; the init's `id` is its experiment-wide position.
+    /// Every replication's init with its cell's index, cells in order and
+    /// replications by index within each.
     pub fn inits(&self) -> Vec<(usize, ReplicationInit)> {
         let mut all = Vec::new();
         for (c, cell) in self.cells.iter().enumerate() {
@@ -113,7 +112,7 @@ impl Experiment {
     }
 }
 
-/// How far an experiment has come, summed over its worlds.
+/// How far an experiment has come, summed over its groups.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Progress {
     /// Training trials done.
@@ -132,31 +131,29 @@ pub struct Finished {
     pub evals: Vec<Vec<EvalRecord>>,
 }
 
-/// Runs every replication of `experiment` through the runner: worlds of at
-/// most `world_size` consecutive replications (in [`Experiment::inits`]
-/// order; cells share worlds) on `threads` workers. Keeps each
+/// Runs every replication of `experiment` through the runner: groups of at
+/// most `group_size` consecutive replications (in [`Experiment::inits`]
+/// order; cells share groups) on `threads` workers. Keeps each
 /// replication's evaluations at trials ≤ `horizon`, feeds `logs` (one sink
-/// per world, experiment-wide indices), checkpoints as `checkpoints` says and
-/// reports `progress` (totals) from the workers. Neither the grouping, the
-/// thread count nor an interruption and resume changes a result. `None`:
-/// the run was interrupted (every started world wrote a checkpoint).
+/// per group), checkpoints as `checkpoints` says and reports `progress`
+/// (totals) from the workers. Neither the grouping, the thread count nor an
+/// interruption and resume changes a result.
 pub fn run(
     experiment: &Experiment,
-    world_size: usize,
+    group_size: usize,
     threads: usize,
     horizon: u64,
     logs: Option<&OpenLogs>,
     checkpoints: Option<&Checkpointing>,
     progress: &(dyn Fn(Progress) + Sync),
-) -> Result<Option<Finished>> {
+) -> Result<Ran<Finished>> {
     let all = experiment.inits();
-    let inits: Vec<ReplicationInit> =
-        all.iter().enumerate().map(|(i, (_, init))| ReplicationInit { id: i as u32, ..*init }).collect();
+    let inits: Vec<ReplicationInit> = all.iter().map(|(_, init)| *init).collect();
     let trials_done = AtomicU64::new(0);
     let finished = AtomicUsize::new(0);
-    let plan = Plan { world_size: world_size.max(1), threads, recording: Recording::default() };
+    let plan = Plan { group_size: group_size.max(1), threads, recording: Recording::default() };
     let make_sink = |range: Range<usize>, saved: Option<&mut Decoder>| {
-        let mut sink = ShardSink {
+        let mut sink = ExperimentSink {
             run_length: inits[range.clone()].iter().map(|i| i.trials).collect(),
             keeper: EvalKeeper::new(range.len(), horizon),
             logs: None,
@@ -192,8 +189,8 @@ pub fn run(
     };
     let model = Model::new(&experiment.params);
     let (outcomes, sinks) = match runner::run(&model, &inits, plan, checkpoints, make_sink, &report)? {
-        Ran::Done(outcomes, sinks) => (outcomes, sinks),
-        Ran::Interrupted(_) => return Ok(None),
+        Ran::Done(done) => (done.outcomes, done.sinks),
+        Ran::Interrupted(signal) => return Ok(Ran::Interrupted(signal)),
     };
     let rows = all
         .iter()
@@ -214,21 +211,21 @@ pub fn run(
     for (_, sink) in sinks {
         evals.extend(sink.keeper.evals);
     }
-    Ok(Some(Finished { rows, evals }))
+    Ok(Ran::Done(Finished { rows, evals }))
 }
 
-/// One world's sink: its evaluations kept in memory, its logs, and the count
+/// One group's sink: its evaluations kept in memory, its logs, and the count
 /// of replications finished (a replication's last evaluation is at its run length).
-struct ShardSink<'a> {
+struct ExperimentSink<'a> {
     run_length: Vec<u64>,
     keeper: EvalKeeper,
-    logs: Option<Box<dyn WorldSink>>,
-    /// Replications of this world finished so far.
+    logs: Option<Box<dyn GroupSink>>,
+    /// Replications of this group finished so far.
     done: u64,
     finished: &'a AtomicUsize,
 }
 
-impl RecordSink for ShardSink<'_> {
+impl RecordSink for ExperimentSink<'_> {
     fn eval(&mut self, index: usize, record: &EvalRecord) {
         self.keeper.eval(index, record);
         if let Some(l) = self.logs.as_mut() {
@@ -253,7 +250,7 @@ impl RecordSink for ShardSink<'_> {
     }
 }
 
-impl WorldSink for ShardSink<'_> {
+impl GroupSink for ExperimentSink<'_> {
     fn save(&mut self, e: &mut Encoder) -> Result<()> {
         e.u64(self.done);
         for evals in &self.keeper.evals {
@@ -402,8 +399,8 @@ pub fn learnable_tasks(params: &Params) -> Vec<(usize, imsim_systems::params::Ta
 }
 
 /// The MCAP log hook: opens (or, given a checkpoint's state, resumes) the
-/// logs of the world holding replications `range` (experiment-wide indices)
-/// of `experiment` in `dir`, one file per replication at
+/// logs of the group holding replications `range` (in [`Experiment::inits`]
+/// order) of `experiment` in `dir`, one file per replication at
 /// [`crate::log::log_path`], level summary. The log directories are created
 /// (and checked) now, so a directory that cannot be written fails before
 /// anything runs.
@@ -413,30 +410,18 @@ pub fn open_logs(dir: &Path, experiment: &Experiment) -> Result<Box<OpenLogs>> {
         .iter()
         .map(|(c, init)| {
             let cell = &experiment.cells[*c];
-            LogIdentity {
-                condition: cell.condition,
-                predictor_lr: cell.predictor_lr,
-                replication: init.id,
-                seed: init.seed,
-            }
+            LogIdentity::of(cell.condition, cell.predictor_lr, init)
         })
         .collect();
-    let params = experiment.params.clone();
-    LogSink::check(dir, &params, LogLevel::Summary, 1, &ids)?;
-    let dir = dir.to_path_buf();
+    let open = log::opener(dir.to_path_buf(), experiment.params.clone(), LogLevel::Summary, 1, ids)?;
     Ok(Box::new(move |range: Range<usize>, saved: Option<&mut Decoder>| {
-        let ids = ids[range].to_vec();
-        let sink = match saved {
-            None => LogSink::create(&dir, &params, LogLevel::Summary, 1, ids)?,
-            Some(d) => LogSink::resume(&dir, &params, LogLevel::Summary, 1, ids, d)?,
-        };
-        Ok(Box::new(sink) as Box<dyn WorldSink>)
+        Ok(Box::new(open(range, saved)?) as Box<dyn GroupSink>)
     }))
 }
 
-/// Opens (or resumes from a checkpoint's state) the logs of the world
-/// holding the replications of a range; they take indices local to the world.
-pub type OpenLogs = dyn Fn(Range<usize>, Option<&mut Decoder>) -> Result<Box<dyn WorldSink>> + Sync;
+/// Opens (or resumes from a checkpoint's state) the logs of the group
+/// holding the replications of a range; they take indices local to the group.
+pub type OpenLogs = dyn Fn(Range<usize>, Option<&mut Decoder>) -> Result<Box<dyn GroupSink>> + Sync;
 
 #[cfg(test)]
 mod tests {

@@ -21,9 +21,13 @@ pub use read::{ChannelSummary, LogContents, read_log};
 pub use writer::LogSink;
 
 use crate::batch::Recording;
+use crate::error::Result;
 use imsim_systems::records::EvalRecord;
+use imsim_systems::snapshot::Decoder;
+use imsim_systems::spawn::ReplicationInit;
 use imsim_systems::{Condition, Params};
 use serde::{Deserialize, Serialize};
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 /// How much a run logs.
@@ -79,6 +83,31 @@ pub struct LogIdentity {
     pub replication: u32,
     /// The replication's seed (SPEC §7).
     pub seed: u64,
+}
+
+impl LogIdentity {
+    /// The identity of replication `init` of cell (`condition`, `lr`).
+    pub fn of(condition: Condition, lr: f64, init: &ReplicationInit) -> Self {
+        Self { condition, predictor_lr: lr, replication: init.id, seed: init.seed }
+    }
+}
+
+/// Checks, before a run, that the logs of `ids` can be written under `dir`
+/// (valid options, writable directories), then returns what opens the logs
+/// of each group of a run: `open(range, saved)` creates the logs of
+/// `ids[range]` or, given a checkpoint's state, rebuilds them and goes on.
+pub fn opener(
+    dir: PathBuf,
+    params: Params,
+    level: LogLevel,
+    log_every: u64,
+    ids: Vec<LogIdentity>,
+) -> Result<impl Fn(Range<usize>, Option<&mut Decoder>) -> Result<LogSink> + Send + Sync + 'static> {
+    LogSink::check(&dir, &params, level, log_every, &ids)?;
+    Ok(move |range: Range<usize>, saved: Option<&mut Decoder>| match saved {
+        None => LogSink::create(&dir, &params, level, log_every, ids[range].to_vec()),
+        Some(d) => LogSink::resume(&dir, &params, level, log_every, ids[range].to_vec(), d),
+    })
 }
 
 /// Where the log of `id` lives under the output directory `dir`:

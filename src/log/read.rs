@@ -83,16 +83,6 @@ fn truncated(path: &Path, bytes: &[u8], why: impl std::fmt::Display) -> Error {
     )
 }
 
-/// Mixes `bytes` into `d`, 8 bytes a word, with the length first.
-fn digest_bytes(d: &mut Digest, bytes: &[u8]) {
-    d.word(bytes.len() as u64);
-    for chunk in bytes.chunks(8) {
-        let mut w = [0u8; 8];
-        w[..chunk.len()].copy_from_slice(chunk);
-        d.word(u64::from_le_bytes(w));
-    }
-}
-
 /// Reads the imsim log at `path`. A file that is empty, not MCAP, truncated
 /// or damaged, or an MCAP file imsim did not write, gives a one-line
 /// [`Error::Input`] saying which.
@@ -174,11 +164,11 @@ pub fn read_log(path: &Path) -> Result<LogContents> {
         entry.2 = Some(m.log_time);
         // The message's place on its channel: `/trial` messages carry sequence 0.
         let nth = entry.0;
-        digest_bytes(&mut digest, m.channel.topic.as_bytes());
+        digest.bytes(m.channel.topic.as_bytes());
         digest.word(m.log_time);
         digest.word(m.publish_time);
         digest.word(u64::from(m.sequence));
-        digest_bytes(&mut digest, &m.data);
+        digest.bytes(&m.data);
         let bad = |e: &dyn std::fmt::Display| {
             input(path, format!("{} message {nth} does not decode: {e}", m.channel.topic))
         };

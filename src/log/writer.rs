@@ -5,8 +5,8 @@
 //! descriptor, one chunk buffer of at most [`CHUNK_SIZE`] bytes and one zstd
 //! context each), so one sink can log as many replications as the process
 //! may open files (`ulimit -n`; a file that cannot be created says so).
-//! `imsim run` makes one sink per world (`--world-size`, default 64), so at
-//! most world size × threads files are open at once. What is written never
+//! `imsim run` makes one sink per group (`--group-size`, default 64), so at
+//! most group size × threads files are open at once. What is written never
 //! depends on it.
 
 use super::foxglove::{EVENTS_TOPIC, JOINTS_TOPIC, SCENE_TOPIC, event, joints, scene};
@@ -79,7 +79,7 @@ pub struct LogSink {
     logs: Vec<ReplicationLog>,
     params: Params,
     error: Option<Error>,
-    /// The files are closed (the world's run is over or was interrupted).
+    /// The files are closed (the group's run is over or was interrupted).
     closed: bool,
 }
 
@@ -622,7 +622,7 @@ impl RecordSink for LogSink {
     }
 }
 
-impl crate::runner::WorldSink for LogSink {
+impl crate::runner::GroupSink for LogSink {
     fn save(&mut self, e: &mut Encoder) -> Result<()> {
         LogSink::save(self, e)
     }

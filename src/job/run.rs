@@ -1,0 +1,122 @@
+//! The `run` job: the replications of one cell (condition × η_p), or one
+//! `--shard` part of them, with their MCAP logs; writes `replications.csv`
+//! and `results.json`.
+
+use super::Execution;
+use crate::cli::Shard;
+use crate::error::{Error, Result};
+use crate::log::{self, LogIdentity, LogLevel};
+use crate::outdir::write_atomic;
+use crate::progress;
+use crate::results::{ReplicationResult, fault_error, table, write_csv};
+use crate::runner::{self, Plan};
+use imsim_systems::components::Model;
+use imsim_systems::spawn::cell_inits;
+use imsim_systems::{Condition, Params};
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// The file whose presence marks a run's directory finished.
+pub const MARKER: &str = "results.json";
+
+/// A resolved `imsim run`: everything its results depend on, and how it
+/// logs and checkpoints.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunJob {
+    /// The condition.
+    pub condition: Condition,
+    /// Predictor learning rate η_p (0 for a condition without predictor).
+    pub predictor_lr: f64,
+    /// Replications.
+    pub replications: u32,
+    /// Training trials per replication.
+    pub trials: u64,
+    /// The part of the replications this run does (all when `None`).
+    pub shard: Option<Shard>,
+    /// Master seed.
+    pub master_seed: u64,
+    /// The resolved model configuration.
+    pub params: Params,
+    /// Log level.
+    pub log: LogLevel,
+    /// `--log-every`.
+    pub log_every: u64,
+    /// Replications per group (a checkpoint holds whole groups).
+    pub group_size: usize,
+    /// `--checkpoint-every`.
+    pub checkpoint_every: u64,
+}
+
+/// What `results.json` holds: the resolved run and its replications.
+#[derive(Serialize)]
+struct RunFile<'a> {
+    imsim_version: &'static str,
+    command: &'static str,
+    condition: Condition,
+    predictor_lr: f64,
+    master_seed: u64,
+    trials: u64,
+    params: &'a Params,
+    replications: &'a [ReplicationResult],
+}
+
+impl RunJob {
+    /// Runs (or resumes) the replications and writes the results; returns
+    /// the error to report for replications that stopped on a non-finite value.
+    pub(super) fn execute(&self, exec: &Execution) -> Result<Option<Error>> {
+        let (condition, lr, params, out) = (self.condition, self.predictor_lr, &self.params, &exec.out);
+        let mut inits = cell_inits(condition, lr, self.replications, self.trials, self.master_seed);
+        if let Some(s) = self.shard {
+            let r = s.range(self.replications);
+            inits = inits[r.start as usize..r.end as usize].to_vec();
+        }
+        // Each group opens the logs of its own replications (so at most
+        // group size × threads files are open at once) and closes them when done.
+        let ids: Vec<LogIdentity> = inits.iter().map(|i| LogIdentity::of(condition, lr, i)).collect();
+        let open = log::opener(out.clone(), params.clone(), self.log, self.log_every, ids)?;
+        let plan = Plan {
+            group_size: self.group_size,
+            threads: exec.threads,
+            recording: log::recording(self.log, self.log_every),
+        };
+        let checkpoints = exec.checkpoints(out, self.checkpoint_every);
+        let bar = progress::trials_bar(self.trials * inits.len() as u64, condition.name());
+        let start = Instant::now();
+        let ran = runner::run(&Model::new(params), &inits, plan, Some(&checkpoints), open, &|d| bar.inc(d));
+        bar.finish_and_clear();
+        let outcomes = exec.completed(ran)?.outcomes;
+        let wall = start.elapsed().as_secs_f64();
+
+        let rows: Vec<ReplicationResult> = inits
+            .iter()
+            .zip(&outcomes)
+            .map(|(init, o)| ReplicationResult::new(condition, lr, init.id, init.seed, params, o))
+            .collect();
+        let file = RunFile {
+            imsim_version: env!("CARGO_PKG_VERSION"),
+            command: "run",
+            condition,
+            predictor_lr: lr,
+            master_seed: self.master_seed,
+            trials: self.trials,
+            params,
+            replications: &rows,
+        };
+        let json = serde_json::to_vec_pretty(&file)
+            .map_err(|e| Error::Output(format!("cannot encode results: {e}")))?;
+        write_csv(out, &rows, params.objects.len())?;
+        write_atomic(&out.join(MARKER), &json)?;
+
+        print!("{}", table(&rows));
+        let what =
+            format!("{} replications × {} trials of {condition} (η_p = {lr})", rows.len(), self.trials);
+        println!("{}", exec.throughput(&what, rows.iter().map(|r| r.moves).sum(), wall));
+        println!(
+            "results written to {} (logs at level {} under {})",
+            out.display(),
+            self.log,
+            out.join("logs").display()
+        );
+        Ok(fault_error(&rows, out))
+    }
+}

@@ -1,0 +1,94 @@
+//! What an experiment writes once its replications are done:
+//! `experiment.json`, `replications.csv`, `fig3.png`, each condition's
+//! `fig4-5-<condition>.png`, then `cells.csv` (whose presence marks the
+//! directory finished); for an experiment with variants, `variants.csv` and
+//! `fig-variants.png` over the variants' cells.
+
+use crate::error::{Error, Result};
+use crate::experiment::cells::{CellSummary, cells_csv, summarize, write_cells};
+use crate::experiment::{Experiment, FIG45_TRIALS, RepKey, learnable_tasks, representatives};
+use crate::outdir::write_atomic;
+use crate::plot;
+use crate::results::{ReplicationResult, write_csv};
+use imsim_systems::records::EvalRecord;
+use serde::Serialize;
+use std::path::Path;
+
+/// The file that marks an experiment with variants finished.
+pub const VARIANTS: &str = "variants.csv";
+
+/// What `experiment.json` holds: the resolved experiment.
+#[derive(Serialize)]
+struct ExperimentFile<'a> {
+    imsim_version: &'static str,
+    command: &'static str,
+    #[serde(flatten)]
+    experiment: &'a Experiment,
+}
+
+/// Writes `experiment.json`: the resolved experiment.
+pub fn write_experiment_json(dir: &Path, experiment: &Experiment) -> Result<()> {
+    let file = ExperimentFile { imsim_version: env!("CARGO_PKG_VERSION"), command: "experiment", experiment };
+    let json = serde_json::to_vec_pretty(&file)
+        .map_err(|e| Error::Output(format!("cannot encode the experiment: {e}")))?;
+    write_atomic(&dir.join("experiment.json"), &json)
+}
+
+/// Writes the report of one experiment without variants into `dir` from its
+/// rows and each replication's evaluations up to [`FIG45_TRIALS`] (both in
+/// [`Experiment::inits`] order): `replications.csv`, the figures, then
+/// `cells.csv`. Returns the cells.
+pub fn write(
+    dir: &Path,
+    experiment: &Experiment,
+    rows: &[ReplicationResult],
+    evals: &[Vec<EvalRecord>],
+) -> Result<Vec<CellSummary>> {
+    write_csv(dir, rows, experiment.params.objects.len())?;
+    let cells = summarize(experiment, rows);
+    plot::fig3(&dir.join("fig3.png"), &cells)?;
+    let keys: Vec<RepKey> = rows.iter().map(RepKey::from).collect();
+    let tasks = learnable_tasks(&experiment.params);
+    for i in representatives(&keys) {
+        let path = dir.join(plot::fig45_name(&keys[i]));
+        plot::fig45(&path, &evals[i], &tasks, &plot::fig45_title(&keys[i]), FIG45_TRIALS)?;
+    }
+    write_cells(dir, &cells)?;
+    Ok(cells)
+}
+
+/// Writes `variants.csv` (every variant's cells, a `variant` column first)
+/// and `fig-variants.png` (per condition, one bar per variant and η_p).
+pub fn write_variants(dir: &Path, summaries: &[(String, Vec<CellSummary>)]) -> Result<()> {
+    let mut text = String::new();
+    for (i, (name, cells)) in summaries.iter().enumerate() {
+        for (j, line) in cells_csv(cells).lines().enumerate() {
+            match (i, j) {
+                (0, 0) => text.push_str(&format!("variant,{line}\n")),
+                (_, 0) => {}
+                _ => text.push_str(&format!("{name},{line}\n")),
+            }
+        }
+    }
+    write_atomic(&dir.join(VARIANTS), text.as_bytes())?;
+    let mut cells = Vec::new();
+    let mut labels = Vec::new();
+    for (name, of) in summaries {
+        for c in of {
+            let lr = if of.iter().filter(|o| o.condition == c.condition).count() > 1 {
+                format!(" η={}", c.predictor_lr)
+            } else {
+                String::new()
+            };
+            labels.push(format!("{name}{lr}"));
+            cells.push(c.clone());
+        }
+    }
+    // Group the bars by condition, variants in file order within each.
+    let mut order: Vec<usize> = (0..cells.len()).collect();
+    let first_of = |i: usize| cells.iter().position(|c| c.condition == cells[i].condition).unwrap_or(i);
+    order.sort_by_key(|&i| (first_of(i), i));
+    let cells: Vec<CellSummary> = order.iter().map(|&i| cells[i].clone()).collect();
+    let labels: Vec<String> = order.iter().map(|&i| labels[i].clone()).collect();
+    plot::bar_panels(&dir.join("fig-variants.png"), &cells, &labels, "variant", None)
+}
