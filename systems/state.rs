@@ -366,7 +366,9 @@ fn describe_fault<V: Visitor>(fault: &mut Option<Fault>, v: &mut V) {
         Some(Fault::Predictor(t)) => (3, t),
     };
     v.u8(&mut tag, Cover::Snapshot);
-    v.u8(&mut task, Cover::Snapshot);
+    if tag != 0 {
+        v.u8(&mut task, Cover::Snapshot);
+    }
     *fault = match tag {
         0 => None,
         1 => Some(Fault::Expert(task)),
@@ -512,7 +514,7 @@ mod tests {
                 let original = ReplicationState::of(world.entity(entity));
                 state.apply(&mut world.entity_mut(entity));
                 let changed = (snapshot(&world, entity), replication_digest(world.entity(entity)));
-                assert_ne!(changed.0, bytes, "{condition}: field {fields} is not in the snapshot");
+                assert!(changed.0 != bytes, "{condition}: field {fields} is not in the snapshot");
                 assert_eq!(
                     changed.1 != digest,
                     cover == Cover::Digest,
@@ -523,7 +525,7 @@ mod tests {
             }
             assert!(fields > 40, "{condition}: only {fields} fields described");
             assert!(skipped <= 2, "{condition}: {skipped} fields could not be flipped alone");
-            assert_eq!(snapshot(&world, entity), bytes, "{condition}: the state is back as it was");
+            assert!(snapshot(&world, entity) == bytes, "{condition}: the state is back as it was");
         }
     }
 
@@ -537,7 +539,7 @@ mod tests {
                 let mut d = Decoder::new(&bytes);
                 restore_replication(&mut fresh, other, &mut d).expect("a snapshot reads back");
                 d.finish().expect("every byte read");
-                assert_eq!(snapshot(&fresh, other), bytes, "{condition} after {moves} moves");
+                assert!(snapshot(&fresh, other) == bytes, "{condition} after {moves} moves");
                 assert_eq!(
                     replication_digest(fresh.entity(other)),
                     replication_digest(world.entity(entity)),

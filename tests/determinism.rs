@@ -71,13 +71,13 @@ fn eval_every_does_not_change_the_training_trajectory() {
     assert_eq!(state(&coarse_batch), state(&fine_batch), "selector K and expert weights");
 }
 
-/// Replications of the thread tests: a world of them holds four chunks.
+/// Replications of the thread tests: a group of them holds four chunks.
 const REPLICATIONS: usize = 4 * imsim::batch::CHUNK;
 
-/// Runs the binary on [`REPLICATIONS`] replications in worlds of
+/// Runs the binary on [`REPLICATIONS`] replications in groups of
 /// `group_size` and returns its `replications.csv` (which holds every
-/// replication's digest). A world of several chunks steps them side by side
-/// on the threads; smaller worlds run side by side on the threads.
+/// replication's digest). A group of several chunks steps them side by side
+/// on the threads; smaller groups run side by side on the threads.
 fn csv_at_threads(condition: &str, threads: u32, group_size: usize, rho: f64) -> String {
     let dir = scratch(&format!("threads-{condition}-{threads}-{group_size}-{rho}"));
     let reps = REPLICATIONS.to_string();
@@ -103,9 +103,9 @@ fn thread_counts_and_group_sizes_give_identical_bits() {
     for (condition, rho) in runs {
         let one = csv_at_threads(condition.name(), 1, whole, rho);
         assert_eq!(one.lines().count(), whole + 1);
-        for (threads, world) in [(2, whole), (4, whole), (2, 37), (1, 64)] {
-            let other = csv_at_threads(condition.name(), threads, world, rho);
-            assert_eq!(other, one, "{condition} (ρ = {rho}) at {threads} threads, worlds of {world}");
+        for (threads, group) in [(2, whole), (4, whole), (2, 37), (1, 64)] {
+            let other = csv_at_threads(condition.name(), threads, group, rho);
+            assert_eq!(other, one, "{condition} (ρ = {rho}) at {threads} threads, groups of {group}");
         }
     }
 }

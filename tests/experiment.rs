@@ -112,7 +112,7 @@ fn a_small_experiment_runs_end_to_end_and_its_rows_equal_imsim_run() {
 }
 
 #[test]
-fn rows_and_evaluations_do_not_depend_on_the_grouping_into_worlds() {
+fn rows_and_evaluations_do_not_depend_on_the_grouping_into_groups() {
     let e = parse(SMALL, "small", "small", &Overriding { trials: Some(1500), ..Default::default() }).unwrap();
     let run = |group_size: usize, threads: usize| {
         let last = Mutex::new(experiment::Progress::default());
@@ -130,8 +130,8 @@ fn rows_and_evaluations_do_not_depend_on_the_grouping_into_worlds() {
     assert!(all.evals.iter().all(|e| e.len() == 3), "evaluations at trials 0, 1000 and the end");
     for (group_size, threads) in [(1, 2), (3, 2), (3, 1)] {
         let other = run(group_size, threads);
-        assert_eq!(other.rows, all.rows, "world size {group_size}, {threads} threads");
-        assert_eq!(other.evals, all.evals, "world size {group_size}, {threads} threads");
+        assert_eq!(other.rows, all.rows, "group size {group_size}, {threads} threads");
+        assert_eq!(other.evals, all.evals, "group size {group_size}, {threads} threads");
     }
     let ids: Vec<(String, u32)> = all.rows.iter().map(|r| (r.condition.to_string(), r.replication)).collect();
     assert_eq!(ids[..3], [("tp".into(), 0), ("tp".into(), 1), ("tp".into(), 0)]);

@@ -255,7 +255,7 @@ fn a_400k_trial_log_at_level_trials_stays_under_16_mb() {
     }
 }
 
-/// Runs the binary at `threads` on four worlds' worth of replications,
+/// Runs the binary at `threads` on four groups' worth of replications,
 /// logging at `steps`; returns every replication's log digest.
 fn log_digests_at_threads(threads: u32) -> Vec<u64> {
     let dir = scratch(&format!("logs-threads-{threads}"));
@@ -326,7 +326,7 @@ fn inspect_agrees_with_run_on_trials_to_criterion() {
         assert_eq!(got["trials_to_criterion"], r["trials_to_criterion"], "replication {k}");
         assert_eq!(got["final_performance"], r["final_performance"], "replication {k}");
         assert_eq!(got["identity"]["seed"], r["seed"]);
-        assert_eq!(got["moves"], r["steps"]);
+        assert_eq!(got["moves"], r["moves"]);
         reached += usize::from(!r["trials_to_criterion"].is_null());
     }
     assert!(reached > 0 && reached < reps.len(), "a mix of reached ({reached}) and not reached");

@@ -13,12 +13,12 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 #[test]
-fn a_restored_world_goes_on_bit_identically_for_every_condition() {
+fn a_restored_batch_goes_on_bit_identically_for_every_condition() {
     let params = params_every(100);
     let inits = mixed(2, 400);
     let (reference, _, _) = run(&params, &inits, false);
     // Stop at a few moves, including inside trials and after some
-    // replications finished; each stop is restored into a new world.
+    // replications finished; each stop is restored into a new batch.
     for stop in [1usize, 37, 1500, 3999] {
         let mut batch = Batch::new(Model::new(&params), &inits, Default::default());
         let mut sink = History::new(batch.len());
@@ -47,7 +47,7 @@ fn a_restored_world_goes_on_bit_identically_for_every_condition() {
     assert!(err.err().unwrap().0.contains("holds replication 0"));
 }
 
-/// A small run: two worlds of sap-td (the largest state), logs at `trials`.
+/// A small run: two groups of sap-td (the largest state), logs at `trials`.
 const RUN: [&str; 14] = [
     "run",
     "--condition",
@@ -153,17 +153,17 @@ fn a_started_run_is_not_overwritten_by_accident() {
     assert_eq!(again.status.code(), Some(2));
     assert!(stderr(&again).contains("holds an interrupted run"), "{}", stderr(&again));
     // Damaged checkpoints are refused with the file's name.
-    let world = out.join("checkpoint/group-00000.ckpt");
-    let mut bytes = std::fs::read(&world).unwrap();
+    let group = out.join("checkpoint/group-00000.ckpt");
+    let mut bytes = std::fs::read(&group).unwrap();
     let n = bytes.len();
     bytes[n - 3] ^= 0xff;
-    std::fs::write(&world, &bytes).unwrap();
+    std::fs::write(&group, &bytes).unwrap();
     let damaged = imsim(&["resume", out.to_str().unwrap()]);
     assert_eq!(damaged.status.code(), Some(2), "{}", stderr(&damaged));
-    assert!(stderr(&damaged).contains("world-00000.ckpt: damaged"), "{}", stderr(&damaged));
+    assert!(stderr(&damaged).contains("group-00000.ckpt: damaged"), "{}", stderr(&damaged));
 }
 
-/// A small experiment with two cells sharing worlds and two variants.
+/// A small experiment with two cells sharing groups and two variants.
 const EXPERIMENT: &str = "seed = 3\ntrials = 1500\nreplications = 3\npredictor_lrs = [0.05]\n\
      [[cells]]\ncondition = \"tp-pi\"\n[[cells]]\ncondition = \"sp-td\"\n\
      [[variants]]\nname = \"a\"\nparams = { selector.tau = 0.05 }\n\
@@ -194,12 +194,12 @@ fn an_interrupted_experiment_resumes_to_the_same_results() {
         all
     };
     let expected = read(&reference);
-    // A world makes as many moves as its longest replication's training
+    // A group makes as many moves as its longest replication's training
     // moves (evaluations run inside one move). At 1 thread the first stop
-    // is in variant a's first world (the second has not started); choose
-    // the second stop so that variant a's worlds finish and variant b's
-    // first world stops, whichever thread runs what.
-    let world_moves = |v: &str| -> Vec<u64> {
+    // is in variant a's first group (the second has not started); choose
+    // the second stop so that variant a's groups finish and variant b's
+    // first group stops, whichever thread runs what.
+    let group_moves = |v: &str| -> Vec<u64> {
         let csv = std::fs::read_to_string(reference.join(v).join("replications.csv")).unwrap();
         let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
         let col = header.iter().position(|h| *h == "moves").unwrap();
@@ -208,9 +208,9 @@ fn an_interrupted_experiment_resumes_to_the_same_results() {
         moves.chunks(4).map(|w| *w.iter().max().unwrap()).collect()
     };
     let first_stop = 2000;
-    let a = world_moves("a");
+    let a = group_moves("a");
     let need_a = (a[0] - first_stop).max(a[1..].iter().copied().max().unwrap());
-    let b0 = world_moves("b")[0];
+    let b0 = group_moves("b")[0];
     assert!(need_a + 100 < b0, "the second stop must fall inside variant b ({need_a}, {b0})");
     let second_stop = ((need_a + b0) / 2).to_string();
 

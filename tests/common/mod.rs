@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use std::process::{Command, Output};
 
 /// The init of replication `k` of cell (`condition`, `lr`) under master seed 1,
-/// placed at `id` in its world.
+/// named `id` (the index its row and log carry; it does not enter the seed).
 pub fn init(id: u32, condition: Condition, lr: f64, k: u32, trials: u64) -> ReplicationInit {
     ReplicationInit {
         id,
@@ -31,7 +31,7 @@ pub fn mixed(per: u32, trials: u64) -> Vec<ReplicationInit> {
     inits
 }
 
-/// Runs the inits in one world; returns every outcome and the drained records.
+/// Runs the inits in one batch; returns every outcome and the drained records.
 pub fn run(
     params: &Params,
     inits: &[ReplicationInit],
