@@ -1,5 +1,8 @@
 //! The command line: one `clap` derive, one variant per subcommand; the
 //! `///` above each is its help.
+// The `///` comments here are clap's help texts, printed as written
+// (`<seed>`, `[params]`), not Markdown for rustdoc.
+#![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
 use crate::log::LogLevel;
 use clap::{Args, Parser, Subcommand};
