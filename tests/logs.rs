@@ -19,7 +19,8 @@ use std::path::{Path, PathBuf};
 /// --log-every 50`. A change is a change of the log's content: make it only
 /// on purpose, and regenerate it with
 ///     IMSIM_PRINT_GOLDEN=1 cargo test golden_log -- --nocapture
-const GOLDEN_LOG_DIGEST: u64 = 0xba4c307448b6ee17;
+/// (Changed by issue 13 from 0xba4c307448b6ee17: the `/eval/trial` messages.)
+const GOLDEN_LOG_DIGEST: u64 = 0x69c1c083c33225ca;
 
 /// Sends every record to two sinks.
 struct Tee<'a>(&'a mut dyn RecordSink, &'a mut dyn RecordSink);
@@ -123,7 +124,8 @@ fn every_message_validates_against_its_channels_schema() {
         }
     }
     let topics: Vec<&str> = checked.keys().map(String::as_str).collect();
-    assert_eq!(topics, ["/arm/joints", "/arm/scene", "/eval", "/events", "/trial"]);
+    assert_eq!(topics, ["/arm/joints", "/arm/scene", "/eval", "/eval/trial", "/events", "/trial"]);
+    assert_eq!(checked["/eval/trial"], checked["/eval"], "one /eval/trial message per evaluation");
     assert_eq!(checked["/trial"], 1200);
     // The validator is not vacuous: a message missing a required field fails.
     let schema: serde_json::Value = serde_json::from_str(imsim::log::messages::TRIAL_SCHEMA).unwrap();
@@ -213,7 +215,7 @@ fn summary_logs_hold_only_evaluations_and_events() {
     let (history, paths) = run_logged(&dir, &params, &inits, &[0], LogLevel::Summary, 1000);
     let log = read_log(&paths[0]).unwrap();
     let topics: Vec<&str> = log.channels.iter().map(|c| c.topic.as_str()).collect();
-    assert_eq!(topics, ["/eval", "/events"]);
+    assert_eq!(topics, ["/eval", "/eval/trial", "/events"]);
     assert_eq!(log.evals, history.evals[0]);
     assert!(log.trials.is_empty() && history.trials[0].is_empty());
     assert_eq!(paths[0], log_path(&dir, &log.identity));
@@ -414,14 +416,22 @@ fn the_foxglove_layout_plots_fields_the_logs_have() {
     let layout: serde_json::Value =
         serde_json::from_str(include_str!("../schemas/foxglove-layout.json")).unwrap();
     let schema: serde_json::Value = serde_json::from_str(imsim::log::messages::EVALUATION_SCHEMA).unwrap();
+    let x_schema: serde_json::Value =
+        serde_json::from_str(imsim::log::messages::EVALUATION_TRIAL_SCHEMA).unwrap();
     let panels = layout["configById"].as_object().unwrap();
     let mut plotted = Vec::new();
     for (id, config) in panels {
+        // Lichtblick reads one title key, Foxglove the other (issue 13).
+        let title =
+            config["lichtblickPanelTitle"].as_str().unwrap_or_else(|| panic!("{id}: no Lichtblick title"));
+        assert_eq!(config["foxglovePanelTitle"], title, "{id}: the same title for Foxglove");
         if id.starts_with("Plot!") {
-            let x = config["xAxisPath"]["value"].as_str().unwrap();
-            for path in
-                config["paths"].as_array().unwrap().iter().map(|p| p["value"].as_str().unwrap()).chain([x])
-            {
+            // Training trials from /eval/trial: Lichtblick 1.28 draws nothing when the
+            // x axis is a path on the same topic as the series (issue 13).
+            assert_eq!(config["xAxisVal"], "custom", "{id}");
+            assert_eq!(config["xAxisPath"]["value"], "/eval/trial.trial", "{id}");
+            assert!(x_schema["properties"].get("trial").is_some());
+            for path in config["paths"].as_array().unwrap().iter().map(|p| p["value"].as_str().unwrap()) {
                 let field = path.strip_prefix("/eval.").unwrap_or_else(|| panic!("{path} is not on /eval"));
                 let name = field.split('[').next().unwrap();
                 assert!(

@@ -6,6 +6,7 @@ mod common;
 mod determinism;
 mod experiment;
 mod golden;
+mod issue_13_viewer_logs;
 mod logs;
 mod resume;
 mod schedule;

@@ -4,7 +4,7 @@
 use crate::cli::InspectArgs;
 use crate::error::{Error, Result};
 use crate::log::{
-    ChannelSummary, EPOCH_NS, LogContents, LogIdentity, LogLevel, read_log, trials_to_criterion,
+    ChannelSummary, EPOCH_NS, LogContents, LogIdentity, LogLevel, check_chunks, read_log, trials_to_criterion,
 };
 use crate::results::{ReplicationResult, table};
 use serde::Serialize;
@@ -136,6 +136,7 @@ impl Inspection {
 /// Reads the log and prints the inspection, as text or JSON.
 pub fn inspect(args: &InspectArgs) -> Result<()> {
     let log = read_log(&args.file)?;
+    check_chunks(&args.file, &log)?;
     let inspection = Inspection::new(&args.file.display().to_string(), &log);
     if args.json {
         let json = serde_json::to_string_pretty(&inspection)

@@ -9,14 +9,20 @@ use serde::{Deserialize, Serialize};
 
 /// The `/eval` topic.
 pub const EVAL_TOPIC: &str = "/eval";
+/// The `/eval/trial` topic: the training trials of each `/eval` message.
+pub const EVAL_TRIAL_TOPIC: &str = "/eval/trial";
 /// The `/trial` topic.
 pub const TRIAL_TOPIC: &str = "/trial";
 /// Schema name of `/eval`.
 pub const EVALUATION_SCHEMA_NAME: &str = "imsim.Evaluation";
+/// Schema name of `/eval/trial`.
+pub const EVALUATION_TRIAL_SCHEMA_NAME: &str = "imsim.EvaluationTrial";
 /// Schema name of `/trial`.
 pub const TRIAL_SCHEMA_NAME: &str = "imsim.Trial";
 /// The JSON schema of `/eval` (`schemas/imsim.Evaluation.json`).
 pub const EVALUATION_SCHEMA: &str = include_str!("../../schemas/imsim.Evaluation.json");
+/// The JSON schema of `/eval/trial` (`schemas/imsim.EvaluationTrial.json`).
+pub const EVALUATION_TRIAL_SCHEMA: &str = include_str!("../../schemas/imsim.EvaluationTrial.json");
 /// The JSON schema of `/trial` (`schemas/imsim.Trial.json`).
 pub const TRIAL_SCHEMA: &str = include_str!("../../schemas/imsim.Trial.json");
 
@@ -105,6 +111,21 @@ impl Evaluation {
             predictor: fill(&self.predictor),
         })
     }
+}
+
+/// One `/eval/trial` message: the `trial` of the `/eval` message written
+/// just before it, at the same time and with the same sequence number.
+///
+/// It exists for viewers: a Plot whose x axis is a message path on the same
+/// topic as its series draws nothing in Lichtblick 1.28 (its plot data
+/// builder drops the series of the x axis's topic), so the layout's Figures
+/// 4–5 take their x axis, training trials, from this topic (README,
+/// "Opening a run in Foxglove").
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EvaluationTrial {
+    /// Training trials done when the evaluation was taken.
+    pub trial: u64,
 }
 
 /// One `/trial` message: a [`TrialRecord`] without its clock, which is the
@@ -212,9 +233,12 @@ mod tests {
             prediction: 0.25,
             reinforcement: 0.75,
         });
-        for (schema, fields) in
-            [(EVALUATION_SCHEMA, serialised_fields(&eval)), (TRIAL_SCHEMA, serialised_fields(&trial))]
-        {
+        let at = EvaluationTrial { trial: eval.trial };
+        for (schema, fields) in [
+            (EVALUATION_SCHEMA, serialised_fields(&eval)),
+            (EVALUATION_TRIAL_SCHEMA, serialised_fields(&at)),
+            (TRIAL_SCHEMA, serialised_fields(&trial)),
+        ] {
             let (props, required) = schema_fields(schema);
             assert!(fields.is_subset(&props), "serialised {fields:?} beyond the schema's {props:?}");
             assert!(required.is_subset(&fields), "required {required:?} not all serialised in {fields:?}");
@@ -223,6 +247,7 @@ mod tests {
         let title =
             |s: &str| serde_json::from_str::<Value>(s).unwrap()["title"].as_str().unwrap().to_string();
         assert_eq!(title(EVALUATION_SCHEMA), EVALUATION_SCHEMA_NAME);
+        assert_eq!(title(EVALUATION_TRIAL_SCHEMA), EVALUATION_TRIAL_SCHEMA_NAME);
         assert_eq!(title(TRIAL_SCHEMA), TRIAL_SCHEMA_NAME);
     }
 

@@ -8,15 +8,19 @@
 //! - [`writer`]: [`LogSink`], the [`RecordSink`](crate::batch::RecordSink)
 //!   that writes the files;
 //! - [`read`]: [`read_log`], which reads one back (and refuses files that are
-//!   not imsim logs with one line).
+//!   not imsim logs with one line);
+//! - [`chunks`]: [`check_chunks`], whether viewers can find the recording's
+//!   start in its chunk indexes.
 //!
 //! Time in a log is simulated time: [`EPOCH_NS`] plus 50 ms per training move.
 
+pub mod chunks;
 pub mod foxglove;
 pub mod messages;
 pub mod read;
 pub mod writer;
 
+pub use chunks::check_chunks;
 pub use read::{ChannelSummary, LogContents, read_log};
 pub use writer::LogSink;
 

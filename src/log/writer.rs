@@ -11,8 +11,9 @@
 
 use super::foxglove::{EVENTS_TOPIC, JOINTS_TOPIC, SCENE_TOPIC, event, joints, scene};
 use super::messages::{
-    EVAL_TOPIC, EVALUATION_SCHEMA, EVALUATION_SCHEMA_NAME, Evaluation, TRIAL_SCHEMA, TRIAL_SCHEMA_NAME,
-    TRIAL_TOPIC, Trial,
+    EVAL_TOPIC, EVAL_TRIAL_TOPIC, EVALUATION_SCHEMA, EVALUATION_SCHEMA_NAME, EVALUATION_TRIAL_SCHEMA,
+    EVALUATION_TRIAL_SCHEMA_NAME, Evaluation, EvaluationTrial, TRIAL_SCHEMA, TRIAL_SCHEMA_NAME, TRIAL_TOPIC,
+    Trial,
 };
 use super::{LogIdentity, LogLevel, log_path, meets_criterion, sim_time};
 use crate::batch::RecordSink;
@@ -61,6 +62,9 @@ struct ReplicationLog {
     /// Messages written.
     messages: u64,
     eval: Channel,
+    /// The `/eval/trial` channel: each message follows its `/eval` message
+    /// with the same sequence number, so only its id is kept.
+    eval_trial: u16,
     events: Channel,
     trial: Option<Channel>,
     joints: Option<Channel>,
@@ -208,7 +212,8 @@ impl ReplicationLog {
             ))
         };
         let mut stream = mcap::read::RawMessageStream::new(&old).map_err(|_| short(0))?;
-        let topics: Vec<(u16, &str)> = log.channels().iter().flatten().map(|(c, t)| (c.id, *t)).collect();
+        let mut topics: Vec<(u16, &str)> = log.channels().iter().flatten().map(|(c, t)| (c.id, *t)).collect();
+        topics.push((log.eval_trial, EVAL_TRIAL_TOPIC));
         for read in 0..state.messages {
             let m = stream.next().and_then(|m| m.ok()).ok_or_else(|| short(read))?;
             let topic = stream.get_channel(m.header.channel_id).map(|c| c.topic.clone());
@@ -269,13 +274,18 @@ impl ReplicationLog {
 
     /// Ends the current chunk and makes everything written so far durable,
     /// so that a reader of the file finds at least [`LogState::messages`] messages.
+    /// Before the first message it does nothing: the open chunk holds only
+    /// schemas and channels, and ending it would leave a chunk with no message.
     fn sync(&mut self) -> Result<()> {
+        if self.messages == 0 {
+            return Ok(());
+        }
         self.writer.flush().map_err(|e| mcap_error(&self.path, disk(e)))?;
         self.file.sync_data().map_err(|e| mcap_error(&self.path, e))
     }
 
     /// Opens a new file at `at` for the log of `identity` (whose final path
-    /// is `path`) and writes the schemas, channels and metadata.
+    /// is `path`) and writes the metadata, schemas and channels.
     fn open(
         path: PathBuf,
         at: &Path,
@@ -307,10 +317,36 @@ impl ReplicationLog {
             .chunk_size(Some(CHUNK_SIZE))
             .create(BufWriter::new(file))
             .map_err(fail)?;
+        // The metadata record first: it lives outside chunks, so the writer ends
+        // the open chunk before writing it. Written after the schemas and
+        // channels (which open a chunk), it left a chunk holding no message,
+        // whose index starts at 0 ns: Lichtblick and Foxglove take the
+        // recording's start from the chunk indexes and put it in 1970 (issue 13).
+        let metadata = BTreeMap::from([
+            ("imsim_version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+            ("condition".to_string(), identity.condition.name().to_string()),
+            ("predictor_lr".to_string(), identity.predictor_lr.to_string()),
+            ("replication".to_string(), identity.replication.to_string()),
+            ("seed".to_string(), identity.seed.to_string()),
+            ("level".to_string(), level.name().to_string()),
+            ("log_every".to_string(), log_every.to_string()),
+            ("epoch_ns".to_string(), super::EPOCH_NS.to_string()),
+            ("move_ns".to_string(), super::MOVE_NS.to_string()),
+            ("config".to_string(), config_json.to_string()),
+        ]);
+        writer.write_metadata(&Metadata { name: METADATA_NAME.to_string(), metadata }).map_err(fail)?;
         let json = |name: &'static str, schema: &'static str| (name, "jsonschema", schema.as_bytes());
         let eval =
             add_channel(&mut writer, EVAL_TOPIC, json(EVALUATION_SCHEMA_NAME, EVALUATION_SCHEMA), "json")
                 .map_err(fail)?;
+        let eval_trial = add_channel(
+            &mut writer,
+            EVAL_TRIAL_TOPIC,
+            json(EVALUATION_TRIAL_SCHEMA_NAME, EVALUATION_TRIAL_SCHEMA),
+            "json",
+        )
+        .map_err(fail)?
+        .id;
         let events = add_foxglove_channel::<Log>(&mut writer, EVENTS_TOPIC).map_err(fail)?;
         let trial = if level >= LogLevel::Trials {
             Some(
@@ -328,19 +364,6 @@ impl ReplicationLog {
         } else {
             (None, None)
         };
-        let metadata = BTreeMap::from([
-            ("imsim_version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
-            ("condition".to_string(), identity.condition.name().to_string()),
-            ("predictor_lr".to_string(), identity.predictor_lr.to_string()),
-            ("replication".to_string(), identity.replication.to_string()),
-            ("seed".to_string(), identity.seed.to_string()),
-            ("level".to_string(), level.name().to_string()),
-            ("log_every".to_string(), log_every.to_string()),
-            ("epoch_ns".to_string(), super::EPOCH_NS.to_string()),
-            ("move_ns".to_string(), super::MOVE_NS.to_string()),
-            ("config".to_string(), config_json.to_string()),
-        ]);
-        writer.write_metadata(&Metadata { name: METADATA_NAME.to_string(), metadata }).map_err(fail)?;
         Ok(Self {
             path,
             identity,
@@ -348,6 +371,7 @@ impl ReplicationLog {
             file: handle,
             messages: 0,
             eval,
+            eval_trial,
             events,
             trial,
             joints,
@@ -401,7 +425,9 @@ impl ReplicationLog {
 
     fn eval(&mut self, params: &Params, r: &EvalRecord) -> Result<()> {
         let t = sim_time(r.moves);
+        let at = Channel { id: self.eval_trial, ..self.eval };
         self.eval = self.write_json(self.eval, t, &Evaluation::from(r))?;
+        self.write_json(at, t, &EvaluationTrial { trial: r.trial })?;
         self.last_eval = Some(*r);
         if self.criterion.is_none() && meets_criterion(params, r) {
             self.criterion = Some(r.trial);

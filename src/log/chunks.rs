@@ -1,0 +1,62 @@
+//! [`check_chunks`]: a log's chunk indexes must let a viewer find the
+//! recording's start (issue 13).
+//!
+//! Lichtblick and Foxglove take a recording's start as the smallest
+//! `message_start_time` over the chunk indexes, not the Statistics record. A
+//! chunk holding no message has start and end time 0 by the MCAP spec, so a
+//! single empty chunk puts the start on 1970-01-01 and the viewer cannot
+//! preload the file ("Time range is too long to be supported"), while the
+//! MCAP libraries' readers read it without a word. Hence every chunk must
+//! hold messages and none may start before the first message.
+
+use super::LogContents;
+use crate::error::{Error, Result};
+use mcap::Summary;
+use mcap::records::ChunkIndex;
+use std::path::Path;
+
+/// What is wrong with `chunks`, the chunk indexes of a file whose first
+/// message is at `first` (ns), if anything: a chunk without messages, or one
+/// whose index starts before the first message.
+pub fn chunk_problem(chunks: &[ChunkIndex], first: Option<u64>) -> Option<String> {
+    let n = chunks.len();
+    for (i, c) in chunks.iter().enumerate() {
+        let at = c.chunk_start_offset;
+        if c.message_index_offsets.is_empty() {
+            return Some(format!(
+                "chunk {i} of {n} (at byte {at}) holds no message, so its index starts at {} ns",
+                c.message_start_time
+            ));
+        }
+        if let Some(first) = first
+            && c.message_start_time < first
+        {
+            return Some(format!(
+                "chunk {i} of {n} (at byte {at}) starts at {} ns, before the first message ({first} ns)",
+                c.message_start_time
+            ));
+        }
+    }
+    None
+}
+
+/// Checks that the chunk indexes of the log at `path` (already read as
+/// `log`) all hold messages and start no earlier than its first message; an
+/// [`Error::Input`] of one line says which chunk does not, and what a viewer
+/// makes of it.
+pub fn check_chunks(path: &Path, log: &LogContents) -> Result<()> {
+    let bytes =
+        std::fs::read(path).map_err(|e| Error::Input(format!("{}: cannot read: {e}", path.display())))?;
+    let summary = Summary::read(&bytes)
+        .ok()
+        .flatten()
+        .ok_or_else(|| Error::Input(format!("{}: no readable summary section", path.display())))?;
+    let first = log.channels.iter().filter_map(|c| c.first_time).min();
+    match chunk_problem(&summary.chunk_indexes, first) {
+        None => Ok(()),
+        Some(why) => Err(Error::Input(format!(
+            "{}: {why}: Lichtblick and Foxglove would start the recording on 1970-01-01 and fail to preload it (imsim before the fix of issue 13 wrote such logs; run it again to get one they open)",
+            path.display()
+        ))),
+    }
+}

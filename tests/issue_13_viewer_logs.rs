@@ -1,0 +1,172 @@
+//! Issue 13, "Replay in a real viewer": every log a run writes (a new run at
+//! every level, an interrupted run, a resumed one) has chunk indexes a viewer
+//! can take the recording's start from, and `inspect` refuses one that has not.
+//! The browser test itself is `tests/viewer/run.sh` (run by `.ci/run`).
+
+use crate::common::{imsim, scratch, stderr};
+use imsim::log::chunks::chunk_problem;
+use imsim::log::sim_time;
+use mcap::records::{ChunkIndex, MessageHeader};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Every `.mcap` file under `dir`, sorted.
+fn logs_under(dir: &Path) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let p = entry.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|e| e == "mcap") {
+                files.push(p);
+            }
+        }
+    }
+    files.sort();
+    files
+}
+
+/// What Lichtblick needs of a log: every chunk index has messages, and the
+/// smallest chunk start is the Statistics start, the run-start event at
+/// simulated time 0. `imsim inspect` agrees.
+fn assert_viewer_ready(path: &Path) {
+    let bytes = std::fs::read(path).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary section");
+    let stats = summary.stats.expect("a Statistics record");
+    let chunks = &summary.chunk_indexes;
+    assert!(!chunks.is_empty(), "{}: no chunk", path.display());
+    assert_eq!(stats.chunk_count as usize, chunks.len());
+    for (i, c) in chunks.iter().enumerate() {
+        assert!(!c.message_index_offsets.is_empty(), "{}: chunk {i} holds no message: {c:?}", path.display());
+        assert!(c.message_start_time <= c.message_end_time, "{}: chunk {i}", path.display());
+    }
+    let start = chunks.iter().map(|c| c.message_start_time).min().unwrap();
+    let end = chunks.iter().map(|c| c.message_end_time).max().unwrap();
+    assert_eq!(start, stats.message_start_time, "{}: chunk start vs Statistics", path.display());
+    assert_eq!(end, stats.message_end_time, "{}: chunk end vs Statistics", path.display());
+    assert_eq!(start, sim_time(0), "{}: the run-start event opens the log", path.display());
+    let out = imsim(&["inspect", path.to_str().unwrap()]);
+    assert!(out.status.success(), "{}: {}", path.display(), stderr(&out));
+}
+
+fn run(out: &Path, level: &str, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "run",
+        "--condition",
+        "tp",
+        "--replications",
+        "2",
+        "--world-size",
+        "1",
+        "--trials",
+        "3000",
+        "--log",
+        level,
+        "--log-every",
+        "200",
+        "--checkpoint-every",
+        "500",
+        "--force",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend(extra);
+    imsim(&args)
+}
+
+#[test]
+fn issue_13_every_chunk_holds_messages_at_every_level_interrupted_and_resumed() {
+    let dir = scratch("issue-13-levels");
+    for level in ["summary", "trials", "steps"] {
+        let out = dir.join(level);
+        let done = run(&out, level, &[]);
+        assert!(done.status.success(), "{level}: {}", stderr(&done));
+        let logs = logs_under(&out);
+        assert_eq!(logs.len(), 2, "{level}");
+        logs.iter().for_each(|p| assert_viewer_ready(p));
+    }
+    // Interrupted at the first move and between checkpoints: the closed logs,
+    // then the logs `resume` rebuilds from the checkpoints and finishes.
+    for halt in ["1", "17000"] {
+        let out = dir.join(format!("halted-{halt}"));
+        let stopped = run(&out, "steps", &["--halt-after", halt]);
+        assert_eq!(stopped.status.code(), Some(130), "{}", stderr(&stopped));
+        let logs = logs_under(&out);
+        assert_eq!(logs.len(), 2);
+        logs.iter().for_each(|p| assert_viewer_ready(p));
+        let resumed = imsim(&["resume", out.to_str().unwrap()]);
+        assert!(resumed.status.success(), "{}", stderr(&resumed));
+        assert_eq!(logs_under(&out), logs);
+        logs.iter().for_each(|p| assert_viewer_ready(p));
+    }
+}
+
+/// Rewrites the imsim log `good` as imsim did before issue 13: schemas and
+/// channels, then the metadata record (which ends the chunk they opened, with
+/// no message in it), then the messages.
+fn with_empty_first_chunk(good: &Path, bad: &Path) {
+    let bytes = std::fs::read(good).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let file = std::io::BufWriter::new(std::fs::File::create(bad).unwrap());
+    let mut w = mcap::WriteOptions::new().library("imsim/before-issue-13").create(file).unwrap();
+    let mut ids = BTreeMap::new();
+    for (id, c) in &summary.channels {
+        let s = c.schema.as_ref().unwrap();
+        let sid = w.add_schema(&s.name, &s.encoding, &s.data).unwrap();
+        ids.insert(*id, w.add_channel(sid, &c.topic, &c.message_encoding, &c.metadata).unwrap());
+    }
+    for index in &summary.metadata_indexes {
+        w.write_metadata(&mcap::read::metadata(&bytes, index).unwrap()).unwrap();
+    }
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let header = MessageHeader {
+            channel_id: ids[&m.channel.id],
+            sequence: m.sequence,
+            log_time: m.log_time,
+            publish_time: m.publish_time,
+        };
+        w.write_to_known_channel(&header, &m.data).unwrap();
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn issue_13_inspect_reports_a_log_whose_chunks_start_before_its_first_message() {
+    let dir = scratch("issue-13-inspect");
+    let out = dir.join("run");
+    assert!(run(&out, "summary", &[]).status.success());
+    let good = out.join("logs/tp/lr-0.05/rep-0.mcap");
+    let bad = dir.join("empty-chunk.mcap");
+    with_empty_first_chunk(&good, &bad);
+    // The MCAP readers take it, and so does read_log: it is the viewers that fail.
+    assert_eq!(imsim::log::read_log(&bad).unwrap().digest, imsim::log::read_log(&good).unwrap().digest);
+    let chunks = mcap::Summary::read(&std::fs::read(&bad).unwrap()).unwrap().unwrap().chunk_indexes;
+    assert_eq!(chunks[0].message_start_time, 0, "the rewrite has the old empty chunk");
+
+    let o = imsim(&["inspect", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.starts_with("imsim: error: ") && err.contains("empty-chunk.mcap"), "{err}");
+    assert!(err.contains("chunk 0 of") && err.contains("holds no message") && err.contains("1970"), "{err}");
+
+    // A chunk with messages whose index starts before the first message.
+    let first = sim_time(0);
+    let chunk = |start: u64| ChunkIndex {
+        message_start_time: start,
+        message_end_time: first + 10,
+        chunk_start_offset: 8,
+        chunk_length: 100,
+        message_index_offsets: BTreeMap::from([(1, 200)]),
+        message_index_length: 30,
+        compression: "zstd".to_string(),
+        compressed_size: 50,
+        uncompressed_size: 90,
+    };
+    assert_eq!(chunk_problem(&[chunk(first), chunk(first + 5)], Some(first)), None);
+    let why = chunk_problem(&[chunk(first), chunk(first - 1)], Some(first)).unwrap();
+    assert!(why.starts_with("chunk 1 of 2") && why.contains("before the first message"), "{why}");
+}
