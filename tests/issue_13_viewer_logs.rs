@@ -58,7 +58,7 @@ fn run(out: &Path, level: &str, extra: &[&str]) -> std::process::Output {
         "tp",
         "--replications",
         "2",
-        "--world-size",
+        "--group-size",
         "1",
         "--trials",
         "3000",
