@@ -25,6 +25,7 @@ pub mod records;
 pub mod simd;
 pub mod snapshot;
 pub mod spawn;
+pub mod state;
 
 mod act;
 mod evaluate;
