@@ -30,6 +30,8 @@ pub enum Command {
     Inspect(InspectArgs),
     /// Continue an interrupted `run` or `experiment` from its checkpoints (results bit-identical to an uninterrupted run).
     Resume(ResumeArgs),
+    /// Put the shards of an experiment (`experiment --shard K/N`) together: the results one machine writes, byte for byte.
+    Merge(MergeArgs),
 }
 
 /// Checkpoint options of the commands that can be interrupted and resumed.
@@ -185,9 +187,28 @@ pub struct ExperimentArgs {
     /// Replications per group (cells share groups). Results do not depend on it.
     #[arg(long, alias = "world-size", default_value_t = crate::runner::DEFAULT_GROUP_SIZE, value_parser = group_size)]
     pub group_size: usize,
+    /// Run only part K of N of the whole replication list (variants, then
+    /// cells, then replications, in file order; contiguous), e.g. one Slurm
+    /// array task each; `imsim merge` puts the parts together.
+    #[arg(long, value_name = "K/N", value_parser = shard)]
+    pub shard: Option<Shard>,
     /// Checkpoint options.
     #[command(flatten)]
     pub checkpoints: CheckpointArgs,
+}
+
+/// `imsim merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The shard directories (`imsim experiment --shard K/N --out SHARD_DIR`), in any order.
+    #[arg(value_name = "SHARD_DIR", required = true)]
+    pub shards: Vec<PathBuf>,
+    /// Where the whole experiment's results go.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Overwrite an output directory that already holds a finished experiment.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `imsim plot`.

@@ -34,5 +34,6 @@ pub fn run(cli: cli::Cli) -> Result<()> {
         cli::Command::Plot(args) => commands::plot::plot(&args),
         cli::Command::Inspect(args) => commands::inspect::inspect(&args),
         cli::Command::Resume(args) => commands::resume::resume(&args),
+        cli::Command::Merge(args) => commands::merge::merge(&args),
     }
 }

@@ -1,5 +1,6 @@
-//! What an experiment writes once its replications are done:
-//! `experiment.json`, `replications.csv`, `fig3.png`, each condition's
+//! What an experiment writes once its replications are done (after a run,
+//! and when `imsim merge` puts shards together): `experiment.json`, then,
+//! once `replications.csv` is written, `fig3.png`, each condition's
 //! `fig4-5-<condition>.png`, then `cells.csv` (whose presence marks the
 //! directory finished); for an experiment with variants, `variants.csv` and
 //! `fig-variants.png` over the variants' cells.
@@ -9,7 +10,6 @@ use crate::experiment::cells::{CellSummary, cells_csv, summarize, write_cells};
 use crate::experiment::{Experiment, FIG45_TRIALS, RepKey, learnable_tasks, representatives};
 use crate::outdir::write_atomic;
 use crate::plot;
-use crate::results::{ReplicationResult, write_csv};
 use imsim_systems::records::EvalRecord;
 use serde::Serialize;
 use std::path::Path;
@@ -34,24 +34,24 @@ pub fn write_experiment_json(dir: &Path, experiment: &Experiment) -> Result<()> 
     write_atomic(&dir.join("experiment.json"), &json)
 }
 
-/// Writes the report of one experiment without variants into `dir` from its
-/// rows and each replication's evaluations up to [`FIG45_TRIALS`] (both in
-/// [`Experiment::inits`] order): `replications.csv`, the figures, then
-/// `cells.csv`. Returns the cells.
+/// Writes the report of one experiment without variants into `dir`, whose
+/// `replications.csv` is written: the figures, then `cells.csv`. `rows` are
+/// the keys of its replications in [`Experiment::inits`] order; `evals(i)`
+/// gives replication `i`'s evaluations up to [`FIG45_TRIALS`] and is asked
+/// for the representatives only (from memory after a run, from the MCAP
+/// logs for `imsim merge`). Returns the cells.
 pub fn write(
     dir: &Path,
     experiment: &Experiment,
-    rows: &[ReplicationResult],
-    evals: &[Vec<EvalRecord>],
+    rows: &[RepKey],
+    mut evals: impl FnMut(usize) -> Result<Vec<EvalRecord>>,
 ) -> Result<Vec<CellSummary>> {
-    write_csv(dir, rows, experiment.params.objects.len())?;
     let cells = summarize(experiment, rows);
     plot::fig3(&dir.join("fig3.png"), &cells)?;
-    let keys: Vec<RepKey> = rows.iter().map(RepKey::from).collect();
     let tasks = learnable_tasks(&experiment.params);
-    for i in representatives(&keys) {
-        let path = dir.join(plot::fig45_name(&keys[i]));
-        plot::fig45(&path, &evals[i], &tasks, &plot::fig45_title(&keys[i]), FIG45_TRIALS)?;
+    for i in representatives(rows) {
+        let path = dir.join(plot::fig45_name(&rows[i]));
+        plot::fig45(&path, &evals(i)?, &tasks, &plot::fig45_title(&rows[i]), FIG45_TRIALS)?;
     }
     write_cells(dir, &cells)?;
     Ok(cells)

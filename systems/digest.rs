@@ -6,6 +6,9 @@ use crate::state::{Cover, Given, ReplicationState, Visitor, describe};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::Rng;
 
+/// The bits every NaN is digested as: the quiet NaN with the sign bit clear.
+pub const CANONICAL_NAN: u64 = 0x7ff8_0000_0000_0000;
+
 /// A running digest: each word is mixed in with SplitMix64.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Digest(u64);
@@ -23,10 +26,13 @@ impl Digest {
         self.0 = splitmix64(self.0 ^ x);
     }
 
-    /// Mixes in the bits of a float.
+    /// Mixes in the bits of a float; every NaN as [`CANONICAL_NAN`], since
+    /// the sign and payload of a NaN differ between instruction sets (x86
+    /// SSE makes `inf - inf` with the sign bit set, aarch64 without), while
+    /// every other value's bits are the same everywhere (SPEC §7).
     #[inline]
     pub fn float(&mut self, x: f64) {
-        self.word(x.to_bits());
+        self.word(if x.is_nan() { CANONICAL_NAN } else { x.to_bits() });
     }
 
     /// Mixes in the bits of every float of `xs`, in order.
@@ -124,5 +130,24 @@ mod tests {
         let mut nz = Digest::default();
         nz.float(-0.0);
         assert_ne!(z.value(), nz.value());
+    }
+
+    #[test]
+    fn every_nan_digests_alike() {
+        let digest = |bits: u64| {
+            let mut d = Digest::default();
+            d.float(f64::from_bits(bits));
+            d.value()
+        };
+        let canonical = digest(CANONICAL_NAN);
+        // x86's `inf - inf`, a signalling NaN, a payload, both signs.
+        for bits in
+            [0xfff8_0000_0000_0000, 0x7ff0_0000_0000_0001, 0x7ff8_dead_beef_0000, 0xffff_ffff_ffff_ffff]
+        {
+            assert!(f64::from_bits(bits).is_nan());
+            assert_eq!(digest(bits), canonical, "{bits:#x}");
+        }
+        assert_ne!(digest(f64::INFINITY.to_bits()), canonical);
+        assert_ne!(digest(f64::NEG_INFINITY.to_bits()), digest(f64::INFINITY.to_bits()));
     }
 }

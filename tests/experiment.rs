@@ -116,7 +116,7 @@ fn rows_and_evaluations_do_not_depend_on_the_grouping_into_groups() {
     let e = parse(SMALL, "small", "small", &Overriding { trials: Some(1500), ..Default::default() }).unwrap();
     let run = |group_size: usize, threads: usize| {
         let last = Mutex::new(experiment::Progress::default());
-        let done = experiment::run(&e, group_size, threads, FIG45_TRIALS, None, None, &|p| {
+        let done = experiment::run(&e, 0..8, group_size, threads, None, None, &|p| {
             let mut l = last.lock().unwrap();
             l.trials = l.trials.max(p.trials);
             l.replications = l.replications.max(p.replications);
@@ -141,10 +141,7 @@ fn rows_and_evaluations_do_not_depend_on_the_grouping_into_groups() {
 fn fig45_draws_one_replication_from_its_evaluations() {
     let e =
         parse(SMALL, "small", "small", &Overriding { replications: Some(1), ..Default::default() }).unwrap();
-    let done = experiment::run(&e, 8, 1, FIG45_TRIALS, None, None, &|_| {})
-        .unwrap()
-        .done()
-        .expect("not interrupted");
+    let done = experiment::run(&e, 0..4, 8, 1, None, None, &|_| {}).unwrap().done().expect("not interrupted");
     let dir = scratch("experiment-fig45");
     let path = dir.join("fig.png");
     fig45(&path, &done.evals[0], &learnable_tasks(&e.params), "tp", FIG45_TRIALS).unwrap();

@@ -43,3 +43,33 @@ fn golden_digests_are_unchanged() {
     }
     assert_eq!(got, GOLDEN, "results changed: see this file's header");
 }
+
+/// A replication made to fault on purpose (a learning rate so large that a
+/// critic weight overflows, then `inf - inf` makes a NaN): its digest is
+/// pinned, so it must be the same on every instruction set, although x86
+/// and aarch64 give that NaN different bits (the digest canonicalises NaN).
+const FAULT_GOLDEN: u64 = 0x0000_0000_0000_0000;
+
+#[test]
+fn a_replication_that_faults_has_a_pinned_digest() {
+    let mut params = params_every(500);
+    params.expert.critic_lr = 1e300;
+    let inits = [crate::common::init(0, imsim_systems::Condition::Tp, 0.05, 0, 3000)];
+    let (outcomes, _, batch) = run(&params, &inits, false);
+    let (trial, what) = outcomes[0].fault.expect("the replication faults");
+    assert!(trial < 3000, "it stopped early, at trial {trial} ({what})");
+    let nans: usize = batch
+        .worlds()
+        .flat_map(|w| {
+            let mut q = w.try_query::<&imsim_systems::components::Experts>().unwrap();
+            q.iter(w)
+                .map(|e| e.0.iter().flat_map(|x| x.critic).filter(|c| c.is_nan()).count())
+                .collect::<Vec<_>>()
+        })
+        .sum();
+    assert!(nans > 0, "the faulted state holds a NaN (what the canonicalisation is for)");
+    if std::env::var_os("IMSIM_PRINT_GOLDEN").is_some() {
+        println!("fault at trial {trial} ({what}): 0x{:016x}", outcomes[0].digest);
+    }
+    assert_eq!(outcomes[0].digest, FAULT_GOLDEN, "results changed: see this file's header");
+}

@@ -2,6 +2,7 @@
 
 mod bad_inputs;
 mod cli;
+mod cluster;
 mod common;
 mod determinism;
 mod experiment;

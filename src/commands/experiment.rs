@@ -17,10 +17,12 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
     };
     let experiment = file::load(args.file.as_deref(), &overriding)?;
     let out = args.out.clone().unwrap_or_else(|| {
-        PathBuf::from(format!("out/experiment-{}-seed-{}", experiment.name, experiment.seed))
+        let shard = args.shard.map_or(String::new(), |s| format!("-shard-{}-of-{}", s.k, s.n));
+        PathBuf::from(format!("out/experiment-{}-seed-{}{shard}", experiment.name, experiment.seed))
     });
     let job = Job::Experiment(ExperimentJob {
         experiment,
+        shard: args.shard,
         group_size: args.group_size,
         checkpoint_every: args.checkpoints.checkpoint_every,
     });

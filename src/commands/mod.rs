@@ -3,6 +3,7 @@
 pub mod calibrate;
 pub mod experiment;
 pub mod inspect;
+pub mod merge;
 pub mod plot;
 pub mod resume;
 pub mod run;

@@ -3,10 +3,9 @@
 //! did and the mean final learnable performance over all, each with a seeded
 //! 95% percentile bootstrap interval over replications.
 
-use super::{Cell, Experiment};
+use super::{Cell, Experiment, RepKey};
 use crate::error::{Error, Result};
 use crate::outdir::write_atomic;
-use crate::results::ReplicationResult;
 use crate::stats::{MeanCi, RESAMPLES, bootstrap_mean};
 use imsim_systems::Condition;
 use imsim_systems::model::random::{fnv1a, replication_seed, splitmix64};
@@ -43,8 +42,8 @@ pub fn bootstrap_seed(master: u64, condition: Condition, lr: f64, stat: &str) ->
     splitmix64(replication_seed(master, condition.name(), lr, u32::MAX) ^ fnv1a(stat))
 }
 
-/// Summarises one cell from its replications' rows (in replication order).
-pub fn summarize_cell(master: u64, cell: &Cell, rows: &[&ReplicationResult]) -> CellSummary {
+/// Summarises one cell from its replications' keys (in replication order).
+pub fn summarize_cell(master: u64, cell: &Cell, rows: &[&RepKey]) -> CellSummary {
     let (c, lr) = (cell.condition, cell.predictor_lr);
     let ttc: Vec<f64> = rows.iter().filter_map(|r| r.trials_to_criterion).map(|t| t as f64).collect();
     let perf: Vec<f64> = rows.iter().map(|r| r.final_learnable_mean).collect();
@@ -63,13 +62,14 @@ pub fn summarize_cell(master: u64, cell: &Cell, rows: &[&ReplicationResult]) -> 
     }
 }
 
-/// Summarises every cell of `experiment` from all its rows.
-pub fn summarize(experiment: &Experiment, rows: &[ReplicationResult]) -> Vec<CellSummary> {
+/// Summarises every cell of `experiment` from the keys of all its
+/// replications (the rows of its `replications.csv`).
+pub fn summarize(experiment: &Experiment, rows: &[RepKey]) -> Vec<CellSummary> {
     experiment
         .cells
         .iter()
         .map(|cell| {
-            let mut of: Vec<&ReplicationResult> = rows
+            let mut of: Vec<&RepKey> = rows
                 .iter()
                 .filter(|r| r.condition == cell.condition && r.predictor_lr == cell.predictor_lr)
                 .collect();
@@ -181,20 +181,13 @@ pub fn table(cells: &[CellSummary]) -> String {
 mod tests {
     use super::*;
 
-    fn row(k: u32, ttc: Option<u64>, perf: f64) -> ReplicationResult {
-        ReplicationResult {
+    fn row(k: u32, ttc: Option<u64>, perf: f64) -> RepKey {
+        RepKey {
             condition: Condition::Tp,
             predictor_lr: 0.05,
             replication: k,
-            seed: 0,
             trials_to_criterion: ttc,
             final_learnable_mean: perf,
-            final_performance: vec![],
-            first_touch: vec![],
-            trials: 1000,
-            moves: 0,
-            digest: String::new(),
-            fault: None,
         }
     }
 

@@ -121,33 +121,40 @@ pub struct Progress {
     pub replications: usize,
 }
 
-/// What an experiment's run returns: one row per replication and each
-/// replication's evaluations up to the horizon, both in [`Experiment::inits`] order.
+/// What an experiment's run returns: one row per replication it ran and
+/// each one's evaluations up to [`FIG45_TRIALS`], both in [`Experiment::inits`] order.
 #[derive(Debug)]
 pub struct Finished {
     /// One row per replication.
     pub rows: Vec<ReplicationResult>,
-    /// Evaluations per replication, those at trials ≤ the horizon.
+    /// Evaluations per replication, those at trials ≤ [`FIG45_TRIALS`].
     pub evals: Vec<Vec<EvalRecord>>,
 }
 
-/// Runs every replication of `experiment` through the runner: groups of at
-/// most `group_size` consecutive replications (in [`Experiment::inits`]
-/// order; cells share groups) on `threads` workers. Keeps each
-/// replication's evaluations at trials ≤ `horizon`, feeds `logs` (one sink
-/// per group), checkpoints as `checkpoints` says and reports `progress`
+/// Runs the replications `part` of `experiment` (indices into
+/// [`Experiment::inits`]; all of them for `0..total_replications()`, a
+/// `--shard`'s share otherwise) through the runner: groups of at most
+/// `group_size` consecutive replications (cells share groups) on `threads`
+/// workers. Keeps each replication's evaluations at trials ≤
+/// [`FIG45_TRIALS`] (what Figures 4–5 show), feeds `logs` (one sink per
+/// group), checkpoints as `checkpoints` says and reports `progress`
 /// (totals) from the workers. Neither the grouping, the thread count nor an
 /// interruption and resume changes a result.
 pub fn run(
     experiment: &Experiment,
+    part: Range<usize>,
     group_size: usize,
     threads: usize,
-    horizon: u64,
     logs: Option<&OpenLogs>,
     checkpoints: Option<&Checkpointing>,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Ran<Finished>> {
-    let all = experiment.inits();
+    let all = experiment.inits().get(part.clone()).map(<[_]>::to_vec).ok_or_else(|| {
+        Error::Input(format!(
+            "replications {part:?} are not all in the experiment's {}",
+            experiment.total_replications()
+        ))
+    })?;
     let inits: Vec<ReplicationInit> = all.iter().map(|(_, init)| *init).collect();
     let trials_done = AtomicU64::new(0);
     let finished = AtomicUsize::new(0);
@@ -155,7 +162,7 @@ pub fn run(
     let make_sink = |range: Range<usize>, saved: Option<&mut Decoder>| {
         let mut sink = ExperimentSink {
             run_length: inits[range.clone()].iter().map(|i| i.trials).collect(),
-            keeper: EvalKeeper::new(range.len(), horizon),
+            keeper: EvalKeeper::new(range.len(), FIG45_TRIALS),
             logs: None,
             done: 0,
             finished: &finished,
@@ -398,15 +405,15 @@ pub fn learnable_tasks(params: &Params) -> Vec<(usize, imsim_systems::params::Ta
         .collect()
 }
 
-/// The MCAP log hook: opens (or, given a checkpoint's state, resumes) the
-/// logs of the group holding replications `range` (in [`Experiment::inits`]
-/// order) of `experiment` in `dir`, one file per replication at
-/// [`crate::log::log_path`], level summary. The log directories are created
-/// (and checked) now, so a directory that cannot be written fails before
-/// anything runs.
-pub fn open_logs(dir: &Path, experiment: &Experiment) -> Result<Box<OpenLogs>> {
-    let ids: Vec<LogIdentity> = experiment
-        .inits()
+/// The MCAP log hook of a [`run`] of the replications `part` of
+/// `experiment`: opens (or, given a checkpoint's state, resumes) the logs of
+/// the group holding replications `range` (indices into `part`) in `dir`,
+/// one file per replication at [`crate::log::log_path`], level summary. The
+/// log directories are created (and checked) now, so a directory that
+/// cannot be written fails before anything runs.
+pub fn open_logs(dir: &Path, experiment: &Experiment, part: Range<usize>) -> Result<Box<OpenLogs>> {
+    let all = experiment.inits();
+    let ids: Vec<LogIdentity> = all[part.start.min(all.len())..part.end.min(all.len())]
         .iter()
         .map(|(c, init)| {
             let cell = &experiment.cells[*c];

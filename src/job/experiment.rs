@@ -1,23 +1,33 @@
 //! The `experiment` job: every cell of an experiment (under each of its
 //! variants, each into its own sub-directory), then the summaries and
-//! figures of `crate::experiment::report`.
+//! figures of `crate::report`; or, with `--shard K/N`, one part of its
+//! whole replication list (`super::shard`) and no summary (that needs every
+//! replication: `imsim merge` writes it).
 
 use super::Execution;
+use super::shard::{self, SHARD_JSON, ShardManifest, Share};
 use crate::checkpoint;
+use crate::cli::Shard;
 use crate::error::{Error, Result};
-use crate::experiment::cells::{CELLS_CSV, CellSummary, read_cells, table};
-use crate::experiment::{self, Experiment, FIG45_TRIALS, Progress, open_logs};
-use crate::results::{ReplicationResult, fault_error};
+use crate::experiment::cells::{CELLS_CSV, read_cells, table};
+use crate::experiment::{self, Experiment, Finished, Progress, RepKey, open_logs};
+use crate::results::{ReplicationResult, fault_error, write_csv};
 use crate::{outdir, progress, report};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
+
+/// The file of a variant's (or a shard's) rows; in a shard's variant
+/// directory, its presence marks the variant's share done.
+const REPLICATIONS_CSV: &str = "replications.csv";
 
 /// A resolved `imsim experiment`, as the checkpoint manifest stores it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ExperimentJob {
     /// The experiment, every override applied.
     pub experiment: Experiment,
+    /// The part of the whole replication list this job runs (all when `None`).
+    pub shard: Option<Shard>,
     /// Replications per group (a checkpoint holds whole groups).
     pub group_size: usize,
     /// `--checkpoint-every`.
@@ -25,73 +35,140 @@ pub struct ExperimentJob {
 }
 
 impl ExperimentJob {
-    /// The file whose presence marks the experiment's directory finished.
+    /// The file whose presence marks the experiment's directory finished
+    /// (for a shard, its manifest: an unfinished shard also holds a
+    /// checkpoint, which is refused first).
     pub(super) fn marker(&self) -> &'static str {
-        if self.experiment.variants.is_empty() { CELLS_CSV } else { report::VARIANTS }
+        if self.shard.is_some() {
+            SHARD_JSON
+        } else if self.experiment.variants.is_empty() {
+            CELLS_CSV
+        } else {
+            report::VARIANTS
+        }
     }
 
-    /// With `--force`: every variant's checkpoints and finished marker go.
+    /// With `--force`: every variant's checkpoints, finished marker and logs go.
     pub(super) fn clear(&self, out: &Path) -> Result<()> {
-        for (name, _) in self.experiment.variant_runs() {
-            let dir = name.map_or_else(|| out.to_path_buf(), |n| out.join(n));
+        for share in shard::shares(&self.experiment, 0..shard::total(&self.experiment)) {
+            let dir = share.dir(out);
             checkpoint::remove(&checkpoint::dir_of(&dir))?;
             outdir::remove_file(&dir.join(CELLS_CSV), "old results")?;
+            outdir::remove_file(&dir.join(REPLICATIONS_CSV), "old results")?;
+            // Removed, not overwritten in place: `imsim merge` may have
+            // hard-linked them.
+            outdir::remove_dir(&dir.join("logs"), "old logs")?;
         }
-        Ok(())
+        outdir::remove_file(&out.join(SHARD_JSON), "old shard manifest")
     }
 
-    /// Runs (or resumes) every variant; a variant whose `cells.csv` is
-    /// written is done and is not run again on resume. Returns the error to
-    /// report for replications that stopped on a non-finite value.
+    /// Runs (or resumes) every variant, or the shard's share of them; a
+    /// variant whose results are written is done and is not run again on
+    /// resume. Returns the error to report for replications that stopped
+    /// on a non-finite value.
     pub(super) fn execute(&self, exec: &Execution) -> Result<Option<Error>> {
+        match self.shard {
+            Some(s) => self.execute_shard(exec, s),
+            None => self.execute_whole(exec),
+        }
+    }
+
+    fn execute_whole(&self, exec: &Execution) -> Result<Option<Error>> {
         let experiment = &self.experiment;
         let out = &exec.out;
-        if experiment.variants.is_empty() {
-            return self.run_one(experiment, out, exec).map(|(_, fault)| fault);
-        }
         report::write_experiment_json(out, experiment)?;
         let mut summaries = Vec::new();
         let mut first_fault = None;
-        for (name, run) in experiment.variant_runs() {
-            let name = name.unwrap_or_default();
-            let dir = out.join(&name);
-            if exec.resume && dir.join(CELLS_CSV).exists() && !checkpoint::dir_of(&dir).exists() {
-                println!("variant {name}: done before the interruption");
-                summaries.push((name, read_cells(&dir.join(CELLS_CSV))?));
-                continue;
+        for share in shard::shares(experiment, 0..shard::total(experiment)) {
+            let dir = share.dir(out);
+            if let Some(name) = &share.variant {
+                if exec.resume && dir.join(CELLS_CSV).exists() && !checkpoint::dir_of(&dir).exists() {
+                    println!("variant {name}: done before the interruption");
+                    summaries.push((name.clone(), read_cells(&dir.join(CELLS_CSV))?));
+                    continue;
+                }
+                println!("variant {name}:");
+                outdir::prepare(&dir, CELLS_CSV, true)?;
             }
-            println!("variant {name}:");
-            outdir::prepare(&dir, CELLS_CSV, true)?;
-            let (cells, fault) = self.run_one(&run, &dir, exec)?;
-            checkpoint::remove(&checkpoint::dir_of(&dir))?;
-            first_fault = first_fault.or(fault);
-            summaries.push((name, cells));
+            let (finished, ran) = self.run_share(&share, &dir, exec)?;
+            let keys: Vec<RepKey> = finished.rows.iter().map(RepKey::from).collect();
+            let cells = report::write(&dir, &share.run, &keys, |i| Ok(finished.evals[i].clone()))?;
+            print!("{}", table(&cells));
+            println!("{ran}");
+            println!("results written to {}", dir.display());
+            first_fault = first_fault.or(fault_error(&finished.rows, &dir));
+            if let Some(name) = share.variant {
+                checkpoint::remove(&checkpoint::dir_of(&dir))?;
+                summaries.push((name, cells));
+            }
         }
-        report::write_variants(out, &summaries)?;
-        println!("variants summarised in {}", out.join(report::VARIANTS).display());
+        if !experiment.variants.is_empty() {
+            report::write_variants(out, &summaries)?;
+            println!("variants summarised in {}", out.join(report::VARIANTS).display());
+        }
         Ok(first_fault)
     }
 
-    /// Runs one experiment without variants into `dir` and writes its
-    /// report. Returns the cells and the fault error, if any.
-    fn run_one(
-        &self,
-        experiment: &Experiment,
-        dir: &Path,
-        exec: &Execution,
-    ) -> Result<(Vec<CellSummary>, Option<Error>)> {
+    /// A shard: its manifest (unfinished), each variant's share of its
+    /// replications (rows and logs, no summary), then the manifest finished.
+    /// A replication that stopped on a non-finite value is reported as a
+    /// warning: the shard is complete, and `imsim merge` reports it.
+    fn execute_shard(&self, exec: &Execution, shard: Shard) -> Result<Option<Error>> {
+        let experiment = &self.experiment;
+        let out = &exec.out;
+        let mut manifest = ShardManifest::new(experiment, shard)?;
+        report::write_experiment_json(out, experiment)?;
+        manifest.write(out)?;
+        let r = &manifest.replications;
+        println!(
+            "shard {}/{}: replications {}..{} of the experiment's {}",
+            shard.k, shard.n, r.start, r.end, manifest.total
+        );
+        for share in shard::shares(experiment, r.clone()) {
+            let dir = share.dir(out);
+            if let Some(name) = &share.variant {
+                if exec.resume && dir.join(REPLICATIONS_CSV).exists() && !checkpoint::dir_of(&dir).exists() {
+                    println!("variant {name}: done before the interruption");
+                    continue;
+                }
+                println!("variant {name}:");
+                outdir::prepare(&dir, REPLICATIONS_CSV, true)?;
+            }
+            let (finished, ran) = self.run_share(&share, &dir, exec)?;
+            print!("{}", crate::results::table(&finished.rows));
+            println!("{ran}");
+            if let Some(fault) = fault_error(&finished.rows, &dir) {
+                eprintln!("imsim: warning: {fault}");
+            }
+            if share.variant.is_some() {
+                checkpoint::remove(&checkpoint::dir_of(&dir))?;
+            }
+        }
+        manifest.finished = true;
+        manifest.write(out)?;
+        println!("shard written to {} (put the shards together with `imsim merge`)", out.display());
+        Ok(None)
+    }
+
+    /// Runs (or resumes) one variant's share of the replications into `dir`
+    /// (logs, checkpoints) and writes its `experiment.json` and
+    /// `replications.csv`. Returns what ran and the throughput line.
+    fn run_share(&self, share: &Share, dir: &Path, exec: &Execution) -> Result<(Finished, String)> {
+        let experiment = &share.run;
         report::write_experiment_json(dir, experiment)?;
-        let total = experiment.total_replications();
-        let bar = progress::trials_bar(experiment.total_trials(), "experiment");
+        let inits = experiment.inits();
+        let part = &inits[share.part.clone()];
+        let total = part.len();
+        let bar = progress::trials_bar(part.iter().map(|(_, i)| i.trials).sum(), "experiment");
         bar.set_message(format!("0/{total} replications"));
         let start = Instant::now();
-        let logs = open_logs(dir, experiment)?;
+        let logs = open_logs(dir, experiment, share.part.clone())?;
         let checkpoints = exec.checkpoints(dir, self.checkpoint_every);
         let ran = experiment::run(
             experiment,
+            share.part.clone(),
             self.group_size,
             exec.threads,
-            FIG45_TRIALS,
             Some(&*logs),
             Some(&checkpoints),
             &|p: Progress| {
@@ -102,13 +179,15 @@ impl ExperimentJob {
         bar.finish_and_clear();
         let finished = exec.completed(ran)?;
         let wall = start.elapsed().as_secs_f64();
-
-        let cells = report::write(dir, experiment, &finished.rows, &finished.evals)?;
-        print!("{}", table(&cells));
+        write_csv(dir, &finished.rows, experiment.params.objects.len())?;
         let moves = finished.rows.iter().map(|r: &ReplicationResult| r.moves).sum();
+        let cells = part.iter().map(|(c, _)| *c).fold(Vec::new(), |mut cs, c| {
+            if !cs.contains(&c) {
+                cs.push(c);
+            }
+            cs
+        });
         let what = format!("{total} replications in {} cells", cells.len());
-        println!("{}", exec.throughput(&what, moves, wall));
-        println!("results written to {}", dir.display());
-        Ok((cells, fault_error(&finished.rows, dir)))
+        Ok((finished, exec.throughput(&what, moves, wall)))
     }
 }

@@ -9,7 +9,9 @@
 //! a job.
 
 pub mod experiment;
+pub mod merge;
 pub mod run;
+pub mod shard;
 
 pub use experiment::ExperimentJob;
 pub use run::RunJob;
@@ -56,8 +58,8 @@ impl Job {
         threads: Option<u32>,
         halt_after: Option<u64>,
     ) -> Result<()> {
-        outdir::prepare(out, self.marker(), force)?;
         outdir::refuse_interrupted(out, force)?;
+        outdir::prepare(out, self.marker(), force)?;
         if force {
             self.clear(out)?;
         }

@@ -60,9 +60,26 @@ pub fn scratch(name: &str) -> PathBuf {
     dir
 }
 
+/// A command that runs the `imsim` binary; through the runner prefix in
+/// `IMSIM_TEST_RUNNER` when set (e.g. `qemu-aarch64 -L /usr/aarch64-linux-gnu`
+/// for a cross-built binary, where binfmt_misc is not mounted).
+pub fn imsim_command() -> Command {
+    let bin = env!("CARGO_BIN_EXE_imsim");
+    let runner = std::env::var("IMSIM_TEST_RUNNER").unwrap_or_default();
+    let mut words = runner.split_whitespace();
+    match words.next() {
+        Some(program) => {
+            let mut c = Command::new(program);
+            c.args(words).arg(bin);
+            c
+        }
+        None => Command::new(bin),
+    }
+}
+
 /// Runs the `imsim` binary with `args`.
 pub fn imsim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_imsim")).args(args).output().expect("spawn imsim")
+    imsim_command().args(args).output().expect("spawn imsim")
 }
 
 /// The binary's stderr, as text.

@@ -1,0 +1,179 @@
+#!/usr/bin/env bash
+# The real-Slurm test (issue 15), run by .ci/run after the test suite and
+# tests/cluster/aarch64.sh. It starts a single-node Slurm cluster (munged,
+# slurmctld, slurmd from Debian's packages, every file in a temporary
+# directory), submits the shipped examples/slurm scripts unchanged for
+# tests/cluster/experiment.toml (reduced: --trials 3000 --replications 3,
+# 4 array tasks), with shard 1 run by the cross-built aarch64 binary under
+# qemu and shard 2 interrupted once and requeued by Slurm (RequeueExit), waits
+# for the merge job, runs the same experiment on one machine and compares
+# the two directories byte for byte (diff -r: every CSV, JSON, figure and
+# MCAP log). The daemons it started are stopped by pid on exit.
+#
+# In CI (CI=true) a cluster that cannot start is a failure with the reason;
+# elsewhere, without root or Slurm, it says so and skips.
+#
+# Environment: IMSIM_BIN (x86-64 imsim, default target/debug/imsim from
+# `cargo test`), IMSIM_AARCH64_BIN (default
+# target/aarch64-unknown-linux-gnu/debug/imsim from tests/cluster/aarch64.sh),
+# IMSIM_SLURM_PORT (slurmctld's port, default 16817; slurmd uses the next).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+repo=$PWD
+started=$(date +%s)
+
+fail() {
+    echo "slurm.sh: FAIL: $*" >&2
+    exit 1
+}
+cannot() {
+    if [ "${CI:-}" = true ]; then
+        fail "$1"
+    fi
+    echo "slurm.sh: SKIPPED: $1 (run it as root on Debian: tests/cluster/slurm.sh)" >&2
+    exit 0
+}
+
+x86=${IMSIM_BIN:-$repo/target/debug/imsim}
+a64=${IMSIM_AARCH64_BIN:-$repo/target/aarch64-unknown-linux-gnu/debug/imsim}
+[ -x "$x86" ] || fail "no imsim binary at $x86: run cargo test --workspace first (or set IMSIM_BIN)"
+[ "$(id -u)" = 0 ] || cannot "the single-node cluster needs root"
+for tool in slurmctld slurmd sbatch scontrol munged munge; do
+    if ! command -v "$tool" >/dev/null; then
+        command -v apt-get >/dev/null || cannot "$tool is not installed and there is no apt-get"
+        echo "slurm.sh: installing slurmctld slurmd slurm-client munge"
+        apt-get update -q >/dev/null || fail "apt-get update failed"
+        DEBIAN_FRONTEND=noninteractive apt-get install -y -q slurmctld slurmd slurm-client munge >/dev/null \
+            || fail "cannot install slurmctld slurmd slurm-client munge"
+        break
+    fi
+done
+if [ ! -x "$a64" ] || ! command -v qemu-aarch64 >/dev/null; then
+    [ "${CI:-}" = true ] && fail "no aarch64 imsim at $a64 or no qemu-aarch64: tests/cluster/aarch64.sh builds it"
+    echo "slurm.sh: no aarch64 imsim at $a64: every shard runs the x86-64 binary" >&2
+    a64=
+fi
+
+tmp=$(mktemp -d /tmp/imsim-slurm.XXXXXX)
+mkdir -p "$tmp"/{munge,state,spool,log}
+chmod 700 "$tmp/munge"
+export SLURM_CONF=$tmp/slurm.conf
+cleanup() {
+    status=$?
+    scancel --quiet --user=root 2>/dev/null || true
+    for pidfile in "$tmp/d.pid" "$tmp/ctld.pid" "$tmp/munge/munged.pid"; do
+        if [ -s "$pidfile" ]; then
+            kill "$(cat "$pidfile")" 2>/dev/null || true
+        fi
+    done
+    if [ "$status" = 0 ]; then
+        rm -rf "$tmp"
+    else
+        echo "slurm.sh: the cluster's files and logs are kept in $tmp" >&2
+    fi
+}
+trap cleanup EXIT
+
+# munge on its own socket, with the packaged key.
+munged --force --socket="$tmp/munge/munge.socket" --pid-file="$tmp/munge/munged.pid" \
+    --log-file="$tmp/munge/munged.log" --seed-file="$tmp/munge/munged.seed" \
+    || fail "munged did not start: $(tail -3 "$tmp/munge/munged.log" 2>/dev/null)"
+munge -S "$tmp/munge/munge.socket" -n | unmunge -S "$tmp/munge/munge.socket" >/dev/null \
+    || fail "munge does not work: $(tail -3 "$tmp/munge/munged.log")"
+
+host=$(hostname)
+port=${IMSIM_SLURM_PORT:-16817}
+cat >"$SLURM_CONF" <<CONF
+ClusterName=imsim-ci
+SlurmctldHost=$host
+SlurmctldPort=$port
+SlurmdPort=$((port + 1))
+AuthType=auth/munge
+AuthInfo=socket=$tmp/munge/munge.socket
+CredType=cred/munge
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+SlurmUser=root
+SlurmdUser=root
+StateSaveLocation=$tmp/state
+SlurmdSpoolDir=$tmp/spool
+SlurmctldLogFile=$tmp/log/ctld.log
+SlurmdLogFile=$tmp/log/d.log
+SlurmctldPidFile=$tmp/ctld.pid
+SlurmdPidFile=$tmp/d.pid
+SchedulerType=sched/backfill
+SelectType=select/cons_tres
+SelectTypeParameters=CR_Core
+ReturnToService=2
+MpiDefault=none
+JobCompType=jobcomp/none
+AccountingStorageType=accounting_storage/none
+DependencyParameters=kill_invalid_depend
+RequeueExit=130
+NodeName=$host CPUs=$(nproc) RealMemory=1000 State=UNKNOWN
+PartitionName=main Nodes=ALL Default=YES MaxTime=INFINITE State=UP
+CONF
+slurmctld -f "$SLURM_CONF" || fail "slurmctld did not start: $(tail -5 "$tmp/log/ctld.log" 2>/dev/null)"
+slurmd -f "$SLURM_CONF" || fail "slurmd did not start: $(tail -5 "$tmp/log/d.log" 2>/dev/null)"
+for _ in $(seq 60); do
+    state=$(sinfo -h -n "$host" -o %t 2>/dev/null || true)
+    [ "$state" = idle ] && break
+    sleep 1
+done
+[ "$state" = idle ] || fail "the node is not idle after 60 s (sinfo: '$state'): $(tail -5 "$tmp/log/d.log")"
+echo "slurm.sh: single-node cluster up in $(($(date +%s) - started)) s"
+
+# Shard 1 runs the aarch64 binary; shard 2 stops once (as if preempted:
+# exit 130, which RequeueExit requeues) and goes on with `imsim resume`.
+cat >"$tmp/imsim" <<WRAP
+#!/usr/bin/env bash
+if [ "\${SLURM_ARRAY_TASK_ID:-}" = 1 ] && [ -n "$a64" ]; then
+    echo "imsim wrapper: aarch64 binary under qemu" >&2
+    exec qemu-aarch64 -L /usr/aarch64-linux-gnu "$a64" "\$@"
+fi
+if [ "\${SLURM_ARRAY_TASK_ID:-}" = 2 ] && [ "\${SLURM_RESTART_COUNT:-0}" = 0 ] && [ "\$1" = experiment ]; then
+    echo "imsim wrapper: stopping shard 2 after 20000 moves" >&2
+    exec "$x86" "\$@" --checkpoint-every 500 --halt-after 20000
+fi
+exec "$x86" "\$@"
+WRAP
+chmod +x "$tmp/imsim"
+
+export IMSIM=$tmp/imsim IMSIM_OUT=$tmp/run IMSIM_SHARDS=4 IMSIM_CPUS=1
+export IMSIM_ARGS="--trials 3000 --replications 3"
+file=$repo/tests/cluster/experiment.toml
+submitted=$(examples/slurm/submit.sh "$file") || fail "submit.sh failed"
+echo "$submitted"
+merge=$(echo "$submitted" | sed -n 's/^merge: job \([0-9]*\).*/\1/p')
+[ -n "$merge" ] || fail "no merge job id in submit.sh's output"
+
+job_state() { scontrol show job "$1" -o 2>/dev/null | sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p'; }
+deadline=$(($(date +%s) + ${IMSIM_SLURM_TIMEOUT:-1200}))
+while :; do
+    state=$(job_state "$merge")
+    case "$state" in
+    COMPLETED) break ;;
+    PENDING | RUNNING | CONFIGURING | COMPLETING | REQUEUED) ;;
+    *)
+        tail -n 5 "$IMSIM_OUT"/slurm/*.out >&2 || true
+        fail "the merge job $merge ended $state (outputs above)"
+        ;;
+    esac
+    [ "$(date +%s)" -lt "$deadline" ] || fail "the merge job $merge is still $state after the timeout"
+    sleep 2
+done
+echo "slurm.sh: shards and merge done in $(($(date +%s) - started)) s"
+if [ -n "$a64" ]; then
+    grep -q "aarch64 binary under qemu" "$IMSIM_OUT/slurm/shard-1.out" || fail "shard 1 did not run the aarch64 binary"
+fi
+grep -q "stopping shard 2" "$IMSIM_OUT/slurm/shard-2.out" || fail "shard 2 was not interrupted"
+grep -q "interrupted by SIGINT" "$IMSIM_OUT/slurm/shard-2.out" || fail "shard 2 did not stop on its interruption"
+[ -f "$IMSIM_OUT/shards/shard-2-of-4/shard.json" ] && ! [ -d "$IMSIM_OUT/shards/shard-2-of-4/checkpoint" ] \
+    || fail "shard 2 was not resumed to its end"
+
+# The same experiment on one machine, the same file path (experiment.json records it).
+# shellcheck disable=SC2086
+"$x86" experiment "$file" $IMSIM_ARGS --out "$tmp/one" >/dev/null || fail "the one-machine run failed"
+diff -r "$tmp/one" "$IMSIM_OUT/merged" >&2 || fail "the merged directory differs from the one-machine run's (above)"
+files=$(find "$tmp/one" -type f | wc -l)
+echo "slurm.sh: OK: the merged run is byte-identical to one machine's ($files files; shard 1 on aarch64: ${a64:+yes}${a64:-no}; shard 2 requeued and resumed) in $(($(date +%s) - started)) s"
