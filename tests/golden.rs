@@ -48,7 +48,7 @@ fn golden_digests_are_unchanged() {
 /// critic weight overflows, then `inf - inf` makes a NaN): its digest is
 /// pinned, so it must be the same on every instruction set, although x86
 /// and aarch64 give that NaN different bits (the digest canonicalises NaN).
-const FAULT_GOLDEN: u64 = 0x0000_0000_0000_0000;
+const FAULT_GOLDEN: u64 = 0xc6d7_be33_962c_6485;
 
 #[test]
 fn a_replication_that_faults_has_a_pinned_digest() {

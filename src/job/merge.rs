@@ -49,6 +49,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(Gathered, Opt
     let (experiment, shards) = check(dirs, out)?;
     let marker = if experiment.variants.is_empty() { CELLS_CSV } else { report::VARIANTS };
     outdir::refuse_interrupted(out, force)?;
+    // Issue 14's exclusive directory lock is not on main yet: once it
+    // lands, take it on `out` here, as `Job::start` does.
     outdir::prepare(out, marker, force)?;
     write(&experiment, &shards, out)
 }
