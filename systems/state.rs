@@ -78,6 +78,9 @@ impl Given {
 }
 
 /// The predictor component of a replication (one at most; `random` has none).
+// Held by value in one transient copy of a replication (for a snapshot or a
+// digest), so the size of the largest predictor costs nothing per move.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum Predictor {
     /// No predictor (`random`, lone experts).

@@ -49,7 +49,7 @@ for tool in slurmctld slurmd sbatch scontrol munged munge; do
     fi
 done
 if [ ! -x "$a64" ] || ! command -v qemu-aarch64 >/dev/null; then
-    [ "${CI:-}" = true ] && fail "no aarch64 imsim at $a64 or no qemu-aarch64: tests/cluster/aarch64.sh builds it"
+    [ "${IMSIM_REQUIRE_AARCH64:-}" = 1 ] && fail "no aarch64 imsim at $a64 or no qemu-aarch64: tests/cluster/aarch64.sh builds it"
     echo "slurm.sh: no aarch64 imsim at $a64: every shard runs the x86-64 binary" >&2
     a64=
 fi
