@@ -12,19 +12,8 @@ use std::path::{Path, PathBuf};
 
 /// Every `.mcap` file under `dir`, sorted.
 fn logs_under(dir: &Path) -> Vec<PathBuf> {
-    let mut files = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for entry in std::fs::read_dir(&d).unwrap() {
-            let p = entry.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if p.extension().is_some_and(|e| e == "mcap") {
-                files.push(p);
-            }
-        }
-    }
-    files.sort();
+    let mut files = crate::common::files_under(dir);
+    files.retain(|p| p.extension().is_some_and(|e| e == "mcap"));
     files
 }
 

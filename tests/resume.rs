@@ -74,20 +74,7 @@ fn run_into(out: &Path, extra: &[&str]) -> std::process::Output {
 
 /// Every log under `dir/logs`, by relative path, with its decoded digest.
 fn log_digests(dir: &Path) -> Vec<(PathBuf, u64, u64)> {
-    let mut files = Vec::new();
-    let mut stack = vec![dir.join("logs")];
-    while let Some(d) = stack.pop() {
-        for entry in std::fs::read_dir(&d).unwrap() {
-            let p = entry.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                files.push(p);
-            }
-        }
-    }
-    files.sort();
-    files
+    crate::common::files_under(&dir.join("logs"))
         .iter()
         .map(|p| {
             let log = read_log(p).unwrap_or_else(|e| panic!("{e}"));

@@ -5,7 +5,7 @@ use imsim_systems::components::Model;
 use imsim_systems::model::random::replication_seed;
 use imsim_systems::spawn::{ReplicationInit, Role};
 use imsim_systems::{Condition, Params};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// The init of replication `k` of cell (`condition`, `lr`) under master seed 1,
@@ -85,4 +85,22 @@ pub fn imsim(args: &[&str]) -> Output {
 /// The binary's stderr, as text.
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Every file under `dir` (recursively), sorted by path.
+pub fn files_under(dir: &Path) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let p = entry.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                files.push(p);
+            }
+        }
+    }
+    files.sort();
+    files
 }
