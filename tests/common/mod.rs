@@ -5,7 +5,7 @@ use imsim_systems::components::Model;
 use imsim_systems::model::random::replication_seed;
 use imsim_systems::spawn::{ReplicationInit, Role};
 use imsim_systems::{Condition, Params};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// The init of replication `k` of cell (`condition`, `lr`) under master seed 1,
@@ -60,12 +60,47 @@ pub fn scratch(name: &str) -> PathBuf {
     dir
 }
 
+/// A command that runs the `imsim` binary; through the runner prefix in
+/// `IMSIM_TEST_RUNNER` when set (e.g. `qemu-aarch64 -L /usr/aarch64-linux-gnu`
+/// for a cross-built binary, where binfmt_misc is not mounted).
+pub fn imsim_command() -> Command {
+    let bin = env!("CARGO_BIN_EXE_imsim");
+    let runner = std::env::var("IMSIM_TEST_RUNNER").unwrap_or_default();
+    let mut words = runner.split_whitespace();
+    match words.next() {
+        Some(program) => {
+            let mut c = Command::new(program);
+            c.args(words).arg(bin);
+            c
+        }
+        None => Command::new(bin),
+    }
+}
+
 /// Runs the `imsim` binary with `args`.
 pub fn imsim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_imsim")).args(args).output().expect("spawn imsim")
+    imsim_command().args(args).output().expect("spawn imsim")
 }
 
 /// The binary's stderr, as text.
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Every file under `dir` (recursively), sorted by path.
+pub fn files_under(dir: &Path) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let p = entry.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                files.push(p);
+            }
+        }
+    }
+    files.sort();
+    files
 }
