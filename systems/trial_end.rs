@@ -138,7 +138,7 @@ fn close(
         }));
         signals.outbox_pending.store(true, Ordering::Relaxed);
     }
-    c.eval_due = c.trials_done % model.eval_every == 0 || c.trials_done >= c.trials_target;
+    c.eval_due = c.trials_done.is_multiple_of(model.eval_every) || c.trials_done >= c.trials_target;
     trial.phase = TrialPhase::Between;
 }
 

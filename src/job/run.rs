@@ -51,6 +51,8 @@ pub struct RunJob {
 #[derive(Serialize)]
 struct RunFile<'a> {
     imsim_version: &'static str,
+    /// The instruction set the lockstep kernels ran on (not in any digest).
+    isa: &'static str,
     command: &'static str,
     condition: Condition,
     predictor_lr: f64,
@@ -94,6 +96,7 @@ impl RunJob {
             .collect();
         let file = RunFile {
             imsim_version: env!("CARGO_PKG_VERSION"),
+            isa: imsim_systems::simd::Isa::active().name(),
             command: "run",
             condition,
             predictor_lr: lr,

@@ -28,7 +28,8 @@ fn world(model: &Model, n: u32) -> World {
         .collect();
     for id in 0..n {
         let role = roles[id as usize % roles.len()];
-        let init = ReplicationInit { id, seed: 1000 + u64::from(id), role, trials: 40, stop_at_criterion: false };
+        let init =
+            ReplicationInit { id, seed: 1000 + u64::from(id), role, trials: 40, stop_at_criterion: false };
         spawn_replication(&mut w, &init);
     }
     w

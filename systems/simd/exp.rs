@@ -11,6 +11,9 @@
 //! (overflow, underflow, subnormal results) are rare in the model and are
 //! recomputed with `libm::exp` itself.
 
+// The constants are libm's, digit for digit as in its source (the same doubles).
+#![allow(clippy::excessive_precision, clippy::approx_constant)]
+
 use super::{L, Lane};
 
 const LN2HI: f64 = 6.93147180369123816490e-01;

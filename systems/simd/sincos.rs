@@ -9,6 +9,9 @@
 //! uses near ±π/2 and ±π, |x| > 5π/4, NaN and ±∞) is recomputed with
 //! `libm::sincos` itself.
 
+// The constants are libm's, digit for digit as in its source (the same doubles).
+#![allow(clippy::excessive_precision, clippy::approx_constant)]
+
 use super::{L, Lane};
 
 const PIO2_1: f64 = 1.57079632673412561417e+00;

@@ -8,6 +8,8 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::{Rng, SeedableRng};
 
 /// The high-word thresholds of `exp`, and points where its k changes.
+// The decimal thresholds are libm's, digit for digit.
+#[allow(clippy::excessive_precision)]
 fn exp_edges() -> Vec<f64> {
     let mut v: Vec<f64> = [0x4086232b, 0x3fd62e43, 0x3fd62e42, 0x3ff0a2b2, 0x3e300001, 0x3e300000]
         .iter()
