@@ -51,7 +51,7 @@ fn golden_digests_are_the_same_on_every_instruction_set_of_this_cpu() {
     let inits = mixed(2, 3000);
     let want: Vec<u64> = GOLDEN.iter().map(|g| g.2).collect();
     let isas: Vec<Isa> = Isa::ALL.into_iter().filter(|i| i.available()).collect();
-    assert!(isas.contains(&Isa::Portable), "the portable form runs everywhere");
+    assert!(isas.contains(&Isa::BASELINE), "the baseline form runs everywhere");
     for isa in isas {
         let (outcomes, _, _) = isa.with(|| run(&params_every(500), &inits, false));
         let got: Vec<u64> = outcomes.iter().map(|o| o.digest).collect();

@@ -99,11 +99,22 @@ impl Rbf1 {
             acc_down = acc_down * down;
             below[m] = acc_down * V::splat(self.falloff[m]);
         }
-        let at: [V::Mask; GRID] = core::array::from_fn(|c| k.eq(V::splat(c as f64)));
-        core::array::from_fn(|i| {
-            let term = |c: usize| if i >= c { above[i - c] } else { below[c - i] };
-            (1..GRID).fold(term(0), |g, c| V::select(at[c], term(c), g))
-        })
+        // Plain loops, no closures: a closure would not inherit the target
+        // features of the caller, and every lane operation in it would be a call.
+        let mut at = [k.eq(V::splat(0.0)); GRID];
+        for (c, m) in at.iter_mut().enumerate().skip(1) {
+            *m = k.eq(V::splat(c as f64));
+        }
+        let mut g = [gk; GRID];
+        for (i, gi) in g.iter_mut().enumerate() {
+            let mut v = above[i];
+            for c in 1..GRID {
+                let term = if i >= c { above[i - c] } else { below[c - i] };
+                v = V::select(at[c], term, v);
+            }
+            *gi = v;
+        }
+        g
     }
 }
 

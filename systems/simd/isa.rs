@@ -19,8 +19,10 @@ pub enum Isa {
     Avx2,
     /// x86-64 SSE2 (the baseline): four 128-bit registers per 8 lanes.
     Sse2,
-    /// Plain scalar code over arrays of 8 (any target; the compiler may
-    /// vectorise it at any width without changing a bit).
+    /// Plain scalar code over arrays of 8, for targets without a
+    /// hand-written lane type (aarch64: the compiler vectorises it for NEON
+    /// without changing a bit). Not built on x86-64, where SSE2 is the
+    /// baseline: one copy of every kernel fewer to compile.
     Portable,
 }
 
@@ -47,6 +49,9 @@ impl Isa {
             Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
             #[cfg(target_arch = "x86_64")]
             Isa::Sse2 => true,
+            #[cfg(target_arch = "x86_64")]
+            Isa::Portable => false,
+            #[cfg(not(target_arch = "x86_64"))]
             Isa::Portable => true,
             #[cfg(not(target_arch = "x86_64"))]
             _ => false,
@@ -55,8 +60,12 @@ impl Isa {
 
     /// The fastest instruction set this CPU has.
     pub fn best() -> Isa {
-        Isa::ALL.into_iter().find(|i| i.available()).unwrap_or(Isa::Portable)
+        Isa::ALL.into_iter().find(|i| i.available()).unwrap_or(Isa::BASELINE)
     }
+
+    /// The instruction set every CPU of this target has: SSE2 on x86-64,
+    /// the portable form elsewhere.
+    pub const BASELINE: Isa = if cfg!(target_arch = "x86_64") { Isa::Sse2 } else { Isa::Portable };
 
     /// `self` if the CPU has it, else the fastest one it has.
     #[inline]
@@ -131,8 +140,10 @@ mod tests {
             assert_eq!(isa.name().parse::<Isa>().unwrap(), isa);
         }
         assert!("avx".parse::<Isa>().unwrap_err().contains("IMSIM_ISA=avx"));
-        assert!(Isa::Portable.available());
+        assert!(Isa::BASELINE.available());
         assert!(Isa::best().available());
-        assert_eq!(Isa::Portable.usable(), Isa::Portable);
+        assert_eq!(Isa::BASELINE.usable(), Isa::BASELINE);
+        // Exactly one of SSE2 and the portable form is built for a target.
+        assert_ne!(Isa::Sse2.available(), Isa::Portable.available());
     }
 }

@@ -7,7 +7,8 @@
 //! The packet width is [`L`] = 8 on every instruction set; the instruction set
 //! only decides how one 8-lane operation is lowered: one 512-bit operation
 //! (AVX-512), two 256-bit ones (AVX2), four 128-bit ones (SSE2) or eight
-//! scalar ones (portable). Storage is [`F8`], whatever the instruction set, so
+//! scalar ones (portable: targets other than x86-64, where the compiler may
+//! vectorise them). Storage is [`F8`], whatever the instruction set, so
 //! the packed state does not depend on it either.
 //!
 //! Kernels are written once, generic over [`Lane`], `#[inline(always)]`, and
@@ -16,6 +17,7 @@
 
 mod exp;
 mod isa;
+#[cfg(not(target_arch = "x86_64"))]
 mod portable;
 mod sincos;
 #[cfg(test)]
@@ -25,6 +27,7 @@ mod x86;
 
 pub use exp::exp;
 pub use isa::Isa;
+#[cfg(not(target_arch = "x86_64"))]
 pub use portable::Portable;
 pub use sincos::sincos;
 #[cfg(target_arch = "x86_64")]
@@ -130,7 +133,8 @@ macro_rules! lanes_entry {
                 #[cfg(target_arch = "x86_64")]
                 $crate::simd::Isa::Avx2 => unsafe { avx2($($a),*) },
                 #[cfg(target_arch = "x86_64")]
-                $crate::simd::Isa::Sse2 => $generic::<$crate::simd::Sse2>($($a),*),
+                _ => $generic::<$crate::simd::Sse2>($($a),*),
+                #[cfg(not(target_arch = "x86_64"))]
                 _ => $generic::<$crate::simd::Portable>($($a),*),
             }
         }

@@ -7,19 +7,37 @@
 //! the safety argument of every `unsafe` block here. The module is private
 //! to the crate so nothing else can construct these types.
 
+//!
+//! No closure appears in these operations (no `array::from_fn`, `map` or
+//! `fold`): a closure is a function of its own, compiled without the
+//! caller's target features, so LLVM cannot inline an intrinsic into it and
+//! every lane operation would become a call. `each!` spells the registers
+//! out instead.
+
 use super::{F8, Lane};
 use core::arch::x86_64::*;
 use core::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
+/// `[e(0), e(1), …]`: the expression `$e` once per register index, with
+/// `$r` bound to the index (a literal, so no closure).
+macro_rules! each {
+    ([$($i:literal),*], $r:ident => $e:expr) => {
+        [$({
+            let $r: usize = $i;
+            $e
+        }),*]
+    };
+}
+
 /// Implements an arithmetic operator lane-wise over the registers of a type.
 macro_rules! binop {
-    ($ty:ident, $trait:ident, $method:ident, $intr:ident) => {
+    ($ty:ident, $regs:tt, $trait:ident, $method:ident, $intr:ident) => {
         impl $trait for $ty {
             type Output = Self;
             #[inline(always)]
             fn $method(self, o: Self) -> Self {
                 // SAFETY: see the module documentation.
-                $ty(core::array::from_fn(|i| unsafe { $intr(self.0[i], o.0[i]) }))
+                $ty(each!($regs, i => unsafe { $intr(self.0[i], o.0[i]) }))
             }
         }
     };
@@ -27,13 +45,13 @@ macro_rules! binop {
 
 /// Implements the mask operators over the registers of a mask type.
 macro_rules! maskops {
-    ($ty:ident, $and:ident, $or:ident, $xor:ident, $ones:expr) => {
+    ($ty:ident, $regs:tt, $and:ident, $or:ident, $xor:ident, $ones:expr) => {
         impl BitAnd for $ty {
             type Output = Self;
             #[inline(always)]
             fn bitand(self, o: Self) -> Self {
                 // SAFETY: see the module documentation.
-                $ty(core::array::from_fn(|i| unsafe { $and(self.0[i], o.0[i]) }))
+                $ty(each!($regs, i => unsafe { $and(self.0[i], o.0[i]) }))
             }
         }
         impl BitOr for $ty {
@@ -41,7 +59,7 @@ macro_rules! maskops {
             #[inline(always)]
             fn bitor(self, o: Self) -> Self {
                 // SAFETY: see the module documentation.
-                $ty(core::array::from_fn(|i| unsafe { $or(self.0[i], o.0[i]) }))
+                $ty(each!($regs, i => unsafe { $or(self.0[i], o.0[i]) }))
             }
         }
         impl Not for $ty {
@@ -49,7 +67,7 @@ macro_rules! maskops {
             #[inline(always)]
             fn not(self) -> Self {
                 // SAFETY: see the module documentation.
-                $ty(core::array::from_fn(|i| unsafe { $xor(self.0[i], $ones) }))
+                $ty(each!($regs, i => unsafe { $xor(self.0[i], $ones) }))
             }
         }
     };
@@ -61,10 +79,10 @@ macro_rules! maskops {
 #[derive(Clone, Copy, Debug)]
 pub struct Avx512([__m512d; 1]);
 
-binop!(Avx512, Add, add, _mm512_add_pd);
-binop!(Avx512, Sub, sub, _mm512_sub_pd);
-binop!(Avx512, Mul, mul, _mm512_mul_pd);
-binop!(Avx512, Div, div, _mm512_div_pd);
+binop!(Avx512, [0], Add, add, _mm512_add_pd);
+binop!(Avx512, [0], Sub, sub, _mm512_sub_pd);
+binop!(Avx512, [0], Mul, mul, _mm512_mul_pd);
+binop!(Avx512, [0], Div, div, _mm512_div_pd);
 
 impl Neg for Avx512 {
     type Output = Self;
@@ -151,18 +169,25 @@ pub struct Avx2([__m256d; 2]);
 #[derive(Clone, Copy, Debug)]
 pub struct Mask256([__m256d; 2]);
 
-binop!(Avx2, Add, add, _mm256_add_pd);
-binop!(Avx2, Sub, sub, _mm256_sub_pd);
-binop!(Avx2, Mul, mul, _mm256_mul_pd);
-binop!(Avx2, Div, div, _mm256_div_pd);
-maskops!(Mask256, _mm256_and_pd, _mm256_or_pd, _mm256_xor_pd, _mm256_castsi256_pd(_mm256_set1_epi64x(-1)));
+binop!(Avx2, [0, 1], Add, add, _mm256_add_pd);
+binop!(Avx2, [0, 1], Sub, sub, _mm256_sub_pd);
+binop!(Avx2, [0, 1], Mul, mul, _mm256_mul_pd);
+binop!(Avx2, [0, 1], Div, div, _mm256_div_pd);
+maskops!(
+    Mask256,
+    [0, 1],
+    _mm256_and_pd,
+    _mm256_or_pd,
+    _mm256_xor_pd,
+    _mm256_castsi256_pd(_mm256_set1_epi64x(-1))
+);
 
 impl Neg for Avx2 {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
         // SAFETY: see the module documentation.
-        Avx2(self.0.map(|r| unsafe { _mm256_xor_pd(r, _mm256_set1_pd(-0.0)) }))
+        Avx2(each!([0, 1], i => unsafe { _mm256_xor_pd(self.0[i], _mm256_set1_pd(-0.0)) }))
     }
 }
 
@@ -192,37 +217,39 @@ impl Lane for Avx2 {
     #[inline(always)]
     fn lt(self, o: Self) -> Mask256 {
         // SAFETY: see the module documentation.
-        Mask256(core::array::from_fn(|i| unsafe { _mm256_cmp_pd::<_CMP_LT_OQ>(self.0[i], o.0[i]) }))
+        Mask256(each!([0, 1], i => unsafe { _mm256_cmp_pd::<_CMP_LT_OQ>(self.0[i], o.0[i]) }))
     }
     #[inline(always)]
     fn le(self, o: Self) -> Mask256 {
         // SAFETY: see the module documentation.
-        Mask256(core::array::from_fn(|i| unsafe { _mm256_cmp_pd::<_CMP_LE_OQ>(self.0[i], o.0[i]) }))
+        Mask256(each!([0, 1], i => unsafe { _mm256_cmp_pd::<_CMP_LE_OQ>(self.0[i], o.0[i]) }))
     }
     #[inline(always)]
     fn eq(self, o: Self) -> Mask256 {
         // SAFETY: see the module documentation.
-        Mask256(core::array::from_fn(|i| unsafe { _mm256_cmp_pd::<_CMP_EQ_OQ>(self.0[i], o.0[i]) }))
+        Mask256(each!([0, 1], i => unsafe { _mm256_cmp_pd::<_CMP_EQ_OQ>(self.0[i], o.0[i]) }))
     }
     #[inline(always)]
     fn select(m: Mask256, a: Self, b: Self) -> Self {
         // SAFETY: see the module documentation.
-        Avx2(core::array::from_fn(|i| unsafe { _mm256_blendv_pd(b.0[i], a.0[i], m.0[i]) }))
+        Avx2(each!([0, 1], i => unsafe { _mm256_blendv_pd(b.0[i], a.0[i], m.0[i]) }))
     }
     #[inline(always)]
     fn abs(self) -> Self {
         // SAFETY: see the module documentation.
-        Avx2(self.0.map(|r| unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), r) }))
+        Avx2(each!([0, 1], i => unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0[i]) }))
     }
     #[inline(always)]
     fn trunc_small(self) -> Self {
         // SAFETY: see the module documentation.
-        Avx2(self.0.map(|r| unsafe { _mm256_cvtepi32_pd(_mm256_cvttpd_epi32(r)) }))
+        Avx2(each!([0, 1], i => unsafe { _mm256_cvtepi32_pd(_mm256_cvttpd_epi32(self.0[i])) }))
     }
     #[inline(always)]
     fn shl52(self) -> Self {
         // SAFETY: see the module documentation.
-        Avx2(self.0.map(|r| unsafe { _mm256_castsi256_pd(_mm256_slli_epi64::<52>(_mm256_castpd_si256(r))) }))
+        Avx2(each!([0, 1], i => unsafe {
+            _mm256_castsi256_pd(_mm256_slli_epi64::<52>(_mm256_castpd_si256(self.0[i])))
+        }))
     }
     #[inline(always)]
     fn bits(m: Mask256) -> u8 {
@@ -234,8 +261,10 @@ impl Lane for Avx2 {
         // SAFETY: see the module documentation.
         unsafe {
             let b = _mm256_set1_epi64x(i64::from(bits));
-            let half = |sel: __m256i| _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(b, sel), sel));
-            Mask256([half(_mm256_set_epi64x(8, 4, 2, 1)), half(_mm256_set_epi64x(128, 64, 32, 16))])
+            let sel = [_mm256_set_epi64x(8, 4, 2, 1), _mm256_set_epi64x(128, 64, 32, 16)];
+            Mask256(
+                each!([0, 1], i => _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(b, sel[i]), sel[i]))),
+            )
         }
     }
 }
@@ -250,18 +279,18 @@ pub struct Sse2([__m128d; 4]);
 #[derive(Clone, Copy, Debug)]
 pub struct Mask128([__m128d; 4]);
 
-binop!(Sse2, Add, add, _mm_add_pd);
-binop!(Sse2, Sub, sub, _mm_sub_pd);
-binop!(Sse2, Mul, mul, _mm_mul_pd);
-binop!(Sse2, Div, div, _mm_div_pd);
-maskops!(Mask128, _mm_and_pd, _mm_or_pd, _mm_xor_pd, _mm_castsi128_pd(_mm_set1_epi64x(-1)));
+binop!(Sse2, [0, 1, 2, 3], Add, add, _mm_add_pd);
+binop!(Sse2, [0, 1, 2, 3], Sub, sub, _mm_sub_pd);
+binop!(Sse2, [0, 1, 2, 3], Mul, mul, _mm_mul_pd);
+binop!(Sse2, [0, 1, 2, 3], Div, div, _mm_div_pd);
+maskops!(Mask128, [0, 1, 2, 3], _mm_and_pd, _mm_or_pd, _mm_xor_pd, _mm_castsi128_pd(_mm_set1_epi64x(-1)));
 
 impl Neg for Sse2 {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
         // SAFETY: SSE2 is the x86-64 baseline.
-        Sse2(self.0.map(|r| unsafe { _mm_xor_pd(r, _mm_set1_pd(-0.0)) }))
+        Sse2(each!([0, 1, 2, 3], i => unsafe { _mm_xor_pd(self.0[i], _mm_set1_pd(-0.0)) }))
     }
 }
 
@@ -277,64 +306,70 @@ impl Lane for Sse2 {
     fn load(x: &F8) -> Self {
         let p = x.0.as_ptr();
         // SAFETY: `F8` is 64 f64-aligned bytes.
-        Sse2(core::array::from_fn(|i| unsafe { _mm_load_pd(p.add(2 * i)) }))
+        Sse2(each!([0, 1, 2, 3], i => unsafe { _mm_load_pd(p.add(2 * i)) }))
     }
     #[inline(always)]
     fn store(self, to: &mut F8) {
         let p = to.0.as_mut_ptr();
-        for (i, r) in self.0.into_iter().enumerate() {
-            // SAFETY: `F8` is 64 f64-aligned bytes.
-            unsafe { _mm_store_pd(p.add(2 * i), r) }
+        // SAFETY: `F8` is 64 f64-aligned bytes.
+        unsafe {
+            _mm_store_pd(p, self.0[0]);
+            _mm_store_pd(p.add(2), self.0[1]);
+            _mm_store_pd(p.add(4), self.0[2]);
+            _mm_store_pd(p.add(6), self.0[3]);
         }
     }
     #[inline(always)]
     fn lt(self, o: Self) -> Mask128 {
         // SAFETY: SSE2 is the x86-64 baseline.
-        Mask128(core::array::from_fn(|i| unsafe { _mm_cmplt_pd(self.0[i], o.0[i]) }))
+        Mask128(each!([0, 1, 2, 3], i => unsafe { _mm_cmplt_pd(self.0[i], o.0[i]) }))
     }
     #[inline(always)]
     fn le(self, o: Self) -> Mask128 {
         // SAFETY: SSE2 is the x86-64 baseline.
-        Mask128(core::array::from_fn(|i| unsafe { _mm_cmple_pd(self.0[i], o.0[i]) }))
+        Mask128(each!([0, 1, 2, 3], i => unsafe { _mm_cmple_pd(self.0[i], o.0[i]) }))
     }
     #[inline(always)]
     fn eq(self, o: Self) -> Mask128 {
         // SAFETY: SSE2 is the x86-64 baseline.
-        Mask128(core::array::from_fn(|i| unsafe { _mm_cmpeq_pd(self.0[i], o.0[i]) }))
+        Mask128(each!([0, 1, 2, 3], i => unsafe { _mm_cmpeq_pd(self.0[i], o.0[i]) }))
     }
     #[inline(always)]
     fn select(m: Mask128, a: Self, b: Self) -> Self {
         // SAFETY: SSE2 is the x86-64 baseline.
-        Sse2(core::array::from_fn(|i| unsafe {
+        Sse2(each!([0, 1, 2, 3], i => unsafe {
             _mm_or_pd(_mm_and_pd(m.0[i], a.0[i]), _mm_andnot_pd(m.0[i], b.0[i]))
         }))
     }
     #[inline(always)]
     fn abs(self) -> Self {
         // SAFETY: SSE2 is the x86-64 baseline.
-        Sse2(self.0.map(|r| unsafe { _mm_andnot_pd(_mm_set1_pd(-0.0), r) }))
+        Sse2(each!([0, 1, 2, 3], i => unsafe { _mm_andnot_pd(_mm_set1_pd(-0.0), self.0[i]) }))
     }
     #[inline(always)]
     fn trunc_small(self) -> Self {
         // SAFETY: SSE2 is the x86-64 baseline.
-        Sse2(self.0.map(|r| unsafe { _mm_cvtepi32_pd(_mm_cvttpd_epi32(r)) }))
+        Sse2(each!([0, 1, 2, 3], i => unsafe { _mm_cvtepi32_pd(_mm_cvttpd_epi32(self.0[i])) }))
     }
     #[inline(always)]
     fn shl52(self) -> Self {
         // SAFETY: SSE2 is the x86-64 baseline.
-        Sse2(self.0.map(|r| unsafe { _mm_castsi128_pd(_mm_slli_epi64::<52>(_mm_castpd_si128(r))) }))
+        Sse2(
+            each!([0, 1, 2, 3], i => unsafe { _mm_castsi128_pd(_mm_slli_epi64::<52>(_mm_castpd_si128(self.0[i]))) }),
+        )
     }
     #[inline(always)]
     fn bits(m: Mask128) -> u8 {
         // SAFETY: SSE2 is the x86-64 baseline.
-        (0..4).fold(0, |b, i| b | ((unsafe { _mm_movemask_pd(m.0[i]) } as u8) << (2 * i)))
+        let b = each!([0, 1, 2, 3], i => (unsafe { _mm_movemask_pd(m.0[i]) } as u8) << (2 * i));
+        b[0] | b[1] | b[2] | b[3]
     }
     #[inline(always)]
     fn mask(bits: u8) -> Mask128 {
         // SAFETY: SSE2 is the x86-64 baseline.
         unsafe {
             let b = _mm_set1_epi32(i32::from(bits));
-            Mask128(core::array::from_fn(|i| {
+            Mask128(each!([0, 1, 2, 3], i => {
                 let (lo, hi) = (1 << (2 * i), 2 << (2 * i));
                 let sel = _mm_set_epi32(hi, hi, lo, lo);
                 _mm_castsi128_pd(_mm_cmpeq_epi32(_mm_and_si128(b, sel), sel))
