@@ -5,9 +5,12 @@
 //! world, `world-NNNNN.ckpt`, rewritten atomically (temp file, fsync,
 //! rename) every `--checkpoint-every` trials and when the run is
 //! interrupted. A world file is the format magic, the format version, the
+//! hash of the job it belongs to (the manifest's, see [`job_hash`]), the
 //! payload's length and checksum, then the payload: the state of every
 //! replication of the world (every component, both random streams) and the
-//! state of its record sink (e.g. how many messages each log holds).
+//! state of its record sink (e.g. how many messages each log holds). A
+//! manifest that was edited or replaced no longer matches its world files
+//! and is refused.
 
 use crate::error::{Error, Result};
 use crate::results::write_atomic;
@@ -19,11 +22,12 @@ use std::path::{Path, PathBuf};
 /// The first bytes of every world file.
 const MAGIC: &[u8; 8] = b"IMSIMCKP";
 
-/// The layout of world files this build writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+/// The layout of world files this build writes and reads (2: the job hash
+/// in the header, the message counts of finished logs in the payload).
+pub const FORMAT_VERSION: u32 = 2;
 
-/// Bytes before the payload: magic, version, length, checksum.
-const HEADER: usize = 8 + 4 + 8 + 8;
+/// Bytes before the payload: magic, version, job hash, length, checksum.
+const HEADER: usize = 8 + 4 + 8 + 8 + 8;
 
 /// Trials per replication between two checkpoints when the user does not choose.
 pub const DEFAULT_EVERY: u64 = 10_000;
@@ -41,6 +45,9 @@ pub struct Checkpointing {
     /// Act as if SIGINT arrived once a world has made this many moves in
     /// this process (for tests of interruption at exact points).
     pub halt_after: Option<u64>,
+    /// The [`job_hash`] of the job being run: written into every world
+    /// file, and required of every world file read back.
+    pub job: u64,
 }
 
 /// The checkpoint directory of an output directory.
@@ -58,6 +65,12 @@ pub fn manifest_file(dir: &Path) -> PathBuf {
     dir.join("manifest.json")
 }
 
+/// The hash binding a job to its checkpoints: of the job's JSON encoding
+/// (the manifest's `job`, re-encoded, so its layout does not matter).
+pub fn job_hash<T: Serialize>(job: &T) -> u64 {
+    checksum(&serde_json::to_vec(job).unwrap_or_default())
+}
+
 fn checksum(payload: &[u8]) -> u64 {
     let mut d = Digest::default();
     d.word(payload.len() as u64);
@@ -69,8 +82,8 @@ fn checksum(payload: &[u8]) -> u64 {
     d.value()
 }
 
-/// Writes a world file atomically.
-pub fn write_world(path: &Path, payload: &[u8]) -> Result<()> {
+/// Writes a world file of job `job` (its [`job_hash`]) atomically.
+pub fn write_world(path: &Path, job: u64, payload: &[u8]) -> Result<()> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(|e| {
             Error::Output(format!("cannot create checkpoint directory {}: {e}", dir.display()))
@@ -79,6 +92,7 @@ pub fn write_world(path: &Path, payload: &[u8]) -> Result<()> {
     let mut bytes = Vec::with_capacity(HEADER + payload.len());
     bytes.extend_from_slice(MAGIC);
     bytes.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    bytes.extend_from_slice(&job.to_le_bytes());
     bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
     bytes.extend_from_slice(&checksum(payload).to_le_bytes());
     bytes.extend_from_slice(payload);
@@ -86,9 +100,9 @@ pub fn write_world(path: &Path, payload: &[u8]) -> Result<()> {
 }
 
 /// Reads a world file's payload; `None` if the world has no checkpoint yet.
-/// A file that is not a checkpoint, of another format version, truncated or
-/// damaged is an error naming it.
-pub fn read_world(path: &Path) -> Result<Option<Vec<u8>>> {
+/// A file that is not a checkpoint, of another format version, of another
+/// job than `job` (its [`job_hash`]), truncated or damaged is an error naming it.
+pub fn read_world(path: &Path, job: u64) -> Result<Option<Vec<u8>>> {
     let bytes = match std::fs::read(path) {
         Ok(b) => b,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
@@ -105,7 +119,7 @@ pub fn read_world(path: &Path) -> Result<Option<Vec<u8>>> {
             "format version {version}, this imsim reads version {FORMAT_VERSION}; resume it with the imsim that wrote it"
         )));
     }
-    let (len, sum) = (word(12), word(20));
+    let (len, sum) = (word(20), word(28));
     let payload = &bytes[HEADER..];
     if payload.len() as u64 != len {
         return Err(bad(format!("truncated ({} of {len} payload bytes)", payload.len())));
@@ -113,7 +127,37 @@ pub fn read_world(path: &Path) -> Result<Option<Vec<u8>>> {
     if checksum(payload) != sum {
         return Err(bad("damaged (checksum mismatch)".into()));
     }
+    if word(12) != job {
+        return Err(bad(format!(
+            "belongs to another job than {} (the manifest was edited or replaced): restore the manifest, or start over with --force",
+            manifest_file(path.parent().unwrap_or(Path::new("."))).display()
+        )));
+    }
     Ok(Some(payload.to_vec()))
+}
+
+/// Checks, before a resume, that `dir` holds no world file beyond the
+/// job's `worlds` worlds (what a manifest edited to fewer replications or
+/// larger worlds would leave), naming the first such file.
+pub fn check_worlds(dir: &Path, worlds: usize) -> Result<()> {
+    let Ok(entries) = std::fs::read_dir(dir) else { return Ok(()) };
+    let mut beyond: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            let name = p.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+            let index = name.strip_prefix("world-").and_then(|n| n.strip_suffix(".ckpt"));
+            index.and_then(|i| i.parse::<usize>().ok()).is_some_and(|i| i >= worlds)
+        })
+        .collect();
+    beyond.sort();
+    match beyond.first() {
+        None => Ok(()),
+        Some(p) => Err(Error::Input(format!(
+            "checkpoint {} belongs to another job than {}: the job has {worlds} worlds (the manifest was edited or replaced): restore the manifest, or start over with --force",
+            p.display(),
+            manifest_file(dir).display()
+        ))),
+    }
 }
 
 /// Writes the manifest: the job `imsim resume` runs again, with the version
@@ -181,24 +225,27 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("imsim-ckpt-unit-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = world_file(&dir, 3);
-        assert_eq!(read_world(&path).unwrap(), None, "no file yet");
+        assert_eq!(read_world(&path, 5).unwrap(), None, "no file yet");
         let payload: Vec<u8> = (0..1000u32).map(|i| (i * 7) as u8).collect();
-        write_world(&path, &payload).unwrap();
-        assert_eq!(read_world(&path).unwrap().as_deref(), Some(&payload[..]));
+        write_world(&path, 5, &payload).unwrap();
+        assert_eq!(read_world(&path, 5).unwrap().as_deref(), Some(&payload[..]));
+        assert!(read_world(&path, 6).unwrap_err().to_string().contains("belongs to another job"));
+        assert_eq!(check_worlds(&dir, 4).map_err(|e| e.to_string()), Ok(()));
+        assert!(check_worlds(&dir, 3).unwrap_err().to_string().contains("world-00003.ckpt belongs to another job"));
 
         let good = std::fs::read(&path).unwrap();
         let mut flipped = good.clone();
         flipped[HEADER + 500] ^= 1;
         std::fs::write(&path, &flipped).unwrap();
-        assert!(read_world(&path).unwrap_err().to_string().contains("checksum"));
+        assert!(read_world(&path, 5).unwrap_err().to_string().contains("checksum"));
         std::fs::write(&path, &good[..good.len() - 10]).unwrap();
-        assert!(read_world(&path).unwrap_err().to_string().contains("truncated"));
+        assert!(read_world(&path, 5).unwrap_err().to_string().contains("truncated"));
         let mut other = good.clone();
         other[8] = 9;
         std::fs::write(&path, &other).unwrap();
-        assert!(read_world(&path).unwrap_err().to_string().contains("format version 9"));
+        assert!(read_world(&path, 5).unwrap_err().to_string().contains("format version 9"));
         std::fs::write(&path, b"hello").unwrap();
-        assert!(read_world(&path).unwrap_err().to_string().contains("not an imsim checkpoint"));
+        assert!(read_world(&path, 5).unwrap_err().to_string().contains("not an imsim checkpoint"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

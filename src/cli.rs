@@ -32,6 +32,10 @@ pub enum Command {
     Resume(ResumeArgs),
 }
 
+/// The longest run, in training trials per replication: 10¹² (the paper's
+/// is 400,000; a replication makes at most 10¹⁵ moves, far from any counter's end).
+pub const MAX_TRIALS: u64 = 1_000_000_000_000;
+
 /// Checkpoint options of the commands that can be interrupted and resumed.
 #[derive(Debug, Args)]
 pub struct CheckpointArgs {
@@ -128,8 +132,8 @@ pub struct RunArgs {
     /// Replications.
     #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..))]
     pub replications: u32,
-    /// Training trials per replication.
-    #[arg(long, default_value_t = 400_000)]
+    /// Training trials per replication (1 to 10¹²).
+    #[arg(long, default_value_t = 400_000, value_parser = clap::value_parser!(u64).range(1..=MAX_TRIALS))]
     pub trials: u64,
     /// Run only part K of N of the replications (contiguous, by index), e.g.
     /// on N machines; each replication's row is the one the whole run gives.
@@ -170,8 +174,8 @@ pub struct ExperimentArgs {
     /// Override the file's master seed.
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Override every cell's training trials (e.g. for a quick trial run).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    /// Override every cell's training trials (e.g. for a quick trial run; 1 to 10¹²).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_TRIALS))]
     pub trials: Option<u64>,
     /// Override every cell's replications.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
@@ -215,8 +219,8 @@ pub struct CalibrateArgs {
     /// Seeds (lone experts) per task.
     #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..))]
     pub seeds: u32,
-    /// Training trials after which a lone expert counts as never reaching 95%.
-    #[arg(long, default_value_t = 100_000)]
+    /// Training trials after which a lone expert counts as never reaching 95% (1 to 10¹²).
+    #[arg(long, default_value_t = 100_000, value_parser = clap::value_parser!(u64).range(1..=MAX_TRIALS))]
     pub max_trials: u64,
     /// Evaluate the lone experts every this many trials.
     #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
@@ -227,11 +231,13 @@ pub struct CalibrateArgs {
 }
 
 /// A clap error as one line: its message without the "error:" prefix, the
-/// usage block and the help hint.
+/// usage block and the help hint (its first paragraph, lines joined, so a
+/// value holding a newline does not cut it short).
 pub fn one_line(e: &clap::Error) -> String {
     let text = e.render().to_string();
-    let first = text.lines().next().unwrap_or_default();
-    first.trim_start_matches("error:").trim().to_string()
+    let first = text.split("\n\n").next().unwrap_or_default();
+    let joined = first.lines().map(str::trim).collect::<Vec<_>>().join(" ");
+    joined.trim_start_matches("error:").trim().to_string()
 }
 
 #[cfg(test)]
@@ -323,5 +329,10 @@ mod tests {
         let line = one_line(&e);
         assert!(line.starts_with("invalid value '0' for '--threads"), "{line}");
         assert!(!line.contains('\n'));
+        let e = Cli::try_parse_from(["imsim", "run", "--condition", "tp\nsap"]).unwrap_err();
+        let line = one_line(&e);
+        assert!(line.starts_with("invalid value 'tp sap' for '--condition"), "{line}");
+        let e = Cli::try_parse_from(["imsim", "run", "--trials", "0"]).unwrap_err();
+        assert!(one_line(&e).contains("0 is not in 1..=1000000000000"), "{}", one_line(&e));
     }
 }

@@ -10,9 +10,15 @@ pub mod commands;
 pub mod config;
 pub mod error;
 pub mod experiment;
+pub mod inits;
 pub mod interrupt;
+pub mod lock;
 pub mod log;
+pub mod manifest;
+pub mod memory;
+pub mod paths;
 pub mod plot;
+pub mod print;
 pub mod progress;
 pub mod results;
 pub mod runner;
@@ -23,12 +29,13 @@ use error::Result;
 
 /// Runs the parsed command line; the binary maps the result to an exit code.
 pub fn run(cli: cli::Cli) -> Result<()> {
-    match cli.command {
+    let done = match cli.command {
         cli::Command::Run(args) => commands::run::run(&args),
         cli::Command::Calibrate(args) => commands::calibrate::calibrate(&args),
         cli::Command::Experiment(args) => commands::experiment::experiment(&args),
         cli::Command::Plot(args) => commands::plot::plot(&args),
         cli::Command::Inspect(args) => commands::inspect::inspect(&args),
         cli::Command::Resume(args) => commands::resume::resume(&args),
-    }
+    };
+    done.and(print::finish())
 }

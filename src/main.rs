@@ -3,6 +3,7 @@
 
 use clap::Parser;
 use clap::error::ErrorKind;
+use std::io::Write;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -19,15 +20,21 @@ fn main() -> ExitCode {
             e.exit()
         }
         Err(e) => {
-            eprintln!("imsim: error: {} (see imsim --help)", imsim::cli::one_line(&e));
+            error(&format!("{} (see imsim --help)", imsim::cli::one_line(&e)));
             return ExitCode::from(2);
         }
     };
     match imsim::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("imsim: error: {e}");
+            error(&e.to_string());
             ExitCode::from(e.exit_code())
         }
     }
+}
+
+/// Prints the one error line (a value it echoes kept on one line and short);
+/// a stderr that cannot be written is no reason to panic.
+fn error(message: &str) {
+    let _ = writeln!(std::io::stderr(), "imsim: error: {}", imsim::print::one_line(message));
 }

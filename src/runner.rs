@@ -7,6 +7,7 @@
 use crate::batch::{BURST, Batch, History, Outcome, RecordSink, Recording};
 use crate::checkpoint::{self, Checkpointing};
 use crate::error::{Error, Result};
+use crate::inits::Inits;
 use crate::interrupt;
 use imsim_systems::components::Model;
 use imsim_systems::snapshot::{Decoder, Encoder, SnapshotError};
@@ -92,9 +93,9 @@ enum WorldEnd<S> {
 /// done since their previous call. The first error of any world (a sink
 /// that cannot write, a checkpoint that cannot be read or written) stops the
 /// other worlds at their next move, with a checkpoint, and is returned.
-pub fn run<S, F>(
+pub fn run<S, F, I>(
     model: &Model,
-    inits: &[ReplicationInit],
+    inits: &I,
     plan: Plan,
     checkpoints: Option<&Checkpointing>,
     make_sink: F,
@@ -103,10 +104,14 @@ pub fn run<S, F>(
 where
     S: WorldSink,
     F: Fn(Range<usize>, Option<&mut Decoder>) -> Result<S> + Sync,
+    I: Inits + ?Sized,
 {
     let size = plan.world_size.max(1);
-    let shards: Vec<Range<usize>> =
-        (0..inits.len()).step_by(size).map(|start| start..(start + size).min(inits.len())).collect();
+    let n = inits.count();
+    let shards: Vec<Range<usize>> = (0..n).step_by(size).map(|start| start..(start + size).min(n)).collect();
+    if let Some(c) = checkpoints.filter(|c| c.resume) {
+        checkpoint::check_worlds(&c.dir, shards.len())?;
+    }
     let next = AtomicUsize::new(0);
     let failed = AtomicBool::new(false);
     let ends: Mutex<Vec<Result<WorldEnd<S>>>> = Mutex::new(Vec::with_capacity(shards.len()));
@@ -122,8 +127,9 @@ where
                     }
                     let shard = next.fetch_add(1, Ordering::Relaxed);
                     let Some(range) = shards.get(shard) else { break };
-                    let world =
-                        World { shard, range: range.clone(), model, inits: &inits[range.clone()], plan };
+                    // A world's inits are made when it starts, never all at once.
+                    let inits = inits.range(range.clone());
+                    let world = World { shard, range: range.clone(), model, inits: &inits, plan };
                     let end = world.run(checkpoints, &make_sink, progress, &failed);
                     if end.is_err() {
                         failed.store(true, Ordering::Relaxed);
@@ -149,7 +155,7 @@ where
         return Ok(Ran::Interrupted(s));
     }
     done.sort_by_key(|d| d.shard);
-    let mut outcomes = Vec::with_capacity(inits.len());
+    let mut outcomes = Vec::with_capacity(n);
     let mut sinks = Vec::with_capacity(done.len());
     for d in done {
         outcomes.extend(d.outcomes);
@@ -183,7 +189,7 @@ impl World<'_> {
     {
         let file = checkpoints.map(|c| checkpoint::world_file(&c.dir, self.shard));
         let saved = match (&file, checkpoints) {
-            (Some(f), Some(c)) if c.resume => checkpoint::read_world(f)?,
+            (Some(f), Some(c)) if c.resume => checkpoint::read_world(f, c.job)?,
             _ => None,
         };
         let (mut batch, mut sink) = match &saved {
@@ -282,6 +288,6 @@ impl World<'_> {
         let mut e = Encoder::default();
         e.bytes(&world.into_bytes());
         e.bytes(&state.into_bytes());
-        checkpoint::write_world(&checkpoint::world_file(&c.dir, self.shard), &e.into_bytes())
+        checkpoint::write_world(&checkpoint::world_file(&c.dir, self.shard), c.job, &e.into_bytes())
     }
 }

@@ -219,6 +219,30 @@ impl std::error::Error for ParamsError {}
 /// The most tasks a configuration may declare (one expert each).
 pub const MAX_TASKS: usize = crate::model::MAX_TASKS;
 
+/// The largest `arm.max_moves` (the paper's is 20).
+pub const MAX_MOVES: u32 = 1000;
+
+/// The largest `evaluation.trials` (the paper's is 20).
+pub const MAX_EVAL_TRIALS: u32 = 1000;
+
+/// The most arm moves one expert's evaluation may take,
+/// `evaluation.trials × arm.max_moves` (the paper's: 400). An evaluation
+/// runs inside one move of the run, which a Ctrl-C does not cut; this keeps
+/// every move short (under about a second for a world of 64 replications).
+pub const MAX_EVAL_MOVES: u64 = 20_000;
+
+/// The largest predictor learning rate η_p (the paper's sweep ends at 0.1).
+pub const MAX_PREDICTOR_LR: f64 = 1.0;
+
+/// `x` in its shortest round-trip form: Rust's plain decimal form when it
+/// is short (`0.05`), else the shorter exponent form (`1e308` rather than
+/// 309 digits). For messages and file names.
+pub fn short_number(x: f64) -> String {
+    let plain = x.to_string();
+    let exponent = format!("{x:e}");
+    if plain.len() <= 12 || plain.len() <= exponent.len() { plain } else { exponent }
+}
+
 struct Checker {
     first: Option<ParamsError>,
 }
@@ -236,7 +260,7 @@ impl Checker {
 
     fn finite(&mut self, field: &str, v: f64) -> bool {
         if !v.is_finite() {
-            self.fail(field, "a finite number", v);
+            self.fail(field, "a finite number", short_number(v));
             return false;
         }
         true
@@ -244,13 +268,13 @@ impl Checker {
 
     fn positive(&mut self, field: &str, v: f64) {
         if self.finite(field, v) && v <= 0.0 {
-            self.fail(field, "> 0", v);
+            self.fail(field, "> 0", short_number(v));
         }
     }
 
     fn non_negative(&mut self, field: &str, v: f64) {
         if self.finite(field, v) && v < 0.0 {
-            self.fail(field, ">= 0", v);
+            self.fail(field, ">= 0", short_number(v));
         }
     }
 
@@ -258,7 +282,7 @@ impl Checker {
         let ok = if lo_open { v > lo } else { v >= lo } && v <= hi;
         if self.finite(field, v) && !ok {
             let range = if lo_open { format!("in ({lo}, {hi}]") } else { format!("in [{lo}, {hi}]") };
-            self.fail(field, &range, v);
+            self.fail(field, &range, short_number(v));
         }
     }
 }
@@ -280,6 +304,8 @@ impl Params {
         }
         if a.max_moves == 0 {
             c.fail("arm.max_moves", ">= 1", 0);
+        } else if a.max_moves > MAX_MOVES {
+            c.fail("arm.max_moves", &format!("in [1, {MAX_MOVES}]"), a.max_moves);
         }
         let n = self.objects.len();
         if n == 0 || n > MAX_TASKS {
@@ -309,6 +335,9 @@ impl Params {
         c.within("selector.alpha", self.selector.alpha, 0.0, 1.0, true);
         let p = &self.predictor;
         c.non_negative("predictor.lr", p.lr);
+        if p.lr > MAX_PREDICTOR_LR {
+            c.fail("predictor.lr", &format!("in [0, {MAX_PREDICTOR_LR}]"), short_number(p.lr));
+        }
         c.within("predictor.gamma", p.gamma, 0.0, 1.0, false);
         c.positive("predictor.move_rbf_sigma_deg", p.move_rbf_sigma_deg);
         let max_window = crate::model::improvement::MAX_WINDOW;
@@ -321,6 +350,16 @@ impl Params {
         }
         if v.trials == 0 {
             c.fail("evaluation.trials", ">= 1", 0);
+        } else if v.trials > MAX_EVAL_TRIALS {
+            c.fail("evaluation.trials", &format!("in [1, {MAX_EVAL_TRIALS}]"), v.trials);
+        }
+        let eval_moves = u64::from(v.trials) * u64::from(a.max_moves);
+        if eval_moves > MAX_EVAL_MOVES {
+            c.fail(
+                "evaluation.trials × arm.max_moves",
+                &format!("<= {MAX_EVAL_MOVES} (the arm moves of one expert's evaluation)"),
+                format!("{} × {} = {eval_moves}", v.trials, a.max_moves),
+            );
         }
         c.within("evaluation.criterion", v.criterion, 0.0, 1.0, true);
         c.within("environment.touch_probability", self.environment.touch_probability, 0.0, 1.0, false);
@@ -363,6 +402,25 @@ mod tests {
         let mut p = Params::default();
         p.objects[3].r = -0.1;
         assert_eq!(p.validate().unwrap_err().to_string(), "objects[3].r must be > 0, got -0.1");
+        let mut p = Params::default();
+        p.arm.max_moves = u32::MAX;
+        assert_eq!(p.validate().unwrap_err().to_string(), "arm.max_moves must be in [1, 1000], got 4294967295");
+        let mut p = Params::default();
+        p.evaluation.trials = 4_000_000_000;
+        assert_eq!(
+            p.validate().unwrap_err().to_string(),
+            "evaluation.trials must be in [1, 1000], got 4000000000"
+        );
+        let mut p = Params::default();
+        (p.evaluation.trials, p.arm.max_moves) = (1000, 21);
+        assert_eq!(
+            p.validate().unwrap_err().to_string(),
+            "evaluation.trials × arm.max_moves must be <= 20000 (the arm moves of one expert's evaluation), got 1000 × 21 = 21000"
+        );
+        (p.evaluation.trials, p.arm.max_moves) = (1000, 20);
+        p.validate().unwrap();
+        p.predictor.lr = 1e308;
+        assert_eq!(p.validate().unwrap_err().to_string(), "predictor.lr must be in [0, 1], got 1e308");
         let mut p = Params::default();
         p.objects.clear();
         assert!(p.validate().unwrap_err().to_string().starts_with("objects must be a list of 1 to 8"));

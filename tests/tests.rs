@@ -7,5 +7,6 @@ mod determinism;
 mod experiment;
 mod golden;
 mod logs;
+mod reliability;
 mod resume;
 mod schedule;

@@ -62,6 +62,8 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
     let n = model.n_tasks;
     let margins: Vec<f64> = (0..n).map(|t| reach_margin(&model, t)).collect();
 
+    let reachable = margins.iter().filter(|m| **m <= 0.0).count() as u64;
+    crate::memory::check(reachable.saturating_mul(u64::from(args.seeds)), 0, args.model.world_size, threads)?;
     let mut inits = Vec::new();
     for (task, margin) in margins.iter().enumerate() {
         if *margin > 0.0 {
@@ -78,7 +80,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
         }
     }
     let plan = Plan { world_size: args.model.world_size, threads, recording: Default::default() };
-    let bar = progress::trials_bar(args.max_trials * inits.len() as u64, "calibrate");
+    let bar = progress::trials_bar(args.max_trials.saturating_mul(inits.len() as u64), "calibrate");
     let sink = |r: std::ops::Range<usize>, _: Option<&mut Decoder>| Ok(History::new(r.len()));
     let ran = runner::run(&model, &inits, plan, None, sink, &|d| bar.inc(d))?;
     let runner::Ran::Done(outcomes, _) = ran else {
@@ -109,7 +111,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
             cal.learning.push(t.saturating_sub(first.unwrap_or(0)));
         }
     }
-    print!("{}", calibration_table(&tasks, args));
+    crate::out!("{}", calibration_table(&tasks, args));
     check_rule(&tasks, args.max_trials)
 }
 
@@ -193,7 +195,7 @@ pub fn check_rule(tasks: &[TaskCalibration], max_trials: u64) -> Result<()> {
         ));
     }
     if problems.is_empty() {
-        println!(
+        crate::outln!(
             "layout meets SPEC §1: difficult/easy = {:.1}× (fastest difficult mean / slowest easy mean)",
             fastest_difficult / slowest_easy
         );

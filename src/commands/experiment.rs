@@ -11,8 +11,9 @@ use crate::experiment::file::{self, Overriding};
 use crate::experiment::{
     self, Experiment, FIG45_TRIALS, Progress, RepKey, learnable_tasks, open_logs, representatives,
 };
+use crate::lock::OutputLock;
 use crate::results::{ReplicationResult, fault_error, prepare_out_dir, write_atomic, write_csv};
-use crate::{interrupt, plot, threads};
+use crate::{interrupt, memory, paths, plot, threads};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -53,17 +54,19 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
         PathBuf::from(format!("out/experiment-{}-seed-{}", experiment.name, experiment.seed))
     });
     let marker = if experiment.variants.is_empty() { "cells.csv" } else { "variants.csv" };
-    prepare_out_dir(&out, marker, args.force)?;
-    refuse_interrupted(&out, args.force)?;
     let job = ExperimentJob {
         experiment,
         world_size: args.world_size,
         checkpoint_every: args.checkpoints.checkpoint_every,
     };
+    memory::check_job(&Job::Experiment(job.clone()), args.threads)?;
+    let _lock = OutputLock::acquire(&out)?;
+    prepare_out_dir(&out, marker, args.force)?;
+    refuse_interrupted(&out, args.force)?;
     if args.force {
         checkpoint::remove(&checkpoint::dir_of(&out))?;
         for (name, _) in job.experiment.variant_runs() {
-            let dir = name.map_or_else(|| out.clone(), |n| out.join(n));
+            let dir = name.map_or_else(|| Ok(out.clone()), |n| paths::child(&out, &n))?;
             checkpoint::remove(&checkpoint::dir_of(&dir))?;
             std::fs::remove_file(dir.join("cells.csv")).or_else(|e| match e.kind() {
                 std::io::ErrorKind::NotFound => Ok(()),
@@ -87,7 +90,8 @@ pub fn execute(
 ) -> Result<()> {
     let threads = threads::init(threads);
     let experiment = &job.experiment;
-    let ctx = Context { job, out, threads, resume, halt_after };
+    let hash = checkpoint::job_hash(&Job::Experiment(job.clone()));
+    let ctx = Context { job, out, threads, resume, halt_after, hash };
     let result = if experiment.variants.is_empty() {
         run_one(experiment, out, &ctx).map(|(_, fault)| fault)
     } else {
@@ -106,6 +110,8 @@ struct Context<'a> {
     threads: usize,
     resume: bool,
     halt_after: Option<u64>,
+    /// The job's [`checkpoint::job_hash`].
+    hash: u64,
 }
 
 fn run_variants(out: &Path, ctx: &Context) -> Result<Option<Error>> {
@@ -115,13 +121,13 @@ fn run_variants(out: &Path, ctx: &Context) -> Result<Option<Error>> {
     let mut first_fault = None;
     for (name, run) in experiment.variant_runs() {
         let name = name.unwrap_or_default();
-        let dir = out.join(&name);
+        let dir = paths::child(out, &name)?;
         if ctx.resume && dir.join("cells.csv").exists() && !checkpoint::dir_of(&dir).exists() {
-            println!("variant {name}: done before the interruption");
+            crate::outln!("variant {name}: done before the interruption");
             summaries.push((name, read_cells(&dir.join("cells.csv"))?));
             continue;
         }
-        println!("variant {name}:");
+        crate::outln!("variant {name}:");
         prepare_out_dir(&dir, "cells.csv", true)?;
         let (cells, fault) = run_one(&run, &dir, ctx)?;
         checkpoint::remove(&checkpoint::dir_of(&dir))?;
@@ -174,7 +180,7 @@ fn write_variants(dir: &Path, summaries: &[(String, Vec<CellSummary>)]) -> Resul
     let cells: Vec<CellSummary> = order.iter().map(|&i| cells[i].clone()).collect();
     let labels: Vec<String> = order.iter().map(|&i| labels[i].clone()).collect();
     plot::bar_panels(&dir.join("fig-variants.png"), &cells, &labels, "variant", None)?;
-    println!("variants summarised in {}", dir.join("variants.csv").display());
+    crate::outln!("variants summarised in {}", dir.join("variants.csv").display());
     Ok(())
 }
 
@@ -193,6 +199,7 @@ fn run_one(experiment: &Experiment, out: &Path, ctx: &Context) -> Result<(Vec<Ce
         every: ctx.job.checkpoint_every,
         resume: ctx.resume,
         halt_after: ctx.halt_after,
+        job: ctx.hash,
     };
     interrupt::install();
     let finished = experiment::run(
@@ -226,15 +233,15 @@ fn run_one(experiment: &Experiment, out: &Path, ctx: &Context) -> Result<(Vec<Ce
     }
     write_cells(out, &cells)?;
 
-    print!("{}", table(&cells));
+    crate::out!("{}", table(&cells));
     let steps: u64 = rows.iter().map(|r: &ReplicationResult| r.steps).sum();
-    println!(
+    crate::outln!(
         "{total} replications in {} cells in {wall:.1} s on {} threads: {:.2} M training moves/s",
         cells.len(),
         ctx.threads,
         steps as f64 / wall.max(1e-9) / 1e6
     );
-    println!("results written to {}", out.display());
+    crate::outln!("results written to {}", out.display());
     Ok((cells, fault_error(&rows, out)))
 }
 

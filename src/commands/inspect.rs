@@ -95,8 +95,7 @@ impl Inspection {
             "{:<12}  {:<22}  {:<20}  {:>9}  {:>12}  {:>12}",
             "channel", "schema", "encoding", "messages", "first (s)", "last (s)"
         );
-        let secs =
-            |t: Option<u64>| t.map_or("-".to_string(), |t| format!("{:.2}", (t - EPOCH_NS) as f64 / 1e9));
+        let secs = |t: Option<u64>| t.map_or("-".to_string(), seconds);
         for c in &self.channels {
             let _ = writeln!(
                 s,
@@ -133,6 +132,13 @@ impl Inspection {
     }
 }
 
+/// A log time as seconds of simulated time (since [`EPOCH_NS`]); a time
+/// before the epoch (a log not written by imsim's clock) is negative, not
+/// wrapped around.
+fn seconds(t: u64) -> String {
+    format!("{:.2}", (i128::from(t) - i128::from(EPOCH_NS)) as f64 / 1e9)
+}
+
 /// Reads the log and prints the inspection, as text or JSON.
 pub fn inspect(args: &InspectArgs) -> Result<()> {
     let log = read_log(&args.file)?;
@@ -140,9 +146,21 @@ pub fn inspect(args: &InspectArgs) -> Result<()> {
     if args.json {
         let json = serde_json::to_string_pretty(&inspection)
             .map_err(|e| Error::Output(format!("cannot encode the inspection: {e}")))?;
-        println!("{json}");
+        crate::outln!("{json}");
     } else {
-        print!("{}", inspection.text());
+        crate::out!("{}", inspection.text());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn times_before_the_epoch_are_negative_not_wrapped() {
+        assert_eq!(seconds(EPOCH_NS + 1_500_000_000), "1.50");
+        assert_eq!(seconds(0), "-1700000000.00");
+        assert_eq!(seconds(u64::MAX), "16746744073.71");
+    }
 }

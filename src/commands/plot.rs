@@ -23,7 +23,7 @@ pub fn plot(args: &PlotArgs) -> Result<()> {
         let png = path.with_extension("png");
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("replication");
         plot::fig45(&png, &evals, &learnable_tasks(&params), stem, FIG45_TRIALS)?;
-        println!("wrote {}", png.display());
+        crate::outln!("wrote {}", png.display());
         Ok(())
     } else {
         Err(Error::Input(format!(
@@ -39,7 +39,7 @@ fn plot_dir(dir: &Path) -> Result<()> {
     let cells = read_cells(&dir.join("cells.csv"))?;
     let fig3 = dir.join("fig3.png");
     plot::fig3(&fig3, &cells)?;
-    println!("wrote {}", fig3.display());
+    crate::outln!("wrote {}", fig3.display());
     let params = read_params(&dir.join("experiment.json"))?;
     let tasks = learnable_tasks(&params);
     let keys = read_rep_keys(&dir.join("replications.csv"))?;
@@ -49,7 +49,7 @@ fn plot_dir(dir: &Path) -> Result<()> {
         let (evals, _) = read_replication_log(&log)?;
         let png = dir.join(fig45_name(k));
         plot::fig45(&png, &evals, &tasks, &fig45_title(k), FIG45_TRIALS)?;
-        println!("wrote {}", png.display());
+        crate::outln!("wrote {}", png.display());
     }
     Ok(())
 }

@@ -4,14 +4,16 @@ use crate::checkpoint::{self, Checkpointing};
 use crate::cli::{RunArgs, Shard};
 use crate::commands::resume::Job;
 use crate::error::{Error, Result};
+use crate::lock::OutputLock;
 use crate::log::{LogIdentity, LogLevel, LogSink, recording};
 use crate::results::{ReplicationResult, fault_error, prepare_out_dir, table, write_atomic, write_csv};
 use crate::runner::{self, Plan, Ran};
-use crate::{config, interrupt, progress, threads};
+use crate::inits::{CellInits, Inits};
+use crate::{config, interrupt, memory, progress, threads};
 use imsim_systems::components::Model;
-use imsim_systems::model::random::replication_seed;
 use imsim_systems::snapshot::Decoder;
-use imsim_systems::spawn::{ReplicationInit, Role};
+use imsim_systems::spawn::ReplicationInit;
+use imsim_systems::params::{MAX_PREDICTOR_LR, short_number};
 use imsim_systems::{Condition, Params};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -73,6 +75,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     }
     let part = args.shard.map_or(String::new(), |s| format!("-shard-{}-of-{}", s.k, s.n));
     let out = args.out.clone().unwrap_or_else(|| {
+        let lr = crate::paths::number(lr);
         PathBuf::from(format!("out/run-{condition}-lr-{lr}-seed-{}{part}", args.model.seed))
     });
     let job = RunJob {
@@ -88,6 +91,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
         world_size: args.model.world_size,
         checkpoint_every: args.checkpoints.checkpoint_every,
     };
+    memory::check_job(&Job::Run(job.clone()), args.model.threads)?;
+    let _lock = OutputLock::acquire(&out)?;
     prepare_out_dir(&out, "results.json", args.force)?;
     refuse_interrupted(&out, args.force)?;
     if args.force {
@@ -123,23 +128,27 @@ pub fn execute(
 ) -> Result<()> {
     let threads = threads::init(threads);
     let (condition, lr, params) = (job.condition, job.predictor_lr, &job.params);
-    let mut inits = cell_inits(condition, lr, job.replications, job.trials, job.master_seed);
-    if let Some(s) = job.shard {
-        let r = s.range(job.replications);
-        inits = inits[r.start as usize..r.end as usize].to_vec();
-    }
+    let indices = job.shard.map_or(0..job.replications, |s| s.range(job.replications));
+    let inits = CellInits { condition, predictor_lr: lr, trials: job.trials, master: job.master_seed, indices };
     // Each world opens the logs of its own replications (so at most
     // world size × threads files are open at once) and closes them when done.
-    let ids = identities(condition, lr, &inits);
-    LogSink::check(out, params, job.log, job.log_every, &ids)?;
+    LogSink::check(out, job.log, job.log_every, &[(condition, lr)])?;
     let plan = Plan { world_size: job.world_size, threads, recording: recording(job.log, job.log_every) };
-    let checkpoints =
-        Checkpointing { dir: checkpoint::dir_of(out), every: job.checkpoint_every, resume, halt_after };
-    let bar = progress::trials_bar(job.trials * inits.len() as u64, condition.name());
+    let checkpoints = Checkpointing {
+        dir: checkpoint::dir_of(out),
+        every: job.checkpoint_every,
+        resume,
+        halt_after,
+        job: checkpoint::job_hash(&Job::Run(job.clone())),
+    };
+    let bar = progress::trials_bar(job.trials.saturating_mul(inits.count() as u64), condition.name());
     let start = Instant::now();
-    let make_sink = |r: std::ops::Range<usize>, saved: Option<&mut Decoder>| match saved {
-        None => LogSink::create(out, params, job.log, job.log_every, ids[r].to_vec()),
-        Some(d) => LogSink::resume(out, params, job.log, job.log_every, ids[r].to_vec(), d),
+    let make_sink = |r: std::ops::Range<usize>, saved: Option<&mut Decoder>| {
+        let ids = identities(condition, lr, &inits.range(r));
+        match saved {
+            None => LogSink::create(out, params, job.log, job.log_every, ids),
+            Some(d) => LogSink::resume(out, params, job.log, job.log_every, ids, d),
+        }
     };
     interrupt::install();
     let ran = runner::run(&Model::new(params), &inits, plan, Some(&checkpoints), make_sink, &|d| bar.inc(d));
@@ -150,19 +159,14 @@ pub fn execute(
     };
     let wall = start.elapsed().as_secs_f64();
 
-    let rows: Vec<ReplicationResult> = inits
-        .iter()
+    let rows: Vec<ReplicationResult> = (0..inits.count())
         .zip(&outcomes)
-        .map(|(init, o)| ReplicationResult::new(condition, lr, init.id, init.seed, params, o))
+        .map(|(i, o)| {
+            let init = inits.init(i);
+            ReplicationResult::new(condition, lr, init.id, init.seed, params, o)
+        })
         .collect();
-    print!("{}", table(&rows));
-    let steps: u64 = rows.iter().map(|r| r.steps).sum();
-    println!(
-        "{} replications × {} trials of {condition} (η_p = {lr}) in {wall:.1} s on {threads} threads: {:.2} M training moves/s",
-        rows.len(),
-        job.trials,
-        steps as f64 / wall.max(1e-9) / 1e6
-    );
+    // The results are written before anything is printed (stdout may be closed).
     let file = RunFile {
         imsim_version: env!("CARGO_PKG_VERSION"),
         command: "run",
@@ -178,7 +182,15 @@ pub fn execute(
     write_csv(out, &rows, params.objects.len())?;
     write_atomic(&out.join("results.json"), &json)?;
     checkpoint::remove(&checkpoint::dir_of(out))?;
-    println!(
+    crate::out!("{}", table(&rows));
+    let steps: u64 = rows.iter().map(|r| r.steps).sum();
+    crate::outln!(
+        "{} replications × {} trials of {condition} (η_p = {lr}) in {wall:.1} s on {threads} threads: {:.2} M training moves/s",
+        rows.len(),
+        job.trials,
+        steps as f64 / wall.max(1e-9) / 1e6
+    );
+    crate::outln!(
         "results written to {} (logs at level {} under {})",
         out.display(),
         job.log,
@@ -237,15 +249,8 @@ pub fn cell_inits(
     trials: u64,
     master: u64,
 ) -> Vec<ReplicationInit> {
-    (0..replications)
-        .map(|k| ReplicationInit {
-            id: k,
-            seed: replication_seed(master, condition.name(), lr, k),
-            role: Role::Condition(condition, lr),
-            trials,
-            stop_at_criterion: false,
-        })
-        .collect()
+    CellInits { condition, predictor_lr: lr, trials, master, indices: 0..replications }
+        .range(0..replications as usize)
 }
 
 /// η_p as the run uses it: validated, and 0 for a condition without predictor.
@@ -253,5 +258,12 @@ fn predictor_lr(condition: Condition, lr: f64) -> Result<f64> {
     if !lr.is_finite() || lr < 0.0 {
         return Err(Error::Input(format!("--predictor-lr must be a finite number >= 0, got {lr}")));
     }
-    Ok(if condition.has_predictor() { lr } else { 0.0 })
+    if lr > MAX_PREDICTOR_LR {
+        return Err(Error::Input(format!(
+            "--predictor-lr must be in [0, {MAX_PREDICTOR_LR}], got {}",
+            short_number(lr)
+        )));
+    }
+    // −0 is 0: the same seeds, results and directory.
+    Ok(if condition.has_predictor() && lr != 0.0 { lr } else { 0.0 })
 }

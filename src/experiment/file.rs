@@ -5,6 +5,7 @@ use super::{Cell, Experiment, Variant};
 use crate::config::{self, Overrides, one_line, unknown_key_among};
 use crate::error::{Error, Result};
 use imsim_systems::Condition;
+use imsim_systems::params::{MAX_PREDICTOR_LR, short_number};
 use serde::de::DeserializeOwned;
 use std::path::Path;
 use toml::Table;
@@ -73,11 +74,8 @@ pub fn parse(text: &str, source: &str, name: &str, overriding: &Overriding) -> R
         let name: String = at.take(&mut entry, "name")?.ok_or_else(|| {
             Error::Input(format!("{source}: variants[{i}] needs a name, e.g. name = \"rho-0.7\""))
         })?;
-        if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || "._-".contains(c)) {
-            return Err(Error::Input(format!(
-                "{source}: variants[{i}].name must be letters, digits, '.', '_' or '-' (it names a directory), got {name:?}"
-            )));
-        }
+        super::check_variant_name(&name)
+            .map_err(|why| Error::Input(format!("{source}: variants[{i}].name must be {why}")))?;
         if variants.iter().any(|v| v.name == name) {
             return Err(Error::Input(format!("{source}: variants[{i}]: the name {name:?} is used twice")));
         }
@@ -132,7 +130,14 @@ pub fn parse(text: &str, source: &str, name: &str, overriding: &Overriding) -> R
                     "{source}: {key} must hold finite numbers >= 0, got {bad}"
                 )));
             }
-            lrs
+            if let Some(bad) = lrs.iter().find(|l| **l > MAX_PREDICTOR_LR) {
+                return Err(Error::Input(format!(
+                    "{source}: {key} must hold numbers in [0, {MAX_PREDICTOR_LR}], got {}",
+                    short_number(*bad)
+                )));
+            }
+            // −0 is 0: the same seeds, results and directory.
+            lrs.into_iter().map(|l| if l == 0.0 { 0.0 } else { l }).collect()
         } else {
             vec![0.0]
         };
@@ -162,7 +167,11 @@ pub fn parse(text: &str, source: &str, name: &str, overriding: &Overriding) -> R
             cells.push(Cell { condition, predictor_lr: lr, replications, trials });
         }
     }
-    Ok(Experiment { name: name.to_string(), source: source.to_string(), seed, params, cells, variants })
+    let experiment =
+        Experiment { name: name.to_string(), source: source.to_string(), seed, params, cells, variants };
+    // What a checkpoint manifest's experiment goes through too (no-op for a file read here).
+    experiment.validate().map_err(|e| Error::Input(format!("{source}: {e}")))?;
+    Ok(experiment)
 }
 
 /// Reads typed keys out of one table, naming the file and key path in errors.
@@ -287,6 +296,16 @@ mod tests {
             (
                 "[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \"a/b\"",
                 "variants[0].name must be letters",
+            ),
+            (
+                "[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \"..\"",
+                "x.toml: variants[0].name must be a plain name, not \"..\"",
+            ),
+            ("[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \".\"", "variants[0].name must be a plain name"),
+            ("[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \"\"", "variants[0].name must be a name"),
+            (
+                "[[cells]]\ncondition = \"tp\"\npredictor_lrs = [1e308]",
+                "cells[0].predictor_lrs must hold numbers in [0, 1], got 1e308",
             ),
             (
                 "[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \"v\"\nparams = { selector.taux = 1 }",

@@ -10,15 +10,14 @@ pub mod file;
 
 use crate::batch::{RecordSink, Recording};
 use crate::checkpoint::Checkpointing;
-use crate::commands::run::cell_inits;
 use crate::error::{Error, Result};
+use crate::inits::{ExperimentInits, Inits};
 use crate::log::{LogIdentity, LogLevel, LogSink};
 use crate::results::ReplicationResult;
 use crate::runner::{self, Plan, Ran, WorldSink};
 use imsim_systems::components::Model;
 use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
 use imsim_systems::snapshot::{Decoder, Encoder, SnapshotError, load_eval, save_eval};
-use imsim_systems::spawn::ReplicationInit;
 use imsim_systems::{Condition, Params};
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
@@ -72,23 +71,57 @@ pub struct Variant {
 }
 
 impl Experiment {
-    /// Every replication's init, cells in order and replications by index
-    /// within each; the init's `id` is its experiment-wide position.
-    pub fn inits(&self) -> Vec<(usize, ReplicationInit)> {
-        let mut all = Vec::new();
-        for (c, cell) in self.cells.iter().enumerate() {
-            for init in
-                cell_inits(cell.condition, cell.predictor_lr, cell.replications, cell.trials, self.seed)
-            {
-                all.push((c, init));
-            }
-        }
-        all
+    /// Every replication's init, made on demand: cells in order and
+    /// replications by index within each.
+    pub fn inits(&self) -> ExperimentInits {
+        ExperimentInits::new(&self.cells, self.seed)
     }
 
-    /// Training trials over all replications.
+    /// Training trials over all replications (saturating).
     pub fn total_trials(&self) -> u64 {
-        self.cells.iter().map(|c| c.trials * u64::from(c.replications)).sum()
+        self.cells.iter().fold(0u64, |sum, c| sum.saturating_add(c.trials.saturating_mul(u64::from(c.replications))))
+    }
+
+    /// Checks everything an experiment file is checked for, for an
+    /// experiment from elsewhere (a checkpoint manifest): valid parameters
+    /// (base and every variant's), at least one cell, every cell's
+    /// replications, run length and η_p in range (0 without a predictor),
+    /// no cell twice, and variant names that are plain, distinct directory
+    /// names. The first problem, as one line naming where it is.
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        self.params.validate().map_err(|e| e.to_string())?;
+        if self.cells.is_empty() {
+            return Err("no cells".into());
+        }
+        for (i, c) in self.cells.iter().enumerate() {
+            if c.replications == 0 {
+                return Err(format!("cells[{i}]: replications must be >= 1, got 0"));
+            }
+            if c.trials == 0 || c.trials > crate::cli::MAX_TRIALS {
+                return Err(format!("cells[{i}]: trials must be in [1, {}], got {}", crate::cli::MAX_TRIALS, c.trials));
+            }
+            let lr = c.predictor_lr;
+            let in_range = lr.is_finite() && lr.is_sign_positive() && lr <= imsim_systems::params::MAX_PREDICTOR_LR;
+            if !in_range || (!c.condition.has_predictor() && lr != 0.0) {
+                return Err(format!(
+                    "cells[{i}]: η_p must be in [0, {}] (0 for {}), got {}",
+                    imsim_systems::params::MAX_PREDICTOR_LR,
+                    c.condition,
+                    imsim_systems::params::short_number(lr)
+                ));
+            }
+            if self.cells[..i].iter().any(|d| d.condition == c.condition && d.predictor_lr == lr) {
+                return Err(format!("cells[{i}]: the cell ({}, η_p = {lr}) is listed twice", c.condition));
+            }
+        }
+        for (i, v) in self.variants.iter().enumerate() {
+            check_variant_name(&v.name).map_err(|why| format!("variants[{i}].name must be {why}"))?;
+            if self.variants[..i].iter().any(|w| w.name == v.name) {
+                return Err(format!("variants[{i}]: the name {:?} is used twice", v.name));
+            }
+            v.params.validate().map_err(|e| format!("variants[{i}] ({}): {e}", v.name))?;
+        }
+        Ok(())
     }
 
     /// Replications over all cells.
@@ -111,6 +144,20 @@ impl Experiment {
             })
             .collect()
     }
+}
+
+/// Why `name` cannot name a variant (a directory under the output
+/// directory), if it cannot: it must be a plain name ([`crate::paths::plain_name`])
+/// of letters, digits, `.`, `_` and `-`.
+pub fn check_variant_name(name: &str) -> std::result::Result<(), String> {
+    crate::paths::plain_name(name)?;
+    if !name.chars().all(|c| c.is_ascii_alphanumeric() || "._-".contains(c)) {
+        return Err(format!(
+            "letters, digits, '.', '_' or '-' (it names a directory), got {}",
+            crate::print::quoted(name)
+        ));
+    }
+    Ok(())
 }
 
 /// How far an experiment has come, summed over its worlds.
@@ -149,15 +196,13 @@ pub fn run(
     checkpoints: Option<&Checkpointing>,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Option<Finished>> {
-    let all = experiment.inits();
-    let inits: Vec<ReplicationInit> =
-        all.iter().enumerate().map(|(i, (_, init))| ReplicationInit { id: i as u32, ..*init }).collect();
+    let inits = experiment.inits();
     let trials_done = AtomicU64::new(0);
     let finished = AtomicUsize::new(0);
     let plan = Plan { world_size: world_size.max(1), threads, recording: Recording::default() };
     let make_sink = |range: Range<usize>, saved: Option<&mut Decoder>| {
         let mut sink = ShardSink {
-            run_length: inits[range.clone()].iter().map(|i| i.trials).collect(),
+            run_length: inits.range(range.clone()).iter().map(|i| i.trials).collect(),
             keeper: EvalKeeper::new(range.len(), horizon),
             logs: None,
             done: 0,
@@ -195,11 +240,11 @@ pub fn run(
         Ran::Done(outcomes, sinks) => (outcomes, sinks),
         Ran::Interrupted(_) => return Ok(None),
     };
-    let rows = all
-        .iter()
+    let rows = (0..inits.count())
         .zip(&outcomes)
-        .map(|((c, init), o)| {
-            let cell = &experiment.cells[*c];
+        .map(|(i, o)| {
+            let (c, init) = inits.cell_of(i);
+            let cell = &experiment.cells[c];
             ReplicationResult::new(
                 cell.condition,
                 cell.predictor_lr,
@@ -210,7 +255,7 @@ pub fn run(
             )
         })
         .collect();
-    let mut evals = Vec::with_capacity(all.len());
+    let mut evals = Vec::with_capacity(inits.count());
     for (_, sink) in sinks {
         evals.extend(sink.keeper.evals);
     }
@@ -408,24 +453,24 @@ pub fn learnable_tasks(params: &Params) -> Vec<(usize, imsim_systems::params::Ta
 /// (and checked) now, so a directory that cannot be written fails before
 /// anything runs.
 pub fn open_logs(dir: &Path, experiment: &Experiment) -> Result<Box<OpenLogs>> {
-    let ids: Vec<LogIdentity> = experiment
-        .inits()
-        .iter()
-        .map(|(c, init)| {
-            let cell = &experiment.cells[*c];
-            LogIdentity {
-                condition: cell.condition,
-                predictor_lr: cell.predictor_lr,
-                replication: init.id,
-                seed: init.seed,
-            }
-        })
-        .collect();
-    let params = experiment.params.clone();
-    LogSink::check(dir, &params, LogLevel::Summary, 1, &ids)?;
+    let inits = experiment.inits();
+    let cells: Vec<(Condition, f64)> = experiment.cells.iter().map(|c| (c.condition, c.predictor_lr)).collect();
+    LogSink::check(dir, LogLevel::Summary, 1, &cells)?;
+    let (params, cells) = (experiment.params.clone(), experiment.cells.clone());
     let dir = dir.to_path_buf();
     Ok(Box::new(move |range: Range<usize>, saved: Option<&mut Decoder>| {
-        let ids = ids[range].to_vec();
+        let ids: Vec<LogIdentity> = range
+            .map(|i| {
+                let (c, init) = inits.cell_of(i);
+                let cell = &cells[c];
+                LogIdentity {
+                    condition: cell.condition,
+                    predictor_lr: cell.predictor_lr,
+                    replication: init.id,
+                    seed: init.seed,
+                }
+            })
+            .collect();
         let sink = match saved {
             None => LogSink::create(&dir, &params, LogLevel::Summary, 1, ids)?,
             Some(d) => LogSink::resume(&dir, &params, LogLevel::Summary, 1, ids, d)?,

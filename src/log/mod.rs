@@ -90,6 +90,7 @@ pub fn log_path(dir: &Path, id: &LogIdentity) -> PathBuf {
 /// Where replication `k` of cell (`condition`, `lr`) writes its log under
 /// `dir` (the seed does not enter the path).
 pub fn replication_log_path(dir: &Path, condition: Condition, lr: f64, k: u32) -> PathBuf {
+    let lr = crate::paths::number(lr);
     dir.join("logs").join(condition.name()).join(format!("lr-{lr}")).join(format!("rep-{k}.mcap"))
 }
 

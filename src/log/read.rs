@@ -8,6 +8,8 @@ use crate::error::{Error, Result};
 use imsim_systems::Params;
 use imsim_systems::digest::Digest;
 use imsim_systems::records::{EvalRecord, TrialRecord};
+use mcap::read::Options;
+use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::{MAGIC, MessageStream, Summary};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -65,9 +67,10 @@ fn input(path: &Path, what: impl std::fmt::Display) -> Error {
     Error::Input(format!("{}: {what}", path.display()))
 }
 
-/// How many messages a damaged file still yields, for the error message.
+/// How many messages a damaged file still yields (chunks whose CRC
+/// matches), for the error message.
 fn readable_messages(bytes: &[u8]) -> u64 {
-    match MessageStream::new(bytes) {
+    match MessageStream::new_with_options(bytes, Options::ValidateChunkCrcs.into()) {
         Ok(stream) => stream.take_while(|m| m.is_ok()).count() as u64,
         Err(_) => 0,
     }
@@ -81,6 +84,27 @@ fn truncated(path: &Path, bytes: &[u8], why: impl std::fmt::Display) -> Error {
             readable_messages(bytes)
         ),
     )
+}
+
+/// Checks every CRC of an MCAP file: each chunk's (of its uncompressed
+/// records), the data section's and the summary section's. A single changed
+/// byte anywhere in an imsim log fails one of them (or the structure).
+pub fn verify_crcs(bytes: &[u8]) -> mcap::McapResult<()> {
+    let options = LinearReaderOptions::default()
+        .with_validate_chunk_crcs(true)
+        .with_validate_data_section_crc(true)
+        .with_validate_summary_section_crc(true);
+    let mut reader = LinearReader::new_with_options(options);
+    let mut rest = bytes;
+    while let Some(event) = reader.next_event() {
+        if let LinearReadEvent::ReadRequest(need) = event? {
+            let n = need.min(rest.len());
+            reader.insert(n).copy_from_slice(&rest[..n]);
+            reader.notify_read(n);
+            rest = &rest[n..];
+        }
+    }
+    Ok(())
 }
 
 /// Mixes `bytes` into `d`, 8 bytes a word, with the length first.
@@ -115,6 +139,7 @@ pub fn read_log(path: &Path) -> Result<LogContents> {
         Ok(None) => return Err(truncated(path, &bytes, "no summary section")),
         Err(e) => return Err(truncated(path, &bytes, format!("no valid footer: {e}"))),
     };
+    verify_crcs(&bytes).map_err(|e| truncated(path, &bytes, format!("{e}")))?;
     let mut by_id: Vec<_> = summary.channels.values().cloned().collect();
     by_id.sort_by_key(|c| c.id);
     let topics: Vec<&str> = by_id.iter().map(|c| c.topic.as_str()).collect();
@@ -164,7 +189,8 @@ pub fn read_log(path: &Path) -> Result<LogContents> {
     let (mut evals, mut trials) = (Vec::new(), Vec::new());
     let mut digest = Digest::default();
     let mut messages = 0u64;
-    let stream = MessageStream::new(&bytes).map_err(|e| truncated(path, &bytes, e))?;
+    let stream = MessageStream::new_with_options(&bytes, Options::ValidateChunkCrcs.into())
+        .map_err(|e| truncated(path, &bytes, e))?;
     for m in stream {
         let m = m.map_err(|e| truncated(path, &bytes, e))?;
         messages += 1;

@@ -19,7 +19,7 @@ use crate::batch::RecordSink;
 use crate::error::{Error, Result};
 use ::foxglove::Encode;
 use ::foxglove::messages::{JointStates, Log, SceneUpdate};
-use imsim_systems::Params;
+use imsim_systems::{Condition, Params};
 use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
 use imsim_systems::snapshot::{Decoded, Decoder, Encoder, SnapshotError, load_eval, save_eval};
 use mcap::records::{MessageHeader, Metadata};
@@ -81,6 +81,9 @@ pub struct LogSink {
     error: Option<Error>,
     /// The files are closed (the world's run is over or was interrupted).
     closed: bool,
+    /// Once closed: each file's identity and the messages it holds (what a
+    /// checkpoint of a finished world counts, for the resume to check).
+    finished: Vec<(LogIdentity, u64)>,
 }
 
 fn mcap_error(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -207,19 +210,7 @@ impl ReplicationLog {
                 state.messages
             ))
         };
-        let mut stream = mcap::read::RawMessageStream::new(&old).map_err(|_| short(0))?;
-        let topics: Vec<(u16, &str)> = log.channels().iter().flatten().map(|(c, t)| (c.id, *t)).collect();
-        for read in 0..state.messages {
-            let m = stream.next().and_then(|m| m.ok()).ok_or_else(|| short(read))?;
-            let topic = stream.get_channel(m.header.channel_id).map(|c| c.topic.clone());
-            if topic.as_deref() != topics.iter().find(|(id, _)| *id == m.header.channel_id).map(|(_, t)| *t) {
-                return Err(Error::Input(format!(
-                    "cannot resume: {} does not match its checkpoint (message {read} is on an unknown channel)",
-                    path.display()
-                )));
-            }
-            log.writer.write_to_known_channel(&m.header, &m.data).map_err(|e| mcap_error(&part, disk(e)))?;
-        }
+        log.copy_from(&old, state.messages, &part, short)?;
         let [eval, events, trial, joints, scene] = state.channels;
         let mismatch = || {
             Error::Input(format!(
@@ -244,6 +235,71 @@ impl ReplicationLog {
         log.sync()?;
         std::fs::rename(&part, &path).map_err(|e| mcap_error(&path, e))?;
         Ok(log)
+    }
+
+    /// Checks the log of a replication whose run had finished at the
+    /// checkpoint, which counted its `messages`: a complete, undamaged file
+    /// holding them is kept; a file that lost only its end (summary,
+    /// footer) or has a damaged summary is rebuilt from its first
+    /// `messages` messages; one that lost messages (missing, emptied,
+    /// truncated, a chunk damaged) cannot be rebuilt and is refused, named.
+    fn check_finished(
+        dir: &Path,
+        level: LogLevel,
+        log_every: u64,
+        identity: LogIdentity,
+        config_json: &str,
+        messages: u64,
+    ) -> Result<()> {
+        let path = log_path(dir, &identity);
+        if let Ok(log) = super::read_log(&path)
+            && log.messages == messages
+            && log.identity == identity
+        {
+            return Ok(());
+        }
+        let lost = |what: String| {
+            Error::Input(format!(
+                "cannot resume: {}, the log of a replication that had finished, {what}; it cannot be rebuilt: restore it, or start over with --force",
+                path.display()
+            ))
+        };
+        let old = std::fs::read(&path).map_err(|e| lost(format!("cannot be read ({e})")))?;
+        let part = path.with_extension("mcap.part");
+        let mut log = Self::open(path.clone(), &part, level, log_every, identity, config_json)?;
+        let copied = log
+            .copy_from(&old, messages, &part, |read| {
+                lost(format!("holds {read} readable messages of the {messages} its checkpoint counts"))
+            })
+            .and_then(|()| log.close_file());
+        if let Err(e) = copied {
+            let _ = std::fs::remove_file(&part);
+            return Err(e);
+        }
+        std::fs::rename(&part, &path).map_err(|e| mcap_error(&path, e))
+    }
+
+    /// Copies the first `n` messages of `old` (an MCAP file's bytes, chunk
+    /// CRCs checked) into this new log, being written at `at`. Fewer
+    /// readable messages are the error `short(read)`; a message on a
+    /// channel this log does not have is an error too.
+    fn copy_from(&mut self, old: &[u8], n: u64, at: &Path, short: impl Fn(u64) -> Error) -> Result<()> {
+        let mut stream =
+            mcap::read::RawMessageStream::new_with_options(old, mcap::read::Options::ValidateChunkCrcs.into())
+                .map_err(|_| short(0))?;
+        let topics: Vec<(u16, &str)> = self.channels().iter().flatten().map(|(c, t)| (c.id, *t)).collect();
+        for read in 0..n {
+            let m = stream.next().and_then(|m| m.ok()).ok_or_else(|| short(read))?;
+            let topic = stream.get_channel(m.header.channel_id).map(|c| c.topic.clone());
+            if topic.as_deref() != topics.iter().find(|(id, _)| *id == m.header.channel_id).map(|(_, t)| *t) {
+                return Err(Error::Input(format!(
+                    "cannot resume: {} does not match its checkpoint (message {read} is on an unknown channel)",
+                    self.path.display()
+                )));
+            }
+            self.writer.write_to_known_channel(&m.header, &m.data).map_err(|e| mcap_error(at, disk(e)))?;
+        }
+        Ok(())
     }
 
     /// The file's channels with their topics, in the order of [`LogState::channels`].
@@ -433,10 +489,10 @@ impl ReplicationLog {
         Ok(())
     }
 
-    /// Writes the run-end event, the summary and the footer, and flushes.
     /// Writes the run-end event (or, when `interrupted` says why, an
     /// interruption event), the summary and the footer, and syncs the file.
-    fn finish(mut self, interrupted: Option<&str>) -> Result<()> {
+    /// Returns the messages the file holds.
+    fn finish(mut self, interrupted: Option<&str>) -> Result<u64> {
         let end = match self.last_eval {
             _ if interrupted.is_some() => format!("run interrupted: {}", interrupted.unwrap_or_default()),
             Some(e) => format!(
@@ -449,14 +505,20 @@ impl ReplicationLog {
         };
         let t = self.last_time;
         let written = self.write_event(t, end);
-        let finished = self.writer.finish().map_err(|e| mcap_error(&self.path, disk(e)));
-        let flushed = self
-            .writer
+        let messages = self.messages;
+        written.and(self.close_file()).map(|()| messages)
+    }
+
+    /// Writes the summary and the footer and syncs the file.
+    fn close_file(self) -> Result<()> {
+        let mut writer = self.writer;
+        let finished = writer.finish().map_err(|e| mcap_error(&self.path, disk(e)));
+        let flushed = writer
             .into_inner()
             .into_inner()
             .map_err(|e| mcap_error(&self.path, e.into_error()))
             .and_then(|f| f.sync_all().map_err(|e| mcap_error(&self.path, e)));
-        written.and(finished.map(|_| ())).and(flushed)
+        finished.map(|_| ()).and(flushed)
     }
 }
 
@@ -482,13 +544,15 @@ impl LogSink {
             .into_iter()
             .map(|id| ReplicationLog::create(dir, params, level, log_every, id, &config_json))
             .collect::<Result<Vec<_>>>()?;
-        Ok(Self { logs, params: params.clone(), error: None, closed: false })
+        Ok(Self { logs, params: params.clone(), error: None, closed: false, finished: Vec::new() })
     }
 
     /// Goes on with the logs of an interrupted run from the state a
     /// [`LogSink::save`] wrote: each file is rebuilt from its first messages
     /// (those the checkpoint counts; later ones are dropped, as the run
-    /// makes them again), or nothing is opened if the sink had closed.
+    /// makes them again). If the sink had closed (its world had finished),
+    /// nothing is opened: each file is checked to hold the messages the
+    /// checkpoint counts, and rebuilt from them or refused when it does not.
     pub fn resume(
         dir: &Path,
         params: &Params,
@@ -498,17 +562,27 @@ impl LogSink {
         d: &mut Decoder,
     ) -> Result<Self> {
         let bad = |e: SnapshotError| Error::Input(format!("cannot resume the logs: bad checkpoint ({e})"));
-        let mut sink =
-            Self { logs: Vec::new(), params: params.clone(), error: None, closed: d.bool().map_err(bad)? };
-        if sink.closed {
-            return Ok(sink);
-        }
+        let mut sink = Self {
+            logs: Vec::new(),
+            params: params.clone(),
+            error: None,
+            closed: d.bool().map_err(bad)?,
+            finished: Vec::new(),
+        };
         let n = d.u64().map_err(bad)?;
         if n != identities.len() as u64 {
             return Err(bad(SnapshotError(format!("{n} logs saved for {} replications", identities.len()))));
         }
         let config_json = serde_json::to_string(params)
             .map_err(|e| Error::Output(format!("cannot encode the configuration: {e}")))?;
+        if sink.closed {
+            for id in identities {
+                let messages = d.u64().map_err(bad)?;
+                ReplicationLog::check_finished(dir, level, log_every, id, &config_json, messages)?;
+                sink.finished.push((id, messages));
+            }
+            return Ok(sink);
+        }
         for id in identities {
             let state = LogState::load(d).map_err(bad)?;
             sink.logs.push(ReplicationLog::resume(dir, level, log_every, id, &config_json, &state)?);
@@ -525,6 +599,8 @@ impl LogSink {
         }
         e.bool(self.closed);
         if self.closed {
+            e.u64(self.finished.len() as u64);
+            self.finished.iter().for_each(|(_, messages)| e.u64(*messages));
             return Ok(());
         }
         e.u64(self.logs.len() as u64);
@@ -542,30 +618,24 @@ impl LogSink {
         let mut first = self.error.take();
         self.closed = true;
         for log in std::mem::take(&mut self.logs) {
-            if let Err(e) = log.finish(interrupted)
-                && first.is_none()
-            {
-                first = Some(e);
+            let identity = log.identity;
+            match log.finish(interrupted) {
+                Ok(messages) => self.finished.push((identity, messages)),
+                Err(e) => first = first.or(Some(e)),
             }
         }
         first.map_or(Ok(()), Err)
     }
 
     /// Checks, before a run, what [`LogSink::create`] will need: valid
-    /// options and writable log directories for every identity.
-    pub fn check(
-        dir: &Path,
-        params: &Params,
-        level: LogLevel,
-        log_every: u64,
-        identities: &[LogIdentity],
-    ) -> Result<()> {
-        let _ = params;
+    /// options and a writable log directory for each cell (condition, η_p),
+    /// created once per cell however many replications it holds.
+    pub fn check(dir: &Path, level: LogLevel, log_every: u64, cells: &[(Condition, f64)]) -> Result<()> {
         if level == LogLevel::Steps && log_every == 0 {
             return Err(Error::Input("--log-every must be >= 1 with --log steps".to_string()));
         }
-        for id in identities {
-            if let Some(parent) = log_path(dir, id).parent() {
+        for &(condition, lr) in cells {
+            if let Some(parent) = super::replication_log_path(dir, condition, lr, 0).parent() {
                 std::fs::create_dir_all(parent).map_err(|e| {
                     Error::Output(format!("cannot create log directory {}: {e}", parent.display()))
                 })?;

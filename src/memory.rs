@@ -1,0 +1,100 @@
+//! Refusing up front what cannot fit the machine's memory: a run keeps
+//! every replication's result until it writes them, and the state of the
+//! worlds under way. [`check`] compares an estimate with the machine's
+//! memory (`MemTotal` of `/proc/meminfo`; no check where it cannot be read)
+//! before anything runs, so that 4,294,967,295 replications are one line,
+//! not an allocation failure hours later.
+
+use crate::commands::resume::Job;
+use crate::error::{Error, Result};
+use crate::experiment::FIG45_TRIALS;
+use imsim_systems::records::EvalRecord;
+
+/// Bytes one replication's result takes until it is written: its outcome,
+/// its row, and its share of `results.json` and `replications.csv`, which
+/// are encoded whole before they are written (measured: 1.6 KB with 8 tasks
+/// for `results.json` and `replications.csv` together, 0.5 KB in memory).
+pub const RESULT_BYTES: u64 = 2_560;
+
+/// Bytes of one replication's state while its world runs: ≈ 36 KB for
+/// `sap-td`, the largest (README, "Speed"), with room for the bevy world.
+pub const STATE_BYTES: u64 = 40 * 1024;
+
+/// The estimated peak memory of a run of `replications`, each also
+/// keeping `extra` bytes (e.g. its evaluations for the figures), in worlds
+/// of `world_size` on `threads` threads.
+pub fn need(replications: u64, extra: u64, world_size: usize, threads: usize) -> u64 {
+    let live = (world_size as u64).min(replications).saturating_mul(threads as u64);
+    replications
+        .saturating_mul(RESULT_BYTES.saturating_add(extra))
+        .saturating_add(live.min(replications).saturating_mul(STATE_BYTES))
+}
+
+/// Refuses (bad input, exit code 2) a job whose [`need`] exceeds the
+/// machine's memory, on `threads` (default: all cores), before anything is
+/// written.
+pub fn check_job(job: &Job, threads: Option<u32>) -> Result<()> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = threads.map_or(cores, |t| t as usize);
+    match job {
+        Job::Run(run) => {
+            let count = run.shard.map_or(run.replications, |s| s.range(run.replications).len() as u32);
+            check(u64::from(count), 0, run.world_size, threads)
+        }
+        Job::Experiment(e) => {
+            let experiment = &e.experiment;
+            // Each replication also keeps its evaluations up to the figures' horizon.
+            let every = experiment.params.evaluation.every.max(1);
+            let kept = experiment.cells.iter().map(|c| c.trials.min(FIG45_TRIALS) / every + 1).max();
+            let kept = kept.unwrap_or(0).saturating_mul(std::mem::size_of::<EvalRecord>() as u64);
+            check(experiment.total_replications() as u64, kept, e.world_size, threads)
+        }
+    }
+}
+
+/// Refuses (bad input, exit code 2) a run whose [`need`] exceeds the
+/// machine's memory, with both figures and what to do.
+pub fn check(replications: u64, extra: u64, world_size: usize, threads: usize) -> Result<()> {
+    let need = need(replications, extra, world_size, threads);
+    match total() {
+        Some(total) if need > total => Err(Error::Input(format!(
+            "{replications} replications would need about {} of memory, this machine has {}: run fewer, or split them into parts with --shard K/N (imsim run)",
+            gigabytes(need),
+            gigabytes(total)
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// `bytes` in GB, for messages.
+fn gigabytes(bytes: u64) -> String {
+    format!("{:.1} GB", bytes as f64 / 1e9)
+}
+
+/// The machine's memory in bytes, if the system says.
+fn total() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    kb.checked_mul(1024)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_estimate_counts_results_and_live_worlds() {
+        assert_eq!(need(10, 0, 64, 2), 10 * RESULT_BYTES + 10 * STATE_BYTES);
+        assert_eq!(need(1000, 100, 64, 2), 1000 * (RESULT_BYTES + 100) + 128 * STATE_BYTES);
+        assert_eq!(need(u64::MAX, u64::MAX, usize::MAX, 2), u64::MAX, "saturates");
+        let e = check(u64::from(u32::MAX), 0, 64, 2);
+        if total().is_some() {
+            let e = e.unwrap_err();
+            assert_eq!(e.exit_code(), 2);
+            let e = e.to_string();
+            assert!(e.starts_with("4294967295 replications would need about 10995.1 GB of memory"), "{e}");
+        }
+        assert!(check(20, 0, 64, 2).is_ok());
+    }
+}
