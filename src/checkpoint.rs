@@ -231,7 +231,12 @@ mod tests {
         assert_eq!(read_world(&path, 5).unwrap().as_deref(), Some(&payload[..]));
         assert!(read_world(&path, 6).unwrap_err().to_string().contains("belongs to another job"));
         assert_eq!(check_worlds(&dir, 4).map_err(|e| e.to_string()), Ok(()));
-        assert!(check_worlds(&dir, 3).unwrap_err().to_string().contains("world-00003.ckpt belongs to another job"));
+        assert!(
+            check_worlds(&dir, 3)
+                .unwrap_err()
+                .to_string()
+                .contains("world-00003.ckpt belongs to another job")
+        );
 
         let good = std::fs::read(&path).unwrap();
         let mut flipped = good.clone();

@@ -130,7 +130,8 @@ mod tests {
 
     #[test]
     fn made_on_demand_they_are_the_inits_of_a_whole_list() {
-        let cell = CellInits { condition: Condition::Tp, predictor_lr: 0.05, trials: 7, master: 3, indices: 2..5 };
+        let cell =
+            CellInits { condition: Condition::Tp, predictor_lr: 0.05, trials: 7, master: 3, indices: 2..5 };
         let made = cell.range(0..3);
         assert_eq!(made.iter().map(|i| i.id).collect::<Vec<_>>(), [2, 3, 4]);
         assert_eq!(made[1].seed, replication_seed(3, "tp", 0.05, 3));

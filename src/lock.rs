@@ -32,8 +32,13 @@ impl OutputLock {
             .map_err(|e| Error::Output(format!("cannot create output directory {}: {e}", dir.display())))?;
         let path = dir.join(LOCK_FILE);
         let fail = |e: std::io::Error| Error::Output(format!("cannot lock {}: {e}", path.display()));
-        let mut file =
-            OpenOptions::new().read(true).write(true).create(true).truncate(false).open(&path).map_err(fail)?;
+        let mut file = OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(fail)?;
         match file.try_lock() {
             Ok(()) => {}
             Err(TryLockError::WouldBlock) => {

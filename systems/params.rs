@@ -404,7 +404,10 @@ mod tests {
         assert_eq!(p.validate().unwrap_err().to_string(), "objects[3].r must be > 0, got -0.1");
         let mut p = Params::default();
         p.arm.max_moves = u32::MAX;
-        assert_eq!(p.validate().unwrap_err().to_string(), "arm.max_moves must be in [1, 1000], got 4294967295");
+        assert_eq!(
+            p.validate().unwrap_err().to_string(),
+            "arm.max_moves must be in [1, 1000], got 4294967295"
+        );
         let mut p = Params::default();
         p.evaluation.trials = 4_000_000_000;
         assert_eq!(

@@ -25,7 +25,10 @@ fn small(out: &Path, extra: &[&str]) -> Output {
 fn assert_refused(out: &Output, expected: &str, context: &str) {
     let err = stderr(out);
     assert_eq!(out.status.code(), Some(2), "{context}: {err}");
-    assert!(err.starts_with("imsim: error: ") && err.contains(expected), "{context}: {expected:?} in {err:?}");
+    assert!(
+        err.starts_with("imsim: error: ") && err.contains(expected),
+        "{context}: {expected:?} in {err:?}"
+    );
     assert_eq!(err.trim_end().lines().count(), 1, "{context}: one line: {err:?}");
     assert!(!err.contains("panicked"), "{context}: {err}");
 }
@@ -98,7 +101,8 @@ fn a_closed_or_full_stdout_loses_no_result_and_never_panics() {
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert_eq!(results(&full).0, rows);
     let dev_full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
-    let inspected = spawn(&["inspect", log.to_str().unwrap()], Stdio::from(dev_full)).wait_with_output().unwrap();
+    let inspected =
+        spawn(&["inspect", log.to_str().unwrap()], Stdio::from(dev_full)).wait_with_output().unwrap();
     assert_eq!(inspected.status.code(), Some(1), "{}", stderr(&inspected));
 }
 
@@ -129,7 +133,8 @@ fn a_second_process_in_a_directory_is_refused_naming_the_first() {
     let lock = OutputLock::acquire(&held).unwrap();
     let holder = format!("in use by another imsim (pid {})", std::process::id());
     assert_refused(&small(&held, &[]), &holder, "run");
-    let experiment = imsim(&["experiment", "--trials", "10", "--replications", "1", "--out", held.to_str().unwrap()]);
+    let experiment =
+        imsim(&["experiment", "--trials", "10", "--replications", "1", "--out", held.to_str().unwrap()]);
     assert_refused(&experiment, &holder, "experiment");
     assert_refused(&imsim(&["resume", held.to_str().unwrap()]), &holder, "resume");
     drop(lock);
@@ -227,7 +232,8 @@ fn resume_checks_the_logs_of_finished_worlds_and_rebuilds_or_refuses() {
     let dir = scratch("rel-finished-logs");
     let reference = dir.join("reference");
     let run = |out: &Path, extra: &[&str]| {
-        let mut args = vec!["--log", "trials", "--threads", "1"];
+        // Seed 4: world 0's longest replication makes 4,510 moves, world 1's 6,372.
+        let mut args = vec!["--log", "trials", "--threads", "1", "--seed", "4"];
         args.extend(extra);
         small(out, &args)
     };
@@ -261,7 +267,10 @@ fn resume_checks_the_logs_of_finished_worlds_and_rebuilds_or_refuses() {
         }
         let resumed = imsim(&["resume", out.to_str().unwrap()]);
         assert_refused(&resumed, "rep-1.mcap, the log of a replication that had finished", name);
-        assert!(out.join("checkpoint").exists() && !out.join("results.json").exists(), "{name}: nothing lost");
+        assert!(
+            out.join("checkpoint").exists() && !out.join("results.json").exists(),
+            "{name}: nothing lost"
+        );
         std::fs::write(&log, &bytes).unwrap();
         let resumed = imsim(&["resume", out.to_str().unwrap()]);
         assert!(resumed.status.success(), "{name}, restored: {}", stderr(&resumed));
@@ -288,7 +297,11 @@ fn imsim_mcap_summary_start(bytes: &[u8]) -> usize {
 #[test]
 fn every_single_byte_corruption_of_a_log_is_refused() {
     let dir = scratch("rel-crc");
-    assert!(imsim(&["run", "--replications", "1", "--trials", "300", "--out", dir.to_str().unwrap()]).status.success());
+    assert!(
+        imsim(&["run", "--replications", "1", "--trials", "300", "--out", dir.to_str().unwrap()])
+            .status
+            .success()
+    );
     let log = dir.join("logs/tp/lr-0.05/rep-0.mcap");
     let good = std::fs::read(&log).unwrap();
     let digest = read_log(&log).unwrap().digest;
@@ -304,14 +317,23 @@ fn every_single_byte_corruption_of_a_log_is_refused() {
             }
         }
     }
-    assert_eq!(accepted, [], "(offset, flip, same digest) of corruptions read as valid, of {} bytes", good.len());
+    assert_eq!(
+        accepted,
+        [],
+        "(offset, flip, same digest) of corruptions read as valid, of {} bytes",
+        good.len()
+    );
     // Through the binary: one line, exit 2, for inspect and plot.
     for at in [20, good.len() / 3, good.len() / 2, good.len() - 30] {
         let mut bytes = good.clone();
         bytes[at] ^= 0x5a;
         std::fs::write(&bad, &bytes).unwrap();
         for command in ["inspect", "plot"] {
-            assert_refused(&imsim(&[command, bad.to_str().unwrap()]), "bad.mcap", &format!("{command} at {at}"));
+            assert_refused(
+                &imsim(&[command, bad.to_str().unwrap()]),
+                "bad.mcap",
+                &format!("{command} at {at}"),
+            );
         }
     }
 }
@@ -336,7 +358,16 @@ fn names_and_numbers_never_leave_the_output_directory_or_overflow_a_name() {
     assert_refused(&refused, "--predictor-lr must be in [0, 1], got 1e308", "1e308");
     let run = |lr: &str, name: &str| {
         let out = dir.join(name);
-        let o = imsim(&["run", &format!("--predictor-lr={lr}"), "--replications", "2", "--trials", "50", "--out", out.to_str().unwrap()]);
+        let o = imsim(&[
+            "run",
+            &format!("--predictor-lr={lr}"),
+            "--replications",
+            "2",
+            "--trials",
+            "50",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
         assert!(o.status.success(), "{lr}: {}", stderr(&o));
         out
     };
@@ -354,7 +385,10 @@ fn huge_values_are_refused_with_their_range_or_stop_at_one_ctrl_c() {
     let out = dir.join("out");
     let o = out.to_str().unwrap();
     let cases: [(&[&str], &str); 5] = [
-        (&["--set", "evaluation.trials=4000000000"], "evaluation.trials must be in [1, 1000], got 4000000000"),
+        (
+            &["--set", "evaluation.trials=4000000000"],
+            "evaluation.trials must be in [1, 1000], got 4000000000",
+        ),
         (&["--set", "arm.max_moves=4294967295"], "arm.max_moves must be in [1, 1000], got 4294967295"),
         (&["--trials", "18446744073709551615"], "is not in 1..=1000000000000"),
         (&["--replications", "4294967295", "--trials", "1"], "4294967295 replications would need about"),
@@ -378,8 +412,23 @@ fn huge_values_are_refused_with_their_range_or_stop_at_one_ctrl_c() {
     // trial): one SIGINT stops it, with a checkpoint.
     let mut child = spawn(
         &[
-            "run", "--replications", "2", "--trials", "400", "--world-size", "2", "--threads", "1",
-            "--set", "evaluation.trials=1000", "--set", "evaluation.every=1", "--checkpoint-every", "1", "--out", o,
+            "run",
+            "--replications",
+            "2",
+            "--trials",
+            "400",
+            "--world-size",
+            "2",
+            "--threads",
+            "1",
+            "--set",
+            "evaluation.trials=1000",
+            "--set",
+            "evaluation.every=1",
+            "--checkpoint-every",
+            "1",
+            "--out",
+            o,
         ],
         Stdio::null(),
     );

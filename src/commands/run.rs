@@ -4,16 +4,16 @@ use crate::checkpoint::{self, Checkpointing};
 use crate::cli::{RunArgs, Shard};
 use crate::commands::resume::Job;
 use crate::error::{Error, Result};
+use crate::inits::{CellInits, Inits};
 use crate::lock::OutputLock;
 use crate::log::{LogIdentity, LogLevel, LogSink, recording};
 use crate::results::{ReplicationResult, fault_error, prepare_out_dir, table, write_atomic, write_csv};
 use crate::runner::{self, Plan, Ran};
-use crate::inits::{CellInits, Inits};
 use crate::{config, interrupt, memory, progress, threads};
 use imsim_systems::components::Model;
+use imsim_systems::params::{MAX_PREDICTOR_LR, short_number};
 use imsim_systems::snapshot::Decoder;
 use imsim_systems::spawn::ReplicationInit;
-use imsim_systems::params::{MAX_PREDICTOR_LR, short_number};
 use imsim_systems::{Condition, Params};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -129,7 +129,8 @@ pub fn execute(
     let threads = threads::init(threads);
     let (condition, lr, params) = (job.condition, job.predictor_lr, &job.params);
     let indices = job.shard.map_or(0..job.replications, |s| s.range(job.replications));
-    let inits = CellInits { condition, predictor_lr: lr, trials: job.trials, master: job.master_seed, indices };
+    let inits =
+        CellInits { condition, predictor_lr: lr, trials: job.trials, master: job.master_seed, indices };
     // Each world opens the logs of its own replications (so at most
     // world size × threads files are open at once) and closes them when done.
     LogSink::check(out, job.log, job.log_every, &[(condition, lr)])?;

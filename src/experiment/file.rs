@@ -295,13 +295,16 @@ mod tests {
             ("[[cells]]\ncondition = \"tp\"\n[[variants]]\nparams = {}", "x.toml: variants[0] needs a name"),
             (
                 "[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \"a/b\"",
-                "variants[0].name must be letters",
+                "variants[0].name must be a plain name without '/'",
             ),
             (
                 "[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \"..\"",
                 "x.toml: variants[0].name must be a plain name, not \"..\"",
             ),
-            ("[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \".\"", "variants[0].name must be a plain name"),
+            (
+                "[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \".\"",
+                "variants[0].name must be a plain name",
+            ),
             ("[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \"\"", "variants[0].name must be a name"),
             (
                 "[[cells]]\ncondition = \"tp\"\npredictor_lrs = [1e308]",

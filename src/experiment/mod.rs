@@ -79,7 +79,9 @@ impl Experiment {
 
     /// Training trials over all replications (saturating).
     pub fn total_trials(&self) -> u64 {
-        self.cells.iter().fold(0u64, |sum, c| sum.saturating_add(c.trials.saturating_mul(u64::from(c.replications))))
+        self.cells
+            .iter()
+            .fold(0u64, |sum, c| sum.saturating_add(c.trials.saturating_mul(u64::from(c.replications))))
     }
 
     /// Checks everything an experiment file is checked for, for an
@@ -98,10 +100,15 @@ impl Experiment {
                 return Err(format!("cells[{i}]: replications must be >= 1, got 0"));
             }
             if c.trials == 0 || c.trials > crate::cli::MAX_TRIALS {
-                return Err(format!("cells[{i}]: trials must be in [1, {}], got {}", crate::cli::MAX_TRIALS, c.trials));
+                return Err(format!(
+                    "cells[{i}]: trials must be in [1, {}], got {}",
+                    crate::cli::MAX_TRIALS,
+                    c.trials
+                ));
             }
             let lr = c.predictor_lr;
-            let in_range = lr.is_finite() && lr.is_sign_positive() && lr <= imsim_systems::params::MAX_PREDICTOR_LR;
+            let in_range =
+                lr.is_finite() && lr.is_sign_positive() && lr <= imsim_systems::params::MAX_PREDICTOR_LR;
             if !in_range || (!c.condition.has_predictor() && lr != 0.0) {
                 return Err(format!(
                     "cells[{i}]: η_p must be in [0, {}] (0 for {}), got {}",
@@ -454,7 +461,8 @@ pub fn learnable_tasks(params: &Params) -> Vec<(usize, imsim_systems::params::Ta
 /// anything runs.
 pub fn open_logs(dir: &Path, experiment: &Experiment) -> Result<Box<OpenLogs>> {
     let inits = experiment.inits();
-    let cells: Vec<(Condition, f64)> = experiment.cells.iter().map(|c| (c.condition, c.predictor_lr)).collect();
+    let cells: Vec<(Condition, f64)> =
+        experiment.cells.iter().map(|c| (c.condition, c.predictor_lr)).collect();
     LogSink::check(dir, LogLevel::Summary, 1, &cells)?;
     let (params, cells) = (experiment.params.clone(), experiment.cells.clone());
     let dir = dir.to_path_buf();

@@ -70,10 +70,12 @@ fn input(path: &Path, what: impl std::fmt::Display) -> Error {
 /// How many messages a damaged file still yields (chunks whose CRC
 /// matches), for the error message.
 fn readable_messages(bytes: &[u8]) -> u64 {
-    match MessageStream::new_with_options(bytes, Options::ValidateChunkCrcs.into()) {
-        Ok(stream) => stream.take_while(|m| m.is_ok()).count() as u64,
-        Err(_) => 0,
-    }
+    let mut n = 0u64;
+    let _ = scan(bytes, |op, _| {
+        n += u64::from(op == mcap::records::op::MESSAGE);
+        true
+    });
+    n
 }
 
 fn truncated(path: &Path, bytes: &[u8], why: impl std::fmt::Display) -> Error {
@@ -90,18 +92,41 @@ fn truncated(path: &Path, bytes: &[u8], why: impl std::fmt::Display) -> Error {
 /// records), the data section's and the summary section's. A single changed
 /// byte anywhere in an imsim log fails one of them (or the structure).
 pub fn verify_crcs(bytes: &[u8]) -> mcap::McapResult<()> {
+    scan(bytes, |_, _| true)
+}
+
+/// The largest record [`scan`] accepts: the file's length, or 16 MiB if
+/// more (a chunk decompresses to more than its file length; no imsim record
+/// comes near), so a damaged length is an error, never a huge allocation.
+fn record_limit(bytes: &[u8]) -> usize {
+    bytes.len().max(16 << 20)
+}
+
+/// Reads an MCAP file's records from start to end, those inside chunks
+/// included, every CRC checked (a chunk's before any of its records is
+/// passed on) and record lengths bounded; calls `on(opcode, body)` for each
+/// until it returns false. Never panics on damaged bytes.
+pub fn scan(bytes: &[u8], mut on: impl FnMut(u8, &[u8]) -> bool) -> mcap::McapResult<()> {
     let options = LinearReaderOptions::default()
-        .with_validate_chunk_crcs(true)
+        .with_prevalidate_chunk_crcs(true)
         .with_validate_data_section_crc(true)
-        .with_validate_summary_section_crc(true);
+        .with_validate_summary_section_crc(true)
+        .with_record_length_limit(record_limit(bytes));
     let mut reader = LinearReader::new_with_options(options);
     let mut rest = bytes;
     while let Some(event) = reader.next_event() {
-        if let LinearReadEvent::ReadRequest(need) = event? {
-            let n = need.min(rest.len());
-            reader.insert(n).copy_from_slice(&rest[..n]);
-            reader.notify_read(n);
-            rest = &rest[n..];
+        match event? {
+            LinearReadEvent::ReadRequest(need) => {
+                let n = need.min(rest.len());
+                reader.insert(n).copy_from_slice(&rest[..n]);
+                reader.notify_read(n);
+                rest = &rest[n..];
+            }
+            LinearReadEvent::Record { opcode, data } => {
+                if !on(opcode, data) {
+                    return Ok(());
+                }
+            }
         }
     }
     Ok(())
@@ -134,12 +159,13 @@ pub fn read_log(path: &Path) -> Result<LogContents> {
     if !bytes.starts_with(MAGIC) {
         return Err(input(path, "not an MCAP file (it does not start with the MCAP magic bytes)"));
     }
+    // Every CRC first: no other parser sees damaged bytes.
+    verify_crcs(&bytes).map_err(|e| truncated(path, &bytes, format!("{e}")))?;
     let summary = match Summary::read(&bytes) {
         Ok(Some(s)) => s,
         Ok(None) => return Err(truncated(path, &bytes, "no summary section")),
         Err(e) => return Err(truncated(path, &bytes, format!("no valid footer: {e}"))),
     };
-    verify_crcs(&bytes).map_err(|e| truncated(path, &bytes, format!("{e}")))?;
     let mut by_id: Vec<_> = summary.channels.values().cloned().collect();
     by_id.sort_by_key(|c| c.id);
     let topics: Vec<&str> = by_id.iter().map(|c| c.topic.as_str()).collect();

@@ -19,10 +19,10 @@ use crate::batch::RecordSink;
 use crate::error::{Error, Result};
 use ::foxglove::Encode;
 use ::foxglove::messages::{JointStates, Log, SceneUpdate};
-use imsim_systems::{Condition, Params};
 use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
 use imsim_systems::snapshot::{Decoded, Decoder, Encoder, SnapshotError, load_eval, save_eval};
-use mcap::records::{MessageHeader, Metadata};
+use imsim_systems::{Condition, Params};
+use mcap::records::{MessageHeader, Metadata, Record};
 use mcap::{Compression, WriteOptions, Writer};
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -284,22 +284,45 @@ impl ReplicationLog {
     /// readable messages are the error `short(read)`; a message on a
     /// channel this log does not have is an error too.
     fn copy_from(&mut self, old: &[u8], n: u64, at: &Path, short: impl Fn(u64) -> Error) -> Result<()> {
-        let mut stream =
-            mcap::read::RawMessageStream::new_with_options(old, mcap::read::Options::ValidateChunkCrcs.into())
-                .map_err(|_| short(0))?;
-        let topics: Vec<(u16, &str)> = self.channels().iter().flatten().map(|(c, t)| (c.id, *t)).collect();
-        for read in 0..n {
-            let m = stream.next().and_then(|m| m.ok()).ok_or_else(|| short(read))?;
-            let topic = stream.get_channel(m.header.channel_id).map(|c| c.topic.clone());
-            if topic.as_deref() != topics.iter().find(|(id, _)| *id == m.header.channel_id).map(|(_, t)| *t) {
-                return Err(Error::Input(format!(
-                    "cannot resume: {} does not match its checkpoint (message {read} is on an unknown channel)",
-                    self.path.display()
-                )));
+        let ours: Vec<(u16, &str)> = self.channels().iter().flatten().map(|(c, t)| (c.id, *t)).collect();
+        let mut theirs: BTreeMap<u16, String> = BTreeMap::new();
+        let (mut read, mut failed) = (0u64, None);
+        // Chunk CRCs are checked before a chunk's messages are passed on.
+        let _ = super::read::scan(old, |op, body| {
+            if read == n {
+                return false;
             }
-            self.writer.write_to_known_channel(&m.header, &m.data).map_err(|e| mcap_error(at, disk(e)))?;
+            match mcap::parse_record(op, body) {
+                Ok(Record::Channel(c)) => {
+                    theirs.insert(c.id, c.topic);
+                }
+                Ok(Record::Message { header, data }) => {
+                    let topic = theirs.get(&header.channel_id).map(String::as_str);
+                    if topic.is_none()
+                        || topic != ours.iter().find(|(id, _)| *id == header.channel_id).map(|(_, t)| *t)
+                    {
+                        failed = Some(Error::Input(format!(
+                            "cannot resume: {} does not match its checkpoint (message {read} is on an unknown channel)",
+                            self.path.display()
+                        )));
+                        return false;
+                    }
+                    if let Err(e) = self.writer.write_to_known_channel(&header, &data) {
+                        failed = Some(mcap_error(at, disk(e)));
+                        return false;
+                    }
+                    read += 1;
+                }
+                Ok(_) => {}
+                Err(_) => return false,
+            }
+            true
+        });
+        match failed {
+            Some(e) => Err(e),
+            None if read < n => Err(short(read)),
+            None => Ok(()),
         }
-        Ok(())
     }
 
     /// The file's channels with their topics, in the order of [`LogState::channels`].
