@@ -94,7 +94,8 @@ mod tests {
     #[test]
     fn a_tampered_run_job_is_refused_naming_the_key() {
         assert_eq!(validate(&Job::Run(job())), Ok(()));
-        let cases: [(fn(&mut RunJob), &str); 10] = [
+        type Tamper = fn(&mut RunJob);
+        let cases: [(Tamper, &str); 10] = [
             (|j| j.replications = 0, "replications must be >= 1, got 0"),
             (|j| j.shard = Some(Shard { k: 3, n: 2 }), "shard must be K/N with 1 <= K <= N"),
             (|j| j.shard = Some(Shard { k: 1, n: 0 }), "shard must be K/N"),
