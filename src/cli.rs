@@ -1,6 +1,10 @@
 //! The command line: one `clap` derive, one variant per subcommand; the
 //! `///` above each is its help.
+// The `///` comments here are clap's help texts, printed as written
+// (`<seed>`, `[params]`), not Markdown for rustdoc.
+#![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
+use crate::config;
 use crate::log::LogLevel;
 use clap::{Args, Parser, Subcommand};
 use imsim_systems::Condition;
@@ -30,20 +34,18 @@ pub enum Command {
     Inspect(InspectArgs),
     /// Continue an interrupted `run` or `experiment` from its checkpoints (results bit-identical to an uninterrupted run).
     Resume(ResumeArgs),
+    /// Put the shards of an experiment (`experiment --shard K/N`) together: the results one machine writes, byte for byte.
+    Merge(MergeArgs),
 }
-
-/// The longest run, in training trials per replication: 10¹² (the paper's
-/// is 400,000; a replication makes at most 10¹⁵ moves, far from any counter's end).
-pub const MAX_TRIALS: u64 = 1_000_000_000_000;
 
 /// Checkpoint options of the commands that can be interrupted and resumed.
 #[derive(Debug, Args)]
 pub struct CheckpointArgs {
-    /// Write each world's state every N training trials (per replication;
+    /// Write each group's state every N training trials (per replication;
     /// 0: only on SIGINT/SIGTERM). `imsim resume DIR` continues from it.
     #[arg(long, value_name = "N", default_value_t = crate::checkpoint::DEFAULT_EVERY)]
     pub checkpoint_every: u64,
-    /// Testing: behave as if SIGINT arrived once a world has made N moves.
+    /// Testing: behave as if SIGINT arrived once a group has made N moves.
     #[arg(long, value_name = "N", hide = true)]
     pub halt_after: Option<u64>,
 }
@@ -57,7 +59,7 @@ pub struct ResumeArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub threads: Option<u32>,
-    /// Testing: behave as if SIGINT arrived once a world has made N moves.
+    /// Testing: behave as if SIGINT arrived once a group has made N moves.
     #[arg(long, value_name = "N", hide = true)]
     pub halt_after: Option<u64>,
 }
@@ -77,14 +79,14 @@ pub struct ModelArgs {
     /// Master seed of the run.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Replications per world. Results do not depend on it; small worlds
-    /// stay in cache, a world of 256 or more iterates in parallel inside.
-    #[arg(long, default_value_t = crate::runner::DEFAULT_WORLD_SIZE, value_parser = world_size)]
-    pub world_size: usize,
+    /// Replications per group (the runner's unit: a group runs to completion
+    /// on one thread and checkpoints as one file). Results do not depend on it.
+    #[arg(long, alias = "world-size", default_value_t = crate::runner::DEFAULT_GROUP_SIZE, value_parser = group_size)]
+    pub group_size: usize,
 }
 
-/// Parses a world size: a whole number ≥ 1.
-fn world_size(s: &str) -> Result<usize, String> {
+/// Parses a group size: a whole number ≥ 1.
+fn group_size(s: &str) -> Result<usize, String> {
     match s.parse::<usize>() {
         Ok(n) if n >= 1 => Ok(n),
         _ => Err(format!("expected a whole number >= 1, got '{s}'")),
@@ -133,7 +135,7 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..))]
     pub replications: u32,
     /// Training trials per replication (1 to 10¹²).
-    #[arg(long, default_value_t = 400_000, value_parser = clap::value_parser!(u64).range(1..=MAX_TRIALS))]
+    #[arg(long, default_value_t = 400_000, value_parser = clap::value_parser!(u64).range(1..=config::MAX_TRIALS))]
     pub trials: u64,
     /// Run only part K of N of the replications (contiguous, by index), e.g.
     /// on N machines; each replication's row is the one the whole run gives.
@@ -175,7 +177,7 @@ pub struct ExperimentArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Override every cell's training trials (e.g. for a quick trial run; 1 to 10¹²).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_TRIALS))]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=config::MAX_TRIALS))]
     pub trials: Option<u64>,
     /// Override every cell's replications.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
@@ -186,12 +188,31 @@ pub struct ExperimentArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub threads: Option<u32>,
-    /// Replications per world (cells share worlds). Results do not depend on it.
-    #[arg(long, default_value_t = crate::runner::DEFAULT_WORLD_SIZE, value_parser = world_size)]
-    pub world_size: usize,
+    /// Replications per group (cells share groups). Results do not depend on it.
+    #[arg(long, alias = "world-size", default_value_t = crate::runner::DEFAULT_GROUP_SIZE, value_parser = group_size)]
+    pub group_size: usize,
+    /// Run only part K of N of the whole replication list (variants, then
+    /// cells, then replications, in file order; contiguous), e.g. one Slurm
+    /// array task each; `imsim merge` puts the parts together.
+    #[arg(long, value_name = "K/N", value_parser = shard)]
+    pub shard: Option<Shard>,
     /// Checkpoint options.
     #[command(flatten)]
     pub checkpoints: CheckpointArgs,
+}
+
+/// `imsim merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The shard directories (`imsim experiment --shard K/N --out SHARD_DIR`), in any order.
+    #[arg(value_name = "SHARD_DIR", required = true)]
+    pub shards: Vec<PathBuf>,
+    /// Where the whole experiment's results go.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Overwrite an output directory that already holds a finished experiment.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `imsim plot`.
@@ -220,7 +241,7 @@ pub struct CalibrateArgs {
     #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..))]
     pub seeds: u32,
     /// Training trials after which a lone expert counts as never reaching 95% (1 to 10¹²).
-    #[arg(long, default_value_t = 100_000, value_parser = clap::value_parser!(u64).range(1..=MAX_TRIALS))]
+    #[arg(long, default_value_t = 100_000, value_parser = clap::value_parser!(u64).range(1..=config::MAX_TRIALS))]
     pub max_trials: u64,
     /// Evaluate the lone experts every this many trials.
     #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
@@ -290,14 +311,14 @@ mod tests {
     fn parses_the_experiment_command() {
         let cli = Cli::try_parse_from(["imsim", "experiment"]).unwrap();
         let Command::Experiment(e) = cli.command else { panic!("not experiment") };
-        assert_eq!((e.file, e.world_size, e.force), (None, crate::runner::DEFAULT_WORLD_SIZE, false));
+        assert_eq!((e.file, e.group_size, e.force), (None, crate::runner::DEFAULT_GROUP_SIZE, false));
         let cli = Cli::try_parse_from([
             "imsim",
             "experiment",
             "small.toml",
             "--out",
             "DIR",
-            "--world-size",
+            "--group-size",
             "3",
             "--set",
             "selector.tau=0.02",
@@ -308,7 +329,7 @@ mod tests {
         .unwrap();
         let Command::Experiment(e) = cli.command else { panic!("not experiment") };
         assert_eq!(e.file.as_deref(), Some(std::path::Path::new("small.toml")));
-        assert_eq!((e.world_size, e.trials, e.sets.len(), e.force), (3, Some(2000), 1, true));
+        assert_eq!((e.group_size, e.trials, e.sets.len(), e.force), (3, Some(2000), 1, true));
     }
 
     #[test]
@@ -318,7 +339,7 @@ mod tests {
         assert_eq!(kind(&["imsim", "run", "--threads", "0"]), ErrorKind::ValueValidation);
         assert_eq!(kind(&["imsim", "run", "--replications", "0"]), ErrorKind::ValueValidation);
         assert_eq!(kind(&["imsim", "frobnicate"]), ErrorKind::InvalidSubcommand);
-        assert_eq!(kind(&["imsim", "experiment", "--world-size", "0"]), ErrorKind::ValueValidation);
+        assert_eq!(kind(&["imsim", "experiment", "--group-size", "0"]), ErrorKind::ValueValidation);
         assert_eq!(kind(&["imsim", "experiment", "--trials", "0"]), ErrorKind::ValueValidation);
         assert_eq!(kind(&["imsim", "plot"]), ErrorKind::MissingRequiredArgument);
     }

@@ -1,6 +1,7 @@
 //! imsim: the application around the ECS model of `imsim-systems`: the
-//! configuration, batches (world building and the stepping loop), results,
-//! MCAP logs and the command line.
+//! configuration, batches (chunks of replications and the stepping loop),
+//! the runner (groups of replications on threads, checkpoints), the jobs
+//! (`run`, `experiment`) and their results, MCAP logs and the command line.
 #![deny(missing_docs)]
 
 pub mod batch;
@@ -12,14 +13,16 @@ pub mod error;
 pub mod experiment;
 pub mod inits;
 pub mod interrupt;
+pub mod job;
 pub mod lock;
 pub mod log;
-pub mod manifest;
 pub mod memory;
+pub mod outdir;
 pub mod paths;
 pub mod plot;
 pub mod print;
 pub mod progress;
+pub mod report;
 pub mod results;
 pub mod runner;
 pub mod stats;
@@ -36,6 +39,7 @@ pub fn run(cli: cli::Cli) -> Result<()> {
         cli::Command::Plot(args) => commands::plot::plot(&args),
         cli::Command::Inspect(args) => commands::inspect::inspect(&args),
         cli::Command::Resume(args) => commands::resume::resume(&args),
+        cli::Command::Merge(args) => commands::merge::merge(&args),
     };
     done.and(print::finish())
 }

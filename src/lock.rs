@@ -1,7 +1,7 @@
 //! One process per output directory: [`OutputLock`] is an advisory lock on
 //! `DIR/imsim.lock` (`flock`, through [`std::fs::File::try_lock`]), taken by
 //! every command that writes into a directory (`run`, `experiment`,
-//! `resume`) before it reads or changes anything there, and held for the
+//! `resume`, `merge`) before it reads or changes anything there, and held for the
 //! process's life. The kernel releases it when the process ends, however it
 //! ends (`kill -9` included), so a stale lock never blocks a resume. The file
 //! holds the holder's pid, for the message the second process gets; it stays

@@ -2,6 +2,12 @@
 //! and determinism tests: any change of a bit changes the digest.
 
 use crate::model::random::splitmix64;
+use crate::state::{Cover, Given, ReplicationState, Visitor, describe};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rand_xoshiro::rand_core::Rng;
+
+/// The bits every NaN is digested as: the quiet NaN with the sign bit clear.
+pub const CANONICAL_NAN: u64 = 0x7ff8_0000_0000_0000;
 
 /// A running digest: each word is mixed in with SplitMix64.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -20,10 +26,13 @@ impl Digest {
         self.0 = splitmix64(self.0 ^ x);
     }
 
-    /// Mixes in the bits of a float.
+    /// Mixes in the bits of a float; every NaN as [`CANONICAL_NAN`], since
+    /// the sign and payload of a NaN differ between instruction sets (x86
+    /// SSE makes `inf - inf` with the sign bit set, aarch64 without), while
+    /// every other value's bits are the same everywhere (SPEC §7).
     #[inline]
     pub fn float(&mut self, x: f64) {
-        self.word(x.to_bits());
+        self.word(if x.is_nan() { CANONICAL_NAN } else { x.to_bits() });
     }
 
     /// Mixes in the bits of every float of `xs`, in order.
@@ -34,83 +43,75 @@ impl Digest {
         }
     }
 
+    /// Mixes in a byte string: its length, then 8 bytes a word (little
+    /// endian, the last word padded with zeros).
+    pub fn bytes(&mut self, bytes: &[u8]) {
+        self.word(bytes.len() as u64);
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.word(u64::from_le_bytes(word));
+        }
+    }
+
     /// The digest so far.
     pub fn value(self) -> u64 {
         self.0
     }
 }
 
-/// The digest of one replication's whole state, in a fixed order: every float
-/// of every component (arm, experts, selector, predictor, trial state), the
-/// counters and the running digest of its evaluation records, and the next
-/// draw of each random stream (which pins the streams' positions).
+/// The digest of one replication's whole state: every field
+/// [`describe`] marks [`Cover::Digest`], in its order (every float of every
+/// component, the counters and the running digest of its evaluation
+/// records, and the next draw of each random stream, which pins the
+/// streams' positions).
 pub fn replication_digest(entity: bevy_ecs::world::EntityRef<'_>) -> u64 {
-    use crate::components::*;
-    use rand_xoshiro::rand_core::Rng;
     let mut d = Digest::default();
-    if let Some(arm) = entity.get::<Arm>() {
-        d.floats(&arm.angles);
-        d.floats(&arm.elbow);
-        d.floats(&arm.hand);
-    }
-    if let Some(experts) = entity.get::<Experts>() {
-        for e in &experts.0 {
-            d.floats(&e.critic);
-            d.floats(e.actor.as_flattened());
-            d.floats(&e.bias);
-        }
-    }
-    if let Some(s) = entity.get::<Selector>() {
-        d.floats(&s.k);
-    }
-    if let Some(p) = entity.get::<TpPredictor>() {
-        d.floats(&p.u);
-    }
-    if let Some(p) = entity.get::<TpPiPredictor>() {
-        d.floats(&p.u);
-        for w in &p.windows {
-            let (slots, head) = w.slots();
-            d.floats(slots);
-            d.word(w.len() as u64 | (head as u64) << 32);
-        }
-    }
-    if let Some(p) = entity.get::<SpPredictor>() {
-        d.floats(p.w.as_flattened());
-    }
-    if let Some(p) = entity.get::<SapPredictor>() {
-        d.floats(p.w.as_flattened());
-    }
-    if let Some(p) = entity.get::<SpTdPredictor>() {
-        d.floats(p.w.as_flattened());
-        d.float(p.y);
-    }
-    if let Some(p) = entity.get::<SapTdPredictor>() {
-        d.floats(p.w.as_flattened());
-        d.floats(&p.pending);
-        d.float(p.pending_y);
-        d.word(u64::from(p.has_pending));
-    }
-    if let Some(t) = entity.get::<TrialState>() {
-        d.word(u64::from(t.task) | (u64::from(t.moves) << 8));
-        d.floats(&t.phi);
-        d.floats(&t.phi_next);
-        d.float(t.value);
-        d.floats(&t.action.out);
-        d.floats(&t.action.noisy);
-        d.floats(&t.step);
-        d.float(t.prediction);
-    }
-    if let Some(c) = entity.get::<Competence>() {
-        d.word(c.trials_done);
-        d.word(c.moves_done);
-        d.word(c.trials_to_criterion.map_or(u64::MAX, |t| t));
-        d.word(c.record_digest);
-    }
-    if let Some(s) = entity.get::<Streams>() {
-        d.word(s.train.clone().next_u64());
-        d.word(s.eval.clone().next_u64());
-    }
+    describe(&mut ReplicationState::of(entity), &mut d);
     d.value()
+}
+
+/// Mixes in the fields of a replication's state that the digest covers.
+impl Visitor for Digest {
+    fn u8(&mut self, x: &mut u8, cover: Cover) {
+        self.u64(&mut u64::from(*x), cover);
+    }
+
+    fn u32(&mut self, x: &mut u32, cover: Cover) {
+        self.u64(&mut u64::from(*x), cover);
+    }
+
+    fn u64(&mut self, x: &mut u64, cover: Cover) {
+        if cover == Cover::Digest {
+            self.word(*x);
+        }
+    }
+
+    fn bool(&mut self, x: &mut bool, cover: Cover) {
+        self.u64(&mut u64::from(*x), cover);
+    }
+
+    fn f64s(&mut self, xs: &mut [f64], cover: Cover) {
+        if cover == Cover::Digest {
+            self.floats(xs);
+        }
+    }
+
+    fn opt_u64(&mut self, x: &mut Option<u64>, cover: Cover) {
+        self.u64(&mut x.unwrap_or(u64::MAX), cover);
+    }
+
+    fn packed(&mut self, lo: &mut u32, hi: &mut u32, shift: u32, cover: Cover) {
+        self.u64(&mut (u64::from(*lo) | u64::from(*hi) << shift), cover);
+    }
+
+    fn stream(&mut self, rng: &mut Xoshiro256PlusPlus, cover: Cover) {
+        self.u64(&mut rng.clone().next_u64(), cover);
+    }
+
+    fn agree(&mut self, _: u64, _: Given) {}
+
+    fn invalid(&mut self, _: &str) {}
 }
 
 #[cfg(test)]
@@ -129,5 +130,24 @@ mod tests {
         let mut nz = Digest::default();
         nz.float(-0.0);
         assert_ne!(z.value(), nz.value());
+    }
+
+    #[test]
+    fn every_nan_digests_alike() {
+        let digest = |bits: u64| {
+            let mut d = Digest::default();
+            d.float(f64::from_bits(bits));
+            d.value()
+        };
+        let canonical = digest(CANONICAL_NAN);
+        // x86's `inf - inf`, a signalling NaN, a payload, both signs.
+        for bits in
+            [0xfff8_0000_0000_0000, 0x7ff0_0000_0000_0001, 0x7ff8_dead_beef_0000, 0xffff_ffff_ffff_ffff]
+        {
+            assert!(f64::from_bits(bits).is_nan());
+            assert_eq!(digest(bits), canonical, "{bits:#x}");
+        }
+        assert_ne!(digest(f64::INFINITY.to_bits()), canonical);
+        assert_ne!(digest(f64::NEG_INFINITY.to_bits()), digest(f64::INFINITY.to_bits()));
     }
 }

@@ -1,7 +1,7 @@
 //! Issue 14, "Reliability, round two": one test per class of hostile input
 //! that used to panic, hang, write outside `--out` or lose finished work —
 //! closed or full stdout, a second process in the same directory, a deleted
-//! log of a finished world, path-escaping names, corrupted log bytes,
+//! log of a finished group, path-escaping names, corrupted log bytes,
 //! tampered manifests, huge values (with an interrupt) and overlong values.
 //! The data-driven part lives in `tests/bad-inputs/` (`manifests/`: one
 //! tampering of a checkpoint manifest per file).
@@ -13,9 +13,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-/// A small run: two worlds of two `tp` replications, checkpoints every 100 trials.
+/// A small run: two groups of two `tp` replications, checkpoints every 100 trials.
 fn small(out: &Path, extra: &[&str]) -> Output {
-    let mut args = vec!["run", "--replications", "4", "--trials", "600", "--world-size", "2"];
+    let mut args = vec!["run", "--replications", "4", "--trials", "600", "--group-size", "2"];
     args.extend(["--checkpoint-every", "100", "--force", "--out", out.to_str().unwrap()]);
     args.extend(extra);
     imsim(&args)
@@ -70,7 +70,7 @@ fn a_closed_or_full_stdout_loses_no_result_and_never_panics() {
 
     // `imsim run ... | head -0`: the reader is gone before anything is printed.
     let piped = dir.join("piped");
-    let mut args = vec!["run", "--replications", "4", "--trials", "600", "--world-size", "2"];
+    let mut args = vec!["run", "--replications", "4", "--trials", "600", "--group-size", "2"];
     args.extend(["--checkpoint-every", "100", "--out", piped.to_str().unwrap()]);
     let mut child = spawn(&args, Stdio::piped());
     drop(child.stdout.take());
@@ -91,7 +91,7 @@ fn a_closed_or_full_stdout_loses_no_result_and_never_panics() {
 
     // `> /dev/full`: the results are written, then one line, exit 1.
     let full = dir.join("full");
-    let mut args = vec!["run", "--replications", "4", "--trials", "600", "--world-size", "2"];
+    let mut args = vec!["run", "--replications", "4", "--trials", "600", "--group-size", "2"];
     args.extend(["--checkpoint-every", "100", "--out", full.to_str().unwrap()]);
     let dev_full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
     let ended = spawn(&args, Stdio::from(dev_full)).wait_with_output().unwrap();
@@ -194,7 +194,7 @@ fn a_tampered_manifest_is_refused_and_the_checkpoints_stay_usable() {
     let expected = results(&reference);
     let out = dir.join("interrupted");
     assert_eq!(small(&out, &["--halt-after", "800", "--threads", "2"]).status.code(), Some(130));
-    assert!(out.join("checkpoint/world-00001.ckpt").exists());
+    assert!(out.join("checkpoint/group-00001.ckpt").exists());
     let manifest = out.join("checkpoint/manifest.json");
     let original = std::fs::read_to_string(&manifest).unwrap();
     let cases = manifest_corpus();
@@ -212,7 +212,7 @@ fn a_tampered_manifest_is_refused_and_the_checkpoints_stay_usable() {
         std::fs::write(&manifest, serde_json::to_vec_pretty(&json).unwrap()).unwrap();
         let resumed = imsim(&["resume", out.to_str().unwrap()]);
         assert_refused(&resumed, expect, pointer);
-        assert!(out.join("checkpoint/world-00000.ckpt").exists(), "{pointer}: the checkpoints are kept");
+        assert!(out.join("checkpoint/group-00000.ckpt").exists(), "{pointer}: the checkpoints are kept");
         assert!(!out.join("results.json").exists(), "{pointer}: nothing was written");
     }
     // Another run's (valid) manifest does not belong to these checkpoints.
@@ -232,28 +232,28 @@ fn resume_checks_the_logs_of_finished_worlds_and_rebuilds_or_refuses() {
     let dir = scratch("rel-finished-logs");
     let reference = dir.join("reference");
     let run = |out: &Path, extra: &[&str]| {
-        // Seed 4: world 0's longest replication makes 4,510 moves, world 1's 6,372.
+        // Seed 4: group 0's longest replication makes 4,510 moves, group 1's 6,372.
         let mut args = vec!["--log", "trials", "--threads", "1", "--seed", "4"];
         args.extend(extra);
         small(out, &args)
     };
     assert!(run(&reference, &[]).status.success());
     let expected = results(&reference);
-    // World 0 (replications 0, 1) makes about as many moves as its longer
-    // replication; on one thread, stopping each world 50 moves later
-    // leaves world 0 finished and world 1 under way.
+    // Group 0 (replications 0, 1) makes about as many moves as its longer
+    // replication; on one thread, stopping each group 50 moves later
+    // leaves group 0 finished and group 1 under way.
     let header: Vec<&str> = expected.0.lines().next().unwrap().split(',').collect();
-    let col = header.iter().position(|h| *h == "steps").unwrap();
-    let steps: Vec<u64> =
+    let col = header.iter().position(|h| *h == "moves").unwrap();
+    let moves: Vec<u64> =
         expected.0.lines().skip(1).map(|l| l.split(',').nth(col).unwrap().parse().unwrap()).collect();
-    let (world0, world1) = (steps[0].max(steps[1]), steps[2].max(steps[3]));
-    assert!(world0 + 100 < world1, "world 1 must outlast world 0 ({world0}, {world1})");
-    let halt = (world0 + 50).to_string();
+    let (group0, group1) = (moves[0].max(moves[1]), moves[2].max(moves[3]));
+    assert!(group0 + 100 < group1, "group 1 must outlast group 0 ({group0}, {group1})");
+    let halt = (group0 + 50).to_string();
     let finished = |name: &str| {
         let out = dir.join(name);
         assert_eq!(run(&out, &["--halt-after", &halt]).status.code(), Some(130));
         let log = out.join("logs/tp/lr-0.05/rep-1.mcap");
-        assert!(read_log(&log).is_ok(), "world 0's logs are complete");
+        assert!(read_log(&log).is_ok(), "group 0's logs are complete");
         (out, log)
     };
     // Deleted or emptied: the messages are gone; refused, naming the file.
@@ -417,7 +417,7 @@ fn huge_values_are_refused_with_their_range_or_stop_at_one_ctrl_c() {
             "2",
             "--trials",
             "400",
-            "--world-size",
+            "--group-size",
             "2",
             "--threads",
             "1",
@@ -433,7 +433,7 @@ fn huge_values_are_refused_with_their_range_or_stop_at_one_ctrl_c() {
         Stdio::null(),
     );
     let start = Instant::now();
-    while !out.join("checkpoint/world-00000.ckpt").exists() {
+    while !out.join("checkpoint/group-00000.ckpt").exists() {
         assert!(start.elapsed() < Duration::from_secs(300), "no checkpoint appeared");
         std::thread::sleep(Duration::from_millis(5));
     }

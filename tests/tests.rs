@@ -1,11 +1,14 @@
 //! imsim's integration tests: one binary (ripgrep's layout), one module per concern.
 
+mod architecture;
 mod bad_inputs;
 mod cli;
+mod cluster;
 mod common;
 mod determinism;
 mod experiment;
 mod golden;
+mod issue_13_viewer_logs;
 mod logs;
 mod reliability;
 mod resume;

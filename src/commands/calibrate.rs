@@ -63,7 +63,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
     let margins: Vec<f64> = (0..n).map(|t| reach_margin(&model, t)).collect();
 
     let reachable = margins.iter().filter(|m| **m <= 0.0).count() as u64;
-    crate::memory::check(reachable.saturating_mul(u64::from(args.seeds)), 0, args.model.world_size, threads)?;
+    crate::memory::check(reachable.saturating_mul(u64::from(args.seeds)), 0, args.model.group_size, threads)?;
     let mut inits = Vec::new();
     for (task, margin) in margins.iter().enumerate() {
         if *margin > 0.0 {
@@ -79,11 +79,11 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
             });
         }
     }
-    let plan = Plan { world_size: args.model.world_size, threads, recording: Default::default() };
+    let plan = Plan { group_size: args.model.group_size, threads, recording: Default::default() };
     let bar = progress::trials_bar(args.max_trials.saturating_mul(inits.len() as u64), "calibrate");
     let sink = |r: std::ops::Range<usize>, _: Option<&mut Decoder>| Ok(History::new(r.len()));
     let ran = runner::run(&model, &inits, plan, None, sink, &|d| bar.inc(d))?;
-    let runner::Ran::Done(outcomes, _) = ran else {
+    let Some(runner::Finished { outcomes, .. }) = ran.done() else {
         unreachable!("a run without checkpoints is never interrupted");
     };
     bar.finish_and_clear();

@@ -1,24 +1,26 @@
 //! An experiment: cells (condition × η_p, each with its replications and run
 //! length) under one model configuration and master seed. Every cell's
-//! replications go through the runner (`crate::runner`): worlds of
-//! `--world-size` replications, cells sharing worlds, run side by side on the
+//! replications go through the runner (`crate::runner`): groups of
+//! `--group-size` replications, cells sharing groups, run side by side on the
 //! worker threads; replication k of a cell is seeded exactly as in
 //! `imsim run`, so its row does not depend on the grouping (SPEC §7).
 
 pub mod cells;
 pub mod file;
+pub mod inits;
 
 use crate::batch::{RecordSink, Recording};
 use crate::checkpoint::Checkpointing;
 use crate::error::{Error, Result};
-use crate::inits::{ExperimentInits, Inits};
-use crate::log::{LogIdentity, LogLevel, LogSink};
+use crate::inits::Inits;
+use crate::log::{self, LogIdentity, LogLevel};
 use crate::results::ReplicationResult;
-use crate::runner::{self, Plan, Ran, WorldSink};
+use crate::runner::{self, GroupSink, Plan, Ran};
 use imsim_systems::components::Model;
 use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
 use imsim_systems::snapshot::{Decoder, Encoder, SnapshotError, load_eval, save_eval};
 use imsim_systems::{Condition, Params};
+use inits::ExperimentInits;
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
 use std::ops::Range;
@@ -99,10 +101,10 @@ impl Experiment {
             if c.replications == 0 {
                 return Err(format!("cells[{i}]: replications must be >= 1, got 0"));
             }
-            if c.trials == 0 || c.trials > crate::cli::MAX_TRIALS {
+            if c.trials == 0 || c.trials > crate::config::MAX_TRIALS {
                 return Err(format!(
                     "cells[{i}]: trials must be in [1, {}], got {}",
-                    crate::cli::MAX_TRIALS,
+                    crate::config::MAX_TRIALS,
                     c.trials
                 ));
             }
@@ -129,6 +131,18 @@ impl Experiment {
             v.params.validate().map_err(|e| format!("variants[{i}] ({}): {e}", v.name))?;
         }
         Ok(())
+    }
+
+    /// The inits of the replications `part` of [`Experiment::inits`];
+    /// an error if they are not all in the experiment.
+    pub fn part(&self, part: Range<usize>) -> Result<ExperimentInits> {
+        if part.start > part.end || part.end > self.total_replications() {
+            return Err(Error::Input(format!(
+                "replications {part:?} are not all in the experiment's {}",
+                self.total_replications()
+            )));
+        }
+        Ok(self.inits().part(part))
     }
 
     /// Replications over all cells.
@@ -167,7 +181,7 @@ pub fn check_variant_name(name: &str) -> std::result::Result<(), String> {
     Ok(())
 }
 
-/// How far an experiment has come, summed over its worlds.
+/// How far an experiment has come, summed over its groups.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Progress {
     /// Training trials done.
@@ -176,41 +190,42 @@ pub struct Progress {
     pub replications: usize,
 }
 
-/// What an experiment's run returns: one row per replication and each
-/// replication's evaluations up to the horizon, both in [`Experiment::inits`] order.
+/// What an experiment's run returns: one row per replication it ran and
+/// each one's evaluations up to [`FIG45_TRIALS`], both in [`Experiment::inits`] order.
 #[derive(Debug)]
 pub struct Finished {
     /// One row per replication.
     pub rows: Vec<ReplicationResult>,
-    /// Evaluations per replication, those at trials ≤ the horizon.
+    /// Evaluations per replication, those at trials ≤ [`FIG45_TRIALS`].
     pub evals: Vec<Vec<EvalRecord>>,
 }
 
-/// Runs every replication of `experiment` through the runner: worlds of at
-/// most `world_size` consecutive replications (in [`Experiment::inits`]
-/// order; cells share worlds) on `threads` workers. Keeps each
-/// replication's evaluations at trials ≤ `horizon`, feeds `logs` (one sink
-/// per world, experiment-wide indices), checkpoints as `checkpoints` says and
-/// reports `progress` (totals) from the workers. Neither the grouping, the
-/// thread count nor an interruption and resume changes a result. `None`:
-/// the run was interrupted (every started world wrote a checkpoint).
+/// Runs the replications `part` of `experiment` (indices into
+/// [`Experiment::inits`]; all of them for `0..total_replications()`, a
+/// `--shard`'s share otherwise) through the runner: groups of at most
+/// `group_size` consecutive replications (cells share groups) on `threads`
+/// workers. Keeps each replication's evaluations at trials ≤
+/// [`FIG45_TRIALS`] (what Figures 4–5 show), feeds `logs` (one sink per
+/// group), checkpoints as `checkpoints` says and reports `progress`
+/// (totals) from the workers. Neither the grouping, the thread count nor an
+/// interruption and resume changes a result.
 pub fn run(
     experiment: &Experiment,
-    world_size: usize,
+    part: Range<usize>,
+    group_size: usize,
     threads: usize,
-    horizon: u64,
     logs: Option<&OpenLogs>,
     checkpoints: Option<&Checkpointing>,
     progress: &(dyn Fn(Progress) + Sync),
-) -> Result<Option<Finished>> {
-    let inits = experiment.inits();
+) -> Result<Ran<Finished>> {
+    let inits = experiment.part(part)?;
     let trials_done = AtomicU64::new(0);
     let finished = AtomicUsize::new(0);
-    let plan = Plan { world_size: world_size.max(1), threads, recording: Recording::default() };
+    let plan = Plan { group_size: group_size.max(1), threads, recording: Recording::default() };
     let make_sink = |range: Range<usize>, saved: Option<&mut Decoder>| {
-        let mut sink = ShardSink {
-            run_length: inits.range(range.clone()).iter().map(|i| i.trials).collect(),
-            keeper: EvalKeeper::new(range.len(), horizon),
+        let mut sink = ExperimentSink {
+            run_length: range.clone().map(|i| inits.init(i).trials).collect(),
+            keeper: EvalKeeper::new(range.len(), FIG45_TRIALS),
             logs: None,
             done: 0,
             finished: &finished,
@@ -244,8 +259,8 @@ pub fn run(
     };
     let model = Model::new(&experiment.params);
     let (outcomes, sinks) = match runner::run(&model, &inits, plan, checkpoints, make_sink, &report)? {
-        Ran::Done(outcomes, sinks) => (outcomes, sinks),
-        Ran::Interrupted(_) => return Ok(None),
+        Ran::Done(done) => (done.outcomes, done.sinks),
+        Ran::Interrupted(signal) => return Ok(Ran::Interrupted(signal)),
     };
     let rows = (0..inits.count())
         .zip(&outcomes)
@@ -266,21 +281,21 @@ pub fn run(
     for (_, sink) in sinks {
         evals.extend(sink.keeper.evals);
     }
-    Ok(Some(Finished { rows, evals }))
+    Ok(Ran::Done(Finished { rows, evals }))
 }
 
-/// One world's sink: its evaluations kept in memory, its logs, and the count
+/// One group's sink: its evaluations kept in memory, its logs, and the count
 /// of replications finished (a replication's last evaluation is at its run length).
-struct ShardSink<'a> {
+struct ExperimentSink<'a> {
     run_length: Vec<u64>,
     keeper: EvalKeeper,
-    logs: Option<Box<dyn WorldSink>>,
-    /// Replications of this world finished so far.
+    logs: Option<Box<dyn GroupSink>>,
+    /// Replications of this group finished so far.
     done: u64,
     finished: &'a AtomicUsize,
 }
 
-impl RecordSink for ShardSink<'_> {
+impl RecordSink for ExperimentSink<'_> {
     fn eval(&mut self, index: usize, record: &EvalRecord) {
         self.keeper.eval(index, record);
         if let Some(l) = self.logs.as_mut() {
@@ -305,7 +320,7 @@ impl RecordSink for ShardSink<'_> {
     }
 }
 
-impl WorldSink for ShardSink<'_> {
+impl GroupSink for ExperimentSink<'_> {
     fn save(&mut self, e: &mut Encoder) -> Result<()> {
         e.u64(self.done);
         for evals in &self.keeper.evals {
@@ -453,43 +468,31 @@ pub fn learnable_tasks(params: &Params) -> Vec<(usize, imsim_systems::params::Ta
         .collect()
 }
 
-/// The MCAP log hook: opens (or, given a checkpoint's state, resumes) the
-/// logs of the world holding replications `range` (experiment-wide indices)
-/// of `experiment` in `dir`, one file per replication at
-/// [`crate::log::log_path`], level summary. The log directories are created
-/// (and checked) now, so a directory that cannot be written fails before
-/// anything runs.
-pub fn open_logs(dir: &Path, experiment: &Experiment) -> Result<Box<OpenLogs>> {
-    let inits = experiment.inits();
+/// The MCAP log hook of a [`run`] of the replications `part` of
+/// `experiment`: opens (or, given a checkpoint's state, resumes) the logs of
+/// the group holding replications `range` (indices into `part`) in `dir`,
+/// one file per replication at [`crate::log::log_path`], level summary. The
+/// log directories are created (and checked) now, so a directory that
+/// cannot be written fails before anything runs.
+pub fn open_logs(dir: &Path, experiment: &Experiment, part: Range<usize>) -> Result<Box<OpenLogs>> {
+    let inits = experiment.part(part)?;
     let cells: Vec<(Condition, f64)> =
-        experiment.cells.iter().map(|c| (c.condition, c.predictor_lr)).collect();
-    LogSink::check(dir, LogLevel::Summary, 1, &cells)?;
-    let (params, cells) = (experiment.params.clone(), experiment.cells.clone());
-    let dir = dir.to_path_buf();
+        inits.cells().map(|c| (experiment.cells[c].condition, experiment.cells[c].predictor_lr)).collect();
+    let all = experiment.cells.clone();
+    let identity = move |i: usize| {
+        let (c, init) = inits.cell_of(i);
+        LogIdentity::of(all[c].condition, all[c].predictor_lr, &init)
+    };
+    let open =
+        log::opener(dir.to_path_buf(), experiment.params.clone(), LogLevel::Summary, 1, &cells, identity)?;
     Ok(Box::new(move |range: Range<usize>, saved: Option<&mut Decoder>| {
-        let ids: Vec<LogIdentity> = range
-            .map(|i| {
-                let (c, init) = inits.cell_of(i);
-                let cell = &cells[c];
-                LogIdentity {
-                    condition: cell.condition,
-                    predictor_lr: cell.predictor_lr,
-                    replication: init.id,
-                    seed: init.seed,
-                }
-            })
-            .collect();
-        let sink = match saved {
-            None => LogSink::create(&dir, &params, LogLevel::Summary, 1, ids)?,
-            Some(d) => LogSink::resume(&dir, &params, LogLevel::Summary, 1, ids, d)?,
-        };
-        Ok(Box::new(sink) as Box<dyn WorldSink>)
+        Ok(Box::new(open(range, saved)?) as Box<dyn GroupSink>)
     }))
 }
 
-/// Opens (or resumes from a checkpoint's state) the logs of the world
-/// holding the replications of a range; they take indices local to the world.
-pub type OpenLogs = dyn Fn(Range<usize>, Option<&mut Decoder>) -> Result<Box<dyn WorldSink>> + Sync;
+/// Opens (or resumes from a checkpoint's state) the logs of the group
+/// holding the replications of a range; they take indices local to the group.
+pub type OpenLogs = dyn Fn(Range<usize>, Option<&mut Decoder>) -> Result<Box<dyn GroupSink>> + Sync;
 
 #[cfg(test)]
 mod tests {

@@ -1,13 +1,12 @@
 //! What `imsim resume` accepts from a checkpoint manifest: the job it
 //! holds goes through the validation the command line and a config or
-//! experiment file get ([`validate`]), and every world file carries the
+//! experiment file get ([`validate`]), and every group file carries the
 //! job's hash ([`crate::checkpoint::job_hash`]), so that a manifest edited
 //! or replaced after its checkpoints were written is refused, not run.
 
+use super::{Job, RunJob};
 use crate::checkpoint;
-use crate::cli::MAX_TRIALS;
-use crate::commands::resume::Job;
-use crate::commands::run::RunJob;
+use crate::config::MAX_TRIALS;
 use crate::error::{Error, Result};
 use imsim_systems::params::{MAX_PREDICTOR_LR, short_number};
 use std::path::Path;
@@ -31,7 +30,7 @@ pub fn validate(job: &Job) -> std::result::Result<(), String> {
         Job::Run(run) => validate_run(run),
         Job::Experiment(e) => {
             e.experiment.validate()?;
-            at_least_one("world_size", e.world_size as u64)
+            at_least_one("group_size", e.group_size as u64)
         }
     }
 }
@@ -61,7 +60,7 @@ fn validate_run(job: &RunJob) -> std::result::Result<(), String> {
         ));
     }
     at_least_one("log_every", job.log_every)?;
-    at_least_one("world_size", job.world_size as u64)
+    at_least_one("group_size", job.group_size as u64)
 }
 
 fn at_least_one(key: &str, value: u64) -> std::result::Result<(), String> {
@@ -86,7 +85,7 @@ mod tests {
             params: Params::default(),
             log: LogLevel::Summary,
             log_every: 1000,
-            world_size: 64,
+            group_size: 64,
             checkpoint_every: 0,
         }
     }
@@ -105,7 +104,7 @@ mod tests {
             (|j| j.params.selector.tau = -1.0, "selector.tau must be > 0, got -1"),
             (|j| j.predictor_lr = -0.0, "predictor_lr must be in [0, 1] (0 for tp), got -0"),
             (|j| j.trials = 0, "trials must be in [1, 1000000000000], got 0"),
-            (|j| j.world_size = 0, "world_size must be >= 1, got 0"),
+            (|j| j.group_size = 0, "group_size must be >= 1, got 0"),
         ];
         for (tamper, expected) in cases {
             let mut j = job();
