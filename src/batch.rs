@@ -106,7 +106,7 @@ pub const BURST: u64 = 64;
 /// [`CHUNK`] replications, one bevy world each, so that the working set of
 /// every system pass stays cache-resident whatever the batch size; on a
 /// pool of several threads, chunks step side by side. A replication's bits
-/// do not depend on its chunk (SPEC §7).
+/// do not depend on its chunk (docs/model.md §7).
 pub struct Batch {
     chunks: Vec<Chunk>,
     len: usize,

@@ -93,9 +93,7 @@ fn checksum(payload: &[u8]) -> u64 {
 /// Writes a group file of job `job` (its [`job_hash`]) atomically.
 pub fn write_group(path: &Path, job: u64, payload: &[u8]) -> Result<()> {
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| {
-            Error::Output(format!("cannot create checkpoint directory {}: {e}", dir.display()))
-        })?;
+        std::fs::create_dir_all(dir).map_err(|e| Error::io("create checkpoint directory", dir, e))?;
     }
     let mut bytes = Vec::with_capacity(HEADER + payload.len());
     bytes.extend_from_slice(MAGIC);
@@ -104,7 +102,7 @@ pub fn write_group(path: &Path, job: u64, payload: &[u8]) -> Result<()> {
     bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
     bytes.extend_from_slice(&checksum(payload).to_le_bytes());
     bytes.extend_from_slice(payload);
-    write_atomic(path, &bytes).map_err(|e| Error::Output(format!("checkpoint: {e}")))
+    write_atomic(path, &bytes)
 }
 
 /// Reads a group file's payload; `None` if the group has no checkpoint yet.
@@ -171,8 +169,7 @@ pub fn check_groups(dir: &Path, groups: usize) -> Result<()> {
 /// Writes the manifest: the job `imsim resume` runs again, with the version
 /// of imsim that started it.
 pub fn write_manifest<T: Serialize>(dir: &Path, job: &T) -> Result<()> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| Error::Output(format!("cannot create checkpoint directory {}: {e}", dir.display())))?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io("create checkpoint directory", dir, e))?;
     let manifest = serde_json::json!({
         "imsim_version": env!("CARGO_PKG_VERSION"),
         "format_version": FORMAT_VERSION,

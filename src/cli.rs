@@ -24,7 +24,7 @@ pub struct Cli {
 pub enum Command {
     /// Run a batch of replications of one condition and write their results.
     Run(RunArgs),
-    /// Measure each task's difficulty with lone experts and check the layout (SPEC §1).
+    /// Measure each task's difficulty with lone experts and check the layout (docs/model.md §1).
     Calibrate(CalibrateArgs),
     /// Run every cell of an experiment file (default: the paper's matrix) and draw Figures 3–5.
     Experiment(ExperimentArgs),

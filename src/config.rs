@@ -3,7 +3,7 @@
 //! validation. Every rejection is one line naming the source, the key and
 //! what is allowed.
 
-use crate::error::{Error, Result};
+use crate::error::{ConfigError, Error, Problem, Result};
 use imsim_systems::Params;
 use imsim_systems::params::DEFAULT_TOML;
 use serde::Deserialize;
@@ -45,11 +45,9 @@ pub fn read_table(path: &Path, what: &str) -> Result<Table> {
 /// Parses TOML text into a table; errors name `source` and the line.
 pub fn parse_table(text: &str, source: &str) -> Result<Table> {
     text.parse().map_err(|e: toml::de::Error| {
-        let line = e
-            .span()
-            .map(|s| format!(" at line {}", text[..s.start.min(text.len())].lines().count().max(1)))
-            .unwrap_or_default();
-        Error::Input(format!("{source}: invalid TOML{line}: {}", one_line(e.message())))
+        let line = e.span().map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+        let problem = Problem::Syntax { line, message: one_line(e.message()) };
+        ConfigError::new(source, problem).into()
     })
 }
 
@@ -66,8 +64,8 @@ pub fn load_with(layers: &[Overrides], sets: &[String]) -> Result<Params> {
     }
     let source = layers.last().map_or_else(|| "config".to_string(), |o| o.source.clone());
     let params = Params::deserialize(Value::Table(table))
-        .map_err(|e| Error::Input(format!("{source}: {}", one_line(&e.to_string()))))?;
-    params.validate().map_err(|e| Error::Input(format!("{source}: {e}")))?;
+        .map_err(|e| ConfigError::new(&source, Problem::Other(one_line(&e.to_string()))))?;
+    params.validate().map_err(|e| ConfigError::new(&source, Problem::Range(e)))?;
     Ok(params)
 }
 
@@ -81,10 +79,8 @@ fn merge(base: &mut Table, user: Table, prefix: &str, source: &str) -> Result<()
             Some(Value::Table(inner)) => match value {
                 Value::Table(user_inner) => merge(inner, user_inner, &path, source)?,
                 other => {
-                    return Err(Error::Input(format!(
-                        "{source}: {path} must be a table, got {}",
-                        other.type_str()
-                    )));
+                    let problem = Problem::NotATable { key: path, got: other.type_str().to_string() };
+                    return Err(ConfigError::new(source, problem).into());
                 }
             },
             Some(slot) => *slot = value,
@@ -131,16 +127,14 @@ pub fn unknown_key_among<'a>(
     key: &str,
     known: impl Iterator<Item = &'a str>,
 ) -> Error {
-    let suggestion = known
-        .map(|k| (edit_distance(k, key), k))
-        .filter(|(d, k)| *d <= 2.max(k.len() / 3))
-        .min()
-        .map(|(_, k)| {
-            let parent = path.rsplit_once('.').map_or(String::new(), |(p, _)| format!("{p}."));
-            format!(" (did you mean `{parent}{k}`?)")
-        })
-        .unwrap_or_default();
-    Error::Input(format!("{source}: unknown key `{path}`{suggestion}"))
+    let suggestion =
+        known.map(|k| (edit_distance(k, key), k)).filter(|(d, k)| *d <= 2.max(k.len() / 3)).min().map(
+            |(_, k)| {
+                let parent = path.rsplit_once('.').map_or(String::new(), |(p, _)| format!("{p}."));
+                format!("{parent}{k}")
+            },
+        );
+    ConfigError::new(source, Problem::Unknown { key: path.to_string(), suggestion }).into()
 }
 
 /// Levenshtein distance between two short strings.

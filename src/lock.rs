@@ -28,10 +28,9 @@ impl OutputLock {
     /// Creates `dir` if needed and locks it. Another process holding it is
     /// bad input (exit code 2), one line naming its pid.
     pub fn acquire(dir: &Path) -> Result<Self> {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| Error::Output(format!("cannot create output directory {}: {e}", dir.display())))?;
+        std::fs::create_dir_all(dir).map_err(|e| Error::io("create output directory", dir, e))?;
         let path = dir.join(LOCK_FILE);
-        let fail = |e: std::io::Error| Error::Output(format!("cannot lock {}: {e}", path.display()));
+        let fail = |e: std::io::Error| Error::io("lock", &path, e);
         let mut file = OpenOptions::new()
             .read(true)
             .write(true)

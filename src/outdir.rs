@@ -15,14 +15,13 @@ pub fn prepare(dir: &Path, marker: &str, force: bool) -> Result<()> {
             dir.display()
         )));
     }
-    std::fs::create_dir_all(dir)
-        .map_err(|e| Error::Output(format!("cannot create output directory {}: {e}", dir.display())))
+    std::fs::create_dir_all(dir).map_err(|e| Error::io("create output directory", dir, e))
 }
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it, synced,
 /// then renamed over it. Errors name the file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let fail = |e: std::io::Error| Error::Output(format!("cannot write {}: {e}", path.display()));
+    let fail = |e: std::io::Error| Error::io("write", path, e);
     let tmp =
         path.with_extension(format!("{}.tmp", path.extension().and_then(|e| e.to_str()).unwrap_or("out")));
     let mut f = std::fs::File::create(&tmp).map_err(fail)?;
@@ -37,7 +36,7 @@ pub fn remove_dir(dir: &Path, what: &str) -> Result<()> {
     match std::fs::remove_dir_all(dir) {
         Ok(()) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(e) => Err(Error::Output(format!("cannot remove {what} {}: {e}", dir.display()))),
+        Err(e) => Err(Error::io(&format!("remove {what}"), dir, e)),
     }
 }
 
@@ -47,6 +46,6 @@ pub fn remove_file(path: &Path, what: &str) -> Result<()> {
     match std::fs::remove_file(path) {
         Ok(()) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(e) => Err(Error::Output(format!("cannot remove {what} {}: {e}", path.display()))),
+        Err(e) => Err(Error::io(&format!("remove {what}"), path, e)),
     }
 }

@@ -17,7 +17,7 @@ pub struct ReplicationResult {
     pub predictor_lr: f64,
     /// Replication index within its cell.
     pub replication: u32,
-    /// The replication's seed (SPEC §7).
+    /// The replication's seed (docs/model.md §7).
     pub seed: u64,
     /// Training trials at the first evaluation meeting the criterion, if any.
     pub trials_to_criterion: Option<u64>,

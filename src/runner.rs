@@ -2,7 +2,7 @@
 //! `--group-size` consecutive replications (each group one [`Batch`], whose
 //! chunks stay cache-resident) and run the groups on worker threads, each
 //! group to completion, with its own checkpoint file and record sink.
-//! Replications are independent (SPEC §7), so neither the group size nor the
+//! Replications are independent (docs/model.md §7), so neither the group size nor the
 //! thread count changes a bit of any result; only the speed.
 
 use crate::batch::{BURST, Batch, History, Outcome, RecordSink, Recording};

@@ -1,5 +1,5 @@
 //! `act`: the selected expert's actor, the exploration noise (q₁ then q₂ from
-//! the training stream), the move and the joint clamp (SPEC §2).
+//! the training stream), the move and the joint clamp (docs/model.md §2).
 
 use crate::components::{Arm, Experts, Model, Streams, TrialPhase, TrialState};
 use bevy_ecs::prelude::*;

@@ -1,4 +1,4 @@
-//! The experimental conditions: which signal drives the selector (SPEC §4).
+//! The experimental conditions: which signal drives the selector (docs/model.md §4).
 
 use serde::{Deserialize, Serialize};
 

@@ -29,7 +29,7 @@ impl Digest {
     /// Mixes in the bits of a float; every NaN as [`CANONICAL_NAN`], since
     /// the sign and payload of a NaN differ between instruction sets (x86
     /// SSE makes `inf - inf` with the sign bit set, aarch64 without), while
-    /// every other value's bits are the same everywhere (SPEC §7).
+    /// every other value's bits are the same everywhere (docs/model.md §7).
     #[inline]
     pub fn float(&mut self, x: f64) {
         self.word(if x.is_nan() { CANONICAL_NAN } else { x.to_bits() });

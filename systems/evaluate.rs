@@ -1,4 +1,4 @@
-//! `evaluate`: competence evaluations (SPEC §5). Each evaluated expert runs
+//! `evaluate`: competence evaluations (docs/model.md §5). Each evaluated expert runs
 //! `eval_trials` trials on its own task from the start posture, with noise
 //! and no learning, drawing only from the evaluation stream. Then the
 //! criterion is checked and the record pushed to the outbox.

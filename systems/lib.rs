@@ -1,5 +1,5 @@
 //! The ECS model of imsim: the components of one replication, the model
-//! kernels of SPEC §1–§5, and the systems that advance every replication of a
+//! kernels of docs/model.md §1–§5, and the systems that advance every replication of a
 //! world by exactly one arm move per schedule run.
 //!
 //! A replication is one entity. Its arm, its eight actor-critic experts, its
@@ -9,7 +9,7 @@
 //! [`build_step_schedule`] declares once: evaluate, select, act, sense,
 //! reward, TD update, predict, trial end. Every system touches only the
 //! components of its own entity, so a replication's bits depend on nothing but
-//! its seed and the parameters (SPEC §7).
+//! its seed and the parameters (docs/model.md §7).
 #![deny(missing_docs)]
 // bevy systems take wide query tuples by design.
 #![allow(clippy::type_complexity)]

@@ -1,4 +1,4 @@
-//! Every constant of SPEC §1–§5 as a configuration field, with validation.
+//! Every constant of docs/model.md §1–§5 as a configuration field, with validation.
 //!
 //! The single source of the defaults is the embedded `default.toml` (the
 //! paper's setting); [`Params::default`] parses it. A configuration file
@@ -14,23 +14,23 @@ pub const DEFAULT_TOML: &str = include_str!("default.toml");
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Params {
-    /// The arm and the trial (SPEC §1).
+    /// The arm and the trial (docs/model.md §1).
     pub arm: ArmParams,
-    /// The objects, one per task, in task order (SPEC §1).
+    /// The objects, one per task, in task order (docs/model.md §1).
     pub objects: Vec<ObjectParams>,
-    /// The actor-critic experts (SPEC §2).
+    /// The actor-critic experts (docs/model.md §2).
     pub expert: ExpertParams,
-    /// The softmax selector (SPEC §3).
+    /// The softmax selector (docs/model.md §3).
     pub selector: SelectorParams,
-    /// The predictors (SPEC §4).
+    /// The predictors (docs/model.md §4).
     pub predictor: PredictorParams,
-    /// Competence evaluation (SPEC §5).
+    /// Competence evaluation (docs/model.md §5).
     pub evaluation: EvaluationParams,
-    /// Environment variants (SPEC §4).
+    /// Environment variants (docs/model.md §4).
     pub environment: EnvironmentParams,
 }
 
-/// How each trial's start posture is set (SPEC §1).
+/// How each trial's start posture is set (docs/model.md §1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum StartPosture {
@@ -40,7 +40,7 @@ pub enum StartPosture {
     Random,
 }
 
-/// What V(s') is at the time-out (SPEC §2).
+/// What V(s') is at the time-out (docs/model.md §2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TimeoutRule {
@@ -50,7 +50,7 @@ pub enum TimeoutRule {
     Terminal,
 }
 
-/// Where evaluation trials start (SPEC §5).
+/// Where evaluation trials start (docs/model.md §5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum EvalStart {
@@ -62,7 +62,7 @@ pub enum EvalStart {
     Random,
 }
 
-/// A task's difficulty class (SPEC §1).
+/// A task's difficulty class (docs/model.md §1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TaskClass {
@@ -90,7 +90,7 @@ impl TaskClass {
     }
 }
 
-/// The arm and the trial (SPEC §1).
+/// The arm and the trial (docs/model.md §1).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ArmParams {
@@ -108,7 +108,7 @@ pub struct ArmParams {
     pub max_moves: u32,
 }
 
-/// One object: a circle and its declared class (SPEC §1).
+/// One object: a circle and its declared class (docs/model.md §1).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectParams {
@@ -122,7 +122,7 @@ pub struct ObjectParams {
     pub class: TaskClass,
 }
 
-/// The actor-critic experts (SPEC §2).
+/// The actor-critic experts (docs/model.md §2).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ExpertParams {
@@ -145,7 +145,7 @@ pub struct ExpertParams {
     pub timeout: TimeoutRule,
 }
 
-/// The softmax selector (SPEC §3).
+/// The softmax selector (docs/model.md §3).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SelectorParams {
@@ -155,7 +155,7 @@ pub struct SelectorParams {
     pub alpha: f64,
 }
 
-/// The predictors (SPEC §4).
+/// The predictors (docs/model.md §4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PredictorParams {
@@ -169,7 +169,7 @@ pub struct PredictorParams {
     pub window: u32,
 }
 
-/// Competence evaluation (SPEC §5).
+/// Competence evaluation (docs/model.md §5).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EvaluationParams {
@@ -183,7 +183,7 @@ pub struct EvaluationParams {
     pub start: EvalStart,
 }
 
-/// Environment variants (SPEC §4).
+/// Environment variants (docs/model.md §4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EnvironmentParams {

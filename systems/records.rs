@@ -1,11 +1,11 @@
 //! What a replication reports while it runs: one record per evaluation
-//! (SPEC §5) and, when asked, one per training trial. Systems push them into
+//! (docs/model.md §5) and, when asked, one per training trial. Systems push them into
 //! the entity's [`Outbox`](crate::components::Outbox); the application drains
 //! them in replication order.
 
 use crate::model::MAX_TASKS;
 
-/// One competence evaluation (SPEC §5). Arrays hold `n_tasks` valid entries.
+/// One competence evaluation (docs/model.md §5). Arrays hold `n_tasks` valid entries.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EvalRecord {
     /// Training trials done when it was taken.
@@ -40,7 +40,7 @@ pub struct TrialRecord {
     pub touched: bool,
     /// Moves it took.
     pub moves: u32,
-    /// The prediction p used in R_s (SPEC §3).
+    /// The prediction p used in R_s (docs/model.md §3).
     pub prediction: f64,
     /// The selector's intrinsic reinforcement R_s.
     pub reinforcement: f64,

@@ -1,5 +1,5 @@
 //! `reward`: the touch test of the selected object after the move; with
-//! ρ < 1, one training uniform decides whether the touch succeeds (SPEC §4).
+//! ρ < 1, one training uniform decides whether the touch succeeds (docs/model.md §4).
 
 use crate::components::{Arm, Model, Streams, TrialPhase, TrialState};
 use crate::model::random::uniform;

@@ -1,5 +1,5 @@
 //! `select`: at a trial's start, the task choice and the start posture
-//! (SPEC §2 draw order: u for the choice, then α and β if the start is random).
+//! (docs/model.md §2 draw order: u for the choice, then α and β if the start is random).
 
 use crate::components::{
     Arm, Competence, Experts, Model, Outbox, SelectionRule, Selector, Signals, Streams, TrialPhase,

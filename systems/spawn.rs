@@ -19,7 +19,7 @@ pub enum Role {
     /// A condition of the experiment, with its predictor learning rate η_p
     /// (ignored by `random`).
     Condition(Condition, f64),
-    /// A lone expert trained only on this task (calibration, SPEC §1).
+    /// A lone expert trained only on this task (calibration, docs/model.md §1).
     LoneExpert(u8),
 }
 
@@ -29,7 +29,7 @@ pub struct ReplicationInit {
     /// The replication's index within its cell (what results and logs call
     /// `replication`; with the cell and the master seed it names the seed).
     pub id: u32,
-    /// The replication's seed (SPEC §7).
+    /// The replication's seed (docs/model.md §7).
     pub seed: u64,
     /// Condition or lone expert.
     pub role: Role,

@@ -1,4 +1,4 @@
-//! `td_update`: TD(0) for the selected expert (SPEC §2). V(s') is computed
+//! `td_update`: TD(0) for the selected expert (docs/model.md §2). V(s') is computed
 //! with the weights before the update and carried as the next move's V(s);
 //! after a contact V(s') = 0; at the time-out it is bootstrapped as usual
 //! (or 0 with `expert.timeout = "terminal"`).

@@ -1,5 +1,5 @@
 //! `trial_end`: the move's bookkeeping and, when the trial ends, the selector
-//! update with R_s (SPEC §3), the Task Predictor update (SPEC §4) and the
+//! update with R_s (docs/model.md §3), the Task Predictor update (docs/model.md §4) and the
 //! trial's records.
 
 use crate::components::{

@@ -84,7 +84,7 @@ fn calibrate_passes_on_the_default_layout_and_fails_on_a_reachable_impossible_ob
     let out = imsim(&["calibrate", "--seeds", "2", "--max-trials", "40000"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{stdout}{}", stderr(&out));
-    assert!(stdout.contains("layout meets SPEC §1"), "{stdout}");
+    assert!(stdout.contains("layout meets docs/model.md §1"), "{stdout}");
     assert_eq!(stdout.lines().filter(|l| l.contains("impossible") && l.contains("no (")).count(), 4);
 
     let dir = scratch("cli-calibrate");

@@ -1,4 +1,4 @@
-//! SPEC §7: a replication's bits depend on its seed and the parameters alone.
+//! docs/model.md §7: a replication's bits depend on its seed and the parameters alone.
 
 use crate::common::{imsim, init, mixed, params_every, run, scratch, stderr};
 use imsim_systems::Condition;

@@ -1,4 +1,4 @@
-//! MCAP logs (SPEC §8): schemas, exact read-back, determinism, `inspect`,
+//! MCAP logs (docs/model.md §8): schemas, exact read-back, determinism, `inspect`,
 //! and clear errors on files that are not complete imsim logs.
 
 use crate::common::{imsim, init, params_every, scratch, stderr};

@@ -1,4 +1,4 @@
-//! Checkpoint and resume (SPEC §7): a run stopped at any move (a simulated
+//! Checkpoint and resume (docs/model.md §7): a run stopped at any move (a simulated
 //! SIGINT at exact points, real SIGINT/SIGTERM, kill -9, a full disk) and
 //! resumed gives the results and decoded logs of the run that was never
 //! stopped, at any thread count.

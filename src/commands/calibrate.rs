@@ -1,7 +1,7 @@
-//! `imsim calibrate`: the paper's difficulty estimate (SPEC §1). For each
+//! `imsim calibrate`: the paper's difficulty estimate (docs/model.md §1). For each
 //! reachable task, lone experts trained only on it; trials until their
 //! evaluation reaches the criterion. Impossible tasks are checked by sampling
-//! the joint square. Fails when the layout breaks SPEC §1's rule.
+//! the joint square. Fails when the layout breaks docs/model.md §1's rule.
 
 use crate::batch::History;
 use crate::cli::CalibrateArgs;
@@ -53,7 +53,7 @@ fn mean(xs: &[u64]) -> Option<f64> {
     (!xs.is_empty()).then(|| xs.iter().sum::<u64>() as f64 / xs.len() as f64)
 }
 
-/// Runs the calibration, prints its table and checks SPEC §1's rule.
+/// Runs the calibration, prints its table and checks docs/model.md §1's rule.
 pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
     let mut params = config::load(args.model.config.as_deref(), &args.model.sets)?;
     params.evaluation.every = args.eval_every;
@@ -162,7 +162,7 @@ fn calibration_table(tasks: &[TaskCalibration], args: &CalibrateArgs) -> String 
     s
 }
 
-/// SPEC §1: impossible tasks unreachable, learnable ones reached by every
+/// docs/model.md §1: impossible tasks unreachable, learnable ones reached by every
 /// seed, and every difficult task at least 3× slower (mean) than every easy one.
 pub fn check_rule(tasks: &[TaskCalibration], max_trials: u64) -> Result<()> {
     let mut problems = Vec::new();
@@ -196,11 +196,11 @@ pub fn check_rule(tasks: &[TaskCalibration], max_trials: u64) -> Result<()> {
     }
     if problems.is_empty() {
         crate::outln!(
-            "layout meets SPEC §1: difficult/easy = {:.1}× (fastest difficult mean / slowest easy mean)",
+            "layout meets docs/model.md §1: difficult/easy = {:.1}× (fastest difficult mean / slowest easy mean)",
             fastest_difficult / slowest_easy
         );
         Ok(())
     } else {
-        Err(Error::Check(format!("the layout breaks SPEC §1's rule: {}", problems.join("; "))))
+        Err(Error::Check(format!("the layout breaks docs/model.md §1's rule: {}", problems.join("; "))))
     }
 }

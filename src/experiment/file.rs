@@ -3,14 +3,14 @@
 
 use super::{Cell, Experiment, Variant};
 use crate::config::{self, Overrides, one_line, unknown_key_among};
-use crate::error::{Error, Result};
+use crate::error::{ConfigError, Error, Problem, Result};
 use imsim_systems::Condition;
 use imsim_systems::params::{MAX_PREDICTOR_LR, short_number};
 use serde::de::DeserializeOwned;
 use std::path::Path;
 use toml::Table;
 
-/// The paper's experiment (SPEC §6), embedded: what `imsim experiment` runs
+/// The paper's experiment (docs/model.md §6), embedded: what `imsim experiment` runs
 /// without a file.
 pub const PAPER_TOML: &str = include_str!("../../experiments/paper.toml");
 
@@ -87,15 +87,8 @@ pub fn parse(text: &str, source: &str, name: &str, overriding: &Overriding) -> R
             prefix: format!("variants[{i}].params"),
         };
         // A value out of range names the variant it is wrong in.
-        let params =
-            config::load_with(&[overrides.clone(), layer], &overriding.sets).map_err(|e| match e {
-                Error::Input(m) if !m.contains("variants[") => Error::Input(m.replacen(
-                    &format!("{source}: "),
-                    &format!("{source}: variants[{i}] ({name}): "),
-                    1,
-                )),
-                e => e,
-            })?;
+        let params = config::load_with(&[overrides.clone(), layer], &overriding.sets)
+            .map_err(|e| e.in_variant(i, &name))?;
         variants.push(Variant { name, params });
     }
 
@@ -186,8 +179,9 @@ impl Keys<'_> {
         let Some(value) = table.remove(key) else { return Ok(None) };
         let kind = value.type_str();
         T::deserialize(value).map(Some).map_err(|e| {
-            let msg = one_line(&e.to_string());
-            Error::Input(format!("{}: {}{key}: {msg} (got {kind})", self.source, self.at))
+            let key = format!("{}{key}", self.at);
+            let problem = Problem::Type { key, message: one_line(&e.to_string()), got: kind.to_string() };
+            ConfigError::new(self.source, problem).into()
         })
     }
 

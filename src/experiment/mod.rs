@@ -3,7 +3,7 @@
 //! replications go through the runner (`crate::runner`): groups of
 //! `--group-size` replications, cells sharing groups, run side by side on the
 //! worker threads; replication k of a cell is seeded exactly as in
-//! `imsim run`, so its row does not depend on the grouping (SPEC §7).
+//! `imsim run`, so its row does not depend on the grouping (docs/model.md §7).
 
 pub mod cells;
 pub mod file;

@@ -256,8 +256,7 @@ fn write(experiment: &Experiment, shards: &[ShardDir], out: &Path) -> Result<(Ga
     let mut faults = Vec::new();
     for whole in shard::shares(experiment, 0..shard::total(experiment)) {
         let dir = whole.dir(out)?;
-        std::fs::create_dir_all(&dir)
-            .map_err(|e| Error::Output(format!("cannot create {}: {e}", dir.display())))?;
+        std::fs::create_dir_all(&dir).map_err(|e| Error::io("create", &dir, e))?;
         report::write_experiment_json(&dir, &whole.run)?;
         let mut csv = csv_header(whole.run.params.objects.len());
         csv.push('\n');

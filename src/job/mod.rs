@@ -189,9 +189,7 @@ impl Execution {
                 ),
                 signal,
             }),
-            Err(Error::Output(m)) => Err(Error::Output(format!(
-                "{m}; the work up to each group's last checkpoint is kept: fix the cause, then {resume}"
-            ))),
+            Err(e @ (Error::Output(_) | Error::Io { .. })) => Err(Error::Kept { cause: Box::new(e), resume }),
             Err(e) => Err(e),
         }
     }

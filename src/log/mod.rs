@@ -1,4 +1,4 @@
-//! MCAP logs (SPEC §8): one file per replication, written while the batch
+//! MCAP logs (docs/model.md §8): one file per replication, written while the batch
 //! runs and readable without the run that made them.
 //!
 //! - [`messages`]: imsim's own channels (`/eval`, `/trial`) as serde types,
@@ -85,7 +85,7 @@ pub struct LogIdentity {
     pub predictor_lr: f64,
     /// Replication index within its cell.
     pub replication: u32,
-    /// The replication's seed (SPEC §7).
+    /// The replication's seed (docs/model.md §7).
     pub seed: u64,
 }
 
@@ -154,7 +154,7 @@ pub fn moves_at(ns: u64) -> u64 {
     ns.saturating_sub(EPOCH_NS) / MOVE_NS
 }
 
-/// Whether evaluation `e` meets the competence criterion of `params` (SPEC
+/// Whether evaluation `e` meets the competence criterion of `params` (docs/model.md
 /// §5): every learnable task at or above `evaluation.criterion`. The same
 /// rule as the model's, so a log alone gives the run's trials to criterion.
 pub fn meets_criterion(params: &Params, e: &EvalRecord) -> bool {

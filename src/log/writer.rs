@@ -61,14 +61,7 @@ struct ReplicationLog {
     file: File,
     /// Messages written.
     messages: u64,
-    eval: Channel,
-    /// The `/eval/trial` channel: each message follows its `/eval` message
-    /// with the same sequence number, so only its id is kept.
-    eval_trial: u16,
-    events: Channel,
-    trial: Option<Channel>,
-    joints: Option<Channel>,
-    scene: Option<Channel>,
+    channels: Channels,
     /// Simulated time of the last message written.
     last_time: u64,
     last_eval: Option<EvalRecord>,
@@ -122,13 +115,83 @@ fn add_foxglove_channel<T: Encode>(
     add_channel(w, topic, (&s.name, &s.encoding, &s.data), &T::get_message_encoding())
 }
 
+/// A log's channels (id and next sequence number), by topic; a level
+/// without trials or steps has no `/trial` or `/arm/*` channel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Channels {
+    eval: Channel,
+    /// The `/eval/trial` channel: each message follows its `/eval` message
+    /// with the same sequence number, so only its id is kept.
+    eval_trial: u16,
+    events: Channel,
+    trial: Option<Channel>,
+    joints: Option<Channel>,
+    scene: Option<Channel>,
+}
+
+impl Channels {
+    /// Every channel's id and topic.
+    fn topics(&self) -> Vec<(u16, &'static str)> {
+        let optional = [(self.trial, TRIAL_TOPIC), (self.joints, JOINTS_TOPIC), (self.scene, SCENE_TOPIC)];
+        let mut topics = vec![
+            (self.eval.id, EVAL_TOPIC),
+            (self.eval_trial, EVAL_TRIAL_TOPIC),
+            (self.events.id, EVENTS_TOPIC),
+        ];
+        topics.extend(optional.iter().filter_map(|(c, t)| c.map(|c| (c.id, *t))));
+        topics
+    }
+
+    /// Takes the sequence numbers of `saved` (a checkpoint's), if it has
+    /// the same channels with the same ids as this freshly opened file;
+    /// false (nothing taken) if not.
+    fn take_counters(&mut self, saved: &Channels) -> bool {
+        let fits = self.topics() == saved.topics();
+        if fits {
+            *self = *saved;
+        }
+        fits
+    }
+
+    fn save(&self, e: &mut Encoder) {
+        let channel = |e: &mut Encoder, c: Option<Channel>| {
+            e.bool(c.is_some());
+            let c = c.unwrap_or(Channel { id: 0, sequence: 0 });
+            e.u32(u32::from(c.id));
+            e.u32(c.sequence);
+        };
+        channel(e, Some(self.eval));
+        e.u32(u32::from(self.eval_trial));
+        channel(e, Some(self.events));
+        channel(e, self.trial);
+        channel(e, self.joints);
+        channel(e, self.scene);
+    }
+
+    fn load(d: &mut Decoder) -> Decoded<Self> {
+        let id =
+            |d: &mut Decoder| u16::try_from(d.u32()?).map_err(|_| SnapshotError("bad channel id".into()));
+        let channel = |d: &mut Decoder| -> Decoded<Option<Channel>> {
+            let some = d.bool()?;
+            let id = id(d)?;
+            let sequence = d.u32()?;
+            Ok(some.then_some(Channel { id, sequence }))
+        };
+        let missing = || SnapshotError("a log without its /eval or /events channel".into());
+        let eval = channel(d)?.ok_or_else(missing)?;
+        let eval_trial = id(d)?;
+        let events = channel(d)?.ok_or_else(missing)?;
+        Ok(Self { eval, eval_trial, events, trial: channel(d)?, joints: channel(d)?, scene: channel(d)? })
+    }
+}
+
 /// Where a replication's log stood at a checkpoint: what it had written and
 /// the writer's counters, so [`LogSink::resume`] can rebuild the file from
 /// its first `messages` messages and go on.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct LogState {
     messages: u64,
-    channels: [Option<Channel>; 5],
+    channels: Channels,
     last_time: u64,
     last_eval: Option<EvalRecord>,
     criterion: Option<u64>,
@@ -137,12 +200,7 @@ struct LogState {
 impl LogState {
     fn save(&self, e: &mut Encoder) {
         e.u64(self.messages);
-        for c in &self.channels {
-            e.bool(c.is_some());
-            let c = c.unwrap_or(Channel { id: 0, sequence: 0 });
-            e.u32(u32::from(c.id));
-            e.u32(c.sequence);
-        }
+        self.channels.save(e);
         e.u64(self.last_time);
         e.bool(self.last_eval.is_some());
         if let Some(r) = &self.last_eval {
@@ -153,13 +211,7 @@ impl LogState {
 
     fn load(d: &mut Decoder) -> Decoded<Self> {
         let messages = d.u64()?;
-        let mut channels = [None; 5];
-        for c in &mut channels {
-            let some = d.bool()?;
-            let id = u16::try_from(d.u32()?).map_err(|_| SnapshotError("bad channel id".into()))?;
-            let sequence = d.u32()?;
-            *c = some.then_some(Channel { id, sequence });
-        }
+        let channels = Channels::load(d)?;
         let last_time = d.u64()?;
         let last_eval = if d.bool()? { Some(load_eval(d)?) } else { None };
         Ok(Self { messages, channels, last_time, last_eval, criterion: d.opt_u64()? })
@@ -215,23 +267,12 @@ impl ReplicationLog {
             ))
         };
         log.copy_from(&old, state.messages, &part, short)?;
-        let [eval, events, trial, joints, scene] = state.channels;
-        let mismatch = || {
-            Error::Input(format!(
+        if !log.channels.take_counters(&state.channels) {
+            return Err(Error::Input(format!(
                 "cannot resume: {} does not match its checkpoint's channels",
                 path.display()
-            ))
-        };
-        let same = |ours: Option<Channel>, saved: Option<Channel>| match (ours, saved) {
-            (Some(o), Some(s)) if o.id == s.id => Ok(Some(s)),
-            (None, None) => Ok(None),
-            _ => Err(mismatch()),
-        };
-        log.eval = same(Some(log.eval), eval)?.ok_or_else(mismatch)?;
-        log.events = same(Some(log.events), events)?.ok_or_else(mismatch)?;
-        log.trial = same(log.trial, trial)?;
-        log.joints = same(log.joints, joints)?;
-        log.scene = same(log.scene, scene)?;
+            )));
+        }
         log.messages = state.messages;
         log.last_time = state.last_time;
         log.last_eval = state.last_eval;
@@ -288,8 +329,7 @@ impl ReplicationLog {
     /// readable messages are the error `short(read)`; a message on a
     /// channel this log does not have is an error too.
     fn copy_from(&mut self, old: &[u8], n: u64, at: &Path, short: impl Fn(u64) -> Error) -> Result<()> {
-        let mut ours: Vec<(u16, &str)> = self.channels().iter().flatten().map(|(c, t)| (c.id, *t)).collect();
-        ours.push((self.eval_trial, EVAL_TRIAL_TOPIC));
+        let ours = self.channels.topics();
         let mut theirs: BTreeMap<u16, String> = BTreeMap::new();
         let (mut read, mut failed) = (0u64, None);
         // Chunk CRCs are checked before a chunk's messages are passed on.
@@ -330,21 +370,10 @@ impl ReplicationLog {
         }
     }
 
-    /// The file's channels with their topics, in the order of [`LogState::channels`].
-    fn channels(&self) -> [Option<(Channel, &'static str)>; 5] {
-        [
-            Some((self.eval, EVAL_TOPIC)),
-            Some((self.events, EVENTS_TOPIC)),
-            self.trial.map(|c| (c, TRIAL_TOPIC)),
-            self.joints.map(|c| (c, JOINTS_TOPIC)),
-            self.scene.map(|c| (c, SCENE_TOPIC)),
-        ]
-    }
-
     fn state(&self) -> LogState {
         LogState {
             messages: self.messages,
-            channels: self.channels().map(|c| c.map(|(c, _)| c)),
+            channels: self.channels,
             last_time: self.last_time,
             last_eval: self.last_eval,
             criterion: self.criterion,
@@ -374,9 +403,7 @@ impl ReplicationLog {
         config_json: &str,
     ) -> Result<Self> {
         if let Some(parent) = path.parent() {
-            std::fs::create_dir_all(parent).map_err(|e| {
-                Error::Output(format!("cannot create log directory {}: {e}", parent.display()))
-            })?;
+            std::fs::create_dir_all(parent).map_err(|e| Error::io("create log directory", parent, e))?;
         }
         let file = File::create(at).map_err(|e| {
             let hint = if e.raw_os_error() == Some(24) {
@@ -449,12 +476,7 @@ impl ReplicationLog {
             writer,
             file: handle,
             messages: 0,
-            eval,
-            eval_trial,
-            events,
-            trial,
-            joints,
-            scene,
+            channels: Channels { eval, eval_trial, events, trial, joints, scene },
             last_time: sim_time(0),
             last_eval: None,
             criterion: None,
@@ -498,14 +520,14 @@ impl ReplicationLog {
     }
 
     fn write_event(&mut self, t: u64, message: String) -> Result<()> {
-        self.events = self.write_proto(self.events, t, &event(t, message))?;
+        self.channels.events = self.write_proto(self.channels.events, t, &event(t, message))?;
         Ok(())
     }
 
     fn eval(&mut self, params: &Params, r: &EvalRecord) -> Result<()> {
         let t = sim_time(r.moves);
-        let at = Channel { id: self.eval_trial, ..self.eval };
-        self.eval = self.write_json(self.eval, t, &Evaluation::from(r))?;
+        let at = Channel { id: self.channels.eval_trial, ..self.channels.eval };
+        self.channels.eval = self.write_json(self.channels.eval, t, &Evaluation::from(r))?;
         self.write_json(at, t, &EvaluationTrial { trial: r.trial })?;
         self.last_eval = Some(*r);
         if self.criterion.is_none() && meets_criterion(params, r) {
@@ -521,7 +543,7 @@ impl ReplicationLog {
     }
 
     fn trial(&mut self, r: &TrialRecord) -> Result<()> {
-        if let Some(ch) = self.trial {
+        if let Some(ch) = self.channels.trial {
             // Sequence 0 ("not set" to the MCAP libraries): the `trial` field numbers
             // the messages, and a counter costs 3.5 B a message after zstd (README, "Logs").
             self.write_json(Channel { sequence: 0, ..ch }, sim_time(r.moves_total), &Trial::from(r))?;
@@ -531,9 +553,9 @@ impl ReplicationLog {
 
     fn movement(&mut self, params: &Params, r: &MoveRecord) -> Result<()> {
         let t = sim_time(r.moves_total);
-        if let (Some(j), Some(s)) = (self.joints, self.scene) {
-            self.joints = Some(self.write_proto(j, t, &joints(r))?);
-            self.scene = Some(self.write_proto(s, t, &scene(params, r))?);
+        if let (Some(j), Some(s)) = (self.channels.joints, self.channels.scene) {
+            self.channels.joints = Some(self.write_proto(j, t, &joints(r))?);
+            self.channels.scene = Some(self.write_proto(s, t, &scene(params, r))?);
         }
         Ok(())
     }
@@ -685,9 +707,7 @@ impl LogSink {
         }
         for &(condition, lr) in cells {
             if let Some(parent) = super::replication_log_path(dir, condition, lr, 0).parent() {
-                std::fs::create_dir_all(parent).map_err(|e| {
-                    Error::Output(format!("cannot create log directory {}: {e}", parent.display()))
-                })?;
+                std::fs::create_dir_all(parent).map_err(|e| Error::io("create log directory", parent, e))?;
             }
         }
         Ok(())

@@ -1,6 +1,6 @@
 use bevy_ecs::component::Component;
 
-/// The arm's posture (SPEC §1): joint angles in degrees and the positions they give.
+/// The arm's posture (docs/model.md §1): joint angles in degrees and the positions they give.
 #[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
 pub struct Arm {
     /// (α, β) in degrees.

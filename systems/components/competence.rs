@@ -1,7 +1,7 @@
 use crate::model::MAX_TASKS;
 use bevy_ecs::component::Component;
 
-/// The replication's progress and competence record (SPEC §5).
+/// The replication's progress and competence record (docs/model.md §5).
 #[derive(Component, Clone, Debug, PartialEq)]
 pub struct Competence {
     /// Training trials done.

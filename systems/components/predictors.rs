@@ -1,4 +1,4 @@
-//! One component type per predictor kind (SPEC §4). Each keeps one weight set
+//! One component type per predictor kind (docs/model.md §4). Each keeps one weight set
 //! per task and its own learning rate η_p, so replications of different cells
 //! can share a world.
 

@@ -4,7 +4,7 @@ use bevy_ecs::component::Component;
 /// How the task of each trial is chosen.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SelectionRule {
-    /// Softmax over K with temperature τ (SPEC §3).
+    /// Softmax over K with temperature τ (docs/model.md §3).
     Softmax,
     /// Uniform over the tasks, K unused (the `random` condition).
     Uniform,
@@ -12,7 +12,7 @@ pub enum SelectionRule {
     Fixed(u8),
 }
 
-/// The selector (SPEC §3): one unit K per task, all zero at the start.
+/// The selector (docs/model.md §3): one unit K per task, all zero at the start.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct Selector {
     /// The units K.

@@ -1,7 +1,7 @@
 use bevy_ecs::component::Component;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-/// The replication's two random streams (SPEC §7).
+/// The replication's two random streams (docs/model.md §7).
 #[derive(Component, Clone, Debug)]
 pub struct Streams {
     /// Training: task choice, start posture, exploration noise, ρ draws.

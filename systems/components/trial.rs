@@ -14,7 +14,7 @@ pub enum TrialPhase {
 }
 
 /// The current trial of a replication: what was selected, how far it is, and
-/// the values carried from one move to the next (SPEC §2: each value is
+/// the values carried from one move to the next (docs/model.md §2: each value is
 /// computed once, when its state is reached).
 #[derive(Component, Clone, Debug, PartialEq)]
 pub struct TrialState {
@@ -40,7 +40,7 @@ pub struct TrialState {
     pub touched: bool,
     /// The trial ends with this move (contact or time-out).
     pub ended: bool,
-    /// The predictor's latest prediction y (SPEC §4: p of the touching move).
+    /// The predictor's latest prediction y (docs/model.md §4: p of the touching move).
     pub prediction: f64,
     /// A quantity found non-finite at the end of this trial.
     pub fault: Option<Fault>,

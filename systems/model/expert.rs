@@ -1,4 +1,4 @@
-//! The actor-critic expert (SPEC §2): a linear critic and a two-unit logistic
+//! The actor-critic expert (docs/model.md §2): a linear critic and a two-unit logistic
 //! actor over the state RBF, trained by TD(0).
 
 use super::lanes::{axpy, dot};
@@ -32,7 +32,7 @@ pub struct Action {
 }
 
 /// One expert's weights: the critic v, the actor w (one row per joint) and
-/// the actor biases b. All start at zero (SPEC §2).
+/// the actor biases b. All start at zero (docs/model.md §2).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Expert {
     /// Critic weights v.

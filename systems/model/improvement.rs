@@ -1,4 +1,4 @@
-//! Prediction improvement over windows (the `tp-pi` condition, SPEC §4): a
+//! Prediction improvement over windows (the `tp-pi` condition, docs/model.md §4): a
 //! task keeps the absolute prediction errors of its last 2W trials; its
 //! signal is max(0, mean of the older W − mean of the newer W), and 0 until
 //! it has 2W trials.

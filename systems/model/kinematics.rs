@@ -1,4 +1,4 @@
-//! Planar two-joint arm kinematics (SPEC §1).
+//! Planar two-joint arm kinematics (docs/model.md §1).
 //!
 //! Angles are in degrees: α (shoulder, from the +x axis) and β (elbow,
 //! interior angle, 180° = straight). elbow = L1(cos α, sin α);

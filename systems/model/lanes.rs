@@ -1,6 +1,6 @@
 //! Fixed-order vector arithmetic.
 //!
-//! Every sum in the model has one order, written here once (SPEC §7): a dot
+//! Every sum in the model has one order, written here once (docs/model.md §7): a dot
 //! product accumulates into [`LANES`] partial sums, element `i` into lane
 //! `i % LANES`, then combines the lanes pairwise in a fixed tree and adds the
 //! tail last. The per-lane loop is elementwise, so the compiler may vectorise

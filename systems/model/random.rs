@@ -1,4 +1,4 @@
-//! Random draws and seed derivation (SPEC §2 "Random draws", SPEC §7).
+//! Random draws and seed derivation (docs/model.md §2 "Random draws", docs/model.md §7).
 //!
 //! A replication's seed is a SplitMix64 chain over the master seed, the
 //! condition's name, the bits of η_p and the replication index. It owns two
@@ -23,7 +23,7 @@ pub fn fnv1a(s: &str) -> u64 {
 }
 
 /// The seed of replication `index` of the cell (`condition`, `predictor_lr`)
-/// under `master` (SPEC §7): it depends on those four values alone.
+/// under `master` (docs/model.md §7): it depends on those four values alone.
 pub fn replication_seed(master: u64, condition: &str, predictor_lr: f64, index: u32) -> u64 {
     let mut h = splitmix64(master);
     h = splitmix64(h ^ fnv1a(condition));
@@ -41,7 +41,7 @@ pub fn streams(seed: u64) -> (Xoshiro256PlusPlus, Xoshiro256PlusPlus) {
     (train, eval)
 }
 
-/// A uniform draw in [0, 1): `(next_u64 >> 11) · 2⁻⁵³` (SPEC §2).
+/// A uniform draw in [0, 1): `(next_u64 >> 11) · 2⁻⁵³` (docs/model.md §2).
 #[inline]
 pub fn uniform(rng: &mut Xoshiro256PlusPlus) -> f64 {
     (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)

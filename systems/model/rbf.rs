@@ -1,4 +1,4 @@
-//! Gaussian radial basis features (SPEC §2).
+//! Gaussian radial basis features (docs/model.md §2).
 //!
 //! A 10×10 grid of unnormalised Gaussians over two inputs, computed separably:
 //! ten Gaussians per input, then an outer product,

@@ -1,4 +1,4 @@
-//! The selector's softmax choice (SPEC §3).
+//! The selector's softmax choice (docs/model.md §3).
 
 /// Softmax of `k / tau` with the maximum subtracted, written into `p`
 /// (only the first `k.len()` entries); sums run in task order.

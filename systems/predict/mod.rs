@@ -1,5 +1,5 @@
 //! `predict`: the per-move step and update of the condition's predictor
-//! (SPEC §4), one system per predictor kind, each on its own component type.
+//! (docs/model.md §4), one system per predictor kind, each on its own component type.
 //! The Task Predictor has no per-move work: it predicts at the trial's start
 //! and learns at its end (`trial_end`).
 
