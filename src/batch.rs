@@ -191,7 +191,7 @@ impl Batch {
         let n = d.u64()?;
         if n != inits.len() as u64 {
             return Err(SnapshotError(format!(
-                "the snapshot holds {n} replications, the world {}",
+                "the snapshot holds {n} replications, the batch {}",
                 inits.len()
             )));
         }

@@ -112,7 +112,7 @@ pub fn read_group(path: &Path, job: u64) -> Result<Option<Vec<u8>>> {
     let bytes = match std::fs::read(path) {
         Ok(b) => b,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(Error::Input(format!("cannot read checkpoint {}: {e}", path.display()))),
+        Err(e) => return Err(Error::unreadable("checkpoint", path, e)),
     };
     let bad = |why: String| Error::Input(format!("checkpoint {}: {why}", path.display()));
     if bytes.len() < HEADER || &bytes[..8] != MAGIC {

@@ -37,8 +37,7 @@ pub fn load(file: Option<&Path>, sets: &[String]) -> Result<Params> {
 /// Reads a TOML file into a table; `what` names the file's role in errors.
 pub fn read_table(path: &Path, what: &str) -> Result<Table> {
     let name = path.display().to_string();
-    let text =
-        std::fs::read_to_string(path).map_err(|e| Error::Input(format!("cannot read {what} {name}: {e}")))?;
+    let text = std::fs::read_to_string(path).map_err(|e| Error::unreadable(what, path, e))?;
     parse_table(&text, &name)
 }
 

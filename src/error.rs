@@ -13,7 +13,18 @@ pub enum Error {
     /// (exit code 2): in a config or experiment file, `--set`, or a manifest.
     #[error("{0}")]
     Config(Box<ConfigError>),
-    /// Bad input of another kind: an argument, a file to read (exit code 2).
+    /// An input file that cannot be read (exit code 2): its role (e.g.
+    /// "config", "experiment"; may be empty), the file, what the system said.
+    #[error("cannot read {}{}: {source}", if what.is_empty() { String::new() } else { format!("{what} ") }, path.display())]
+    Unreadable {
+        /// The file's role in the command, for the message.
+        what: String,
+        /// The file.
+        path: PathBuf,
+        /// What the system said.
+        source: std::io::Error,
+    },
+    /// Bad input of another kind: an argument, a file's content (exit code 2).
     #[error("{0}")]
     Input(String),
     /// A file or directory that could not be written, created, removed or
@@ -56,7 +67,7 @@ impl Error {
     /// The process exit code for this error.
     pub fn exit_code(&self) -> u8 {
         match self {
-            Error::Config(_) | Error::Input(_) => 2,
+            Error::Config(_) | Error::Unreadable { .. } | Error::Input(_) => 2,
             Error::Io { .. } | Error::Output(_) | Error::Check(_) => 1,
             Error::Kept { cause, .. } => cause.exit_code(),
             Error::Interrupted { signal, .. } => crate::interrupt::exit_status(*signal),
@@ -134,6 +145,11 @@ impl Error {
     /// The error of `action` (e.g. "write") on `path`.
     pub fn io(action: &str, path: &std::path::Path, source: std::io::Error) -> Self {
         Error::Io { action: action.to_string(), path: path.to_path_buf(), source }
+    }
+
+    /// The error of reading `path` (a `what`, e.g. "config"; or "").
+    pub fn unreadable(what: &str, path: &std::path::Path, source: std::io::Error) -> Self {
+        Error::Unreadable { what: what.to_string(), path: path.to_path_buf(), source }
     }
 
     /// The error, said of variant `i` (`name`) of an experiment when the

@@ -60,7 +60,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_estimate_counts_results_and_live_worlds() {
+    fn the_estimate_counts_results_and_live_groups() {
         assert_eq!(need(10, 0, 64, 2), 10 * RESULT_BYTES + 10 * STATE_BYTES);
         assert_eq!(need(1000, 100, 64, 2), 1000 * (RESULT_BYTES + 100) + 128 * STATE_BYTES);
         assert_eq!(need(u64::MAX, u64::MAX, usize::MAX, 2), u64::MAX, "saturates");

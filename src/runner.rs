@@ -217,8 +217,8 @@ impl Group<'_> {
                     Error::Input(format!("checkpoint {}: {e}", f.display()))
                 };
                 let mut d = Decoder::new(payload);
-                let world = d.bytes().map_err(bad)?;
-                let mut wd = Decoder::new(world);
+                let batch_bytes = d.bytes().map_err(bad)?;
+                let mut wd = Decoder::new(batch_bytes);
                 let batch = Batch::restore(self.model.clone(), self.inits, self.plan.recording, &mut wd)
                     .map_err(bad)?;
                 wd.finish().map_err(bad)?;
@@ -299,12 +299,12 @@ impl Group<'_> {
 
     /// Writes the group's checkpoint file: the batch, then the sink's state.
     fn save<S: GroupSink>(&self, c: &Checkpointing, batch: &Batch, sink: &mut S) -> Result<()> {
-        let mut world = Encoder::default();
-        batch.snapshot(&mut world);
+        let mut replications = Encoder::default();
+        batch.snapshot(&mut replications);
         let mut state = Encoder::default();
         sink.save(&mut state)?;
         let mut e = Encoder::default();
-        e.bytes(&world.into_bytes());
+        e.bytes(&replications.into_bytes());
         e.bytes(&state.into_bytes());
         checkpoint::write_group(&checkpoint::group_file(&c.dir, self.index), c.job, &e.into_bytes())
     }

@@ -54,10 +54,12 @@ fn merge(shards: &[PathBuf], out: &Path) -> std::process::Output {
     imsim(&args)
 }
 
-/// Every file under `dir`, by relative path, with its bytes.
+/// Every file under `dir`, by relative path, with its bytes; not the
+/// directory's lock file (it holds the last holder's pid, not a result).
 fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     crate::common::files_under(dir)
         .into_iter()
+        .filter(|p| p.file_name().is_none_or(|n| n != imsim::lock::LOCK_FILE))
         .map(|p| (p.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&p).unwrap()))
         .collect()
 }

@@ -6,7 +6,7 @@
 //! The data-driven part lives in `tests/bad-inputs/` (`manifests/`: one
 //! tampering of a checkpoint manifest per file).
 
-use crate::common::{imsim, scratch, stderr};
+use crate::common::{imsim, results, scratch, stderr};
 use imsim::lock::OutputLock;
 use imsim::log::read_log;
 use std::path::{Path, PathBuf};
@@ -31,25 +31,6 @@ fn assert_refused(out: &Output, expected: &str, context: &str) {
     );
     assert_eq!(err.trim_end().lines().count(), 1, "{context}: one line: {err:?}");
     assert!(!err.contains("panicked"), "{context}: {err}");
-}
-
-/// `replications.csv` and every log's (path, messages, digest).
-fn results(dir: &Path) -> (String, Vec<(PathBuf, u64, u64)>) {
-    let mut logs = Vec::new();
-    let mut stack = vec![dir.join("logs")];
-    while let Some(d) = stack.pop() {
-        for entry in std::fs::read_dir(&d).unwrap() {
-            let p = entry.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                let log = read_log(&p).unwrap_or_else(|e| panic!("{e}"));
-                logs.push((p.strip_prefix(dir).unwrap().to_path_buf(), log.messages, log.digest));
-            }
-        }
-    }
-    logs.sort();
-    (std::fs::read_to_string(dir.join("replications.csv")).unwrap(), logs)
 }
 
 fn spawn(args: &[&str], stdout: Stdio) -> Child {

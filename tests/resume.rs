@@ -3,7 +3,7 @@
 //! resumed gives the results and decoded logs of the run that was never
 //! stopped, at any thread count.
 
-use crate::common::{imsim, mixed, params_every, run, scratch, stderr};
+use crate::common::{imsim, log_digests, mixed, params_every, results, run, scratch, stderr};
 use imsim::batch::{Batch, History};
 use imsim::log::read_log;
 use imsim_systems::components::Model;
@@ -70,22 +70,6 @@ fn run_into(out: &Path, extra: &[&str]) -> std::process::Output {
     args.extend(["--out", out.to_str().unwrap()]);
     args.extend(extra);
     imsim(&args)
-}
-
-/// Every log under `dir/logs`, by relative path, with its decoded digest.
-fn log_digests(dir: &Path) -> Vec<(PathBuf, u64, u64)> {
-    crate::common::files_under(&dir.join("logs"))
-        .iter()
-        .map(|p| {
-            let log = read_log(p).unwrap_or_else(|e| panic!("{e}"));
-            (p.strip_prefix(dir).unwrap().to_path_buf(), log.messages, log.digest)
-        })
-        .collect()
-}
-
-/// What a finished run produced: its rows and every log's decoded digest.
-fn results(dir: &Path) -> (String, Vec<(PathBuf, u64, u64)>) {
-    (std::fs::read_to_string(dir.join("replications.csv")).unwrap(), log_digests(dir))
 }
 
 fn assert_interrupted(out: &std::process::Output, code: i32) {

@@ -56,7 +56,7 @@ fn plot_dir(dir: &Path) -> Result<()> {
 /// The model configuration an experiment directory was run with.
 fn read_params(path: &Path) -> Result<Params> {
     let name = path.display();
-    let bytes = std::fs::read(path).map_err(|e| Error::Input(format!("cannot read {name}: {e}")))?;
+    let bytes = std::fs::read(path).map_err(|e| Error::unreadable("", path, e))?;
     let json: serde_json::Value =
         serde_json::from_slice(&bytes).map_err(|e| Error::Input(format!("{name}: invalid JSON: {e}")))?;
     Params::deserialize(&json["params"]).map_err(|e| Error::Input(format!("{name}: params: {e}")))

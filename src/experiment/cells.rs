@@ -115,8 +115,8 @@ pub fn write_cells(dir: &Path, cells: &[CellSummary]) -> Result<()> {
 
 /// Reads a `cells.csv` written by [`write_cells`].
 pub fn read_cells(path: &Path) -> Result<Vec<CellSummary>> {
-    let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Input(format!("cannot read {name}: {e}")))?;
+    let text = std::fs::read_to_string(path).map_err(|e| Error::unreadable("", path, e))?;
+    let name = path.display();
     let mut lines = text.lines();
     if lines.next() != Some(CELLS_HEADER) {
         return Err(Error::Input(format!("{name}: not a cells.csv of this imsim (unexpected header)")));

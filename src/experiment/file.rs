@@ -39,8 +39,7 @@ pub struct Overriding {
 pub fn load(path: Option<&Path>, overriding: &Overriding) -> Result<Experiment> {
     match path {
         Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| Error::Input(format!("cannot read experiment {}: {e}", p.display())))?;
+            let text = std::fs::read_to_string(p).map_err(|e| Error::unreadable("experiment", p, e))?;
             let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or("experiment");
             parse(&text, &p.display().to_string(), stem, overriding)
         }

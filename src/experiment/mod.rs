@@ -392,8 +392,8 @@ impl From<&ReplicationResult> for RepKey {
 /// Reads the [`RepKey`]s of a `replications.csv` (as `imsim run` and
 /// `imsim experiment` write it), columns found by name.
 pub fn read_rep_keys(path: &Path) -> Result<Vec<RepKey>> {
-    let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Input(format!("cannot read {name}: {e}")))?;
+    let text = std::fs::read_to_string(path).map_err(|e| Error::unreadable("", path, e))?;
+    let name = path.display();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
     let col = |c: &str| {

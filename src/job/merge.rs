@@ -145,8 +145,7 @@ fn not_a_shard(dir: &Path) -> Error {
 /// The resolved experiment a shard's `experiment.json` holds.
 fn read_experiment(dir: &Path) -> Result<Experiment> {
     let path = dir.join("experiment.json");
-    let bytes =
-        std::fs::read(&path).map_err(|e| Error::Input(format!("cannot read {}: {e}", path.display())))?;
+    let bytes = std::fs::read(&path).map_err(|e| Error::unreadable("", &path, e))?;
     serde_json::from_slice(&bytes)
         .map_err(|e| Error::Input(format!("{}: not an experiment of this imsim: {e}", path.display())))
 }
@@ -230,8 +229,7 @@ fn check_files(experiment: &Experiment, s: &ShardDir) -> Result<()> {
 /// A share's rows from its `replications.csv`, checked for count and header.
 fn shard_rows(share: &Share, dir: &Path) -> Result<Vec<String>> {
     let path = dir.join("replications.csv");
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| Error::Input(format!("cannot read {}: {e}", path.display())))?;
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::unreadable("", &path, e))?;
     let mut lines = text.lines();
     if lines.next() != Some(csv_header(share.run.params.objects.len()).as_str()) {
         return Err(Error::Input(format!("{}: not a replications.csv of this imsim", path.display())));

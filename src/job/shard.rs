@@ -139,7 +139,7 @@ impl ShardManifest {
         let bytes = match std::fs::read(&path) {
             Ok(b) => b,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-            Err(e) => return Err(Error::Input(format!("cannot read {}: {e}", path.display()))),
+            Err(e) => return Err(Error::unreadable("", &path, e)),
         };
         serde_json::from_slice(&bytes)
             .map(Some)

@@ -79,7 +79,7 @@ pub struct LogSink {
     /// The files are closed (the group's run is over or was interrupted).
     closed: bool,
     /// Once closed: each file's identity and the messages it holds (what a
-    /// checkpoint of a finished world counts, for the resume to check).
+    /// checkpoint of a finished group counts, for the resume to check).
     finished: Vec<(LogIdentity, u64)>,
 }
 
@@ -621,7 +621,7 @@ impl LogSink {
     /// Goes on with the logs of an interrupted run from the state a
     /// [`LogSink::save`] wrote: each file is rebuilt from its first messages
     /// (those the checkpoint counts; later ones are dropped, as the run
-    /// makes them again). If the sink had closed (its world had finished),
+    /// makes them again). If the sink had closed (its group had finished),
     /// nothing is opened: each file is checked to hold the messages the
     /// checkpoint counts, and rebuilt from them or refused when it does not.
     pub fn resume(

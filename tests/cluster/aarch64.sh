@@ -1,20 +1,23 @@
 #!/usr/bin/env bash
-# x86-64 = aarch64 (issue 15), run by .ci/run after the test suite: cross-
-# builds the test binary and the `imsim` binary it spawns for
-# aarch64-unknown-linux-gnu (one build, the test profile: opt-level 3, so
-# no second dependency build for a release binary), and runs the golden and
-# determinism tests under qemu-aarch64 (binfmt_misc is not mounted on the CI
-# machines: cargo runs the test binary through the target's RUNNER, and the
-# tests spawn `imsim` through IMSIM_TEST_RUNNER, see tests/common). The
-# golden digests, including the one of a replication that faults on purpose
-# (NaN canonicalised), are the x86-64 ones. tests/cluster/slurm.sh then runs
-# one Slurm shard with the aarch64 `imsim` built here
-# (target/aarch64-unknown-linux-gnu/debug/imsim).
+# x86-64 = aarch64 (issue 15), run by .ci/run after the test suite:
+# cross-builds the `imsim` binary for aarch64-unknown-linux-gnu (the test
+# profile, opt-level 3, binary only: no dev-dependencies), then runs the
+# golden runs of every condition (2 replications × 3,000 trials, master seed
+# 1, η_p = 0.05, evaluations every 500 trials) and a replication that faults
+# on purpose (a critic learning rate of 1e300: inf - inf, a NaN whose bits
+# differ between x86 SSE and aarch64) with both binaries, the aarch64 one
+# under qemu-aarch64 on 2 threads in groups of 1, the x86-64 one on 1
+# thread, and compares every `replications.csv` (each row's state digest,
+# trials to criterion, performance, fault) and every log's message digest
+# byte for byte. tests/cluster/slurm.sh then runs one Slurm shard with the
+# binary built here (target/aarch64-unknown-linux-gnu/debug/imsim).
 #
+# Needs the x86-64 binary `cargo test` built (target/debug/imsim).
 # Installs what is missing (as root, with apt-get): the rustup target,
 # gcc-aarch64-linux-gnu, libc6-dev-arm64-cross, qemu-user.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
+repo=$(pwd)
 target=aarch64-unknown-linux-gnu
 started=$(date +%s)
 
@@ -23,6 +26,8 @@ fail() {
     exit 1
 }
 
+x86=$repo/target/debug/imsim
+[ -x "$x86" ] || fail "no x86-64 imsim at $x86: run cargo test --workspace first"
 rustup target list --installed | grep -qx "$target" || rustup target add "$target" || fail "cannot add the rustup target $target"
 if ! command -v aarch64-linux-gnu-gcc >/dev/null || ! command -v qemu-aarch64 >/dev/null \
     || [ ! -e /usr/aarch64-linux-gnu/lib/libc.so.6 ]; then
@@ -33,12 +38,50 @@ if ! command -v aarch64-linux-gnu-gcc >/dev/null || ! command -v qemu-aarch64 >/
         >/dev/null || fail "cannot install gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user"
 fi
 
-runner="qemu-aarch64 -L /usr/aarch64-linux-gnu"
 export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER=aarch64-linux-gnu-gcc
-export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_RUNNER=$runner
-export IMSIM_TEST_RUNNER=$runner
-cargo test --target "$target" --test tests --no-run
+cargo build --profile test --target "$target" --bin imsim
+a64=$repo/target/$target/debug/imsim
+file "$a64" 2>/dev/null | grep -q aarch64 || [ ! -x /usr/bin/file ] || fail "$a64 is not an aarch64 binary"
 built=$(date +%s)
 echo "aarch64.sh: cross-built in $((built - started)) s"
-cargo test --target "$target" --test tests -- golden determinism
-echo "aarch64.sh: OK: golden and determinism tests pass on aarch64 (qemu) in $(($(date +%s) - built)) s"
+
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+a64run() { qemu-aarch64 -L /usr/aarch64-linux-gnu "$a64" "$@"; }
+x86run() { "$x86" "$@"; }
+
+# Runs one golden run with both binaries and compares what they wrote.
+# $1: a name; the rest: `imsim run` arguments.
+both() {
+    local name=$1
+    shift
+    local x="$tmp/x86-$name" a="$tmp/a64-$name" xs=0 as=0
+    x86run run "$@" --threads 1 --out "$x" >"$x.out" 2>&1 || xs=$?
+    a64run run "$@" --threads 2 --group-size 1 --out "$a" >"$a.out" 2>&1 || as=$?
+    [ "$xs" = "$as" ] || fail "$name: exit code $xs on x86-64, $as on aarch64 ($(tail -1 "$a.out"))"
+    [ -s "$x/replications.csv" ] || fail "$name: no replications.csv ($(tail -1 "$x.out"))"
+    cmp -s "$x/replications.csv" "$a/replications.csv" || {
+        diff "$x/replications.csv" "$a/replications.csv" >&2
+        fail "$name: replications.csv differs between x86-64 and aarch64 (above)"
+    }
+    local logs=0
+    for log in $(cd "$x" && find logs -name '*.mcap' | sort); do
+        local dx da
+        dx=$(x86run inspect "$x/$log" | grep '^messages')
+        da=$(x86run inspect "$a/$log" | grep '^messages')
+        [ "$dx" = "$da" ] || fail "$name: $log: $dx on x86-64, $da on aarch64"
+        logs=$((logs + 1))
+    done
+    [ "$logs" -gt 0 ] || fail "$name: no logs"
+    echo "aarch64.sh: $name: replications.csv and $logs logs identical (exit code $xs)"
+}
+
+golden=(--replications 2 --trials 3000 --seed 1 --predictor-lr 0.05 --set evaluation.every=500)
+for c in sap sp sap-td sp-td tp random tp-pi; do
+    both "$c" --condition "$c" "${golden[@]}"
+done
+both fault --condition tp --replications 1 --trials 3000 --seed 1 --predictor-lr 0.05 \
+    --set evaluation.every=500 --set expert.critic_lr=1e300
+grep -qi 'nan\|non-finite' "$tmp/x86-fault/replications.csv" \
+    || fail "the fault run did not fault (replications.csv has no fault)"
+echo "aarch64.sh: OK: every condition and a faulting replication give the same bits on aarch64 (qemu) as on x86-64, in $(($(date +%s) - built)) s after a $((built - started)) s build"

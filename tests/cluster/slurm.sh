@@ -7,7 +7,7 @@
 # 4 array tasks), with shard 1 run by the cross-built aarch64 binary under
 # qemu, waits
 # for the merge job, runs the same experiment on one machine and compares
-# the two directories byte for byte (diff -r: every CSV, JSON, figure and
+# the two directories byte for byte (diff -r, all but the lock file: every CSV, JSON, figure and
 # MCAP log). The daemons it started are stopped by pid on exit.
 #
 # In CI (CI=true) a cluster that cannot start is a failure with the reason;
@@ -166,8 +166,8 @@ fi
 # The same experiment on one machine, the same file path (experiment.json records it).
 # shellcheck disable=SC2086
 "$x86" experiment "$file" $IMSIM_ARGS --out "$tmp/one" >/dev/null || fail "the one-machine run failed"
-diff -r "$tmp/one" "$IMSIM_OUT/merged" >&2 || fail "the merged directory differs from the one-machine run's (above)"
-files=$(find "$tmp/one" -type f | wc -l)
+diff -r -x imsim.lock "$tmp/one" "$IMSIM_OUT/merged" >&2 || fail "the merged directory differs from the one-machine run's (above)"
+files=$(find "$tmp/one" -type f ! -name imsim.lock | wc -l)
 arch=x86-64
 [ -n "$a64" ] && arch=aarch64
 echo "slurm.sh: OK: the merged run is byte-identical to one machine's ($files files; shard 1 ran on $arch) in $(($(date +%s) - started)) s"

@@ -104,3 +104,20 @@ pub fn files_under(dir: &Path) -> Vec<PathBuf> {
     files.sort();
     files
 }
+
+/// Every log under `dir/logs`, by path relative to `dir`, with its message
+/// count and decoded digest, sorted by path.
+pub fn log_digests(dir: &Path) -> Vec<(PathBuf, u64, u64)> {
+    files_under(&dir.join("logs"))
+        .iter()
+        .map(|p| {
+            let log = imsim::log::read_log(p).unwrap_or_else(|e| panic!("{e}"));
+            (p.strip_prefix(dir).unwrap().to_path_buf(), log.messages, log.digest)
+        })
+        .collect()
+}
+
+/// What a finished run produced: its rows and every log's decoded digest.
+pub fn results(dir: &Path) -> (String, Vec<(PathBuf, u64, u64)>) {
+    (std::fs::read_to_string(dir.join("replications.csv")).unwrap(), log_digests(dir))
+}
