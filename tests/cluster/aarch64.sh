@@ -12,7 +12,8 @@
 # byte for byte. tests/cluster/slurm.sh then runs one Slurm shard with the
 # binary built here (target/aarch64-unknown-linux-gnu/debug/imsim).
 #
-# Needs the x86-64 binary `cargo test` built (target/debug/imsim).
+# Needs the x86-64 binary `cargo test` built (target/debug/imsim, or
+# IMSIM_X86_BIN); honours CARGO_TARGET_DIR.
 # Installs what is missing (as root, with apt-get): the rustup target,
 # gcc-aarch64-linux-gnu, libc6-dev-arm64-cross, qemu-user.
 set -euo pipefail
@@ -26,7 +27,8 @@ fail() {
     exit 1
 }
 
-x86=$repo/target/debug/imsim
+tdir=${CARGO_TARGET_DIR:-$repo/target}
+x86=${IMSIM_X86_BIN:-$tdir/debug/imsim}
 [ -x "$x86" ] || fail "no x86-64 imsim at $x86: run cargo test --workspace first"
 rustup target list --installed | grep -qx "$target" || rustup target add "$target" || fail "cannot add the rustup target $target"
 if ! command -v aarch64-linux-gnu-gcc >/dev/null || ! command -v qemu-aarch64 >/dev/null \
@@ -40,7 +42,7 @@ fi
 
 export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER=aarch64-linux-gnu-gcc
 cargo build --profile test --target "$target" --bin imsim
-a64=$repo/target/$target/debug/imsim
+a64=$tdir/$target/debug/imsim
 file "$a64" 2>/dev/null | grep -q aarch64 || [ ! -x /usr/bin/file ] || fail "$a64 is not an aarch64 binary"
 built=$(date +%s)
 echo "aarch64.sh: cross-built in $((built - started)) s"
