@@ -9,8 +9,16 @@
 # under qemu-aarch64 on 2 threads in groups of 1, the x86-64 one on 1
 # thread, and compares every `replications.csv` (each row's state digest,
 # trials to criterion, performance, fault) and every log's message digest
-# byte for byte. tests/cluster/slurm.sh then runs one Slurm shard with the
-# binary built here (target/aarch64-unknown-linux-gnu/debug/imsim).
+# byte for byte. The runs are those of tests/golden.rs (the same inits and
+# parameters, but for `random`'s seeds), so the aarch64 state digests are
+# also checked against its table, GOLDEN and FAULT_GOLDEN: the golden test,
+# through the binary, on aarch64. tests/cluster/slurm.sh then runs one Slurm shard with the binary
+# built here (target/aarch64-unknown-linux-gnu/debug/imsim).
+#
+# Why the binary and not the test binary under qemu: the test binary needs
+# every dev-dependency (criterion, jsonschema, png, prost) cross-built too;
+# it took 17 to 39 min on the shared 2-core machine, the binary alone about
+# half of that.
 #
 # Needs the x86-64 binary `cargo test` built (target/debug/imsim, or
 # IMSIM_X86_BIN); honours CARGO_TARGET_DIR.
@@ -78,12 +86,35 @@ both() {
     echo "aarch64.sh: $name: replications.csv and $logs logs identical (exit code $xs)"
 }
 
+# The digest column of a run's replications.csv, one per line, as 0x… .
+digests() {
+    awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "digest") c = i; next } { print "0x" $c }' "$1"
+}
+
+# Checks the aarch64 digests of run $1 against golden.rs: $2 is the table's
+# condition name ("" for FAULT_GOLDEN).
+golden_check() {
+    local got want
+    got=$(digests "$tmp/a64-$1/replications.csv" | tr '\n' ' ')
+    if [ -n "$2" ]; then
+        want=$(grep -o "(\"$2\", [0-9], 0x[0-9a-f]*)" tests/golden.rs | sed 's/.*, //; s/)//' | tr '\n' ' ')
+    else
+        want="$(grep -o 'FAULT_GOLDEN: u64 = 0x[0-9a-f_]*' tests/golden.rs | sed 's/.*= //; s/_//g') "
+    fi
+    [ -n "$want" ] || fail "$1: no golden digests in tests/golden.rs"
+    [ "$got" = "$want" ] || fail "$1: aarch64 digests $got, tests/golden.rs has $want"
+}
+
 golden=(--replications 2 --trials 3000 --seed 1 --predictor-lr 0.05 --set evaluation.every=500)
 for c in sap sp sap-td sp-td tp random tp-pi; do
     both "$c" --condition "$c" "${golden[@]}"
+    # golden.rs seeds `random` with η_p = 0.05; `imsim run` with 0 (it has no
+    # predictor): its aarch64 bits are compared with x86-64's only.
+    [ "$c" = random ] || golden_check "$c" "$c"
 done
 both fault --condition tp --replications 1 --trials 3000 --seed 1 --predictor-lr 0.05 \
     --set evaluation.every=500 --set expert.critic_lr=1e300
-grep -qi 'nan\|non-finite' "$tmp/x86-fault/replications.csv" \
+grep -qi 'non-finite' "$tmp/x86-fault/replications.csv" \
     || fail "the fault run did not fault (replications.csv has no fault)"
-echo "aarch64.sh: OK: every condition and a faulting replication give the same bits on aarch64 (qemu) as on x86-64, in $(($(date +%s) - built)) s after a $((built - started)) s build"
+golden_check fault ""
+echo "aarch64.sh: OK: every condition and a faulting replication give the same bits on aarch64 (qemu) as on x86-64 and as tests/golden.rs, in $(($(date +%s) - built)) s after a $((built - started)) s build"
