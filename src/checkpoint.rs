@@ -2,12 +2,15 @@
 //!
 //! A run's checkpoint directory (`DIR/checkpoint/`) holds `manifest.json`
 //! (the resolved job: what `imsim resume DIR` runs again) and one file per
-//! group of the runner, `group-NNNNN.ckpt`, rewritten atomically (temp
-//! file, fsync, rename) every `--checkpoint-every` trials and when the run
-//! is interrupted. A group file is the format magic, the format version,
-//! the payload's length and checksum, then the payload: the state of every
+//! group, `group-NNNNN.ckpt`, rewritten atomically (temp file, fsync,
+//! rename) every `--checkpoint-every` trials and when the run is
+//! interrupted. A group file is the format magic, the format version, the
+//! hash of the job it belongs to (the manifest's, see [`job_hash`]), the
+//! payload's length and checksum, then the payload: the state of every
 //! replication of the group (every component, both random streams) and the
-//! state of its record sink (e.g. how many messages each log holds).
+//! state of its record sink (e.g. how many messages each log holds). A
+//! manifest that was edited or replaced no longer matches its group files
+//! and is refused.
 
 use crate::error::{Error, Result};
 use crate::outdir::write_atomic;
@@ -19,11 +22,12 @@ use std::path::{Path, PathBuf};
 /// The first bytes of every group file.
 const MAGIC: &[u8; 8] = b"IMSIMCKP";
 
-/// The layout of group files this build writes and reads.
-pub const FORMAT_VERSION: u32 = 2;
+/// The layout of group files this build writes and reads (3: the job hash
+/// in the header, the message counts of finished logs in the payload).
+pub const FORMAT_VERSION: u32 = 3;
 
-/// Bytes before the payload: magic, version, length, checksum.
-const HEADER: usize = 8 + 4 + 8 + 8;
+/// Bytes before the payload: magic, version, job hash, length, checksum.
+const HEADER: usize = 8 + 4 + 8 + 8 + 8;
 
 /// Trials per replication between two checkpoints when the user does not choose.
 pub const DEFAULT_EVERY: u64 = 10_000;
@@ -41,6 +45,9 @@ pub struct Checkpointing {
     /// Act as if SIGINT arrived once a group has made this many moves in
     /// this process (for tests of interruption at exact points).
     pub halt_after: Option<u64>,
+    /// The [`job_hash`] of the job being run: written into every group
+    /// file, and required of every group file read back.
+    pub job: u64,
 }
 
 /// The checkpoint directory of an output directory.
@@ -58,36 +65,54 @@ pub fn manifest_file(dir: &Path) -> PathBuf {
     dir.join("manifest.json")
 }
 
+/// A directory holding an interrupted job is refused without `--force`:
+/// the user probably wants `imsim resume`.
+pub fn refuse_interrupted(dir: &Path, force: bool) -> Result<()> {
+    if !force && manifest_file(&dir_of(dir)).exists() {
+        return Err(Error::Input(format!(
+            "{} holds an interrupted run; continue it with `imsim resume {}`, or pass --force to start over",
+            dir.display(),
+            dir.display()
+        )));
+    }
+    Ok(())
+}
+
+/// The hash binding a job to its checkpoints: of the job's JSON encoding
+/// (the manifest's `job`, re-encoded, so its layout does not matter).
+pub fn job_hash<T: Serialize>(job: &T) -> u64 {
+    checksum(&serde_json::to_vec(job).unwrap_or_default())
+}
+
 fn checksum(payload: &[u8]) -> u64 {
     let mut d = Digest::default();
     d.bytes(payload);
     d.value()
 }
 
-/// Writes a group file atomically.
-pub fn write_group(path: &Path, payload: &[u8]) -> Result<()> {
+/// Writes a group file of job `job` (its [`job_hash`]) atomically.
+pub fn write_group(path: &Path, job: u64, payload: &[u8]) -> Result<()> {
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| {
-            Error::Output(format!("cannot create checkpoint directory {}: {e}", dir.display()))
-        })?;
+        std::fs::create_dir_all(dir).map_err(|e| Error::io("create checkpoint directory", dir, e))?;
     }
     let mut bytes = Vec::with_capacity(HEADER + payload.len());
     bytes.extend_from_slice(MAGIC);
     bytes.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    bytes.extend_from_slice(&job.to_le_bytes());
     bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
     bytes.extend_from_slice(&checksum(payload).to_le_bytes());
     bytes.extend_from_slice(payload);
-    write_atomic(path, &bytes).map_err(|e| Error::Output(format!("checkpoint: {e}")))
+    write_atomic(path, &bytes)
 }
 
 /// Reads a group file's payload; `None` if the group has no checkpoint yet.
-/// A file that is not a checkpoint, of another format version, truncated or
-/// damaged is an error naming it.
-pub fn read_group(path: &Path) -> Result<Option<Vec<u8>>> {
+/// A file that is not a checkpoint, of another format version, of another
+/// job than `job` (its [`job_hash`]), truncated or damaged is an error naming it.
+pub fn read_group(path: &Path, job: u64) -> Result<Option<Vec<u8>>> {
     let bytes = match std::fs::read(path) {
         Ok(b) => b,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(Error::Input(format!("cannot read checkpoint {}: {e}", path.display()))),
+        Err(e) => return Err(Error::unreadable("checkpoint", path, e)),
     };
     let bad = |why: String| Error::Input(format!("checkpoint {}: {why}", path.display()));
     if bytes.len() < HEADER || &bytes[..8] != MAGIC {
@@ -100,7 +125,7 @@ pub fn read_group(path: &Path) -> Result<Option<Vec<u8>>> {
             "format version {version}, this imsim reads version {FORMAT_VERSION}; resume it with the imsim that wrote it"
         )));
     }
-    let (len, sum) = (word(12), word(20));
+    let (len, sum) = (word(20), word(28));
     let payload = &bytes[HEADER..];
     if payload.len() as u64 != len {
         return Err(bad(format!("truncated ({} of {len} payload bytes)", payload.len())));
@@ -108,14 +133,43 @@ pub fn read_group(path: &Path) -> Result<Option<Vec<u8>>> {
     if checksum(payload) != sum {
         return Err(bad("damaged (checksum mismatch)".into()));
     }
+    if word(12) != job {
+        return Err(bad(format!(
+            "belongs to another job than {} (the manifest was edited or replaced): restore the manifest, or start over with --force",
+            manifest_file(path.parent().unwrap_or(Path::new("."))).display()
+        )));
+    }
     Ok(Some(payload.to_vec()))
+}
+
+/// Checks, before a resume, that `dir` holds no group file beyond the
+/// job's `groups` groups (what a manifest edited to fewer replications or
+/// larger groups would leave), naming the first such file.
+pub fn check_groups(dir: &Path, groups: usize) -> Result<()> {
+    let Ok(entries) = std::fs::read_dir(dir) else { return Ok(()) };
+    let mut beyond: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            let name = p.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+            let index = name.strip_prefix("group-").and_then(|n| n.strip_suffix(".ckpt"));
+            index.and_then(|i| i.parse::<usize>().ok()).is_some_and(|i| i >= groups)
+        })
+        .collect();
+    beyond.sort();
+    match beyond.first() {
+        None => Ok(()),
+        Some(p) => Err(Error::Input(format!(
+            "checkpoint {} belongs to another job than {}: the job has {groups} groups (the manifest was edited or replaced): restore the manifest, or start over with --force",
+            p.display(),
+            manifest_file(dir).display()
+        ))),
+    }
 }
 
 /// Writes the manifest: the job `imsim resume` runs again, with the version
 /// of imsim that started it.
 pub fn write_manifest<T: Serialize>(dir: &Path, job: &T) -> Result<()> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| Error::Output(format!("cannot create checkpoint directory {}: {e}", dir.display())))?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io("create checkpoint directory", dir, e))?;
     let manifest = serde_json::json!({
         "imsim_version": env!("CARGO_PKG_VERSION"),
         "format_version": FORMAT_VERSION,
@@ -170,24 +224,32 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("imsim-ckpt-unit-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = group_file(&dir, 3);
-        assert_eq!(read_group(&path).unwrap(), None, "no file yet");
+        assert_eq!(read_group(&path, 5).unwrap(), None, "no file yet");
         let payload: Vec<u8> = (0..1000u32).map(|i| (i * 7) as u8).collect();
-        write_group(&path, &payload).unwrap();
-        assert_eq!(read_group(&path).unwrap().as_deref(), Some(&payload[..]));
+        write_group(&path, 5, &payload).unwrap();
+        assert_eq!(read_group(&path, 5).unwrap().as_deref(), Some(&payload[..]));
+        assert!(read_group(&path, 6).unwrap_err().to_string().contains("belongs to another job"));
+        assert_eq!(check_groups(&dir, 4).map_err(|e| e.to_string()), Ok(()));
+        assert!(
+            check_groups(&dir, 3)
+                .unwrap_err()
+                .to_string()
+                .contains("group-00003.ckpt belongs to another job")
+        );
 
         let good = std::fs::read(&path).unwrap();
         let mut flipped = good.clone();
         flipped[HEADER + 500] ^= 1;
         std::fs::write(&path, &flipped).unwrap();
-        assert!(read_group(&path).unwrap_err().to_string().contains("checksum"));
+        assert!(read_group(&path, 5).unwrap_err().to_string().contains("checksum"));
         std::fs::write(&path, &good[..good.len() - 10]).unwrap();
-        assert!(read_group(&path).unwrap_err().to_string().contains("truncated"));
+        assert!(read_group(&path, 5).unwrap_err().to_string().contains("truncated"));
         let mut other = good.clone();
         other[8] = 9;
         std::fs::write(&path, &other).unwrap();
-        assert!(read_group(&path).unwrap_err().to_string().contains("format version 9"));
+        assert!(read_group(&path, 5).unwrap_err().to_string().contains("format version 9"));
         std::fs::write(&path, b"hello").unwrap();
-        assert!(read_group(&path).unwrap_err().to_string().contains("not an imsim checkpoint"));
+        assert!(read_group(&path, 5).unwrap_err().to_string().contains("not an imsim checkpoint"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

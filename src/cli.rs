@@ -4,6 +4,7 @@
 // (`<seed>`, `[params]`), not Markdown for rustdoc.
 #![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
+use crate::config;
 use crate::log::LogLevel;
 use clap::{Args, Parser, Subcommand};
 use imsim_systems::Condition;
@@ -23,7 +24,7 @@ pub struct Cli {
 pub enum Command {
     /// Run a batch of replications of one condition and write their results.
     Run(RunArgs),
-    /// Measure each task's difficulty with lone experts and check the layout (SPEC §1).
+    /// Measure each task's difficulty with lone experts and check the layout (docs/model.md §1).
     Calibrate(CalibrateArgs),
     /// Run every cell of an experiment file (default: the paper's matrix) and draw Figures 3–5.
     Experiment(ExperimentArgs),
@@ -133,8 +134,8 @@ pub struct RunArgs {
     /// Replications.
     #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..))]
     pub replications: u32,
-    /// Training trials per replication.
-    #[arg(long, default_value_t = 400_000)]
+    /// Training trials per replication (1 to 10¹²).
+    #[arg(long, default_value_t = 400_000, value_parser = clap::value_parser!(u64).range(1..=config::MAX_TRIALS))]
     pub trials: u64,
     /// Run only part K of N of the replications (contiguous, by index), e.g.
     /// on N machines; each replication's row is the one the whole run gives.
@@ -175,8 +176,8 @@ pub struct ExperimentArgs {
     /// Override the file's master seed.
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Override every cell's training trials (e.g. for a quick trial run).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    /// Override every cell's training trials (e.g. for a quick trial run; 1 to 10¹²).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=config::MAX_TRIALS))]
     pub trials: Option<u64>,
     /// Override every cell's replications.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
@@ -239,8 +240,8 @@ pub struct CalibrateArgs {
     /// Seeds (lone experts) per task.
     #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..))]
     pub seeds: u32,
-    /// Training trials after which a lone expert counts as never reaching 95%.
-    #[arg(long, default_value_t = 100_000)]
+    /// Training trials after which a lone expert counts as never reaching 95% (1 to 10¹²).
+    #[arg(long, default_value_t = 100_000, value_parser = clap::value_parser!(u64).range(1..=config::MAX_TRIALS))]
     pub max_trials: u64,
     /// Evaluate the lone experts every this many trials.
     #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
@@ -251,11 +252,13 @@ pub struct CalibrateArgs {
 }
 
 /// A clap error as one line: its message without the "error:" prefix, the
-/// usage block and the help hint.
+/// usage block and the help hint (its first paragraph, lines joined, so a
+/// value holding a newline does not cut it short).
 pub fn one_line(e: &clap::Error) -> String {
     let text = e.render().to_string();
-    let first = text.lines().next().unwrap_or_default();
-    first.trim_start_matches("error:").trim().to_string()
+    let first = text.split("\n\n").next().unwrap_or_default();
+    let joined = first.lines().map(str::trim).collect::<Vec<_>>().join(" ");
+    joined.trim_start_matches("error:").trim().to_string()
 }
 
 #[cfg(test)]
@@ -347,5 +350,10 @@ mod tests {
         let line = one_line(&e);
         assert!(line.starts_with("invalid value '0' for '--threads"), "{line}");
         assert!(!line.contains('\n'));
+        let e = Cli::try_parse_from(["imsim", "run", "--condition", "tp\nsap"]).unwrap_err();
+        let line = one_line(&e);
+        assert!(line.starts_with("invalid value 'tp sap' for '--condition"), "{line}");
+        let e = Cli::try_parse_from(["imsim", "run", "--trials", "0"]).unwrap_err();
+        assert!(one_line(&e).contains("0 is not in 1..=1000000000000"), "{}", one_line(&e));
     }
 }

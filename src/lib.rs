@@ -11,11 +11,16 @@ pub mod commands;
 pub mod config;
 pub mod error;
 pub mod experiment;
+pub mod inits;
 pub mod interrupt;
 pub mod job;
+pub mod lock;
 pub mod log;
+pub mod memory;
 pub mod outdir;
+pub mod paths;
 pub mod plot;
+pub mod print;
 pub mod progress;
 pub mod report;
 pub mod results;
@@ -27,7 +32,7 @@ use error::Result;
 
 /// Runs the parsed command line; the binary maps the result to an exit code.
 pub fn run(cli: cli::Cli) -> Result<()> {
-    match cli.command {
+    let done = match cli.command {
         cli::Command::Run(args) => commands::run::run(&args),
         cli::Command::Calibrate(args) => commands::calibrate::calibrate(&args),
         cli::Command::Experiment(args) => commands::experiment::experiment(&args),
@@ -35,5 +40,6 @@ pub fn run(cli: cli::Cli) -> Result<()> {
         cli::Command::Inspect(args) => commands::inspect::inspect(&args),
         cli::Command::Resume(args) => commands::resume::resume(&args),
         cli::Command::Merge(args) => commands::merge::merge(&args),
-    }
+    };
+    done.and(print::finish())
 }

@@ -2,12 +2,13 @@
 //! `--group-size` consecutive replications (each group one [`Batch`], whose
 //! chunks stay cache-resident) and run the groups on worker threads, each
 //! group to completion, with its own checkpoint file and record sink.
-//! Replications are independent (SPEC §7), so neither the group size nor the
+//! Replications are independent (docs/model.md §7), so neither the group size nor the
 //! thread count changes a bit of any result; only the speed.
 
 use crate::batch::{BURST, Batch, History, Outcome, RecordSink, Recording};
 use crate::checkpoint::{self, Checkpointing};
 use crate::error::{Error, Result};
+use crate::inits::Inits;
 use crate::interrupt;
 use imsim_systems::components::Model;
 use imsim_systems::snapshot::{Decoder, Encoder, SnapshotError};
@@ -110,9 +111,9 @@ enum GroupEnd<S> {
 /// done since their previous call. The first error of any group (a sink
 /// that cannot write, a checkpoint that cannot be read or written) stops the
 /// other groups at their next move, with a checkpoint, and is returned.
-pub fn run<S, F>(
+pub fn run<S, F, I>(
     model: &Model,
-    inits: &[ReplicationInit],
+    inits: &I,
     plan: Plan,
     checkpoints: Option<&Checkpointing>,
     make_sink: F,
@@ -121,10 +122,14 @@ pub fn run<S, F>(
 where
     S: GroupSink,
     F: Fn(Range<usize>, Option<&mut Decoder>) -> Result<S> + Sync,
+    I: Inits + ?Sized,
 {
     let size = plan.group_size.max(1);
     let groups: Vec<Range<usize>> =
-        (0..inits.len()).step_by(size).map(|start| start..(start + size).min(inits.len())).collect();
+        (0..inits.count()).step_by(size).map(|start| start..(start + size).min(inits.count())).collect();
+    if let Some(c) = checkpoints.filter(|c| c.resume) {
+        checkpoint::check_groups(&c.dir, groups.len())?;
+    }
     let next = AtomicUsize::new(0);
     let failed = AtomicBool::new(false);
     let ends: Mutex<Vec<Result<GroupEnd<S>>>> = Mutex::new(Vec::with_capacity(groups.len()));
@@ -140,13 +145,9 @@ where
                     }
                     let group = next.fetch_add(1, Ordering::Relaxed);
                     let Some(range) = groups.get(group) else { break };
-                    let group = Group {
-                        index: group,
-                        range: range.clone(),
-                        model,
-                        inits: &inits[range.clone()],
-                        plan,
-                    };
+                    // A group's inits are made when it starts, never all at once.
+                    let inits = inits.range(range.clone());
+                    let group = Group { index: group, range: range.clone(), model, inits: &inits, plan };
                     let end = group.run(checkpoints, &make_sink, progress, &failed);
                     if end.is_err() {
                         failed.store(true, Ordering::Relaxed);
@@ -172,7 +173,7 @@ where
         return Ok(Ran::Interrupted(s));
     }
     done.sort_by_key(|d| d.group);
-    let mut outcomes = Vec::with_capacity(inits.len());
+    let mut outcomes = Vec::with_capacity(inits.count());
     let mut sinks = Vec::with_capacity(done.len());
     for d in done {
         outcomes.extend(d.outcomes);
@@ -206,7 +207,7 @@ impl Group<'_> {
     {
         let file = checkpoints.map(|c| checkpoint::group_file(&c.dir, self.index));
         let saved = match (&file, checkpoints) {
-            (Some(f), Some(c)) if c.resume => checkpoint::read_group(f)?,
+            (Some(f), Some(c)) if c.resume => checkpoint::read_group(f, c.job)?,
             _ => None,
         };
         let (mut batch, mut sink) = match &saved {
@@ -216,8 +217,8 @@ impl Group<'_> {
                     Error::Input(format!("checkpoint {}: {e}", f.display()))
                 };
                 let mut d = Decoder::new(payload);
-                let world = d.bytes().map_err(bad)?;
-                let mut wd = Decoder::new(world);
+                let batch_bytes = d.bytes().map_err(bad)?;
+                let mut wd = Decoder::new(batch_bytes);
                 let batch = Batch::restore(self.model.clone(), self.inits, self.plan.recording, &mut wd)
                     .map_err(bad)?;
                 wd.finish().map_err(bad)?;
@@ -298,13 +299,13 @@ impl Group<'_> {
 
     /// Writes the group's checkpoint file: the batch, then the sink's state.
     fn save<S: GroupSink>(&self, c: &Checkpointing, batch: &Batch, sink: &mut S) -> Result<()> {
-        let mut world = Encoder::default();
-        batch.snapshot(&mut world);
+        let mut replications = Encoder::default();
+        batch.snapshot(&mut replications);
         let mut state = Encoder::default();
         sink.save(&mut state)?;
         let mut e = Encoder::default();
-        e.bytes(&world.into_bytes());
+        e.bytes(&replications.into_bytes());
         e.bytes(&state.into_bytes());
-        checkpoint::write_group(&checkpoint::group_file(&c.dir, self.index), &e.into_bytes())
+        checkpoint::write_group(&checkpoint::group_file(&c.dir, self.index), c.job, &e.into_bytes())
     }
 }

@@ -19,7 +19,7 @@ pub enum Role {
     /// A condition of the experiment, with its predictor learning rate η_p
     /// (ignored by `random`).
     Condition(Condition, f64),
-    /// A lone expert trained only on this task (calibration, SPEC §1).
+    /// A lone expert trained only on this task (calibration, docs/model.md §1).
     LoneExpert(u8),
 }
 
@@ -29,7 +29,7 @@ pub struct ReplicationInit {
     /// The replication's index within its cell (what results and logs call
     /// `replication`; with the cell and the master seed it names the seed).
     pub id: u32,
-    /// The replication's seed (SPEC §7).
+    /// The replication's seed (docs/model.md §7).
     pub seed: u64,
     /// Condition or lone expert.
     pub role: Role,
@@ -39,25 +39,17 @@ pub struct ReplicationInit {
     pub stop_at_criterion: bool,
 }
 
-/// The inits of one cell's replications 0..`replications`, each seeded by
+/// The init of replication `k` of one cell (condition, η_p), seeded by
 /// (master seed, condition, η_p, index) alone (docs/model.md §7), so a
 /// replication's run does not depend on which others run beside it.
-pub fn cell_inits(
-    condition: Condition,
-    lr: f64,
-    replications: u32,
-    trials: u64,
-    master: u64,
-) -> Vec<ReplicationInit> {
-    (0..replications)
-        .map(|k| ReplicationInit {
-            id: k,
-            seed: replication_seed(master, condition.name(), lr, k),
-            role: Role::Condition(condition, lr),
-            trials,
-            stop_at_criterion: false,
-        })
-        .collect()
+pub fn cell_init(condition: Condition, lr: f64, k: u32, trials: u64, master: u64) -> ReplicationInit {
+    ReplicationInit {
+        id: k,
+        seed: replication_seed(master, condition.name(), lr, k),
+        role: Role::Condition(condition, lr),
+        trials,
+        stop_at_criterion: false,
+    }
 }
 
 /// The experts' initial weights: all zero when `half_width` is 0 (no draw);

@@ -1,5 +1,6 @@
 //! imsim's integration tests: one binary (ripgrep's layout), one module per concern.
 
+mod architecture;
 mod bad_inputs;
 mod cli;
 mod cluster;
@@ -9,5 +10,6 @@ mod experiment;
 mod golden;
 mod issue_13_viewer_logs;
 mod logs;
+mod reliability;
 mod resume;
 mod schedule;

@@ -17,7 +17,8 @@ pub const SEED: u64 = 7;
 
 /// `replications` inits of `condition`, seeded as `imsim run --seed 7` seeds them.
 pub fn inits(condition: Condition, replications: u32, trials: u64) -> Vec<ReplicationInit> {
-    imsim_systems::spawn::cell_inits(condition, condition.predictor_lr(LR), replications, trials, SEED)
+    let lr = condition.predictor_lr(LR);
+    (0..replications).map(|k| imsim_systems::spawn::cell_init(condition, lr, k, trials, SEED)).collect()
 }
 
 /// The default model.

@@ -8,7 +8,7 @@ use crate::job::merge;
 /// Checks the shards, writes the merged experiment and says how its logs were gathered.
 pub fn merge(args: &MergeArgs) -> Result<()> {
     let (gathered, fault) = merge::merge(&args.shards, &args.out, args.force)?;
-    println!(
+    crate::outln!(
         "merged {} shards into {} (logs: {} hard-linked, {} copied)",
         args.shards.len(),
         args.out.display(),

@@ -22,7 +22,7 @@ pub fn plot(args: &PlotArgs) -> Result<()> {
         let png = path.with_extension("png");
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("replication");
         plot::fig45(&png, &evals, &learnable_tasks(&params), stem, FIG45_TRIALS)?;
-        println!("wrote {}", png.display());
+        crate::outln!("wrote {}", png.display());
         Ok(())
     } else {
         Err(Error::Input(format!(
@@ -38,7 +38,7 @@ fn plot_dir(dir: &Path) -> Result<()> {
     let cells = read_cells(&dir.join("cells.csv"))?;
     let fig3 = dir.join("fig3.png");
     plot::fig3(&fig3, &cells)?;
-    println!("wrote {}", fig3.display());
+    crate::outln!("wrote {}", fig3.display());
     let params = read_params(&dir.join("experiment.json"))?;
     let tasks = learnable_tasks(&params);
     let keys = read_rep_keys(&dir.join("replications.csv"))?;
@@ -48,7 +48,7 @@ fn plot_dir(dir: &Path) -> Result<()> {
         let (evals, _) = read_replication_log(&log)?;
         let png = dir.join(plot::fig45_name(k));
         plot::fig45(&png, &evals, &tasks, &plot::fig45_title(k), FIG45_TRIALS)?;
-        println!("wrote {}", png.display());
+        crate::outln!("wrote {}", png.display());
     }
     Ok(())
 }
@@ -56,7 +56,7 @@ fn plot_dir(dir: &Path) -> Result<()> {
 /// The model configuration an experiment directory was run with.
 fn read_params(path: &Path) -> Result<Params> {
     let name = path.display();
-    let bytes = std::fs::read(path).map_err(|e| Error::Input(format!("cannot read {name}: {e}")))?;
+    let bytes = std::fs::read(path).map_err(|e| Error::unreadable("", path, e))?;
     let json: serde_json::Value =
         serde_json::from_slice(&bytes).map_err(|e| Error::Input(format!("{name}: invalid JSON: {e}")))?;
     Params::deserialize(&json["params"]).map_err(|e| Error::Input(format!("{name}: params: {e}")))

@@ -4,6 +4,7 @@ use crate::cli::RunArgs;
 use crate::config;
 use crate::error::{Error, Result};
 use crate::job::{Job, RunJob};
+use imsim_systems::params::{MAX_PREDICTOR_LR, short_number};
 use std::path::PathBuf;
 
 /// Resolves the arguments into a [`RunJob`] and starts it.
@@ -14,7 +15,14 @@ pub fn run(args: &RunArgs) -> Result<()> {
     if !config::valid_predictor_lr(lr) {
         return Err(Error::Input(format!("--predictor-lr must be a finite number >= 0, got {lr}")));
     }
-    let lr = condition.predictor_lr(lr);
+    if lr > MAX_PREDICTOR_LR {
+        return Err(Error::Input(format!(
+            "--predictor-lr must be in [0, {MAX_PREDICTOR_LR}], got {}",
+            short_number(lr)
+        )));
+    }
+    // −0 is 0: the same seeds, results and directory.
+    let lr = if lr == 0.0 { 0.0 } else { condition.predictor_lr(lr) };
     if let Some(s) = args.shard
         && s.n > args.replications
     {
@@ -25,6 +33,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     }
     let part = args.shard.map_or(String::new(), |s| format!("-shard-{}-of-{}", s.k, s.n));
     let out = args.out.clone().unwrap_or_else(|| {
+        let lr = crate::paths::number(lr);
         PathBuf::from(format!("out/run-{condition}-lr-{lr}-seed-{}{part}", args.model.seed))
     });
     let job = Job::Run(RunJob {

@@ -3,13 +3,14 @@
 
 use super::{Cell, Experiment, Variant};
 use crate::config::{self, Overrides, one_line, unknown_key_among};
-use crate::error::{Error, Result};
+use crate::error::{ConfigError, Error, Problem, Result};
 use imsim_systems::Condition;
+use imsim_systems::params::{MAX_PREDICTOR_LR, short_number};
 use serde::de::DeserializeOwned;
 use std::path::Path;
 use toml::Table;
 
-/// The paper's experiment (SPEC §6), embedded: what `imsim experiment` runs
+/// The paper's experiment (docs/model.md §6), embedded: what `imsim experiment` runs
 /// without a file.
 pub const PAPER_TOML: &str = include_str!("../../experiments/paper.toml");
 
@@ -38,8 +39,7 @@ pub struct Overriding {
 pub fn load(path: Option<&Path>, overriding: &Overriding) -> Result<Experiment> {
     match path {
         Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| Error::Input(format!("cannot read experiment {}: {e}", p.display())))?;
+            let text = std::fs::read_to_string(p).map_err(|e| Error::unreadable("experiment", p, e))?;
             let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or("experiment");
             parse(&text, &p.display().to_string(), stem, overriding)
         }
@@ -73,11 +73,8 @@ pub fn parse(text: &str, source: &str, name: &str, overriding: &Overriding) -> R
         let name: String = at.take(&mut entry, "name")?.ok_or_else(|| {
             Error::Input(format!("{source}: variants[{i}] needs a name, e.g. name = \"rho-0.7\""))
         })?;
-        if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || "._-".contains(c)) {
-            return Err(Error::Input(format!(
-                "{source}: variants[{i}].name must be letters, digits, '.', '_' or '-' (it names a directory), got {name:?}"
-            )));
-        }
+        super::check_variant_name(&name)
+            .map_err(|why| Error::Input(format!("{source}: variants[{i}].name must be {why}")))?;
         if variants.iter().any(|v| v.name == name) {
             return Err(Error::Input(format!("{source}: variants[{i}]: the name {name:?} is used twice")));
         }
@@ -89,15 +86,8 @@ pub fn parse(text: &str, source: &str, name: &str, overriding: &Overriding) -> R
             prefix: format!("variants[{i}].params"),
         };
         // A value out of range names the variant it is wrong in.
-        let params =
-            config::load_with(&[overrides.clone(), layer], &overriding.sets).map_err(|e| match e {
-                Error::Input(m) if !m.contains("variants[") => Error::Input(m.replacen(
-                    &format!("{source}: "),
-                    &format!("{source}: variants[{i}] ({name}): "),
-                    1,
-                )),
-                e => e,
-            })?;
+        let params = config::load_with(&[overrides.clone(), layer], &overriding.sets)
+            .map_err(|e| e.in_variant(i, &name))?;
         variants.push(Variant { name, params });
     }
 
@@ -132,7 +122,14 @@ pub fn parse(text: &str, source: &str, name: &str, overriding: &Overriding) -> R
                     "{source}: {key} must hold finite numbers >= 0, got {bad}"
                 )));
             }
-            lrs
+            if let Some(bad) = lrs.iter().find(|l| **l > MAX_PREDICTOR_LR) {
+                return Err(Error::Input(format!(
+                    "{source}: {key} must hold numbers in [0, {MAX_PREDICTOR_LR}], got {}",
+                    short_number(*bad)
+                )));
+            }
+            // −0 is 0: the same seeds, results and directory.
+            lrs.into_iter().map(|l| if l == 0.0 { 0.0 } else { l }).collect()
         } else {
             vec![0.0]
         };
@@ -162,7 +159,11 @@ pub fn parse(text: &str, source: &str, name: &str, overriding: &Overriding) -> R
             cells.push(Cell { condition, predictor_lr: lr, replications, trials });
         }
     }
-    Ok(Experiment { name: name.to_string(), source: source.to_string(), seed, params, cells, variants })
+    let experiment =
+        Experiment { name: name.to_string(), source: source.to_string(), seed, params, cells, variants };
+    // What a checkpoint manifest's experiment goes through too (no-op for a file read here).
+    experiment.validate().map_err(|e| Error::Input(format!("{source}: {e}")))?;
+    Ok(experiment)
 }
 
 /// Reads typed keys out of one table, naming the file and key path in errors.
@@ -177,8 +178,9 @@ impl Keys<'_> {
         let Some(value) = table.remove(key) else { return Ok(None) };
         let kind = value.type_str();
         T::deserialize(value).map(Some).map_err(|e| {
-            let msg = one_line(&e.to_string());
-            Error::Input(format!("{}: {}{key}: {msg} (got {kind})", self.source, self.at))
+            let key = format!("{}{key}", self.at);
+            let problem = Problem::Type { key, message: one_line(&e.to_string()), got: kind.to_string() };
+            ConfigError::new(self.source, problem).into()
         })
     }
 
@@ -286,7 +288,20 @@ mod tests {
             ("[[cells]]\ncondition = \"tp\"\n[[variants]]\nparams = {}", "x.toml: variants[0] needs a name"),
             (
                 "[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \"a/b\"",
-                "variants[0].name must be letters",
+                "variants[0].name must be a plain name without '/'",
+            ),
+            (
+                "[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \"..\"",
+                "x.toml: variants[0].name must be a plain name, not \"..\"",
+            ),
+            (
+                "[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \".\"",
+                "variants[0].name must be a plain name",
+            ),
+            ("[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \"\"", "variants[0].name must be a name"),
+            (
+                "[[cells]]\ncondition = \"tp\"\npredictor_lrs = [1e308]",
+                "cells[0].predictor_lrs must hold numbers in [0, 1], got 1e308",
             ),
             (
                 "[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \"v\"\nparams = { selector.taux = 1 }",

@@ -3,22 +3,24 @@
 //! replications go through the runner (`crate::runner`): groups of
 //! `--group-size` replications, cells sharing groups, run side by side on the
 //! worker threads; replication k of a cell is seeded exactly as in
-//! `imsim run`, so its row does not depend on the grouping (SPEC §7).
+//! `imsim run`, so its row does not depend on the grouping (docs/model.md §7).
 
 pub mod cells;
 pub mod file;
+pub mod inits;
 
 use crate::batch::{RecordSink, Recording};
 use crate::checkpoint::Checkpointing;
 use crate::error::{Error, Result};
+use crate::inits::Inits;
 use crate::log::{self, LogIdentity, LogLevel};
 use crate::results::ReplicationResult;
 use crate::runner::{self, GroupSink, Plan, Ran};
 use imsim_systems::components::Model;
 use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
 use imsim_systems::snapshot::{Decoder, Encoder, SnapshotError, load_eval, save_eval};
-use imsim_systems::spawn::{ReplicationInit, cell_inits};
 use imsim_systems::{Condition, Params};
+use inits::ExperimentInits;
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
 use std::ops::Range;
@@ -71,23 +73,76 @@ pub struct Variant {
 }
 
 impl Experiment {
-    /// Every replication's init with its cell's index, cells in order and
+    /// Every replication's init, made on demand: cells in order and
     /// replications by index within each.
-    pub fn inits(&self) -> Vec<(usize, ReplicationInit)> {
-        let mut all = Vec::new();
-        for (c, cell) in self.cells.iter().enumerate() {
-            for init in
-                cell_inits(cell.condition, cell.predictor_lr, cell.replications, cell.trials, self.seed)
-            {
-                all.push((c, init));
-            }
-        }
-        all
+    pub fn inits(&self) -> ExperimentInits {
+        ExperimentInits::new(&self.cells, self.seed)
     }
 
-    /// Training trials over all replications.
+    /// Training trials over all replications (saturating).
     pub fn total_trials(&self) -> u64 {
-        self.cells.iter().map(|c| c.trials * u64::from(c.replications)).sum()
+        self.cells
+            .iter()
+            .fold(0u64, |sum, c| sum.saturating_add(c.trials.saturating_mul(u64::from(c.replications))))
+    }
+
+    /// Checks everything an experiment file is checked for, for an
+    /// experiment from elsewhere (a checkpoint manifest): valid parameters
+    /// (base and every variant's), at least one cell, every cell's
+    /// replications, run length and η_p in range (0 without a predictor),
+    /// no cell twice, and variant names that are plain, distinct directory
+    /// names. The first problem, as one line naming where it is.
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        self.params.validate().map_err(|e| e.to_string())?;
+        if self.cells.is_empty() {
+            return Err("no cells".into());
+        }
+        for (i, c) in self.cells.iter().enumerate() {
+            if c.replications == 0 {
+                return Err(format!("cells[{i}]: replications must be >= 1, got 0"));
+            }
+            if c.trials == 0 || c.trials > crate::config::MAX_TRIALS {
+                return Err(format!(
+                    "cells[{i}]: trials must be in [1, {}], got {}",
+                    crate::config::MAX_TRIALS,
+                    c.trials
+                ));
+            }
+            let lr = c.predictor_lr;
+            let in_range =
+                lr.is_finite() && lr.is_sign_positive() && lr <= imsim_systems::params::MAX_PREDICTOR_LR;
+            if !in_range || (!c.condition.has_predictor() && lr != 0.0) {
+                return Err(format!(
+                    "cells[{i}]: η_p must be in [0, {}] (0 for {}), got {}",
+                    imsim_systems::params::MAX_PREDICTOR_LR,
+                    c.condition,
+                    imsim_systems::params::short_number(lr)
+                ));
+            }
+            if self.cells[..i].iter().any(|d| d.condition == c.condition && d.predictor_lr == lr) {
+                return Err(format!("cells[{i}]: the cell ({}, η_p = {lr}) is listed twice", c.condition));
+            }
+        }
+        for (i, v) in self.variants.iter().enumerate() {
+            check_variant_name(&v.name).map_err(|why| format!("variants[{i}].name must be {why}"))?;
+            if self.variants[..i].iter().any(|w| w.name == v.name) {
+                return Err(format!("variants[{i}]: the name {:?} is used twice", v.name));
+            }
+            v.params.validate().map_err(|e| format!("variants[{i}] ({}): {e}", v.name))?;
+        }
+        Ok(())
+    }
+
+    /// The inits of the replications `part` of [`Experiment::inits`];
+    /// an error if they are not all in the experiment.
+    pub fn part(&self, part: Range<usize>) -> Result<ExperimentInits> {
+        if part.start > part.end || part.end > self.total_replications() {
+            return Err(Error::Input(format!(
+                "replications {part:?} are not all in the experiment's {}",
+                self.total_replications()
+            )));
+        }
+        Ok(self.inits().part(part))
     }
 
     /// Replications over all cells.
@@ -110,6 +165,20 @@ impl Experiment {
             })
             .collect()
     }
+}
+
+/// Why `name` cannot name a variant (a directory under the output
+/// directory), if it cannot: it must be a plain name ([`crate::paths::plain_name`])
+/// of letters, digits, `.`, `_` and `-`.
+pub fn check_variant_name(name: &str) -> std::result::Result<(), String> {
+    crate::paths::plain_name(name)?;
+    if !name.chars().all(|c| c.is_ascii_alphanumeric() || "._-".contains(c)) {
+        return Err(format!(
+            "letters, digits, '.', '_' or '-' (it names a directory), got {}",
+            crate::print::quoted(name)
+        ));
+    }
+    Ok(())
 }
 
 /// How far an experiment has come, summed over its groups.
@@ -149,19 +218,13 @@ pub fn run(
     checkpoints: Option<&Checkpointing>,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Ran<Finished>> {
-    let all = experiment.inits().get(part.clone()).map(<[_]>::to_vec).ok_or_else(|| {
-        Error::Input(format!(
-            "replications {part:?} are not all in the experiment's {}",
-            experiment.total_replications()
-        ))
-    })?;
-    let inits: Vec<ReplicationInit> = all.iter().map(|(_, init)| *init).collect();
+    let inits = experiment.part(part)?;
     let trials_done = AtomicU64::new(0);
     let finished = AtomicUsize::new(0);
     let plan = Plan { group_size: group_size.max(1), threads, recording: Recording::default() };
     let make_sink = |range: Range<usize>, saved: Option<&mut Decoder>| {
         let mut sink = ExperimentSink {
-            run_length: inits[range.clone()].iter().map(|i| i.trials).collect(),
+            run_length: range.clone().map(|i| inits.init(i).trials).collect(),
             keeper: EvalKeeper::new(range.len(), FIG45_TRIALS),
             logs: None,
             done: 0,
@@ -199,11 +262,11 @@ pub fn run(
         Ran::Done(done) => (done.outcomes, done.sinks),
         Ran::Interrupted(signal) => return Ok(Ran::Interrupted(signal)),
     };
-    let rows = all
-        .iter()
+    let rows = (0..inits.count())
         .zip(&outcomes)
-        .map(|((c, init), o)| {
-            let cell = &experiment.cells[*c];
+        .map(|(i, o)| {
+            let (c, init) = inits.cell_of(i);
+            let cell = &experiment.cells[c];
             ReplicationResult::new(
                 cell.condition,
                 cell.predictor_lr,
@@ -214,7 +277,7 @@ pub fn run(
             )
         })
         .collect();
-    let mut evals = Vec::with_capacity(all.len());
+    let mut evals = Vec::with_capacity(inits.count());
     for (_, sink) in sinks {
         evals.extend(sink.keeper.evals);
     }
@@ -329,8 +392,8 @@ impl From<&ReplicationResult> for RepKey {
 /// Reads the [`RepKey`]s of a `replications.csv` (as `imsim run` and
 /// `imsim experiment` write it), columns found by name.
 pub fn read_rep_keys(path: &Path) -> Result<Vec<RepKey>> {
-    let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Input(format!("cannot read {name}: {e}")))?;
+    let text = std::fs::read_to_string(path).map_err(|e| Error::unreadable("", path, e))?;
+    let name = path.display();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
     let col = |c: &str| {
@@ -412,15 +475,16 @@ pub fn learnable_tasks(params: &Params) -> Vec<(usize, imsim_systems::params::Ta
 /// log directories are created (and checked) now, so a directory that
 /// cannot be written fails before anything runs.
 pub fn open_logs(dir: &Path, experiment: &Experiment, part: Range<usize>) -> Result<Box<OpenLogs>> {
-    let all = experiment.inits();
-    let ids: Vec<LogIdentity> = all[part.start.min(all.len())..part.end.min(all.len())]
-        .iter()
-        .map(|(c, init)| {
-            let cell = &experiment.cells[*c];
-            LogIdentity::of(cell.condition, cell.predictor_lr, init)
-        })
-        .collect();
-    let open = log::opener(dir.to_path_buf(), experiment.params.clone(), LogLevel::Summary, 1, ids)?;
+    let inits = experiment.part(part)?;
+    let cells: Vec<(Condition, f64)> =
+        inits.cells().map(|c| (experiment.cells[c].condition, experiment.cells[c].predictor_lr)).collect();
+    let all = experiment.cells.clone();
+    let identity = move |i: usize| {
+        let (c, init) = inits.cell_of(i);
+        LogIdentity::of(all[c].condition, all[c].predictor_lr, &init)
+    };
+    let open =
+        log::opener(dir.to_path_buf(), experiment.params.clone(), LogLevel::Summary, 1, &cells, identity)?;
     Ok(Box::new(move |range: Range<usize>, saved: Option<&mut Decoder>| {
         Ok(Box::new(open(range, saved)?) as Box<dyn GroupSink>)
     }))

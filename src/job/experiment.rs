@@ -11,6 +11,7 @@ use crate::cli::Shard;
 use crate::error::{Error, Result};
 use crate::experiment::cells::{CELLS_CSV, read_cells, table};
 use crate::experiment::{self, Experiment, Finished, Progress, RepKey, open_logs};
+use crate::inits::Inits;
 use crate::results::{ReplicationResult, fault_error, write_csv};
 use crate::{outdir, progress, report};
 use serde::{Deserialize, Serialize};
@@ -51,7 +52,7 @@ impl ExperimentJob {
     /// With `--force`: every variant's checkpoints, finished marker and logs go.
     pub(super) fn clear(&self, out: &Path) -> Result<()> {
         for share in shard::shares(&self.experiment, 0..shard::total(&self.experiment)) {
-            let dir = share.dir(out);
+            let dir = share.dir(out)?;
             checkpoint::remove(&checkpoint::dir_of(&dir))?;
             outdir::remove_file(&dir.join(CELLS_CSV), "old results")?;
             outdir::remove_file(&dir.join(REPLICATIONS_CSV), "old results")?;
@@ -80,22 +81,22 @@ impl ExperimentJob {
         let mut summaries = Vec::new();
         let mut first_fault = None;
         for share in shard::shares(experiment, 0..shard::total(experiment)) {
-            let dir = share.dir(out);
+            let dir = share.dir(out)?;
             if let Some(name) = &share.variant {
                 if exec.resume && dir.join(CELLS_CSV).exists() && !checkpoint::dir_of(&dir).exists() {
-                    println!("variant {name}: done before the interruption");
+                    crate::outln!("variant {name}: done before the interruption");
                     summaries.push((name.clone(), read_cells(&dir.join(CELLS_CSV))?));
                     continue;
                 }
-                println!("variant {name}:");
+                crate::outln!("variant {name}:");
                 outdir::prepare(&dir, CELLS_CSV, true)?;
             }
             let (finished, ran) = self.run_share(&share, &dir, exec)?;
             let keys: Vec<RepKey> = finished.rows.iter().map(RepKey::from).collect();
             let cells = report::write(&dir, &share.run, &keys, |i| Ok(finished.evals[i].clone()))?;
-            print!("{}", table(&cells));
-            println!("{ran}");
-            println!("results written to {}", dir.display());
+            crate::out!("{}", table(&cells));
+            crate::outln!("{ran}");
+            crate::outln!("results written to {}", dir.display());
             first_fault = first_fault.or(fault_error(&finished.rows, &dir));
             if let Some(name) = share.variant {
                 checkpoint::remove(&checkpoint::dir_of(&dir))?;
@@ -104,7 +105,7 @@ impl ExperimentJob {
         }
         if !experiment.variants.is_empty() {
             report::write_variants(out, &summaries)?;
-            println!("variants summarised in {}", out.join(report::VARIANTS).display());
+            crate::outln!("variants summarised in {}", out.join(report::VARIANTS).display());
         }
         Ok(first_fault)
     }
@@ -120,23 +121,27 @@ impl ExperimentJob {
         report::write_experiment_json(out, experiment)?;
         manifest.write(out)?;
         let r = &manifest.replications;
-        println!(
+        crate::outln!(
             "shard {}/{}: replications {}..{} of the experiment's {}",
-            shard.k, shard.n, r.start, r.end, manifest.total
+            shard.k,
+            shard.n,
+            r.start,
+            r.end,
+            manifest.total
         );
         for share in shard::shares(experiment, r.clone()) {
-            let dir = share.dir(out);
+            let dir = share.dir(out)?;
             if let Some(name) = &share.variant {
                 if exec.resume && dir.join(REPLICATIONS_CSV).exists() && !checkpoint::dir_of(&dir).exists() {
-                    println!("variant {name}: done before the interruption");
+                    crate::outln!("variant {name}: done before the interruption");
                     continue;
                 }
-                println!("variant {name}:");
+                crate::outln!("variant {name}:");
                 outdir::prepare(&dir, REPLICATIONS_CSV, true)?;
             }
             let (finished, ran) = self.run_share(&share, &dir, exec)?;
-            print!("{}", crate::results::table(&finished.rows));
-            println!("{ran}");
+            crate::out!("{}", crate::results::table(&finished.rows));
+            crate::outln!("{ran}");
             if let Some(fault) = fault_error(&finished.rows, &dir) {
                 eprintln!("imsim: warning: {fault}");
             }
@@ -146,7 +151,7 @@ impl ExperimentJob {
         }
         manifest.finished = true;
         manifest.write(out)?;
-        println!("shard written to {} (put the shards together with `imsim merge`)", out.display());
+        crate::outln!("shard written to {} (put the shards together with `imsim merge`)", out.display());
         Ok(None)
     }
 
@@ -156,10 +161,9 @@ impl ExperimentJob {
     fn run_share(&self, share: &Share, dir: &Path, exec: &Execution) -> Result<(Finished, String)> {
         let experiment = &share.run;
         report::write_experiment_json(dir, experiment)?;
-        let inits = experiment.inits();
-        let part = &inits[share.part.clone()];
-        let total = part.len();
-        let bar = progress::trials_bar(part.iter().map(|(_, i)| i.trials).sum(), "experiment");
+        let inits = share.inits();
+        let total = inits.count();
+        let bar = progress::trials_bar(inits.iter().map(|(_, i)| i.trials).sum(), "experiment");
         bar.set_message(format!("0/{total} replications"));
         let start = Instant::now();
         let logs = open_logs(dir, experiment, share.part.clone())?;
@@ -181,13 +185,7 @@ impl ExperimentJob {
         let wall = start.elapsed().as_secs_f64();
         write_csv(dir, &finished.rows, experiment.params.objects.len())?;
         let moves = finished.rows.iter().map(|r: &ReplicationResult| r.moves).sum();
-        let cells = part.iter().map(|(c, _)| *c).fold(Vec::new(), |mut cs, c| {
-            if !cs.contains(&c) {
-                cs.push(c);
-            }
-            cs
-        });
-        let what = format!("{total} replications in {} cells", cells.len());
+        let what = format!("{total} replications in {} cells", inits.cells().len());
         Ok((finished, exec.throughput(&what, moves, wall)))
     }
 }

@@ -9,9 +9,11 @@
 //! representatives' evaluations read back from their logs.
 
 use super::shard::{self, SHARD_JSON, ShardManifest, Share, experiment_hash};
+use crate::checkpoint;
 use crate::error::{Error, Result};
 use crate::experiment::cells::{CELLS_CSV, table};
 use crate::experiment::{Experiment, FIG45_TRIALS, read_rep_keys};
+use crate::lock::OutputLock;
 use crate::log::{read_log, replication_log_path};
 use crate::outdir::{self, write_atomic};
 use crate::report;
@@ -48,9 +50,8 @@ pub struct Gathered {
 pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(Gathered, Option<Error>)> {
     let (experiment, shards) = check(dirs, out)?;
     let marker = if experiment.variants.is_empty() { CELLS_CSV } else { report::VARIANTS };
-    outdir::refuse_interrupted(out, force)?;
-    // Issue 14's exclusive directory lock is not on main yet: once it
-    // lands, take it on `out` here, as `Job::start` does.
+    let _lock = OutputLock::acquire(out)?;
+    checkpoint::refuse_interrupted(out, force)?;
     outdir::prepare(out, marker, force)?;
     write(&experiment, &shards, out)
 }
@@ -144,8 +145,7 @@ fn not_a_shard(dir: &Path) -> Error {
 /// The resolved experiment a shard's `experiment.json` holds.
 fn read_experiment(dir: &Path) -> Result<Experiment> {
     let path = dir.join("experiment.json");
-    let bytes =
-        std::fs::read(&path).map_err(|e| Error::Input(format!("cannot read {}: {e}", path.display())))?;
+    let bytes = std::fs::read(&path).map_err(|e| Error::unreadable("", &path, e))?;
     serde_json::from_slice(&bytes)
         .map_err(|e| Error::Input(format!("{}: not an experiment of this imsim: {e}", path.display())))
 }
@@ -191,7 +191,7 @@ fn missing(experiment: &Experiment, gap: Range<usize>, dirs: &[PathBuf]) -> Erro
 fn describe(experiment: &Experiment, r: Range<usize>) -> String {
     let total = shard::total(experiment);
     let first = shard::shares(experiment, r.start..r.start + 1).into_iter().next().map(|s| {
-        let (c, init) = s.run.inits()[s.part.start];
+        let (c, init) = s.inits().cell_of(0);
         let cell = &s.run.cells[c];
         let variant = s.variant.map_or(String::new(), |v| format!("variant {v}, "));
         format!(" (from {variant}{} η_p={} #{})", cell.condition, cell.predictor_lr, init.id)
@@ -202,11 +202,10 @@ fn describe(experiment: &Experiment, r: Range<usize>) -> String {
 /// A shard's rows (the right replications, in order) and logs are there.
 fn check_files(experiment: &Experiment, s: &ShardDir) -> Result<()> {
     for share in shard::shares(experiment, s.manifest.replications.clone()) {
-        let dir = share.dir(&s.dir);
+        let dir = share.dir(&s.dir)?;
         let rows = shard_rows(&share, &dir)?;
-        let inits = share.run.inits();
-        for ((line, row), (c, init)) in rows.iter().enumerate().zip(&inits[share.part.clone()]) {
-            let cell = &share.run.cells[*c];
+        for ((line, row), (c, init)) in rows.iter().enumerate().zip(share.inits().iter()) {
+            let cell = &share.run.cells[c];
             let id = format!("{},{},{},{},", cell.condition, cell.predictor_lr, init.id, init.seed);
             if !row.starts_with(&id) {
                 return Err(Error::Input(format!(
@@ -230,8 +229,7 @@ fn check_files(experiment: &Experiment, s: &ShardDir) -> Result<()> {
 /// A share's rows from its `replications.csv`, checked for count and header.
 fn shard_rows(share: &Share, dir: &Path) -> Result<Vec<String>> {
     let path = dir.join("replications.csv");
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| Error::Input(format!("cannot read {}: {e}", path.display())))?;
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::unreadable("", &path, e))?;
     let mut lines = text.lines();
     if lines.next() != Some(csv_header(share.run.params.objects.len()).as_str()) {
         return Err(Error::Input(format!("{}: not a replications.csv of this imsim", path.display())));
@@ -255,9 +253,8 @@ fn write(experiment: &Experiment, shards: &[ShardDir], out: &Path) -> Result<(Ga
     let mut summaries = Vec::new();
     let mut faults = Vec::new();
     for whole in shard::shares(experiment, 0..shard::total(experiment)) {
-        let dir = whole.dir(out);
-        std::fs::create_dir_all(&dir)
-            .map_err(|e| Error::Output(format!("cannot create {}: {e}", dir.display())))?;
+        let dir = whole.dir(out)?;
+        std::fs::create_dir_all(&dir).map_err(|e| Error::io("create", &dir, e))?;
         report::write_experiment_json(&dir, &whole.run)?;
         let mut csv = csv_header(whole.run.params.objects.len());
         csv.push('\n');
@@ -268,7 +265,7 @@ fn write(experiment: &Experiment, shards: &[ShardDir], out: &Path) -> Result<(Ga
             else {
                 continue;
             };
-            let from = share.dir(&s.dir);
+            let from = share.dir(&s.dir)?;
             for row in shard_rows(&share, &from)? {
                 csv.push_str(&row);
                 csv.push('\n');
@@ -283,15 +280,15 @@ fn write(experiment: &Experiment, shards: &[ShardDir], out: &Path) -> Result<(Ga
             let log = read_log(&replication_log_path(&dir, k.condition, k.predictor_lr, k.replication))?;
             Ok(log.evals.into_iter().filter(|e| e.trial <= FIG45_TRIALS).collect())
         })?;
-        print!("{}", table(&cells));
-        println!("results written to {}", dir.display());
+        crate::out!("{}", table(&cells));
+        crate::outln!("results written to {}", dir.display());
         if let Some(name) = whole.variant {
             summaries.push((name, cells));
         }
     }
     if !experiment.variants.is_empty() {
         report::write_variants(out, &summaries)?;
-        println!("variants summarised in {}", out.join(report::VARIANTS).display());
+        crate::outln!("variants summarised in {}", out.join(report::VARIANTS).display());
     }
     let fault = faults.first().map(|first| {
         Error::Check(format!(
@@ -320,9 +317,8 @@ fn fault_of(row: &str, dir: &Path) -> Option<String> {
 /// Hard-links (or, where that fails, copies) the logs of a share from the
 /// shard's directory `from` into the merged directory `to`.
 fn gather_logs(share: &Share, from: &Path, to: &Path, gathered: &mut Gathered) -> Result<()> {
-    let inits = share.run.inits();
-    for (c, init) in &inits[share.part.clone()] {
-        let cell = &share.run.cells[*c];
+    for (c, init) in share.inits().iter() {
+        let cell = &share.run.cells[c];
         let src = replication_log_path(from, cell.condition, cell.predictor_lr, init.id);
         let dst = replication_log_path(to, cell.condition, cell.predictor_lr, init.id);
         let fail = |e: std::io::Error| {

@@ -9,6 +9,7 @@
 //! a job.
 
 pub mod experiment;
+pub mod manifest;
 pub mod merge;
 pub mod run;
 pub mod shard;
@@ -18,8 +19,11 @@ pub use run::RunJob;
 
 use crate::checkpoint::{self, Checkpointing};
 use crate::error::{Error, Result};
+use crate::experiment::FIG45_TRIALS;
+use crate::lock::OutputLock;
 use crate::runner::Ran;
-use crate::{interrupt, outdir, threads};
+use crate::{interrupt, memory, outdir, threads};
+use imsim_systems::records::EvalRecord;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -45,12 +49,16 @@ pub struct Execution {
     pub resume: bool,
     /// Testing: act as if SIGINT arrived once a group has made this many moves.
     pub halt_after: Option<u64>,
+    /// The job's [`checkpoint::job_hash`], which every group file carries.
+    pub job_hash: u64,
 }
 
 impl Job {
-    /// Starts the job in `out`: refuses a directory holding finished results
-    /// or an interrupted job (unless `force`, which clears them), writes the
-    /// manifest, then executes it.
+    /// Starts the job in `out`: refuses a job that cannot fit this
+    /// machine's memory, locks `out` for this process's life (a second
+    /// process gets an error naming the holder), refuses a directory holding
+    /// finished results or an interrupted job (unless `force`, which clears
+    /// them), writes the manifest, then executes it.
     pub fn start(
         &self,
         out: &Path,
@@ -58,20 +66,26 @@ impl Job {
         threads: Option<u32>,
         halt_after: Option<u64>,
     ) -> Result<()> {
-        outdir::refuse_interrupted(out, force)?;
+        self.check_memory(threads)?;
+        let _lock = OutputLock::acquire(out)?;
+        checkpoint::refuse_interrupted(out, force)?;
         outdir::prepare(out, self.marker(), force)?;
         if force {
             self.clear(out)?;
         }
         checkpoint::write_manifest(&checkpoint::dir_of(out), self)?;
-        self.execute(&Execution::new(out, threads, false, halt_after))
+        self.execute(&Execution::new(self, out, threads, false, halt_after))
     }
 
     /// Continues the job whose checkpoints are in `out`, from where each of
-    /// its groups stopped.
+    /// its groups stopped: locks `out` before reading anything, validates
+    /// the manifest's job as its command would have ([`manifest::read`]),
+    /// and refuses one that cannot fit this machine's memory.
     pub fn resume(out: &Path, threads: Option<u32>, halt_after: Option<u64>) -> Result<()> {
-        let job: Job = checkpoint::read_manifest(out)?;
-        job.execute(&Execution::new(out, threads, true, halt_after))
+        let _lock = if out.is_dir() { Some(OutputLock::acquire(out)?) } else { None };
+        let job = manifest::read(out)?;
+        job.check_memory(threads)?;
+        job.execute(&Execution::new(&job, out, threads, true, halt_after))
     }
 
     /// Runs the job to its end; its checkpoints go once its results are
@@ -85,6 +99,38 @@ impl Job {
         };
         checkpoint::remove(&checkpoint::dir_of(&exec.out))?;
         fault.map_or(Ok(()), Err)
+    }
+
+    /// Refuses (bad input) a job that cannot fit this machine's memory on
+    /// `threads` (default: all cores), before anything is written: see
+    /// [`memory::check`].
+    fn check_memory(&self, threads: Option<u32>) -> Result<()> {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let threads = threads.map_or(cores, |t| t as usize);
+        match self {
+            Job::Run(run) => {
+                let count = run.shard.map_or(run.replications, |s| s.range(run.replications).len() as u32);
+                memory::check(u64::from(count), 0, run.group_size, threads)
+            }
+            Job::Experiment(e) => {
+                let experiment = &e.experiment;
+                // Each replication also keeps its evaluations up to the figures' horizon.
+                let every = experiment.params.evaluation.every.max(1);
+                let kept = experiment
+                    .cells
+                    .iter()
+                    .map(|c| c.trials.min(FIG45_TRIALS) / every + 1)
+                    .max()
+                    .unwrap_or(0);
+                let kept = kept.saturating_mul(std::mem::size_of::<EvalRecord>() as u64);
+                // Variants run one after the other: at most one variant's
+                // replications are held at once.
+                let total = shard::total(experiment);
+                let count = e.shard.map_or(total, |s| s.range(total as u32).len());
+                let count = count.min(experiment.total_replications());
+                memory::check(count as u64, kept, e.group_size, threads)
+            }
+        }
     }
 
     /// The file whose presence marks the output directory finished.
@@ -107,8 +153,14 @@ impl Job {
 }
 
 impl Execution {
-    fn new(out: &Path, threads: Option<u32>, resume: bool, halt_after: Option<u64>) -> Self {
-        Self { out: out.to_path_buf(), threads: threads::init(threads), resume, halt_after }
+    fn new(job: &Job, out: &Path, threads: Option<u32>, resume: bool, halt_after: Option<u64>) -> Self {
+        Self {
+            out: out.to_path_buf(),
+            threads: threads::init(threads),
+            resume,
+            halt_after,
+            job_hash: checkpoint::job_hash(job),
+        }
     }
 
     /// How the replications written into `dir` checkpoint (`dir` is the
@@ -119,6 +171,7 @@ impl Execution {
             every,
             resume: self.resume,
             halt_after: self.halt_after,
+            job: self.job_hash,
         }
     }
 
@@ -136,9 +189,7 @@ impl Execution {
                 ),
                 signal,
             }),
-            Err(Error::Output(m)) => Err(Error::Output(format!(
-                "{m}; the work up to each group's last checkpoint is kept: fix the cause, then {resume}"
-            ))),
+            Err(e @ (Error::Output(_) | Error::Io { .. })) => Err(Error::Kept { cause: Box::new(e), resume }),
             Err(e) => Err(e),
         }
     }

@@ -5,13 +5,13 @@
 use super::Execution;
 use crate::cli::Shard;
 use crate::error::{Error, Result};
+use crate::inits::{CellInits, Inits};
 use crate::log::{self, LogIdentity, LogLevel};
 use crate::outdir::write_atomic;
 use crate::progress;
 use crate::results::{ReplicationResult, fault_error, table, write_csv};
 use crate::runner::{self, Plan};
 use imsim_systems::components::Model;
-use imsim_systems::spawn::cell_inits;
 use imsim_systems::{Condition, Params};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -67,32 +67,34 @@ impl RunJob {
     /// the error to report for replications that stopped on a non-finite value.
     pub(super) fn execute(&self, exec: &Execution) -> Result<Option<Error>> {
         let (condition, lr, params, out) = (self.condition, self.predictor_lr, &self.params, &exec.out);
-        let mut inits = cell_inits(condition, lr, self.replications, self.trials, self.master_seed);
-        if let Some(s) = self.shard {
-            let r = s.range(self.replications);
-            inits = inits[r.start as usize..r.end as usize].to_vec();
-        }
+        let indices = self.shard.map_or(0..self.replications, |s| s.range(self.replications));
+        let inits =
+            CellInits { condition, predictor_lr: lr, trials: self.trials, master: self.master_seed, indices };
         // Each group opens the logs of its own replications (so at most
         // group size × threads files are open at once) and closes them when done.
-        let ids: Vec<LogIdentity> = inits.iter().map(|i| LogIdentity::of(condition, lr, i)).collect();
-        let open = log::opener(out.clone(), params.clone(), self.log, self.log_every, ids)?;
+        let of = inits.clone();
+        let identity = move |i: usize| LogIdentity::of(condition, lr, &of.init(i));
+        let open =
+            log::opener(out.clone(), params.clone(), self.log, self.log_every, &[(condition, lr)], identity)?;
         let plan = Plan {
             group_size: self.group_size,
             threads: exec.threads,
             recording: log::recording(self.log, self.log_every),
         };
         let checkpoints = exec.checkpoints(out, self.checkpoint_every);
-        let bar = progress::trials_bar(self.trials * inits.len() as u64, condition.name());
+        let bar = progress::trials_bar(self.trials.saturating_mul(inits.count() as u64), condition.name());
         let start = Instant::now();
         let ran = runner::run(&Model::new(params), &inits, plan, Some(&checkpoints), open, &|d| bar.inc(d));
         bar.finish_and_clear();
         let outcomes = exec.completed(ran)?.outcomes;
         let wall = start.elapsed().as_secs_f64();
 
-        let rows: Vec<ReplicationResult> = inits
-            .iter()
+        let rows: Vec<ReplicationResult> = (0..inits.count())
             .zip(&outcomes)
-            .map(|(init, o)| ReplicationResult::new(condition, lr, init.id, init.seed, params, o))
+            .map(|(i, o)| {
+                let init = inits.init(i);
+                ReplicationResult::new(condition, lr, init.id, init.seed, params, o)
+            })
             .collect();
         let file = RunFile {
             imsim_version: env!("CARGO_PKG_VERSION"),
@@ -110,11 +112,11 @@ impl RunJob {
         write_csv(out, &rows, params.objects.len())?;
         write_atomic(&out.join(MARKER), &json)?;
 
-        print!("{}", table(&rows));
+        crate::out!("{}", table(&rows));
         let what =
             format!("{} replications × {} trials of {condition} (η_p = {lr})", rows.len(), self.trials);
-        println!("{}", exec.throughput(&what, rows.iter().map(|r| r.moves).sum(), wall));
-        println!(
+        crate::outln!("{}", exec.throughput(&what, rows.iter().map(|r| r.moves).sum(), wall));
+        crate::outln!(
             "results written to {} (logs at level {} under {})",
             out.display(),
             self.log,

@@ -11,6 +11,7 @@
 use crate::cli::Shard;
 use crate::error::{Error, Result};
 use crate::experiment::Experiment;
+use crate::experiment::inits::ExperimentInits;
 use crate::outdir::write_atomic;
 use imsim_systems::digest::Digest;
 use serde::{Deserialize, Serialize};
@@ -36,9 +37,15 @@ pub struct Share {
 
 impl Share {
     /// The directory the share writes into under the job's directory `out`
-    /// (`out` itself, or the variant's sub-directory).
-    pub fn dir(&self, out: &Path) -> PathBuf {
-        self.variant.as_ref().map_or_else(|| out.to_path_buf(), |v| out.join(v))
+    /// (`out` itself, or the variant's sub-directory); a variant name that
+    /// is not a plain name (one that would lead outside `out`) is an error.
+    pub fn dir(&self, out: &Path) -> Result<PathBuf> {
+        self.variant.as_ref().map_or_else(|| Ok(out.to_path_buf()), |v| crate::paths::child(out, v))
+    }
+
+    /// The inits of the share's replications, in order.
+    pub fn inits(&self) -> ExperimentInits {
+        self.run.inits().part(self.part.clone())
     }
 
     /// The global indices of the share's replications.
@@ -132,7 +139,7 @@ impl ShardManifest {
         let bytes = match std::fs::read(&path) {
             Ok(b) => b,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-            Err(e) => return Err(Error::Input(format!("cannot read {}: {e}", path.display()))),
+            Err(e) => return Err(Error::unreadable("", &path, e)),
         };
         serde_json::from_slice(&bytes)
             .map(Some)
@@ -199,8 +206,7 @@ mod tests {
         let s = shares(&e, range(&e, Shard { k: 4, n: 4 }).unwrap());
         assert_eq!(s.len(), 1);
         assert_eq!((s[0].variant.as_deref(), s[0].offset, s[0].part.clone()), (Some("b"), 8, 4..8));
-        let inits = s[0].run.inits();
-        let held: Vec<(usize, u32)> = inits[s[0].part.clone()].iter().map(|(c, i)| (*c, i.id)).collect();
+        let held: Vec<(usize, u32)> = s[0].inits().iter().map(|(c, i)| (c, i.id)).collect();
         assert_eq!(held, [(1, 1), (1, 2), (2, 0), (2, 1)]);
         // 2/3 straddles the variants.
         let s = shares(&e, range(&e, Shard { k: 2, n: 3 }).unwrap());

@@ -1,4 +1,4 @@
-//! MCAP logs (SPEC §8): one file per replication, written while the batch
+//! MCAP logs (docs/model.md §8): one file per replication, written while the batch
 //! runs and readable without the run that made them.
 //!
 //! - [`messages`]: imsim's own channels (`/eval`, `/trial`) as serde types,
@@ -85,7 +85,7 @@ pub struct LogIdentity {
     pub predictor_lr: f64,
     /// Replication index within its cell.
     pub replication: u32,
-    /// The replication's seed (SPEC §7).
+    /// The replication's seed (docs/model.md §7).
     pub seed: u64,
 }
 
@@ -96,21 +96,31 @@ impl LogIdentity {
     }
 }
 
-/// Checks, before a run, that the logs of `ids` can be written under `dir`
-/// (valid options, writable directories), then returns what opens the logs
-/// of each group of a run: `open(range, saved)` creates the logs of
-/// `ids[range]` or, given a checkpoint's state, rebuilds them and goes on.
-pub fn opener(
+/// Checks, before a run, that the logs of the replications of `cells`
+/// (condition, η_p) can be written under `dir` (valid options, writable
+/// directories, created once per cell), then returns what opens the logs
+/// of each group of a run: `open(range, saved)` creates the logs of the
+/// replications at positions `range` of the run, `identity(position)`
+/// naming each, or, given a checkpoint's state, rebuilds them and goes on.
+/// Identities are made per group, never for the whole run at once.
+pub fn opener<F>(
     dir: PathBuf,
     params: Params,
     level: LogLevel,
     log_every: u64,
-    ids: Vec<LogIdentity>,
-) -> Result<impl Fn(Range<usize>, Option<&mut Decoder>) -> Result<LogSink> + Send + Sync + 'static> {
-    LogSink::check(&dir, &params, level, log_every, &ids)?;
-    Ok(move |range: Range<usize>, saved: Option<&mut Decoder>| match saved {
-        None => LogSink::create(&dir, &params, level, log_every, ids[range].to_vec()),
-        Some(d) => LogSink::resume(&dir, &params, level, log_every, ids[range].to_vec(), d),
+    cells: &[(Condition, f64)],
+    identity: F,
+) -> Result<impl Fn(Range<usize>, Option<&mut Decoder>) -> Result<LogSink> + Send + Sync + 'static>
+where
+    F: Fn(usize) -> LogIdentity + Send + Sync + 'static,
+{
+    LogSink::check(&dir, level, log_every, cells)?;
+    Ok(move |range: Range<usize>, saved: Option<&mut Decoder>| {
+        let ids = range.map(&identity).collect();
+        match saved {
+            None => LogSink::create(&dir, &params, level, log_every, ids),
+            Some(d) => LogSink::resume(&dir, &params, level, log_every, ids, d),
+        }
     })
 }
 
@@ -123,6 +133,7 @@ pub fn log_path(dir: &Path, id: &LogIdentity) -> PathBuf {
 /// Where replication `k` of cell (`condition`, `lr`) writes its log under
 /// `dir` (the seed does not enter the path).
 pub fn replication_log_path(dir: &Path, condition: Condition, lr: f64, k: u32) -> PathBuf {
+    let lr = crate::paths::number(lr);
     dir.join("logs").join(condition.name()).join(format!("lr-{lr}")).join(format!("rep-{k}.mcap"))
 }
 
@@ -143,7 +154,7 @@ pub fn moves_at(ns: u64) -> u64 {
     ns.saturating_sub(EPOCH_NS) / MOVE_NS
 }
 
-/// Whether evaluation `e` meets the competence criterion of `params` (SPEC
+/// Whether evaluation `e` meets the competence criterion of `params` (docs/model.md
 /// §5): every learnable task at or above `evaluation.criterion`. The same
 /// rule as the model's, so a log alone gives the run's trials to criterion.
 pub fn meets_criterion(params: &Params, e: &EvalRecord) -> bool {

@@ -8,6 +8,8 @@ use crate::error::{Error, Result};
 use imsim_systems::Params;
 use imsim_systems::digest::Digest;
 use imsim_systems::records::{EvalRecord, TrialRecord};
+use mcap::read::Options;
+use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::{MAGIC, MessageStream, Summary};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -68,12 +70,15 @@ fn input(path: &Path, what: impl std::fmt::Display) -> Error {
     Error::Input(format!("{}: {what}", path.display()))
 }
 
-/// How many messages a damaged file still yields, for the error message.
+/// How many messages a damaged file still yields (chunks whose CRC
+/// matches), for the error message.
 fn readable_messages(bytes: &[u8]) -> u64 {
-    match MessageStream::new(bytes) {
-        Ok(stream) => stream.take_while(|m| m.is_ok()).count() as u64,
-        Err(_) => 0,
-    }
+    let mut n = 0u64;
+    let _ = scan(bytes, |op, _| {
+        n += u64::from(op == mcap::records::op::MESSAGE);
+        true
+    });
+    n
 }
 
 fn truncated(path: &Path, bytes: &[u8], why: impl std::fmt::Display) -> Error {
@@ -84,6 +89,50 @@ fn truncated(path: &Path, bytes: &[u8], why: impl std::fmt::Display) -> Error {
             readable_messages(bytes)
         ),
     )
+}
+
+/// Checks every CRC of an MCAP file: each chunk's (of its uncompressed
+/// records), the data section's and the summary section's. A single changed
+/// byte anywhere in an imsim log fails one of them (or the structure).
+pub fn verify_crcs(bytes: &[u8]) -> mcap::McapResult<()> {
+    scan(bytes, |_, _| true)
+}
+
+/// The largest record [`scan`] accepts: the file's length, or 16 MiB if
+/// more (a chunk decompresses to more than its file length; no imsim record
+/// comes near), so a damaged length is an error, never a huge allocation.
+fn record_limit(bytes: &[u8]) -> usize {
+    bytes.len().max(16 << 20)
+}
+
+/// Reads an MCAP file's records from start to end, those inside chunks
+/// included, every CRC checked (a chunk's before any of its records is
+/// passed on) and record lengths bounded; calls `on(opcode, body)` for each
+/// until it returns false. Never panics on damaged bytes.
+pub fn scan(bytes: &[u8], mut on: impl FnMut(u8, &[u8]) -> bool) -> mcap::McapResult<()> {
+    let options = LinearReaderOptions::default()
+        .with_prevalidate_chunk_crcs(true)
+        .with_validate_data_section_crc(true)
+        .with_validate_summary_section_crc(true)
+        .with_record_length_limit(record_limit(bytes));
+    let mut reader = LinearReader::new_with_options(options);
+    let mut rest = bytes;
+    while let Some(event) = reader.next_event() {
+        match event? {
+            LinearReadEvent::ReadRequest(need) => {
+                let n = need.min(rest.len());
+                reader.insert(n).copy_from_slice(&rest[..n]);
+                reader.notify_read(n);
+                rest = &rest[n..];
+            }
+            LinearReadEvent::Record { opcode, data } => {
+                if !on(opcode, data) {
+                    return Ok(());
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Reads the imsim log at `path`. A file that is empty, not MCAP, truncated
@@ -103,6 +152,8 @@ pub fn read_log(path: &Path) -> Result<LogContents> {
     if !bytes.starts_with(MAGIC) {
         return Err(input(path, "not an MCAP file (it does not start with the MCAP magic bytes)"));
     }
+    // Every CRC first: no other parser sees damaged bytes.
+    verify_crcs(&bytes).map_err(|e| truncated(path, &bytes, format!("{e}")))?;
     let summary = match Summary::read(&bytes) {
         Ok(Some(s)) => s,
         Ok(None) => return Err(truncated(path, &bytes, "no summary section")),
@@ -157,7 +208,8 @@ pub fn read_log(path: &Path) -> Result<LogContents> {
     let (mut evals, mut trials) = (Vec::new(), Vec::new());
     let mut digest = Digest::default();
     let mut messages = 0u64;
-    let stream = MessageStream::new(&bytes).map_err(|e| truncated(path, &bytes, e))?;
+    let stream = MessageStream::new_with_options(&bytes, Options::ValidateChunkCrcs.into())
+        .map_err(|e| truncated(path, &bytes, e))?;
     for m in stream {
         let m = m.map_err(|e| truncated(path, &bytes, e))?;
         messages += 1;

@@ -20,10 +20,10 @@ use crate::batch::RecordSink;
 use crate::error::{Error, Result};
 use ::foxglove::Encode;
 use ::foxglove::messages::{JointStates, Log, SceneUpdate};
-use imsim_systems::Params;
 use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
 use imsim_systems::snapshot::{Decoded, Decoder, Encoder, SnapshotError, load_eval, save_eval};
-use mcap::records::{MessageHeader, Metadata};
+use imsim_systems::{Condition, Params};
+use mcap::records::{MessageHeader, Metadata, Record};
 use mcap::{Compression, WriteOptions, Writer};
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -61,14 +61,7 @@ struct ReplicationLog {
     file: File,
     /// Messages written.
     messages: u64,
-    eval: Channel,
-    /// The `/eval/trial` channel: each message follows its `/eval` message
-    /// with the same sequence number, so only its id is kept.
-    eval_trial: u16,
-    events: Channel,
-    trial: Option<Channel>,
-    joints: Option<Channel>,
-    scene: Option<Channel>,
+    channels: Channels,
     /// Simulated time of the last message written.
     last_time: u64,
     last_eval: Option<EvalRecord>,
@@ -85,6 +78,9 @@ pub struct LogSink {
     error: Option<Error>,
     /// The files are closed (the group's run is over or was interrupted).
     closed: bool,
+    /// Once closed: each file's identity and the messages it holds (what a
+    /// checkpoint of a finished group counts, for the resume to check).
+    finished: Vec<(LogIdentity, u64)>,
 }
 
 fn mcap_error(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -119,13 +115,83 @@ fn add_foxglove_channel<T: Encode>(
     add_channel(w, topic, (&s.name, &s.encoding, &s.data), &T::get_message_encoding())
 }
 
+/// A log's channels (id and next sequence number), by topic; a level
+/// without trials or steps has no `/trial` or `/arm/*` channel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Channels {
+    eval: Channel,
+    /// The `/eval/trial` channel: each message follows its `/eval` message
+    /// with the same sequence number, so only its id is kept.
+    eval_trial: u16,
+    events: Channel,
+    trial: Option<Channel>,
+    joints: Option<Channel>,
+    scene: Option<Channel>,
+}
+
+impl Channels {
+    /// Every channel's id and topic.
+    fn topics(&self) -> Vec<(u16, &'static str)> {
+        let optional = [(self.trial, TRIAL_TOPIC), (self.joints, JOINTS_TOPIC), (self.scene, SCENE_TOPIC)];
+        let mut topics = vec![
+            (self.eval.id, EVAL_TOPIC),
+            (self.eval_trial, EVAL_TRIAL_TOPIC),
+            (self.events.id, EVENTS_TOPIC),
+        ];
+        topics.extend(optional.iter().filter_map(|(c, t)| c.map(|c| (c.id, *t))));
+        topics
+    }
+
+    /// Takes the sequence numbers of `saved` (a checkpoint's), if it has
+    /// the same channels with the same ids as this freshly opened file;
+    /// false (nothing taken) if not.
+    fn take_counters(&mut self, saved: &Channels) -> bool {
+        let fits = self.topics() == saved.topics();
+        if fits {
+            *self = *saved;
+        }
+        fits
+    }
+
+    fn save(&self, e: &mut Encoder) {
+        let channel = |e: &mut Encoder, c: Option<Channel>| {
+            e.bool(c.is_some());
+            let c = c.unwrap_or(Channel { id: 0, sequence: 0 });
+            e.u32(u32::from(c.id));
+            e.u32(c.sequence);
+        };
+        channel(e, Some(self.eval));
+        e.u32(u32::from(self.eval_trial));
+        channel(e, Some(self.events));
+        channel(e, self.trial);
+        channel(e, self.joints);
+        channel(e, self.scene);
+    }
+
+    fn load(d: &mut Decoder) -> Decoded<Self> {
+        let id =
+            |d: &mut Decoder| u16::try_from(d.u32()?).map_err(|_| SnapshotError("bad channel id".into()));
+        let channel = |d: &mut Decoder| -> Decoded<Option<Channel>> {
+            let some = d.bool()?;
+            let id = id(d)?;
+            let sequence = d.u32()?;
+            Ok(some.then_some(Channel { id, sequence }))
+        };
+        let missing = || SnapshotError("a log without its /eval or /events channel".into());
+        let eval = channel(d)?.ok_or_else(missing)?;
+        let eval_trial = id(d)?;
+        let events = channel(d)?.ok_or_else(missing)?;
+        Ok(Self { eval, eval_trial, events, trial: channel(d)?, joints: channel(d)?, scene: channel(d)? })
+    }
+}
+
 /// Where a replication's log stood at a checkpoint: what it had written and
 /// the writer's counters, so [`LogSink::resume`] can rebuild the file from
 /// its first `messages` messages and go on.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct LogState {
     messages: u64,
-    channels: [Option<Channel>; 5],
+    channels: Channels,
     last_time: u64,
     last_eval: Option<EvalRecord>,
     criterion: Option<u64>,
@@ -134,12 +200,7 @@ struct LogState {
 impl LogState {
     fn save(&self, e: &mut Encoder) {
         e.u64(self.messages);
-        for c in &self.channels {
-            e.bool(c.is_some());
-            let c = c.unwrap_or(Channel { id: 0, sequence: 0 });
-            e.u32(u32::from(c.id));
-            e.u32(c.sequence);
-        }
+        self.channels.save(e);
         e.u64(self.last_time);
         e.bool(self.last_eval.is_some());
         if let Some(r) = &self.last_eval {
@@ -150,13 +211,7 @@ impl LogState {
 
     fn load(d: &mut Decoder) -> Decoded<Self> {
         let messages = d.u64()?;
-        let mut channels = [None; 5];
-        for c in &mut channels {
-            let some = d.bool()?;
-            let id = u16::try_from(d.u32()?).map_err(|_| SnapshotError("bad channel id".into()))?;
-            let sequence = d.u32()?;
-            *c = some.then_some(Channel { id, sequence });
-        }
+        let channels = Channels::load(d)?;
         let last_time = d.u64()?;
         let last_eval = if d.bool()? { Some(load_eval(d)?) } else { None };
         Ok(Self { messages, channels, last_time, last_eval, criterion: d.opt_u64()? })
@@ -211,37 +266,13 @@ impl ReplicationLog {
                 state.messages
             ))
         };
-        let mut stream = mcap::read::RawMessageStream::new(&old).map_err(|_| short(0))?;
-        let mut topics: Vec<(u16, &str)> = log.channels().iter().flatten().map(|(c, t)| (c.id, *t)).collect();
-        topics.push((log.eval_trial, EVAL_TRIAL_TOPIC));
-        for read in 0..state.messages {
-            let m = stream.next().and_then(|m| m.ok()).ok_or_else(|| short(read))?;
-            let topic = stream.get_channel(m.header.channel_id).map(|c| c.topic.clone());
-            if topic.as_deref() != topics.iter().find(|(id, _)| *id == m.header.channel_id).map(|(_, t)| *t) {
-                return Err(Error::Input(format!(
-                    "cannot resume: {} does not match its checkpoint (message {read} is on an unknown channel)",
-                    path.display()
-                )));
-            }
-            log.writer.write_to_known_channel(&m.header, &m.data).map_err(|e| mcap_error(&part, disk(e)))?;
-        }
-        let [eval, events, trial, joints, scene] = state.channels;
-        let mismatch = || {
-            Error::Input(format!(
+        log.copy_from(&old, state.messages, &part, short)?;
+        if !log.channels.take_counters(&state.channels) {
+            return Err(Error::Input(format!(
                 "cannot resume: {} does not match its checkpoint's channels",
                 path.display()
-            ))
-        };
-        let same = |ours: Option<Channel>, saved: Option<Channel>| match (ours, saved) {
-            (Some(o), Some(s)) if o.id == s.id => Ok(Some(s)),
-            (None, None) => Ok(None),
-            _ => Err(mismatch()),
-        };
-        log.eval = same(Some(log.eval), eval)?.ok_or_else(mismatch)?;
-        log.events = same(Some(log.events), events)?.ok_or_else(mismatch)?;
-        log.trial = same(log.trial, trial)?;
-        log.joints = same(log.joints, joints)?;
-        log.scene = same(log.scene, scene)?;
+            )));
+        }
         log.messages = state.messages;
         log.last_time = state.last_time;
         log.last_eval = state.last_eval;
@@ -251,21 +282,98 @@ impl ReplicationLog {
         Ok(log)
     }
 
-    /// The file's channels with their topics, in the order of [`LogState::channels`].
-    fn channels(&self) -> [Option<(Channel, &'static str)>; 5] {
-        [
-            Some((self.eval, EVAL_TOPIC)),
-            Some((self.events, EVENTS_TOPIC)),
-            self.trial.map(|c| (c, TRIAL_TOPIC)),
-            self.joints.map(|c| (c, JOINTS_TOPIC)),
-            self.scene.map(|c| (c, SCENE_TOPIC)),
-        ]
+    /// Checks the log of a replication whose run had finished at the
+    /// checkpoint, which counted its `messages`: a complete, undamaged file
+    /// holding them is kept; a file that lost only its end (summary,
+    /// footer) or has a damaged summary is rebuilt from its first
+    /// `messages` messages; one that lost messages (missing, emptied,
+    /// truncated, a chunk damaged) cannot be rebuilt and is refused, named.
+    fn check_finished(
+        dir: &Path,
+        level: LogLevel,
+        log_every: u64,
+        identity: LogIdentity,
+        config_json: &str,
+        messages: u64,
+    ) -> Result<()> {
+        let path = log_path(dir, &identity);
+        if let Ok(log) = super::read_log(&path)
+            && log.messages == messages
+            && log.identity == identity
+        {
+            return Ok(());
+        }
+        let lost = |what: String| {
+            Error::Input(format!(
+                "cannot resume: {}, the log of a replication that had finished, {what}; it cannot be rebuilt: restore it, or start over with --force",
+                path.display()
+            ))
+        };
+        let old = std::fs::read(&path).map_err(|e| lost(format!("cannot be read ({e})")))?;
+        let part = path.with_extension("mcap.part");
+        let mut log = Self::open(path.clone(), &part, level, log_every, identity, config_json)?;
+        let copied = log
+            .copy_from(&old, messages, &part, |read| {
+                lost(format!("holds {read} readable messages of the {messages} its checkpoint counts"))
+            })
+            .and_then(|()| log.close_file());
+        if let Err(e) = copied {
+            let _ = std::fs::remove_file(&part);
+            return Err(e);
+        }
+        std::fs::rename(&part, &path).map_err(|e| mcap_error(&path, e))
+    }
+
+    /// Copies the first `n` messages of `old` (an MCAP file's bytes, chunk
+    /// CRCs checked) into this new log, being written at `at`. Fewer
+    /// readable messages are the error `short(read)`; a message on a
+    /// channel this log does not have is an error too.
+    fn copy_from(&mut self, old: &[u8], n: u64, at: &Path, short: impl Fn(u64) -> Error) -> Result<()> {
+        let ours = self.channels.topics();
+        let mut theirs: BTreeMap<u16, String> = BTreeMap::new();
+        let (mut read, mut failed) = (0u64, None);
+        // Chunk CRCs are checked before a chunk's messages are passed on.
+        let _ = super::read::scan(old, |op, body| {
+            if read == n {
+                return false;
+            }
+            match mcap::parse_record(op, body) {
+                Ok(Record::Channel(c)) => {
+                    theirs.insert(c.id, c.topic);
+                }
+                Ok(Record::Message { header, data }) => {
+                    let topic = theirs.get(&header.channel_id).map(String::as_str);
+                    if topic.is_none()
+                        || topic != ours.iter().find(|(id, _)| *id == header.channel_id).map(|(_, t)| *t)
+                    {
+                        failed = Some(Error::Input(format!(
+                            "cannot resume: {} does not match its checkpoint (message {read} is on an unknown channel)",
+                            self.path.display()
+                        )));
+                        return false;
+                    }
+                    if let Err(e) = self.writer.write_to_known_channel(&header, &data) {
+                        failed = Some(mcap_error(at, disk(e)));
+                        return false;
+                    }
+                    read += 1;
+                }
+                Ok(_) => {}
+                Err(_) => return false,
+            }
+            true
+        });
+        match failed {
+            Some(e) => Err(e),
+            None if read < n => Err(short(read)),
+            None => Ok(()),
+        }
     }
 
     fn state(&self) -> LogState {
         LogState {
             messages: self.messages,
-            channels: self.channels().map(|c| c.map(|(c, _)| c)),
+            channels: self.channels,
             last_time: self.last_time,
             last_eval: self.last_eval,
             criterion: self.criterion,
@@ -295,9 +403,7 @@ impl ReplicationLog {
         config_json: &str,
     ) -> Result<Self> {
         if let Some(parent) = path.parent() {
-            std::fs::create_dir_all(parent).map_err(|e| {
-                Error::Output(format!("cannot create log directory {}: {e}", parent.display()))
-            })?;
+            std::fs::create_dir_all(parent).map_err(|e| Error::io("create log directory", parent, e))?;
         }
         let file = File::create(at).map_err(|e| {
             let hint = if e.raw_os_error() == Some(24) {
@@ -372,12 +478,7 @@ impl ReplicationLog {
             writer,
             file: handle,
             messages: 0,
-            eval,
-            eval_trial,
-            events,
-            trial,
-            joints,
-            scene,
+            channels: Channels { eval, eval_trial, events, trial, joints, scene },
             last_time: sim_time(0),
             last_eval: None,
             criterion: None,
@@ -421,14 +522,14 @@ impl ReplicationLog {
     }
 
     fn write_event(&mut self, t: u64, message: String) -> Result<()> {
-        self.events = self.write_proto(self.events, t, &event(t, message))?;
+        self.channels.events = self.write_proto(self.channels.events, t, &event(t, message))?;
         Ok(())
     }
 
     fn eval(&mut self, params: &Params, r: &EvalRecord) -> Result<()> {
         let t = sim_time(r.moves);
-        let at = Channel { id: self.eval_trial, ..self.eval };
-        self.eval = self.write_json(self.eval, t, &Evaluation::from(r))?;
+        let at = Channel { id: self.channels.eval_trial, ..self.channels.eval };
+        self.channels.eval = self.write_json(self.channels.eval, t, &Evaluation::from(r))?;
         self.write_json(at, t, &EvaluationTrial { trial: r.trial })?;
         self.last_eval = Some(*r);
         if self.criterion.is_none() && meets_criterion(params, r) {
@@ -444,7 +545,7 @@ impl ReplicationLog {
     }
 
     fn trial(&mut self, r: &TrialRecord) -> Result<()> {
-        if let Some(ch) = self.trial {
+        if let Some(ch) = self.channels.trial {
             // Sequence 0 ("not set" to the MCAP libraries): the `trial` field numbers
             // the messages, and a counter costs 3.5 B a message after zstd (README, "Logs").
             self.write_json(Channel { sequence: 0, ..ch }, sim_time(r.moves_total), &Trial::from(r))?;
@@ -454,17 +555,17 @@ impl ReplicationLog {
 
     fn movement(&mut self, params: &Params, r: &MoveRecord) -> Result<()> {
         let t = sim_time(r.moves_total);
-        if let (Some(j), Some(s)) = (self.joints, self.scene) {
-            self.joints = Some(self.write_proto(j, t, &joints(r))?);
-            self.scene = Some(self.write_proto(s, t, &scene(params, r))?);
+        if let (Some(j), Some(s)) = (self.channels.joints, self.channels.scene) {
+            self.channels.joints = Some(self.write_proto(j, t, &joints(r))?);
+            self.channels.scene = Some(self.write_proto(s, t, &scene(params, r))?);
         }
         Ok(())
     }
 
-    /// Writes the run-end event, the summary and the footer, and flushes.
     /// Writes the run-end event (or, when `interrupted` says why, an
     /// interruption event), the summary and the footer, and syncs the file.
-    fn finish(mut self, interrupted: Option<&str>) -> Result<()> {
+    /// Returns the messages the file holds.
+    fn finish(mut self, interrupted: Option<&str>) -> Result<u64> {
         let end = match self.last_eval {
             _ if interrupted.is_some() => format!("run interrupted: {}", interrupted.unwrap_or_default()),
             Some(e) => format!(
@@ -477,14 +578,20 @@ impl ReplicationLog {
         };
         let t = self.last_time;
         let written = self.write_event(t, end);
-        let finished = self.writer.finish().map_err(|e| mcap_error(&self.path, disk(e)));
-        let flushed = self
-            .writer
+        let messages = self.messages;
+        written.and(self.close_file()).map(|()| messages)
+    }
+
+    /// Writes the summary and the footer and syncs the file.
+    fn close_file(self) -> Result<()> {
+        let mut writer = self.writer;
+        let finished = writer.finish().map_err(|e| mcap_error(&self.path, disk(e)));
+        let flushed = writer
             .into_inner()
             .into_inner()
             .map_err(|e| mcap_error(&self.path, e.into_error()))
             .and_then(|f| f.sync_all().map_err(|e| mcap_error(&self.path, e)));
-        written.and(finished.map(|_| ())).and(flushed)
+        finished.map(|_| ()).and(flushed)
     }
 }
 
@@ -510,13 +617,15 @@ impl LogSink {
             .into_iter()
             .map(|id| ReplicationLog::create(dir, params, level, log_every, id, &config_json))
             .collect::<Result<Vec<_>>>()?;
-        Ok(Self { logs, params: params.clone(), error: None, closed: false })
+        Ok(Self { logs, params: params.clone(), error: None, closed: false, finished: Vec::new() })
     }
 
     /// Goes on with the logs of an interrupted run from the state a
     /// [`LogSink::save`] wrote: each file is rebuilt from its first messages
     /// (those the checkpoint counts; later ones are dropped, as the run
-    /// makes them again), or nothing is opened if the sink had closed.
+    /// makes them again). If the sink had closed (its group had finished),
+    /// nothing is opened: each file is checked to hold the messages the
+    /// checkpoint counts, and rebuilt from them or refused when it does not.
     pub fn resume(
         dir: &Path,
         params: &Params,
@@ -526,17 +635,27 @@ impl LogSink {
         d: &mut Decoder,
     ) -> Result<Self> {
         let bad = |e: SnapshotError| Error::Input(format!("cannot resume the logs: bad checkpoint ({e})"));
-        let mut sink =
-            Self { logs: Vec::new(), params: params.clone(), error: None, closed: d.bool().map_err(bad)? };
-        if sink.closed {
-            return Ok(sink);
-        }
+        let mut sink = Self {
+            logs: Vec::new(),
+            params: params.clone(),
+            error: None,
+            closed: d.bool().map_err(bad)?,
+            finished: Vec::new(),
+        };
         let n = d.u64().map_err(bad)?;
         if n != identities.len() as u64 {
             return Err(bad(SnapshotError(format!("{n} logs saved for {} replications", identities.len()))));
         }
         let config_json = serde_json::to_string(params)
             .map_err(|e| Error::Output(format!("cannot encode the configuration: {e}")))?;
+        if sink.closed {
+            for id in identities {
+                let messages = d.u64().map_err(bad)?;
+                ReplicationLog::check_finished(dir, level, log_every, id, &config_json, messages)?;
+                sink.finished.push((id, messages));
+            }
+            return Ok(sink);
+        }
         for id in identities {
             let state = LogState::load(d).map_err(bad)?;
             sink.logs.push(ReplicationLog::resume(dir, level, log_every, id, &config_json, &state)?);
@@ -553,6 +672,8 @@ impl LogSink {
         }
         e.bool(self.closed);
         if self.closed {
+            e.u64(self.finished.len() as u64);
+            self.finished.iter().for_each(|(_, messages)| e.u64(*messages));
             return Ok(());
         }
         e.u64(self.logs.len() as u64);
@@ -570,33 +691,25 @@ impl LogSink {
         let mut first = self.error.take();
         self.closed = true;
         for log in std::mem::take(&mut self.logs) {
-            if let Err(e) = log.finish(interrupted)
-                && first.is_none()
-            {
-                first = Some(e);
+            let identity = log.identity;
+            match log.finish(interrupted) {
+                Ok(messages) => self.finished.push((identity, messages)),
+                Err(e) => first = first.or(Some(e)),
             }
         }
         first.map_or(Ok(()), Err)
     }
 
     /// Checks, before a run, what [`LogSink::create`] will need: valid
-    /// options and writable log directories for every identity.
-    pub fn check(
-        dir: &Path,
-        params: &Params,
-        level: LogLevel,
-        log_every: u64,
-        identities: &[LogIdentity],
-    ) -> Result<()> {
-        let _ = params;
+    /// options and a writable log directory for each cell (condition, η_p),
+    /// created once per cell however many replications it holds.
+    pub fn check(dir: &Path, level: LogLevel, log_every: u64, cells: &[(Condition, f64)]) -> Result<()> {
         if level == LogLevel::Steps && log_every == 0 {
             return Err(Error::Input("--log-every must be >= 1 with --log steps".to_string()));
         }
-        for id in identities {
-            if let Some(parent) = log_path(dir, id).parent() {
-                std::fs::create_dir_all(parent).map_err(|e| {
-                    Error::Output(format!("cannot create log directory {}: {e}", parent.display()))
-                })?;
+        for &(condition, lr) in cells {
+            if let Some(parent) = super::replication_log_path(dir, condition, lr, 0).parent() {
+                std::fs::create_dir_all(parent).map_err(|e| Error::io("create log directory", parent, e))?;
             }
         }
         Ok(())
