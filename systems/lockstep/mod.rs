@@ -1,7 +1,7 @@
 //! The lockstep form of a move (issue 16): while a chunk runs a burst of
 //! moves, its replications inside a trial live in packets of [`L`] lanes of
 //! one predictor kind, and one fused pass per packet makes the move of all
-//! of them ([`kernel`]), on the instruction set chosen at start
+//! of them (`kernel.rs`), on the instruction set chosen at start
 //! ([`Isa::current`]).
 //!
 //! The packets are a resource of the chunk's world, [`Packets`], present

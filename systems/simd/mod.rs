@@ -12,7 +12,7 @@
 //! the packed state does not depend on it either.
 //!
 //! Kernels are written once, generic over [`Lane`], `#[inline(always)]`, and
-//! instantiated by [`dispatch!`] inside a `#[target_feature]` function per
+//! instantiated by `lanes_entry!` inside a `#[target_feature]` function per
 //! instruction set, chosen at run time ([`Isa::active`]).
 
 mod exp;
