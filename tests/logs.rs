@@ -318,7 +318,8 @@ fn inspect_agrees_with_run_on_trials_to_criterion() {
     let results: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("results.json")).unwrap()).unwrap();
     let reps = results["replications"].as_array().unwrap();
-    // The instruction set that ran is recorded (outside every digest).
+    // The instruction set that ran is recorded in results.json (outside
+    // every digest; not in the logs, whose bytes must not depend on the machine).
     let isa = results["isa"].as_str().unwrap();
     assert!(isa.parse::<imsim_systems::simd::Isa>().is_ok_and(|i| i.available()), "isa {isa}");
     let mut reached = 0;
@@ -332,15 +333,13 @@ fn inspect_agrees_with_run_on_trials_to_criterion() {
         assert_eq!(got["final_performance"], r["final_performance"], "replication {k}");
         assert_eq!(got["identity"]["seed"], r["seed"]);
         assert_eq!(got["moves"], r["moves"]);
-        assert_eq!(got["isa"], results["isa"]);
         reached += usize::from(!r["trials_to_criterion"].is_null());
     }
     assert!(reached > 0 && reached < reps.len(), "a mix of reached ({reached}) and not reached");
     let out = imsim(&["inspect", dir.join("logs/tp/lr-0.05/rep-0.mcap").to_str().unwrap()]);
     let text = String::from_utf8(out.stdout).unwrap();
     let seed = reps[0]["seed"].to_string();
-    let isa = format!("isa {isa})");
-    for want in ["/eval", "imsim.Evaluation", "/events", "foxglove.Log", "trials to 95%", &seed, &isa] {
+    for want in ["/eval", "imsim.Evaluation", "/events", "foxglove.Log", "trials to 95%", &seed] {
         assert!(text.contains(want), "{want:?} missing from:\n{text}");
     }
 }

@@ -19,8 +19,6 @@ pub struct Inspection {
     pub identity: LogIdentity,
     /// Version of imsim that wrote the log.
     pub imsim_version: String,
-    /// The instruction set that stepped the replication, if the log says.
-    pub isa: Option<String>,
     /// Log level it was written at.
     pub level: LogLevel,
     /// `--log-every` of the run.
@@ -61,7 +59,6 @@ impl Inspection {
             file: file.to_string(),
             identity: log.identity,
             imsim_version: log.imsim_version.clone(),
-            isa: log.isa.clone(),
             level: log.level,
             log_every: log.log_every,
             messages: log.messages,
@@ -83,15 +80,14 @@ impl Inspection {
         let _ = writeln!(s, "log          {}", self.file);
         let _ = writeln!(
             s,
-            "replication  {} η_p={} #{} seed {} (imsim {}, level {}, log every {}, isa {})",
+            "replication  {} η_p={} #{} seed {} (imsim {}, level {}, log every {})",
             id.condition,
             id.predictor_lr,
             id.replication,
             id.seed,
             self.imsim_version,
             self.level,
-            self.log_every,
-            self.isa.as_deref().unwrap_or("unrecorded")
+            self.log_every
         );
         let _ = writeln!(s, "messages     {} (digest {})", self.messages, self.digest);
         let _ = writeln!(

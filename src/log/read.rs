@@ -43,9 +43,6 @@ pub struct LogContents {
     pub params: Params,
     /// Version of imsim that wrote the log.
     pub imsim_version: String,
-    /// The instruction set that stepped the replication (`avx512`, `avx2`,
-    /// `sse2`, `portable`; absent in logs older than issue 16).
-    pub isa: Option<String>,
     /// The log level it was written at.
     pub level: LogLevel,
     /// `--log-every` of the run (the sampling of `steps`).
@@ -267,7 +264,6 @@ pub fn read_log(path: &Path) -> Result<LogContents> {
         identity,
         params,
         imsim_version: field("imsim_version")?.to_string(),
-        isa: metadata.get("isa").cloned(),
         level,
         log_every,
         channels,

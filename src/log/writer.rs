@@ -430,8 +430,6 @@ impl ReplicationLog {
         // recording's start from the chunk indexes and put it in 1970 (issue 13).
         let metadata = BTreeMap::from([
             ("imsim_version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
-            // Which instruction set stepped the replication (not in any digest).
-            ("isa".to_string(), imsim_systems::simd::Isa::active().name().to_string()),
             ("condition".to_string(), identity.condition.name().to_string()),
             ("predictor_lr".to_string(), identity.predictor_lr.to_string()),
             ("replication".to_string(), identity.replication.to_string()),
