@@ -77,18 +77,22 @@ fn issue_13_every_chunk_holds_messages_at_every_level_interrupted_and_resumed() 
         logs.iter().for_each(|p| assert_viewer_ready(p));
     }
     // Interrupted at the first move and between checkpoints: the closed logs,
-    // then the logs `resume` rebuilds from the checkpoints and finishes.
+    // then the logs `resume` rebuilds from the checkpoints and finishes. The
+    // interruption stops every group, so a group that had not started yet
+    // (the second worker was slower to begin) has no log until the resume.
     for halt in ["1", "17000"] {
         let out = dir.join(format!("halted-{halt}"));
         let stopped = run(&out, "steps", &["--halt-after", halt]);
         assert_eq!(stopped.status.code(), Some(130), "{}", stderr(&stopped));
         let logs = logs_under(&out);
-        assert_eq!(logs.len(), 2);
+        assert!(!logs.is_empty() && logs.len() <= 2, "{logs:?}");
         logs.iter().for_each(|p| assert_viewer_ready(p));
         let resumed = imsim(&["resume", out.to_str().unwrap()]);
         assert!(resumed.status.success(), "{}", stderr(&resumed));
-        assert_eq!(logs_under(&out), logs);
-        logs.iter().for_each(|p| assert_viewer_ready(p));
+        let all = logs_under(&out);
+        assert_eq!(all.len(), 2);
+        assert!(logs.iter().all(|p| all.contains(p)), "the halted run's logs are kept");
+        all.iter().for_each(|p| assert_viewer_ready(p));
     }
 }
 
