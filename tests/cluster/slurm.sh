@@ -61,13 +61,23 @@ export SLURM_CONF=$tmp/slurm.conf
 cleanup() {
     status=$?
     scancel --quiet --user=root 2>/dev/null || true
+    local pids=()
     for pidfile in "$tmp/d.pid" "$tmp/ctld.pid" "$tmp/munge/munged.pid"; do
         if [ -s "$pidfile" ]; then
-            kill "$(cat "$pidfile")" 2>/dev/null || true
+            pids+=("$(cat "$pidfile")")
+            kill "${pids[-1]}" 2>/dev/null || true
         fi
     done
+    # The daemons write their state while they stop: wait (up to 10 s) for
+    # them to be gone before the directory is removed.
+    for _ in $(seq 1 100); do
+        alive=0
+        for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
+        [ "$alive" = 0 ] && break
+        sleep 0.1
+    done
     if [ "$status" = 0 ]; then
-        rm -rf "$tmp"
+        rm -rf "$tmp" 2>/dev/null || { sleep 1; rm -rf "$tmp"; } || true
     else
         echo "slurm.sh: the cluster's files and logs are kept in $tmp" >&2
     fi
