@@ -14,7 +14,7 @@
 // The constants are libm's, digit for digit as in its source (the same doubles).
 #![allow(clippy::excessive_precision, clippy::approx_constant)]
 
-use super::{L, Lane};
+use super::{L, Lane, from_high};
 
 const LN2HI: f64 = 6.93147180369123816490e-01;
 const LN2LO: f64 = 1.90821492927058770002e-10;
@@ -24,11 +24,6 @@ const P2: f64 = -2.77777777770155933842e-03;
 const P3: f64 = 6.61375632143793436117e-05;
 const P4: f64 = -1.65339022054652515390e-06;
 const P5: f64 = 4.13813679705723846039e-08;
-
-/// The first double whose high word is `hi`.
-const fn from_high(hi: u64) -> f64 {
-    f64::from_bits(hi << 32)
-}
 
 /// |x| ≥ this (high word ≥ 0x4086232b): special cases, done by libm.
 const SPECIAL: f64 = from_high(0x4086232b);

@@ -35,6 +35,12 @@ pub(crate) use x86::{Avx2, Avx512, Sse2};
 
 use core::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
+/// The first double whose high word is `hi` (libm states its branch
+/// thresholds as high words; `exp` and `sincos` compare with these doubles).
+const fn from_high(hi: u64) -> f64 {
+    f64::from_bits(hi << 32)
+}
+
 /// Replications per packet (lanes of one [`Lane`] value).
 pub const L: usize = 8;
 

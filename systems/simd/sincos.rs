@@ -12,7 +12,7 @@
 // The constants are libm's, digit for digit as in its source (the same doubles).
 #![allow(clippy::excessive_precision, clippy::approx_constant)]
 
-use super::{L, Lane};
+use super::{L, Lane, from_high};
 
 const PIO2_1: f64 = 1.57079632673412561417e+00;
 const PIO2_1T: f64 = 6.07710050650619224932e-11;
@@ -28,11 +28,6 @@ const C3: f64 = 2.48015872894767294178e-05;
 const C4: f64 = -2.75573143513906633035e-07;
 const C5: f64 = 2.08757232129817482790e-09;
 const C6: f64 = -1.13596475577881948265e-11;
-
-/// The first double whose high word is `hi`.
-const fn from_high(hi: u64) -> f64 {
-    f64::from_bits(hi << 32)
-}
 
 /// |x| below this (high word < 0x3e46a09e): sincos = (x, 1), done by libm.
 const TINY: f64 = from_high(0x3e46a09e);
