@@ -140,20 +140,15 @@ impl Chunk {
         self.world.resource::<Signals>().finished.load(Ordering::Relaxed) as usize >= self.entities.len()
     }
 
-    /// Up to `moves` schedule runs, fewer if the chunk finishes: one burst
-    /// of the lockstep form, the replications inside a trial in packets from
-    /// its start to its end (the components are the whole state outside).
+    /// A burst of `moves` moves (fewer for replications whose run ends):
+    /// one run of the lockstep schedule, the replications inside a trial in
+    /// packets (the components are the whole state outside a burst).
     fn advance(&mut self, moves: u64) {
         if self.is_finished() {
             return;
         }
-        lockstep::begin(&mut self.world);
-        for _ in 0..moves {
-            if self.is_finished() {
-                break;
-            }
-            self.schedule.run(&mut self.world);
-        }
+        lockstep::begin(&mut self.world, moves);
+        self.schedule.run(&mut self.world);
         lockstep::end(&mut self.world);
     }
 

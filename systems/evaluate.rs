@@ -32,36 +32,59 @@ pub fn evaluate(
         Option<&TpPiPredictor>,
     )>,
 ) {
-    let model = &*model;
-    let signals = &*signals;
     q.iter_mut().for_each(
         |(mut trial, mut competence, mut streams, mut outbox, experts, selector, tp, pi)| {
-            if !competence.eval_due {
-                return;
-            }
-            let c = &mut *competence;
-            let task_u = tp.map(|p| &p.u).or(pi.map(|p| &p.u));
-            let record = evaluation(model, c, experts, selector, task_u, &mut streams.eval);
-            c.eval_due = false;
-            c.evaluations += 1;
-            c.performance = record.performance;
-            let reached = (0..model.n_tasks)
-                .filter(|&t| model.learnable[t] && evaluated(selector, t))
-                .all(|t| record.performance[t] >= model.criterion);
-            if reached && c.trials_to_criterion.is_none() {
-                c.trials_to_criterion = Some(c.trials_done);
-            }
-            c.record_digest = digest_record(c.record_digest, &record);
-            c.window_trials = [0; MAX_TASKS];
-            c.window_prediction = [0.0; MAX_TASKS];
-            outbox.0.push(Record::Eval(record));
-            signals.outbox_pending.store(true, Ordering::Relaxed);
-            if c.trials_done >= c.trials_target || (c.stop_at_criterion && reached) {
-                trial.phase = TrialPhase::Finished;
-                signals.finished.fetch_add(1, Ordering::Relaxed);
+            if competence.eval_due {
+                let task_u = tp.map(|p| &p.u).or(pi.map(|p| &p.u));
+                evaluate_one(
+                    &model,
+                    &signals,
+                    &mut trial,
+                    &mut competence,
+                    &mut streams,
+                    &mut outbox,
+                    experts,
+                    selector,
+                    task_u,
+                );
             }
         },
     );
+}
+
+/// The evaluation of one replication that is due: the record, the
+/// criterion check, and the end of a run that is over.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn evaluate_one(
+    model: &Model,
+    signals: &Signals,
+    trial: &mut TrialState,
+    c: &mut Competence,
+    streams: &mut Streams,
+    outbox: &mut Outbox,
+    experts: &Experts,
+    selector: &Selector,
+    task_u: Option<&[f64; MAX_TASKS]>,
+) {
+    let record = evaluation(model, c, experts, selector, task_u, &mut streams.eval);
+    c.eval_due = false;
+    c.evaluations += 1;
+    c.performance = record.performance;
+    let reached = (0..model.n_tasks)
+        .filter(|&t| model.learnable[t] && evaluated(selector, t))
+        .all(|t| record.performance[t] >= model.criterion);
+    if reached && c.trials_to_criterion.is_none() {
+        c.trials_to_criterion = Some(c.trials_done);
+    }
+    c.record_digest = digest_record(c.record_digest, &record);
+    c.window_trials = [0; MAX_TASKS];
+    c.window_prediction = [0.0; MAX_TASKS];
+    outbox.0.push(Record::Eval(record));
+    signals.outbox_pending.store(true, Ordering::Relaxed);
+    if c.trials_done >= c.trials_target || (c.stop_at_criterion && reached) {
+        trial.phase = TrialPhase::Finished;
+        signals.finished.fetch_add(1, Ordering::Relaxed);
+    }
 }
 
 /// Whether task `t` is evaluated: every task, or a lone expert's own task.

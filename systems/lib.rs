@@ -1,14 +1,17 @@
 //! The ECS model of imsim: the components of one replication, the model
 //! kernels of docs/model.md §1–§5, and the systems that advance every replication of a
-//! world by exactly one arm move per schedule run.
+//! world: by one arm move per run of the per-replication schedule, by a burst
+//! of moves per run of the lockstep one.
 //!
 //! A replication is one entity. Its arm, its eight actor-critic experts, its
 //! selector, its predictor (one component type per condition), its two random
 //! streams, its trial state and its competence record are components
 //! ([`components`]). The systems, one file each, run in the order that
-//! [`build_step_schedule`] declares once: evaluate, select, act, sense,
-//! reward, TD update, predict, trial end; the middle five run as one fused
-//! pass over packets of 8 replications in lockstep ([`lockstep`], [`simd`]). Every system touches only the
+//! [`build_reference_schedule`] declares once: evaluate, select, act, sense,
+//! reward, TD update, predict, trial end; in the lockstep form
+//! ([`build_step_schedule`], [`lockstep`], [`simd`]) the middle five run as
+//! one fused pass over packets of 8 replications, each packet making a burst
+//! of moves in a row. Every system touches only the
 //! components of its own entity, so a replication's bits depend on nothing but
 //! its seed and the parameters (docs/model.md §7).
 #![deny(missing_docs)]
@@ -82,21 +85,18 @@ fn phased_schedule() -> Schedule {
     schedule
 }
 
-/// Builds the schedule of one move in the lockstep form (issue 16): evaluate,
-/// select, then the copy of starting trials into their lanes, the fused
-/// move of every packet ([`lockstep`]), and trial end for the trials that
-/// ended. The chunk's world must hold the [`lockstep::Packets`] of a burst
-/// ([`lockstep::begin`] … [`lockstep::end`]); without them nothing moves.
-/// A world is small and cache-resident; parallelism is across worlds, in
-/// the application.
+/// Builds the schedule of the lockstep form (issue 16): one run makes a
+/// burst of moves of every replication of the chunk's world, which must hold
+/// the [`lockstep::Packets`] of the burst ([`lockstep::begin`] …
+/// [`lockstep::end`]; without them nothing moves). Its one system walks the
+/// packets and, for each, every move of the burst through the phases of
+/// [`StepPhase`] in their order (evaluate, select, the fused move, trial
+/// end), so a replication goes through exactly the operations of as many
+/// runs of [`build_reference_schedule`]. A world is small and
+/// cache-resident; parallelism is across worlds, in the application.
 pub fn build_step_schedule() -> Schedule {
     let mut schedule = phased_schedule();
-    schedule.add_systems((
-        evaluate::evaluate.in_set(StepPhase::Evaluate),
-        (select::select, lockstep::load).chain().in_set(StepPhase::Select),
-        lockstep::step.in_set(StepPhase::Move),
-        trial_end::close_trials.in_set(StepPhase::TrialEnd),
-    ));
+    schedule.add_systems(lockstep::burst.in_set(StepPhase::Move));
     schedule
 }
 

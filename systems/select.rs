@@ -28,43 +28,65 @@ pub fn select(
         &mut Streams,
     )>,
 ) {
-    let model = &*model;
-    let signals = &*signals;
     q.iter_mut().for_each(
         |(mut trial, mut arm, mut competence, mut outbox, experts, selector, mut streams)| {
-            if trial.phase != TrialPhase::Between {
-                return;
-            }
-            let n = model.n_tasks;
-            let task = match selector.rule {
-                SelectionRule::Softmax => {
-                    let mut p = [0.0; MAX_TASKS];
-                    probabilities(&selector.k[..n], model.tau, &mut p[..n]);
-                    choose(&p[..n], uniform(&mut streams.train))
-                }
-                SelectionRule::Uniform => ((n as f64 * uniform(&mut streams.train)) as usize).min(n - 1),
-                SelectionRule::Fixed(t) => t as usize,
-            };
-            let angles = model.start_posture(model.start, &mut streams.train);
-            let trial = &mut *trial;
-            if model.start == StartPosture::Fixed {
-                let s = &model.start_state;
-                *arm = Arm { angles, elbow: s.elbow, hand: s.hand };
-                trial.phi = s.phi;
-            } else {
-                let (elbow, hand) = model.geometry.forward(angles);
-                *arm = Arm { angles, elbow, hand };
-                model.state_rbf.features_into(angles[0], angles[1], &mut trial.phi);
-            }
-            trial.value = experts.0[task].value(&trial.phi);
-            trial.task = task as u8;
-            trial.moves = 0;
-            trial.phase = TrialPhase::Moving;
-            competence.window_trials[task] += 1;
-            let index = competence.trials_done + 1;
-            if signals.records_moves_of(index) {
-                signals.record_move(&mut outbox, move_record(trial, &arm, index, competence.moves_done));
+            if trial.phase == TrialPhase::Between {
+                select_one(
+                    &model,
+                    &signals,
+                    &mut trial,
+                    &mut arm,
+                    &mut competence,
+                    &mut outbox,
+                    experts,
+                    selector,
+                    &mut streams,
+                );
             }
         },
     );
+}
+
+/// Starts the next trial of one replication between trials.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn select_one(
+    model: &Model,
+    signals: &Signals,
+    trial: &mut TrialState,
+    arm: &mut Arm,
+    competence: &mut Competence,
+    outbox: &mut Outbox,
+    experts: &Experts,
+    selector: &Selector,
+    streams: &mut Streams,
+) {
+    let n = model.n_tasks;
+    let task = match selector.rule {
+        SelectionRule::Softmax => {
+            let mut p = [0.0; MAX_TASKS];
+            probabilities(&selector.k[..n], model.tau, &mut p[..n]);
+            choose(&p[..n], uniform(&mut streams.train))
+        }
+        SelectionRule::Uniform => ((n as f64 * uniform(&mut streams.train)) as usize).min(n - 1),
+        SelectionRule::Fixed(t) => t as usize,
+    };
+    let angles = model.start_posture(model.start, &mut streams.train);
+    if model.start == StartPosture::Fixed {
+        let s = &model.start_state;
+        *arm = Arm { angles, elbow: s.elbow, hand: s.hand };
+        trial.phi = s.phi;
+    } else {
+        let (elbow, hand) = model.geometry.forward(angles);
+        *arm = Arm { angles, elbow, hand };
+        model.state_rbf.features_into(angles[0], angles[1], &mut trial.phi);
+    }
+    trial.value = experts.0[task].value(&trial.phi);
+    trial.task = task as u8;
+    trial.moves = 0;
+    trial.phase = TrialPhase::Moving;
+    competence.window_trials[task] += 1;
+    let index = competence.trials_done + 1;
+    if signals.records_moves_of(index) {
+        signals.record_move(outbox, move_record(trial, arm, index, competence.moves_done));
+    }
 }

@@ -411,10 +411,9 @@ mod tests {
             stop_at_criterion: false,
         };
         let entity = spawn_replication(&mut world, &init);
-        let mut schedule = crate::build_step_schedule();
-        for _ in 0..moves {
-            schedule.run(&mut world);
-        }
+        crate::lockstep::begin(&mut world, u64::from(moves));
+        crate::build_step_schedule().run(&mut world);
+        crate::lockstep::end(&mut world);
         world.get_mut::<Outbox>(entity).expect("an outbox").0.clear();
         (world, entity)
     }

@@ -41,40 +41,25 @@ pub fn trial_end(
             signals.record_move(&mut outbox, move_record(trial, arm, index, competence.moves_done));
         }
         if trial.ended {
-            close(model, signals, trial, &mut selector, &mut competence, &mut outbox, experts, tp, pi);
+            close(
+                model,
+                signals,
+                trial,
+                &mut selector,
+                &mut competence,
+                &mut outbox,
+                experts,
+                tp.map(Mut::into_inner),
+                pi.map(Mut::into_inner),
+            );
         }
     });
-}
-
-/// Closes the trials that ended in this move's lockstep pass (its per-move
-/// part, counters and move records, ran in the pass).
-pub fn close_trials(
-    model: Res<Model>,
-    signals: Res<Signals>,
-    packets: Option<Res<crate::lockstep::Packets>>,
-    mut q: Query<(
-        &mut TrialState,
-        &mut Selector,
-        &mut Competence,
-        &mut Outbox,
-        &Experts,
-        Option<&mut TpPredictor>,
-        Option<&mut TpPiPredictor>,
-    )>,
-) {
-    let Some(packets) = packets else { return };
-    for &entity in &packets.ended {
-        if let Ok((mut trial, mut selector, mut competence, mut outbox, experts, tp, pi)) = q.get_mut(entity)
-        {
-            close(&model, &signals, &mut trial, &mut selector, &mut competence, &mut outbox, experts, tp, pi);
-        }
-    }
 }
 
 /// The end of a trial: the Task Predictor's prediction and update, the
 /// selector update with R_s, the fault check, the counters and the records.
 #[allow(clippy::too_many_arguments)]
-fn close(
+pub(crate) fn close(
     model: &Model,
     signals: &Signals,
     trial: &mut TrialState,
@@ -82,20 +67,20 @@ fn close(
     competence: &mut Competence,
     outbox: &mut Outbox,
     experts: &Experts,
-    tp: Option<Mut<TpPredictor>>,
-    pi: Option<Mut<TpPiPredictor>>,
+    tp: Option<&mut TpPredictor>,
+    pi: Option<&mut TpPiPredictor>,
 ) {
     let index = competence.trials_done + 1;
     let task = trial.task as usize;
     let touched = if trial.touched { 1.0 } else { 0.0 };
     // TP (and tp-pi) predict u_e at the trial's start; u_e has not moved since.
     let (prediction, reinforcement) = match (tp, pi) {
-        (Some(mut tp), _) => {
+        (Some(tp), _) => {
             let u = tp.u[task];
             tp.u[task] += tp.lr * (touched - u);
             (u, if trial.touched { 1.0 - u.clamp(0.0, 1.0) } else { 0.0 })
         }
-        (None, Some(mut pi)) => {
+        (None, Some(pi)) => {
             let u = pi.u[task];
             pi.u[task] += pi.lr * (touched - u);
             (u, pi.windows[task].push((touched - u).abs(), model.pi_window))

@@ -21,8 +21,9 @@ fn names(mut schedule: Schedule) -> Vec<String> {
 
 #[test]
 fn the_schedule_has_no_ambiguity_and_runs_in_the_documented_order() {
-    // act, sense, reward, TD update and predict are one fused pass: `step`.
-    assert_eq!(names(build_step_schedule()), ["evaluate", "select", "load", "step", "close_trials"]);
+    // One system makes the burst, every packet's moves in a row, each move
+    // evaluate, select, the fused move and trial end per lane.
+    assert_eq!(names(build_step_schedule()), ["burst"]);
 }
 
 #[test]

@@ -2,7 +2,7 @@ use crate::model::MAX_TASKS;
 use crate::model::expert::{Action, Expert, Rates};
 use crate::model::kinematics::Geometry;
 use crate::model::random::uniform_in;
-use crate::model::rbf::{NF, Rbf2};
+use crate::model::rbf::{GRID, NF, Rbf2};
 use crate::params::{EvalStart, Params, StartPosture, TimeoutRule};
 use bevy_ecs::resource::Resource;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -85,6 +85,7 @@ impl Model {
         let (elbow, hand) = geometry.forward(p.arm.start_deg);
         let mut phi = [0.0; NF];
         state_rbf.features_into(p.arm.start_deg[0], p.arm.start_deg[1], &mut phi);
+        let factors = [state_rbf.first.eval(p.arm.start_deg[0]), state_rbf.second.eval(p.arm.start_deg[1])];
         Self {
             geometry,
             start: p.arm.start,
@@ -96,7 +97,7 @@ impl Model {
             init_half_width: p.expert.init_half_width,
             timeout_terminal: p.expert.timeout == TimeoutRule::Terminal,
             start_deg: p.arm.start_deg,
-            start_state: StartState { elbow, hand, phi },
+            start_state: StartState { elbow, hand, phi, factors },
             max_moves: p.arm.max_moves,
             n_tasks,
             centres,
@@ -172,6 +173,9 @@ pub struct StartState {
     pub hand: [f64; 2],
     /// φ(s).
     pub phi: [f64; NF],
+    /// The two 1-D Gaussians whose outer product is φ(s) (`Rbf1::eval` of
+    /// each angle).
+    pub factors: [[f64; GRID]; 2],
 }
 
 /// Signals from the systems to the application, through order-independent

@@ -7,42 +7,132 @@ use super::packet::{Kind, Packet, bit};
 use crate::components::{Model, NXI};
 use crate::model::kinematics::DEG;
 use crate::model::random::{uniform, uniform_in};
-use crate::model::rbf::NF;
+use crate::model::rbf::{GRID, NF, Rbf2};
 use crate::simd::{F8, L, Lane, exp, sincos};
 
-/// `lanes::dot` in every lane: 8 partial sums (element i into sum i mod 8),
-/// combined pairwise, the tail added last.
+/// The features of a 10×10 RBF grid from its two 1-D Gaussians: element
+/// f = i·GRID + j is x_i · y_j, the one multiplication of
+/// `Rbf2::features_into`, so every element has its bits. The grid is never
+/// written out (a packet's working set stays in the first-level cache); the
+/// loops below walk it row by row, so no element index is divided.
+#[derive(Clone, Copy)]
+struct Grid<'a> {
+    x: &'a [F8; GRID],
+    y: &'a [F8; GRID],
+}
+
+/// Adds a[f] · g[f] for every element f of the grid, in order, to the
+/// partial sums of `lanes::dot` over a vector whose element `B + f` it is:
+/// into sum (B + f) mod 8 below `E` (the end of the dot's 8-wide body), into
+/// the tail from there.
 #[inline(always)]
-fn dot<V: Lane>(a: &[F8], b: &[F8]) -> V {
-    let n = a.len().min(b.len());
-    let body = n / 8 * 8;
-    let mut acc = [V::splat(0.0); 8];
-    for c in (0..body).step_by(8) {
-        for k in 0..8 {
-            acc[k] = acc[k] + V::load(&a[c + k]) * V::load(&b[c + k]);
+fn grid_terms<V: Lane, const B: usize, const E: usize>(acc: &mut [V; 8], tail: &mut V, a: &[F8], g: Grid) {
+    for i in 0..GRID {
+        let x = V::load(&g.x[i]);
+        let row = &a[i * GRID..][..GRID];
+        // (B + 10 i) mod 8 = (B + 2 i) mod 8, the sum of the row's first element.
+        match (B + 2 * i) % 8 {
+            0 => row_terms::<V, 0, B, E>(acc, tail, row, x, g.y, i),
+            2 => row_terms::<V, 2, B, E>(acc, tail, row, x, g.y, i),
+            4 => row_terms::<V, 4, B, E>(acc, tail, row, x, g.y, i),
+            _ => row_terms::<V, 6, B, E>(acc, tail, row, x, g.y, i),
         }
     }
-    let mut tail = V::splat(0.0);
-    for i in body..n {
-        tail = tail + V::load(&a[i]) * V::load(&b[i]);
+}
+
+/// Row `i` of [`grid_terms`], whose first element goes into partial sum `S`.
+#[inline(always)]
+fn row_terms<V: Lane, const S: usize, const B: usize, const E: usize>(
+    acc: &mut [V; 8],
+    tail: &mut V,
+    row: &[F8],
+    x: V,
+    y: &[F8; GRID],
+    i: usize,
+) {
+    for j in 0..GRID {
+        let t = V::load(&row[j]) * (x * V::load(&y[j]));
+        if B + i * GRID + j < E {
+            acc[(S + j) % 8] = acc[(S + j) % 8] + t;
+        } else {
+            *tail = *tail + t;
+        }
     }
+}
+
+/// The 8 partial sums of `lanes::dot` combined pairwise, the tail last.
+#[inline(always)]
+fn combine<V: Lane>(acc: [V; 8], tail: V) -> V {
     (((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))) + tail
 }
 
-/// `lanes::axpy` in every lane: y += c · x.
+/// `lanes::dot(a, φ)` in every lane, φ given by its factors.
 #[inline(always)]
-fn axpy<V: Lane>(y: &mut [F8], c: V, x: &[F8]) {
-    for (yi, xi) in y.iter_mut().zip(x) {
-        (V::load(yi) + c * V::load(xi)).store(yi);
+fn dot<V: Lane>(a: &[F8], phi: Grid) -> V {
+    let (mut acc, mut tail) = ([V::splat(0.0); 8], V::splat(0.0));
+    grid_terms::<V, 0, { NF / 8 * 8 }>(&mut acc, &mut tail, &a[..NF], phi);
+    combine(acc, tail)
+}
+
+/// `lanes::dot(a, ξ)` in every lane for ξ = [φ; ψ], both given by factors.
+#[inline(always)]
+fn dot_xi<V: Lane>(a: &[F8], phi: Grid, psi: Grid) -> V {
+    let (mut acc, mut tail) = ([V::splat(0.0); 8], V::splat(0.0));
+    grid_terms::<V, 0, { NXI / 8 * 8 }>(&mut acc, &mut tail, &a[..NF], phi);
+    grid_terms::<V, NF, { NXI / 8 * 8 }>(&mut acc, &mut tail, &a[NF..NXI], psi);
+    combine(acc, tail)
+}
+
+/// `lanes::axpy` in every lane, y += c · g, in the lanes of `m` only (the
+/// others keep their bits; `None`: every lane).
+#[inline(always)]
+fn axpy<V: Lane>(y: &mut [F8], c: V, g: Grid, m: Option<V::Mask>) {
+    for i in 0..GRID {
+        let x = V::load(&g.x[i]);
+        for j in 0..GRID {
+            let yi = &mut y[i * GRID + j];
+            let old = V::load(yi);
+            let new = old + c * (x * V::load(&g.y[j]));
+            match m {
+                Some(m) => V::select(m, new, old).store(yi),
+                None => new.store(yi),
+            }
+        }
     }
 }
 
-/// y += c · x in the lanes of `m` only (the others keep their bits).
+/// The TD update of the selected expert, in every lane: critic += c_v · φ,
+/// actor_j += c_j · φ (three `lanes::axpy`, one walk over φ).
+#[inline(always)]
+fn td_update<V: Lane>(critic: &mut [F8; NF], actor: &mut [[F8; NF]; 2], cv: V, ca: [V; 2], phi: Grid) {
+    for i in 0..GRID {
+        let x = V::load(&phi.x[i]);
+        for j in 0..GRID {
+            let f = i * GRID + j;
+            let g = x * V::load(&phi.y[j]);
+            (V::load(&critic[f]) + cv * g).store(&mut critic[f]);
+            (V::load(&actor[0][f]) + ca[0] * g).store(&mut actor[0][f]);
+            (V::load(&actor[1][f]) + ca[1] * g).store(&mut actor[1][f]);
+        }
+    }
+}
+
+/// y += c · x in the lanes of `m` only, x stored.
 #[inline(always)]
 fn axpy_masked<V: Lane>(y: &mut [F8], c: V, x: &[F8], m: V::Mask) {
     for (yi, xi) in y.iter_mut().zip(x) {
         let old = V::load(yi);
         V::select(m, old + c * V::load(xi), old).store(yi);
+    }
+}
+
+/// The factors of an RBF grid's features at (x, y), into `gx` and `gy`.
+#[inline(always)]
+fn factors<V: Lane>(rbf: &Rbf2, x: V, y: V, gx: &mut [F8; GRID], gy: &mut [F8; GRID]) {
+    let (a, b) = (rbf.first.eval_lanes(x), rbf.second.eval_lanes(y));
+    for i in 0..GRID {
+        a[i].store(&mut gx[i]);
+        b[i].store(&mut gy[i]);
     }
 }
 
@@ -54,7 +144,7 @@ fn logistic<V: Lane>(x: V) -> V {
 
 /// The actor's noise-free outputs from features `phi`.
 #[inline(always)]
-fn output<V: Lane>(p: &Packet, phi: &[F8]) -> [V; 2] {
+fn output<V: Lane>(p: &Packet, phi: Grid) -> [V; 2] {
     [
         logistic(V::load(&p.bias[0]) + dot::<V>(&p.actor[0], phi)),
         logistic(V::load(&p.bias[1]) + dot::<V>(&p.actor[1], phi)),
@@ -73,11 +163,12 @@ fn draws(p: &mut Packet, mut draw: impl FnMut(&mut rand_xoshiro::Xoshiro256PlusP
     f
 }
 
-/// [φ; ψ(Δ)] of features `phi` and move `step` into `xi`.
+/// The factors of ψ(Δ), the move's features.
 #[inline(always)]
-fn state_action<V: Lane>(m: &Model, phi: &[F8], step: [V; 2], xi: &mut [F8; NXI]) {
-    xi[..NF].copy_from_slice(phi);
-    m.move_rbf.features_lanes(step[0], step[1], &mut xi[NF..]);
+fn move_factors<V: Lane>(m: &Model, step: [V; 2]) -> ([F8; GRID], [F8; GRID]) {
+    let (mut hx, mut hy) = ([F8::default(); GRID], [F8::default(); GRID]);
+    factors(&m.move_rbf, step[0], step[1], &mut hx, &mut hy);
+    (hx, hy)
 }
 
 /// One move of every active lane of `p`.
@@ -87,7 +178,7 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
     let active = p.active;
 
     // act: actor, noise (q₁ then q₂ per lane), clamp, move, joint clamp.
-    let out = output::<V>(p, &p.phi[cur]);
+    let out = output::<V>(p, Grid { x: &p.gx[cur], y: &p.gy[cur] });
     let q0 = draws(p, |r| uniform_in(r, -m.noise, m.noise));
     let q1 = draws(p, |r| uniform_in(r, -m.noise, m.noise));
     let (zero, one) = (V::splat(0.0), V::splat(1.0));
@@ -117,7 +208,7 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
         elbow[j].store(&mut p.elbow[j]);
         hand[j].store(&mut p.hand[j]);
     }
-    m.state_rbf.features_lanes(a0, a1, &mut p.phi[nxt]);
+    factors(&m.state_rbf, a0, a1, &mut p.gx[nxt], &mut p.gy[nxt]);
 
     // reward: the touch test, the ρ draw of a contact, the trial's end.
     let dx = hand[0] - V::load(&p.centre[0]);
@@ -145,17 +236,17 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
 
     // TD update of the selected expert; V(s′) with the weights before it.
     let terminal = if m.timeout_terminal { contact | ended } else { contact };
-    let next_value = V::select(V::mask(terminal), zero, dot::<V>(&p.critic, &p.phi[nxt]));
+    let (phi, phi_next) = (Grid { x: &p.gx[cur], y: &p.gy[cur] }, Grid { x: &p.gx[nxt], y: &p.gy[nxt] });
+    let next_value = V::select(V::mask(terminal), zero, dot::<V>(&p.critic, phi_next));
     let reward = V::select(V::mask(touched), one, zero);
     let delta = reward + V::splat(m.rates.gamma) * next_value - V::load(&p.value);
-    let phi = &p.phi[cur];
-    axpy(&mut p.critic, V::splat(m.rates.critic) * delta, phi);
+    let mut ca = [zero; 2];
     for j in 0..2 {
         let o = out[j];
-        let c = V::splat(m.rates.actor) * delta * (noisy[j] - o) * o * (one - o);
-        axpy(&mut p.actor[j], c, phi);
-        (V::load(&p.bias[j]) + c).store(&mut p.bias[j]);
+        ca[j] = V::splat(m.rates.actor) * delta * (noisy[j] - o) * o * (one - o);
+        (V::load(&p.bias[j]) + ca[j]).store(&mut p.bias[j]);
     }
+    td_update(&mut p.critic, &mut p.actor, V::splat(m.rates.critic) * delta, ca, phi);
     next_value.store(&mut p.value);
 
     // The condition's predictor.
@@ -163,26 +254,29 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
     match p.kind {
         Kind::None => {}
         Kind::Sp => {
-            let y = dot::<V>(&p.w[..NF], phi);
-            axpy(&mut p.w[..NF], V::load(&p.lr) * (outcome - y), phi);
+            let y = dot::<V>(&p.w, phi);
+            axpy(&mut p.w[..NF], V::load(&p.lr) * (outcome - y), phi, None);
             y.store(&mut p.prediction);
         }
         Kind::SpTd => {
-            let fresh = dot::<V>(&p.w[..NF], phi);
+            let fresh = dot::<V>(&p.w, phi);
             let first = (0..L).fold(0u8, |b, i| b | (u8::from(p.moves[i] == 0) << i));
             let y = V::select(V::mask(first), fresh, V::load(&p.y));
-            let y_next = dot::<V>(&p.w[..NF], &p.phi[nxt]);
+            let y_next = dot::<V>(&p.w, phi_next);
             let c = V::mask(contact);
             let target = V::select(c, outcome, V::splat(m.predictor_gamma) * y_next);
             V::select(c, V::load(&p.y), y_next).store(&mut p.y);
-            axpy(&mut p.w[..NF], V::load(&p.lr) * (target - y), phi);
+            axpy(&mut p.w[..NF], V::load(&p.lr) * (target - y), phi, None);
             y.store(&mut p.prediction);
         }
         Kind::Sap => {
-            let mut xi = [F8::default(); NXI];
-            state_action(m, phi, step, &mut xi);
-            let y = dot::<V>(&p.w, &xi);
-            axpy(&mut p.w, V::load(&p.lr) * (outcome - y), &xi);
+            let (hx, hy) = move_factors(m, step);
+            let psi = Grid { x: &hx, y: &hy };
+            let y = dot_xi::<V>(&p.w, phi, psi);
+            let c = V::load(&p.lr) * (outcome - y);
+            let (w_phi, w_psi) = p.w.split_at_mut(NF);
+            axpy(w_phi, c, phi, None);
+            axpy(w_psi, c, psi, None);
             y.store(&mut p.prediction);
         }
         Kind::SapTd => sap_td(p, m, step, outcome, contact, ended),
@@ -206,9 +300,9 @@ fn sap_td<V: Lane>(p: &mut Packet, m: &Model, step: [V; 2], outcome: V, contact:
     let (cur, nxt) = (p.cur, 1 - p.cur);
     let lr = V::load(&p.lr);
     let gamma = V::splat(m.predictor_gamma);
-    let mut xi = [F8::default(); NXI];
-    state_action(m, &p.phi[cur], step, &mut xi);
-    let y = dot::<V>(&p.w, &xi);
+    let (hx, hy) = move_factors(m, step);
+    let (phi, psi) = (Grid { x: &p.gx[cur], y: &p.gy[cur] }, Grid { x: &hx, y: &hy });
+    let y = dot_xi::<V>(&p.w, phi, psi);
     if p.has_pending & p.active != 0 {
         let c = lr * (gamma * y - V::load(&p.pending_y));
         axpy_masked(&mut p.w, c, &p.pending, V::mask(p.has_pending));
@@ -217,24 +311,35 @@ fn sap_td<V: Lane>(p: &mut Packet, m: &Model, step: [V; 2], outcome: V, contact:
     let mut c = lr * (outcome - y);
     if timed_out != 0 {
         // Δ′: the expert's noise-free move from s′ (weights after this move's update).
-        let out = output::<V>(p, &p.phi[nxt]);
+        let phi_next = Grid { x: &p.gx[nxt], y: &p.gy[nxt] };
+        let out = output::<V>(p, phi_next);
         let next_step = [
             (out[0] - V::splat(0.5)) * V::splat(m.move_range),
             (out[1] - V::splat(0.5)) * V::splat(m.move_range),
         ];
-        let mut xi_next = [F8::default(); NXI];
-        state_action(m, &p.phi[nxt], next_step, &mut xi_next);
-        let y_next = dot::<V>(&p.w, &xi_next);
+        let (nx, ny) = move_factors(m, next_step);
+        let y_next = dot_xi::<V>(&p.w, phi_next, Grid { x: &nx, y: &ny });
         c = V::select(V::mask(timed_out), lr * (gamma * y_next - y), c);
     }
     let learn = contact | ended;
     if learn != 0 {
-        axpy_masked(&mut p.w, c, &xi, V::mask(learn));
+        let mask = Some(V::mask(learn));
+        let (w_phi, w_psi) = p.w.split_at_mut(NF);
+        axpy(w_phi, c, phi, mask);
+        axpy(w_psi, c, psi, mask);
     }
+    // The lanes that wait keep ξ for the next move's update.
     let wait = p.active & !learn;
     let keep = V::mask(wait);
-    for (pi, xi) in p.pending.iter_mut().zip(&xi) {
-        V::select(keep, V::load(xi), V::load(pi)).store(pi);
+    let (pending_phi, pending_psi) = p.pending.split_at_mut(NF);
+    for (pending, g) in [(pending_phi, phi), (pending_psi, psi)] {
+        for i in 0..GRID {
+            let x = V::load(&g.x[i]);
+            for j in 0..GRID {
+                let e = &mut pending[i * GRID + j];
+                V::select(keep, x * V::load(&g.y[j]), V::load(e)).store(e);
+            }
+        }
     }
     V::select(keep, y, V::load(&p.pending_y)).store(&mut p.pending_y);
     p.has_pending = (p.has_pending & !p.active) | wait;

@@ -1,19 +1,18 @@
-//! The lockstep form of a move (issue 16): while a chunk runs a burst of
-//! moves, its replications inside a trial live in packets of [`L`] lanes of
-//! one predictor kind, and one fused pass per packet makes the move of all
-//! of them (`kernel.rs`), on the instruction set chosen at start
-//! ([`Isa::current`]).
+//! The lockstep form (issue 16): a chunk runs a burst of moves with its
+//! replications in packets of [`L`] lanes of one predictor kind, and one
+//! fused pass per packet makes the move of all of them (`kernel.rs`), on the
+//! instruction set chosen at start ([`Isa::current`]).
 //!
 //! The packets are a resource of the chunk's world, [`Packets`], present
-//! only during a burst: [`begin`] lays the replications out in packets,
-//! the `load` system copies a replication into its lane when its trial
-//! starts (or, at a burst's first move, when it is inside one), the `step`
-//! system moves every packet and copies the lanes whose trial ended back to
-//! the components, and [`end`] copies every lane still inside a trial back
-//! before removing the resource. Between bursts the components are the
-//! whole state, exactly as the per-replication systems leave it, so
-//! snapshots, digests, outcomes and checkpoints see today's state; during a
-//! burst the packet is the state of a trial under way.
+//! only during a burst: [`begin`] lays the replications out in packets, the
+//! `burst` system (one schedule run) makes every packet's moves, packet by
+//! packet, copying a replication into its lane when its trial starts (or, at
+//! the burst's first move, when it is inside one) and back when it ends, and
+//! [`end`] copies every lane still inside a trial back before removing the
+//! resource. Between bursts the components are the whole state, exactly as
+//! the per-replication systems leave it, so snapshots, digests, outcomes and
+//! checkpoints see today's state; during a burst the packet is the state of
+//! a trial under way.
 
 mod kernel;
 mod packet;
@@ -21,22 +20,24 @@ mod packet;
 mod tests;
 
 use crate::components::{
-    Arm, Competence, Experts, Model, Outbox, SapPredictor, SapTdPredictor, Signals, SpPredictor,
-    SpTdPredictor, Streams, TrialPhase, TrialState,
+    Arm, Competence, Experts, Model, Outbox, SapPredictor, SapTdPredictor, Selector, Signals, SpPredictor,
+    SpTdPredictor, Streams, TpPiPredictor, TpPredictor, TrialPhase, TrialState,
 };
+use crate::evaluate::evaluate_one;
 use crate::records::MoveRecord;
+use crate::select::select_one;
 use crate::simd::{Isa, L};
+use crate::trial_end::close;
 use bevy_ecs::prelude::*;
 use packet::{Kind, Packet, Replica, bit};
 use std::cell::RefCell;
 
-/// The packets of a chunk during a burst, and the replications whose trial
-/// ended in the current move (for `trial_end`).
+/// The packets of a chunk during a burst and the burst's length.
 #[derive(Resource)]
 pub struct Packets {
     packets: Vec<Box<Packet>>,
-    /// Replications whose trial ended with this move.
-    pub(crate) ended: Vec<Entity>,
+    /// Moves every replication makes in the burst (fewer once its run is over).
+    moves: u64,
     isa: Isa,
 }
 
@@ -47,31 +48,48 @@ thread_local! {
     static SPARE: RefCell<Option<Packets>> = const { RefCell::new(None) };
 }
 
-type ReplicaQuery<'w, 's> = Query<
-    'w,
-    's,
-    (
-        &'static mut TrialState,
-        &'static mut Arm,
-        &'static mut Experts,
-        &'static mut Streams,
-        &'static mut Competence,
-        Option<&'static mut SpPredictor>,
-        Option<&'static mut SapPredictor>,
-        Option<&'static mut SpTdPredictor>,
-        Option<&'static mut SapTdPredictor>,
-    ),
->;
+/// Every component of a replication a lane reads or writes.
+type ReplicaData = (
+    &'static mut TrialState,
+    &'static mut Arm,
+    &'static mut Experts,
+    &'static mut Streams,
+    &'static mut Competence,
+    &'static mut Outbox,
+    &'static mut Selector,
+    Option<&'static mut SpPredictor>,
+    Option<&'static mut SapPredictor>,
+    Option<&'static mut SpTdPredictor>,
+    Option<&'static mut SapTdPredictor>,
+    Option<&'static mut TpPredictor>,
+    Option<&'static mut TpPiPredictor>,
+);
 
-fn replica<'a>(q: &'a mut ReplicaQuery<'_, '_>, e: Entity) -> Option<Replica<'a>> {
-    let (trial, arm, experts, streams, competence, sp, sap, sp_td, sap_td) = q.get_mut(e).ok()?;
-    Some(Replica { trial, arm, experts, streams, competence, sp, sap, sp_td, sap_td })
+fn replica<'a>(q: &'a mut Query<'_, '_, ReplicaData>, e: Entity) -> Option<Replica<'a>> {
+    let (trial, arm, experts, streams, competence, outbox, selector, sp, sap, sp_td, sap_td, tp, pi) =
+        q.get_mut(e).ok()?;
+    Some(Replica {
+        trial,
+        arm,
+        experts,
+        streams,
+        competence,
+        sp,
+        sap,
+        sp_td,
+        sap_td,
+        outbox,
+        selector,
+        tp,
+        pi,
+    })
 }
 
 /// Lays the chunk's replications out in packets (by predictor kind, then
-/// position) and inserts them as the [`Packets`] resource, every lane
-/// waiting for the `load` system. Call before a burst's first schedule run.
-pub fn begin(world: &mut World) {
+/// position) and inserts them as the [`Packets`] resource of a burst of
+/// `moves` moves, every lane waiting for its first move. Call before the
+/// burst's schedule run.
+pub fn begin(world: &mut World, moves: u64) {
     let mut rows: Vec<(Kind, u32, Entity)> = world
         .query::<(
             Entity,
@@ -96,10 +114,11 @@ pub fn begin(world: &mut World) {
     rows.sort_unstable();
     let mut packets = SPARE.with(|s| s.borrow_mut().take()).unwrap_or_else(|| Packets {
         packets: Vec::new(),
-        ended: Vec::new(),
+        moves,
         isa: Isa::current(),
     });
     packets.isa = Isa::current();
+    packets.moves = moves;
     let mut used = 0;
     for group in rows.chunk_by(|a, b| a.0 == b.0) {
         for lanes in group.chunks(L) {
@@ -115,100 +134,144 @@ pub fn begin(world: &mut World) {
         }
     }
     packets.packets.truncate(used);
-    packets.ended.clear();
     world.insert_resource(packets);
 }
 
 /// Copies every lane inside a trial back to its components and removes the
-/// [`Packets`] resource. Call after a burst's last schedule run.
+/// [`Packets`] resource. Call after the burst's schedule run.
 pub fn end(world: &mut World) {
     let Some(packets) = world.remove_resource::<Packets>() else {
         return;
     };
-    let mut q = world.query::<(
-        &mut TrialState,
-        &mut Arm,
-        &mut Experts,
-        &mut Streams,
-        &mut Competence,
-        Option<&mut SpPredictor>,
-        Option<&mut SapPredictor>,
-        Option<&mut SpTdPredictor>,
-        Option<&mut SapTdPredictor>,
-    )>();
+    let mut state = bevy_ecs::system::SystemState::<Query<ReplicaData>>::new(world);
+    let mut q = state.get_mut(world).expect("the replication components are never borrowed here");
     for p in &packets.packets {
         for i in (0..L).filter(|&i| bit(p.active, i)) {
-            let (trial, arm, experts, streams, competence, sp, sap, sp_td, sap_td) =
-                q.get_mut(world, p.entity[i]).expect("a packet's lane is a replication");
-            p.store(i, &mut Replica { trial, arm, experts, streams, competence, sp, sap, sp_td, sap_td });
+            let mut r = replica(&mut q, p.entity[i]).expect("a packet's lane is a replication");
+            p.store(i, &mut r);
         }
     }
     SPARE.with(|s| *s.borrow_mut() = Some(packets));
 }
 
-/// Copies the replications whose trial just started (or is under way at a
-/// burst's start) into their lanes; marks finished ones done.
-pub(crate) fn load(
+/// The burst: every packet in turn makes all the burst's moves, each move
+/// the phases of the model in their order, lane by lane where they are per
+/// trial: for a lane between trials, the evaluation that is due
+/// (`evaluate`) and the next trial's start (`select`), then its copy into
+/// the lane; the fused move of every lane inside a trial (act, sense,
+/// reward, TD update, predict: `kernel.rs`); for a lane whose trial ended,
+/// the copy back and the trial's end (`trial_end`). A replication goes
+/// through exactly the operations of as many runs of the per-replication
+/// schedule ([`crate::build_reference_schedule`]), in the same order; a
+/// packet makes all its moves in a row so that its working set stays in the
+/// first-level cache.
+pub(crate) fn burst(
     model: Res<Model>,
     signals: Res<Signals>,
     packets: Option<ResMut<Packets>>,
-    mut q: ReplicaQuery,
+    mut q: Query<ReplicaData>,
 ) {
     let Some(mut packets) = packets else { return };
-    for p in &mut packets.packets {
-        let idle = !(p.active | p.done);
-        if idle == 0 {
-            continue;
-        }
-        for i in (0..L).filter(|&i| bit(idle, i)) {
-            let Some(r) = replica(&mut q, p.entity[i]) else { continue };
-            match r.trial.phase {
-                TrialPhase::Moving => p.load(i, &r, &model, &signals),
-                TrialPhase::Finished => p.done |= 1 << i,
-                TrialPhase::Between => {}
+    let Packets { packets, moves, isa } = &mut *packets;
+    for p in packets.iter_mut() {
+        start_trials(p, &model, &signals, &mut q);
+        for m in 1..=*moves {
+            if p.active == 0 {
+                break;
             }
+            kernel::advance_on(*isa, p, &model);
+            end_trials(p, &model, &signals, &mut q, m < *moves);
         }
     }
 }
 
-/// One move of every replication inside a trial: the fused kernel per
-/// packet, then per lane the move record (when its trial is sampled) and,
-/// for a trial that ended, the copy back to its components.
-pub(crate) fn step(
-    model: Res<Model>,
-    signals: Res<Signals>,
-    packets: Option<ResMut<Packets>>,
-    mut q: ReplicaQuery,
-    mut outboxes: Query<&mut Outbox>,
-) {
-    let Some(mut packets) = packets else { return };
-    let Packets { packets, ended, isa } = &mut *packets;
-    ended.clear();
-    for p in packets.iter_mut() {
-        if p.active == 0 {
-            continue;
+/// At a burst's first move: every lane not done starts (see [`start`]).
+fn start_trials(p: &mut Packet, model: &Model, signals: &Signals, q: &mut Query<ReplicaData>) {
+    let idle = !(p.active | p.done);
+    for i in (0..L).filter(|&i| bit(idle, i)) {
+        match replica(q, p.entity[i]) {
+            Some(mut r) => start(p, i, &mut r, model, signals),
+            None => p.done |= 1 << i,
         }
-        kernel::advance_on(*isa, p, &model);
-        for i in (0..L).filter(|&i| bit(p.active & p.record, i)) {
-            if let Ok(mut outbox) = outboxes.get_mut(p.entity[i]) {
-                let record = MoveRecord {
-                    trial: p.trial[i],
-                    moves_total: p.moves_done[i],
-                    move_in_trial: p.moves[i],
-                    task: p.task[i] as u8,
-                    angles: [p.angles[0].0[i], p.angles[1].0[i]],
-                    elbow: [p.elbow[0].0[i], p.elbow[1].0[i]],
-                    hand: [p.hand[0].0[i], p.hand[1].0[i]],
-                };
-                signals.record_move(&mut outbox, record);
-            }
+    }
+}
+
+/// The start of a move for lane `i`, not inside a trial in the packet: the
+/// evaluation that is due, the next trial's start when the replication is
+/// between trials, and the copy of its trial into the lane; a finished run
+/// makes the lane done.
+fn start(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals: &Signals) {
+    if r.competence.eval_due {
+        let task_u = r.tp.as_ref().map(|t| &t.u).or(r.pi.as_ref().map(|t| &t.u));
+        evaluate_one(
+            model,
+            signals,
+            &mut r.trial,
+            &mut r.competence,
+            &mut r.streams,
+            &mut r.outbox,
+            &r.experts,
+            &r.selector,
+            task_u,
+        );
+    }
+    if r.trial.phase == TrialPhase::Between {
+        select_one(
+            model,
+            signals,
+            &mut r.trial,
+            &mut r.arm,
+            &mut r.competence,
+            &mut r.outbox,
+            &r.experts,
+            &r.selector,
+            &mut r.streams,
+        );
+    }
+    match r.trial.phase {
+        TrialPhase::Moving => p.load(i, r, model, signals),
+        _ => p.done |= 1 << i,
+    }
+}
+
+/// After a move: the move records of the lanes whose trial is sampled, and,
+/// for each lane whose trial ended, the copy back, the trial's end and, when
+/// the burst goes `on`, the start of the next move (what the next move
+/// would do first; at the burst's end the replication stays between trials,
+/// as after the same schedule runs of the reference).
+fn end_trials(p: &mut Packet, model: &Model, signals: &Signals, q: &mut Query<ReplicaData>, on: bool) {
+    let due = p.active & (p.record | p.ended);
+    for i in (0..L).filter(|&i| bit(due, i)) {
+        let Some(mut r) = replica(q, p.entity[i]) else { continue };
+        if bit(p.record, i) {
+            let record = MoveRecord {
+                trial: p.trial[i],
+                moves_total: p.moves_done[i],
+                move_in_trial: p.moves[i],
+                task: p.task[i] as u8,
+                angles: [p.angles[0].0[i], p.angles[1].0[i]],
+                elbow: [p.elbow[0].0[i], p.elbow[1].0[i]],
+                hand: [p.hand[0].0[i], p.hand[1].0[i]],
+            };
+            signals.record_move(&mut r.outbox, record);
         }
-        for i in (0..L).filter(|&i| bit(p.ended, i)) {
-            if let Some(mut r) = replica(&mut q, p.entity[i]) {
-                p.store(i, &mut r);
-                ended.push(p.entity[i]);
-            }
+        if bit(p.ended, i) {
+            p.store(i, &mut r);
+            close(
+                model,
+                signals,
+                &mut r.trial,
+                &mut r.selector,
+                &mut r.competence,
+                &mut r.outbox,
+                &r.experts,
+                r.tp.as_deref_mut(),
+                r.pi.as_deref_mut(),
+            );
             p.active &= !(1 << i);
+            if on {
+                start(p, i, &mut r, model, signals);
+            }
         }
     }
 }

@@ -4,10 +4,10 @@
 //! edges of a burst).
 
 use crate::components::{
-    Arm, Competence, Experts, Fault, Model, NXI, SapPredictor, SapTdPredictor, Signals, SpPredictor,
-    SpTdPredictor, Streams, TrialState,
+    Arm, Competence, Experts, Fault, Model, NXI, Outbox, SapPredictor, SapTdPredictor, Selector, Signals,
+    SpPredictor, SpTdPredictor, Streams, TpPiPredictor, TpPredictor, TrialState,
 };
-use crate::model::rbf::NF;
+use crate::model::rbf::{GRID, NF};
 use crate::simd::{F8, L};
 use bevy_ecs::entity::Entity;
 use bevy_ecs::world::Mut;
@@ -62,9 +62,14 @@ pub struct Packet {
     pub centre: [F8; 2],
     /// Radius of the selected object.
     pub radius: F8,
-    /// φ(s) and φ(s′), double-buffered: `phi[cur]` is the current state's.
-    pub phi: [[F8; NF]; 2],
-    /// Which buffer of `phi` holds φ(s).
+    /// The Gaussians of the first joint angle whose outer product with `gy`
+    /// is φ (φ[i·GRID + j] = gx[i] · gy[j], the one multiplication of
+    /// `Rbf2::features_into`, so φ itself is never stored), for s and s′:
+    /// `gx[cur]` is the current state's.
+    pub gx: [[F8; GRID]; 2],
+    /// The Gaussians of the second joint angle, as `gx`.
+    pub gy: [[F8; GRID]; 2],
+    /// Which buffer of `gx` and `gy` holds the factors of φ(s).
     pub cur: usize,
     /// V(s).
     pub value: F8,
@@ -122,7 +127,8 @@ impl Packet {
             hand: [zero; 2],
             centre: [zero; 2],
             radius: zero,
-            phi: [[zero; NF]; 2],
+            gx: [[zero; GRID]; 2],
+            gy: [[zero; GRID]; 2],
             cur: 0,
             value: zero,
             out: [zero; 2],
@@ -179,6 +185,14 @@ pub struct Replica<'a> {
     pub sp_td: Option<Mut<'a, SpTdPredictor>>,
     /// `sap-td`'s predictor.
     pub sap_td: Option<Mut<'a, SapTdPredictor>>,
+    /// The outbox of records.
+    pub outbox: Mut<'a, Outbox>,
+    /// The selector.
+    pub selector: Mut<'a, Selector>,
+    /// `tp`'s Task Predictor.
+    pub tp: Option<Mut<'a, TpPredictor>>,
+    /// `tp-pi`'s Task Predictor.
+    pub pi: Option<Mut<'a, TpPiPredictor>>,
 }
 
 /// Writes `x` into lane `i` of each element of `to`.
@@ -225,7 +239,16 @@ impl Packet {
             self.step[j].0[i] = t.step[j];
         }
         self.radius.0[i] = model.radii[task];
-        put(&mut self.phi[self.cur], i, &t.phi);
+        // φ(s) is the features of the arm's posture, whose factors the start
+        // posture has precomputed.
+        let angles = r.arm.angles;
+        let [gx, gy] = if angles.map(f64::to_bits) == model.start_deg.map(f64::to_bits) {
+            model.start_state.factors
+        } else {
+            [model.state_rbf.first.eval(angles[0]), model.state_rbf.second.eval(angles[1])]
+        };
+        put(&mut self.gx[self.cur], i, &gx);
+        put(&mut self.gy[self.cur], i, &gy);
         self.value.0[i] = t.value;
         self.prediction.0[i] = t.prediction;
         let e = &r.experts.0[task];
@@ -264,7 +287,12 @@ impl Packet {
         let task = self.task[i];
         let t = &mut *r.trial;
         t.moves = self.moves[i];
-        get(&self.phi[self.cur], i, &mut t.phi);
+        let (gx, gy) = (&self.gx[self.cur], &self.gy[self.cur]);
+        for (row, x) in t.phi.as_chunks_mut::<GRID>().0.iter_mut().zip(gx) {
+            for (o, y) in row.iter_mut().zip(gy) {
+                *o = x.0[i] * y.0[i];
+            }
+        }
         t.phi_next = t.phi;
         t.value = self.value.0[i];
         for j in 0..2 {

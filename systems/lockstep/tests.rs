@@ -58,10 +58,8 @@ fn compare(model: &Model, bursts: &[u64], n: u32) {
                 sa.run(&mut a);
             }
             isa.with(|| {
-                crate::lockstep::begin(&mut b);
-                for _ in 0..burst {
-                    sb.run(&mut b);
-                }
+                crate::lockstep::begin(&mut b, burst);
+                sb.run(&mut b);
                 crate::lockstep::end(&mut b);
             });
             let (x, y) = (state(&mut a), state(&mut b));

@@ -12,7 +12,7 @@
 //! multiplication in a fixed order, so the result is as portable as libm's;
 //! it agrees with ten direct exponentials to a few ulps (tested below).
 
-use crate::simd::{F8, Lane, exp};
+use crate::simd::{Lane, exp};
 
 /// Centres per input dimension.
 pub const GRID: usize = 10;
@@ -142,20 +142,6 @@ impl Rbf2 {
         for (row, ai) in out.as_chunks_mut::<GRID>().0.iter_mut().zip(a) {
             for (o, bj) in row.iter_mut().zip(b) {
                 *o = ai * bj;
-            }
-        }
-    }
-}
-
-impl Rbf2 {
-    /// [`Rbf2::features_into`] in every lane.
-    #[inline(always)]
-    pub(crate) fn features_lanes<V: Lane>(&self, x: V, y: V, out: &mut [F8]) {
-        let a = self.first.eval_lanes(x);
-        let b = self.second.eval_lanes(y);
-        for (row, ai) in out.chunks_exact_mut(GRID).zip(a) {
-            for (o, bj) in row.iter_mut().zip(b) {
-                (ai * bj).store(o);
             }
         }
     }

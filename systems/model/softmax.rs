@@ -1,13 +1,24 @@
 //! The selector's softmax choice (docs/model.md §3).
 
+use crate::model::MAX_TASKS;
+use crate::simd::{F8, Isa, L, exp_f8};
+
+const _: () = assert!(MAX_TASKS <= L, "the softmax takes one lane per task");
+
 /// Softmax of `k / tau` with the maximum subtracted, written into `p`
-/// (only the first `k.len()` entries); sums run in task order.
+/// (only the first `k.len()` ≤ [`L`] entries); sums run in task order. The
+/// exponentials are one lane-wise `exp` (the bits of `libm::exp`).
 #[inline]
 pub fn probabilities(k: &[f64], tau: f64, p: &mut [f64]) {
     let max = k.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let mut x = F8::default();
+    for (xi, ki) in x.0.iter_mut().zip(k) {
+        *xi = (ki - max) / tau;
+    }
+    let e = exp_f8(Isa::current(), &x);
     let mut sum = 0.0;
-    for (pi, ki) in p.iter_mut().zip(k) {
-        *pi = libm::exp((ki - max) / tau);
+    for (pi, ei) in p.iter_mut().zip(&e.0[..k.len()]) {
+        *pi = *ei;
         sum += *pi;
     }
     for pi in p.iter_mut().take(k.len()) {
