@@ -288,12 +288,13 @@ impl Packet {
         let t = &mut *r.trial;
         t.moves = self.moves[i];
         let (gx, gy) = (&self.gx[self.cur], &self.gy[self.cur]);
-        for (row, x) in t.phi.as_chunks_mut::<GRID>().0.iter_mut().zip(gx) {
-            for (o, y) in row.iter_mut().zip(gy) {
+        let (phi, phi_next) = (t.phi.as_chunks_mut::<GRID>().0, t.phi_next.as_chunks_mut::<GRID>().0);
+        for ((row, row_next), x) in phi.iter_mut().zip(phi_next).zip(gx) {
+            for ((o, o_next), y) in row.iter_mut().zip(row_next).zip(gy) {
                 *o = x.0[i] * y.0[i];
+                *o_next = *o;
             }
         }
-        t.phi_next = t.phi;
         t.value = self.value.0[i];
         for j in 0..2 {
             t.action.out[j] = self.out[j].0[i];

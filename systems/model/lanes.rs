@@ -36,15 +36,41 @@ pub fn axpy<const N: usize>(y: &mut [f64; N], c: f64, x: &[f64; N]) {
     }
 }
 
-/// Whether every element is finite (neither NaN nor ±∞).
+/// Whether every element is finite (neither NaN nor ±∞): x · 0 is ±0 for a
+/// finite x and NaN otherwise, and a NaN stays in a sum (four independent
+/// sums, one multiplication and one addition an element).
 #[inline]
 pub fn all_finite(xs: &[f64]) -> bool {
-    xs.iter().fold(true, |ok, x| ok & x.is_finite())
+    let mut acc = [0.0; 4];
+    let (body, tail) = xs.as_chunks::<4>();
+    for c in body {
+        for k in 0..4 {
+            acc[k] += c[k] * 0.0;
+        }
+    }
+    for x in tail {
+        acc[0] += x * 0.0;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) == 0.0
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn all_finite_finds_a_nan_or_infinity_anywhere() {
+        let mut xs = [1.5, -0.0, f64::MAX, -f64::MAX, f64::MIN_POSITIVE / 4.0, 0.0, -3.0];
+        assert!(all_finite(&xs) && all_finite(&[]));
+        for i in 0..xs.len() {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let keep = xs[i];
+                xs[i] = bad;
+                assert!(!all_finite(&xs), "{bad} at {i}");
+                xs[i] = keep;
+            }
+        }
+    }
 
     #[test]
     fn dot_sums_lanes_in_the_documented_order() {
