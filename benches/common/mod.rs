@@ -27,9 +27,9 @@ pub fn model() -> Model {
 }
 
 /// The default model without evaluations after trial 0, which is cut to
-/// one trial per task: the schedule runs of a world are then training moves
-/// only. (An evaluation is 8 tasks × 20 trials of up to 20 moves, all in one
-/// schedule run: at trial 0 of a world of 100,000 replications that is 320 M
+/// one trial per task: the moves of a world are then training moves
+/// only. (An evaluation is 8 tasks × 20 trials of up to 20 moves, all within
+/// one move of the replication: at trial 0 of a world of 100,000 replications that is 320 M
 /// moves, minutes of warm-up, and later evaluations would land in some
 /// measured runs and not in others.)
 pub fn training_model() -> Model {
@@ -40,7 +40,7 @@ pub fn training_model() -> Model {
 }
 
 /// A world of `replications` of `condition` ([`training_model`], never
-/// finishing) after `warm_steps` schedule runs, so weights and trial lengths
+/// finishing) after `warm_steps` moves (bursts of one), so weights and trial lengths
 /// are those of a run under way.
 pub fn warm_batch(condition: Condition, replications: u32, warm_steps: usize) -> Batch {
     let mut batch =

@@ -148,7 +148,7 @@ pub fn end(world: &mut World) {
     for p in &packets.packets {
         for i in (0..L).filter(|&i| bit(p.active, i)) {
             let mut r = replica(&mut q, p.entity[i]).expect("a packet's lane is a replication");
-            p.store(i, &mut r);
+            p.store(i, &mut r, true);
         }
     }
     SPARE.with(|s| *s.borrow_mut() = Some(packets));
@@ -256,7 +256,7 @@ fn end_trials(p: &mut Packet, model: &Model, signals: &Signals, q: &mut Query<Re
             signals.record_move(&mut r.outbox, record);
         }
         if bit(p.ended, i) {
-            p.store(i, &mut r);
+            p.store(i, &mut r, !on);
             close(
                 model,
                 signals,
@@ -271,6 +271,10 @@ fn end_trials(p: &mut Packet, model: &Model, signals: &Signals, q: &mut Query<Re
             p.active &= !(1 << i);
             if on {
                 start(p, i, &mut r, model, signals);
+                if bit(p.done, i) {
+                    // The run is over: its last φ is part of its final state.
+                    p.store_phi(i, &mut r.trial);
+                }
             }
         }
     }

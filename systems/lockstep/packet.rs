@@ -279,14 +279,9 @@ impl Packet {
         self.active |= flag;
     }
 
-    /// Copies lane `i` back into its replication's components, as the
-    /// per-replication systems would have left them after the same moves
-    /// (φ(s) = φ(s′) at a move boundary); at a trial's end, a non-finite
-    /// predictor row is the trial's fault, as the predictor systems set it.
-    pub fn store(&self, i: usize, r: &mut Replica<'_>) {
-        let task = self.task[i];
-        let t = &mut *r.trial;
-        t.moves = self.moves[i];
+    /// Writes φ(s) = φ(s′) of lane `i` into its trial state, as `trial_end`
+    /// leaves them after a move.
+    pub fn store_phi(&self, i: usize, t: &mut TrialState) {
         let (gx, gy) = (&self.gx[self.cur], &self.gy[self.cur]);
         let (phi, phi_next) = (t.phi.as_chunks_mut::<GRID>().0, t.phi_next.as_chunks_mut::<GRID>().0);
         for ((row, row_next), x) in phi.iter_mut().zip(phi_next).zip(gx) {
@@ -295,6 +290,22 @@ impl Packet {
                 *o_next = *o;
             }
         }
+    }
+
+    /// Copies lane `i` back into its replication's components, as the
+    /// per-replication systems would have left them after the same moves;
+    /// φ(s) and φ(s′) only if `phi` (a trial that ends while the burst goes
+    /// on leaves them to be overwritten: the next trial's start sets φ(s),
+    /// its next copy back both, see [`Packet::store_phi`]). At a trial's
+    /// end, a non-finite predictor row is the trial's fault, as the predictor
+    /// systems set it.
+    pub fn store(&self, i: usize, r: &mut Replica<'_>, phi: bool) {
+        let task = self.task[i];
+        if phi {
+            self.store_phi(i, &mut r.trial);
+        }
+        let t = &mut *r.trial;
+        t.moves = self.moves[i];
         t.value = self.value.0[i];
         for j in 0..2 {
             t.action.out[j] = self.out[j].0[i];
