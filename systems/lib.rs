@@ -47,7 +47,8 @@ use bevy_ecs::schedule::{
     SystemSet,
 };
 
-/// The label of the schedule that advances every replication by one move.
+/// The label of the step schedules (a move per run in the per-replication
+/// form, a burst per run in the lockstep form).
 #[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Step;
 
@@ -64,7 +65,9 @@ pub enum StepPhase {
     /// (sense); the touch test and the ρ draw (reward); the TD update of the
     /// selected expert (TD update); the condition's per-move predictor step
     /// (predict) — in this order, as one fused lockstep pass per packet or
-    /// as one system each in the per-replication form.
+    /// as one system each in the per-replication form. The lockstep form's
+    /// one system ([`build_step_schedule`]) is in this set and runs every
+    /// phase of each move itself, in this enum's order.
     Move,
     /// Selector update, Task Predictor update and trial bookkeeping.
     TrialEnd,

@@ -343,6 +343,7 @@ fn sap_td<V: Lane>(p: &mut Packet, m: &Model, step: [V; 2], outcome: V, contact:
     }
     V::select(keep, y, V::load(&p.pending_y)).store(&mut p.pending_y);
     p.has_pending = (p.has_pending & !p.active) | wait;
+    p.pending_written |= wait;
     y.store(&mut p.prediction);
 }
 

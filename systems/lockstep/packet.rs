@@ -103,6 +103,10 @@ pub struct Packet {
     pub pending_y: F8,
     /// `sap-td`: lanes with a previous move waiting.
     pub has_pending: u8,
+    /// `sap-td`: lanes that wrote `pending` since their copy in (the others
+    /// leave the component's as it is; a lane without a pending input never
+    /// reads it, so it is copied in only when there is one).
+    pub pending_written: u8,
     /// `sp-td`: y(s) of the current state.
     pub y: F8,
 }
@@ -146,6 +150,7 @@ impl Packet {
             pending: [zero; NXI],
             pending_y: zero,
             has_pending: 0,
+            pending_written: 0,
             y: zero,
         })
     }
@@ -272,9 +277,12 @@ impl Packet {
         if let Some(p) = &r.sap_td {
             self.lr.0[i] = p.lr;
             put(&mut self.w, i, &p.w[task]);
-            put(&mut self.pending, i, &p.pending);
-            self.pending_y.0[i] = p.pending_y;
+            if p.has_pending {
+                put(&mut self.pending, i, &p.pending);
+                self.pending_y.0[i] = p.pending_y;
+            }
             self.has_pending = (self.has_pending & !flag) | if p.has_pending { flag } else { 0 };
+            self.pending_written &= !flag;
         }
         self.active |= flag;
     }
@@ -339,8 +347,10 @@ impl Packet {
         } else if let Some(p) = &mut r.sap_td {
             let p = &mut **p;
             get(&self.w, i, &mut p.w[task]);
-            get(&self.pending, i, &mut p.pending);
-            p.pending_y = self.pending_y.0[i];
+            if bit(self.pending_written, i) {
+                get(&self.pending, i, &mut p.pending);
+                p.pending_y = self.pending_y.0[i];
+            }
             p.has_pending = bit(self.has_pending, i);
             Some(&p.w[task][..])
         } else {
