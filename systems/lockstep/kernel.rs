@@ -1,6 +1,6 @@
 //! The fused lockstep move of one packet: act, sense, reward, TD update and
 //! predictor step, in the order of the per-replication systems, every lane
-//! executing exactly their IEEE operations (SPEC §2, §4, §7). Lanes that are
+//! executing exactly their IEEE operations (docs/model.md §2, §4, §7). Lanes that are
 //! not active compute garbage that is never stored; their streams do not move.
 
 use super::packet::{Kind, Packet, bit};

@@ -1,6 +1,6 @@
 //! Lockstep lanes: one SIMD value holds the same quantity for [`L`]
 //! replications, and every lane executes exactly the IEEE operations of the
-//! scalar code, in the same order (SPEC §7). A replication's bits therefore do
+//! scalar code, in the same order (docs/model.md §7). A replication's bits therefore do
 //! not depend on the instruction set, on the register width or on its
 //! neighbours in the packet.
 //!
