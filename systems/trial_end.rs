@@ -41,6 +41,7 @@ pub fn trial_end(
             signals.record_move(&mut outbox, move_record(trial, arm, index, competence.moves_done));
         }
         if trial.ended {
+            let expert_finite = experts.0[trial.task as usize].is_finite();
             close(
                 model,
                 signals,
@@ -48,7 +49,7 @@ pub fn trial_end(
                 &mut selector,
                 &mut competence,
                 &mut outbox,
-                experts,
+                expert_finite,
                 tp.map(Mut::into_inner),
                 pi.map(Mut::into_inner),
             );
@@ -57,7 +58,8 @@ pub fn trial_end(
 }
 
 /// The end of a trial: the Task Predictor's prediction and update, the
-/// selector update with R_s, the fault check, the counters and the records.
+/// selector update with R_s, the fault check (`expert_finite`: whether
+/// every weight of the trial's expert is finite), the counters and the records.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn close(
     model: &Model,
@@ -66,7 +68,7 @@ pub(crate) fn close(
     selector: &mut Selector,
     competence: &mut Competence,
     outbox: &mut Outbox,
-    experts: &Experts,
+    expert_finite: bool,
     tp: Option<&mut TpPredictor>,
     pi: Option<&mut TpPiPredictor>,
 ) {
@@ -96,7 +98,7 @@ pub(crate) fn close(
     let t = trial.task;
     let fault = trial
         .fault
-        .or_else(|| (!experts.0[task].is_finite()).then_some(Fault::Expert(t)))
+        .or_else(|| (!expert_finite).then_some(Fault::Expert(t)))
         .or_else(|| (!selector.k[task].is_finite()).then_some(Fault::Selector(t)))
         .or_else(|| (!prediction.is_finite()).then_some(Fault::Predictor(t)));
     if let Some(fault) = fault {

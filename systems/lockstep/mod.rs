@@ -140,15 +140,20 @@ pub fn begin(world: &mut World, moves: u64) {
 /// Copies every lane inside a trial back to its components and removes the
 /// [`Packets`] resource. Call after the burst's schedule run.
 pub fn end(world: &mut World) {
-    let Some(packets) = world.remove_resource::<Packets>() else {
+    let Some(mut packets) = world.remove_resource::<Packets>() else {
         return;
     };
     let mut state = bevy_ecs::system::SystemState::<Query<ReplicaData>>::new(world);
     let mut q = state.get_mut(world).expect("the replication components are never borrowed here");
-    for p in &packets.packets {
-        for i in (0..L).filter(|&i| bit(p.active, i)) {
+    for p in &mut packets.packets {
+        let (active, resident) = (p.active, p.resident);
+        for i in (0..L).filter(|&i| bit(active | resident, i)) {
             let mut r = replica(&mut q, p.entity[i]).expect("a packet's lane is a replication");
-            p.store(i, &mut r, true);
+            if bit(active, i) {
+                p.store(i, &mut r, true, false);
+            } else {
+                p.write_back(i, &mut r.experts);
+            }
         }
     }
     SPARE.with(|s| *s.borrow_mut() = Some(packets));
@@ -202,6 +207,8 @@ fn start_trials(p: &mut Packet, model: &Model, signals: &Signals, q: &mut Query<
 /// makes the lane done.
 fn start(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals: &Signals) {
     if r.competence.eval_due {
+        // The evaluation reads every expert from the components.
+        p.write_back(i, &mut r.experts);
         let task_u = r.tp.as_ref().map(|t| &t.u).or(r.pi.as_ref().map(|t| &t.u));
         evaluate_one(
             model,
@@ -227,10 +234,17 @@ fn start(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals: 
             &r.selector,
             &mut r.streams,
         );
+        if bit(p.resident, i) && p.task[i] == r.trial.task as usize {
+            // V(s₀) of the resident expert, not of its older component.
+            r.trial.value = p.value_of(i, &r.trial.phi);
+        }
     }
     match r.trial.phase {
         TrialPhase::Moving => p.load(i, r, model, signals),
-        _ => p.done |= 1 << i,
+        _ => {
+            p.write_back(i, &mut r.experts);
+            p.done |= 1 << i;
+        }
     }
 }
 
@@ -256,7 +270,8 @@ fn end_trials(p: &mut Packet, model: &Model, signals: &Signals, q: &mut Query<Re
             signals.record_move(&mut r.outbox, record);
         }
         if bit(p.ended, i) {
-            p.store(i, &mut r, !on);
+            let expert_finite = p.expert_finite(i);
+            p.store(i, &mut r, !on, on);
             close(
                 model,
                 signals,
@@ -264,7 +279,7 @@ fn end_trials(p: &mut Packet, model: &Model, signals: &Signals, q: &mut Query<Re
                 &mut r.selector,
                 &mut r.competence,
                 &mut r.outbox,
-                &r.experts,
+                expert_finite,
                 r.tp.as_deref_mut(),
                 r.pi.as_deref_mut(),
             );

@@ -87,6 +87,11 @@ pub struct Packet {
     pub ended: u8,
     /// The predictor's latest y.
     pub prediction: F8,
+    /// Lanes between trials whose expert of `task` is still the working copy
+    /// here, newer than its component (kept for the next trial, which most
+    /// often selects the same task; written back when it does not, before an
+    /// evaluation, when the run ends and at the burst's end).
+    pub resident: u8,
     /// The selected expert's critic weights (a working copy for the trial).
     pub critic: [F8; NF],
     /// The selected expert's actor weights.
@@ -142,6 +147,7 @@ impl Packet {
             touched: 0,
             ended: 0,
             prediction: zero,
+            resident: 0,
             critic: [zero; NF],
             actor: [[zero; NF]; 2],
             bias: [zero; 2],
@@ -161,6 +167,7 @@ impl Packet {
         self.entity = [Entity::PLACEHOLDER; L];
         self.active = 0;
         self.done = u8::MAX;
+        self.resident = 0;
     }
 
     /// Puts replication `entity` in lane `i`, waiting to be loaded.
@@ -224,9 +231,15 @@ pub fn bit(bits: u8, i: usize) -> bool {
 
 impl Packet {
     /// Copies a replication inside a trial into lane `i` and activates it.
-    pub fn load(&mut self, i: usize, r: &Replica<'_>, model: &Model, signals: &Signals) {
+    pub fn load(&mut self, i: usize, r: &mut Replica<'_>, model: &Model, signals: &Signals) {
+        let task = r.trial.task as usize;
+        // A resident expert of the same task is the working copy already.
+        let keep = bit(self.resident, i) && self.task[i] == task;
+        if !keep {
+            self.write_back(i, &mut r.experts);
+        }
+        self.resident &= !(1 << i);
         let t = &*r.trial;
-        let task = t.task as usize;
         self.task[i] = task;
         self.moves[i] = t.moves;
         self.moves_done[i] = r.competence.moves_done;
@@ -256,11 +269,13 @@ impl Packet {
         put(&mut self.gy[self.cur], i, &gy);
         self.value.0[i] = t.value;
         self.prediction.0[i] = t.prediction;
-        let e = &r.experts.0[task];
-        put(&mut self.critic, i, &e.critic);
-        put(&mut self.actor[0], i, &e.actor[0]);
-        put(&mut self.actor[1], i, &e.actor[1]);
-        put(&mut self.bias, i, &e.bias);
+        if !keep {
+            let e = &r.experts.0[task];
+            put(&mut self.critic, i, &e.critic);
+            put(&mut self.actor[0], i, &e.actor[0]);
+            put(&mut self.actor[1], i, &e.actor[1]);
+            put(&mut self.bias, i, &e.bias);
+        }
         if let Some(p) = &r.sp {
             self.lr.0[i] = p.lr;
             put(&mut self.w, i, &p.w[task]);
@@ -300,14 +315,57 @@ impl Packet {
         }
     }
 
+    /// Writes lane `i`'s working expert back to its component if it is
+    /// resident (newer than the component); no longer resident.
+    pub fn write_back(&mut self, i: usize, experts: &mut Experts) {
+        if !bit(self.resident, i) {
+            return;
+        }
+        let e = &mut experts.0[self.task[i]];
+        get(&self.critic, i, &mut e.critic);
+        get(&self.actor[0], i, &mut e.actor[0]);
+        get(&self.actor[1], i, &mut e.actor[1]);
+        get(&self.bias, i, &mut e.bias);
+        self.resident &= !(1 << i);
+    }
+
+    /// Whether every weight of lane `i`'s working expert is finite (its
+    /// component's `Expert::is_finite` when it is resident).
+    pub fn expert_finite(&self, i: usize) -> bool {
+        // x · 0 is ±0 for a finite x and NaN otherwise (as `lanes::all_finite`),
+        // in four independent sums.
+        let mut acc = [0.0; 4];
+        for xs in [&self.critic[..], &self.actor[0][..], &self.actor[1][..], &self.bias[..]] {
+            let (body, tail) = xs.as_chunks::<4>();
+            for c in body {
+                for k in 0..4 {
+                    acc[k] += c[k].0[i] * 0.0;
+                }
+            }
+            for x in tail {
+                acc[0] += x.0[i] * 0.0;
+            }
+        }
+        (acc[0] + acc[1]) + (acc[2] + acc[3]) == 0.0
+    }
+
+    /// V(s) = `Expert::value(phi)` of lane `i`'s working expert: the same
+    /// dot product over its critic weights.
+    pub fn value_of(&self, i: usize, phi: &[f64; NF]) -> f64 {
+        let mut critic = [0.0; NF];
+        get(&self.critic, i, &mut critic);
+        crate::model::lanes::dot(&critic, phi)
+    }
+
     /// Copies lane `i` back into its replication's components, as the
     /// per-replication systems would have left them after the same moves;
     /// φ(s) and φ(s′) only if `phi` (a trial that ends while the burst goes
     /// on leaves them to be overwritten: the next trial's start sets φ(s),
-    /// its next copy back both, see [`Packet::store_phi`]). At a trial's
-    /// end, a non-finite predictor row is the trial's fault, as the predictor
-    /// systems set it.
-    pub fn store(&self, i: usize, r: &mut Replica<'_>, phi: bool) {
+    /// its next copy back both, see [`Packet::store_phi`]); the working
+    /// expert stays resident if `keep_expert` (see [`Packet::resident`]),
+    /// else goes back too. At a trial's end, a non-finite predictor row is
+    /// the trial's fault, as the predictor systems set it.
+    pub fn store(&mut self, i: usize, r: &mut Replica<'_>, phi: bool, keep_expert: bool) {
         let task = self.task[i];
         if phi {
             self.store_phi(i, &mut r.trial);
@@ -329,11 +387,10 @@ impl Packet {
         t.prediction = self.prediction.0[i];
         r.competence.moves_done = self.moves_done[i];
         r.streams.train = self.rng[i].clone();
-        let e = &mut r.experts.0[task];
-        get(&self.critic, i, &mut e.critic);
-        get(&self.actor[0], i, &mut e.actor[0]);
-        get(&self.actor[1], i, &mut e.actor[1]);
-        get(&self.bias, i, &mut e.bias);
+        self.resident |= 1 << i;
+        if !keep_expert {
+            self.write_back(i, &mut r.experts);
+        }
         let row = if let Some(p) = &mut r.sp {
             get(&self.w, i, &mut p.w[task]);
             Some(&p.w[task][..])
