@@ -38,16 +38,19 @@ pub fn select(
                     &mut arm,
                     &mut competence,
                     &mut outbox,
-                    experts,
                     selector,
                     &mut streams,
                 );
+                let task = trial.task as usize;
+                trial.value = experts.0[task].value(&trial.phi);
             }
         },
     );
 }
 
-/// Starts the next trial of one replication between trials.
+/// Starts the next trial of one replication between trials: task, start
+/// posture, φ(s₀); the caller sets V(s₀) from the selected expert (the
+/// component's, or in the lockstep form the lane's when it is newer).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn select_one(
     model: &Model,
@@ -56,7 +59,6 @@ pub(crate) fn select_one(
     arm: &mut Arm,
     competence: &mut Competence,
     outbox: &mut Outbox,
-    experts: &Experts,
     selector: &Selector,
     streams: &mut Streams,
 ) {
@@ -80,7 +82,6 @@ pub(crate) fn select_one(
         *arm = Arm { angles, elbow, hand };
         model.state_rbf.features_into(angles[0], angles[1], &mut trial.phi);
     }
-    trial.value = experts.0[task].value(&trial.phi);
     trial.task = task as u8;
     trial.moves = 0;
     trial.phase = TrialPhase::Moving;

@@ -150,7 +150,7 @@ pub fn end(world: &mut World) {
         for i in (0..L).filter(|&i| bit(active | resident, i)) {
             let mut r = replica(&mut q, p.entity[i]).expect("a packet's lane is a replication");
             if bit(active, i) {
-                p.store(i, &mut r, true, false);
+                p.store(i, &mut r, false);
             } else {
                 p.write_back(i, &mut r.experts);
             }
@@ -230,14 +230,16 @@ fn start(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals: 
             &mut r.arm,
             &mut r.competence,
             &mut r.outbox,
-            &r.experts,
             &r.selector,
             &mut r.streams,
         );
-        if bit(p.resident, i) && p.task[i] == r.trial.task as usize {
-            // V(s₀) of the resident expert, not of its older component.
-            r.trial.value = p.value_of(i, &r.trial.phi);
-        }
+        let task = r.trial.task as usize;
+        r.trial.value = if bit(p.resident, i) && p.task[i] == task {
+            // The resident expert, newer than its component.
+            p.value_of(i, &r.trial.phi)
+        } else {
+            r.experts.0[task].value(&r.trial.phi)
+        };
     }
     match r.trial.phase {
         TrialPhase::Moving => p.load(i, r, model, signals),
@@ -271,7 +273,7 @@ fn end_trials(p: &mut Packet, model: &Model, signals: &Signals, q: &mut Query<Re
         }
         if bit(p.ended, i) {
             let expert_finite = p.expert_finite(i);
-            p.store(i, &mut r, !on, on);
+            p.store(i, &mut r, on);
             close(
                 model,
                 signals,

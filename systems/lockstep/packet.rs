@@ -329,8 +329,9 @@ impl Packet {
         self.resident &= !(1 << i);
     }
 
-    /// Whether every weight of lane `i`'s working expert is finite (its
-    /// component's `Expert::is_finite` when it is resident).
+    /// Whether every weight of lane `i`'s working expert is finite
+    /// (`Expert::is_finite`, read from the lane in place: a gathered copy
+    /// of the expert made the experiment 12% slower).
     pub fn expert_finite(&self, i: usize) -> bool {
         // x · 0 is ±0 for a finite x and NaN otherwise (as `lanes::all_finite`),
         // in four independent sums.
@@ -358,16 +359,15 @@ impl Packet {
     }
 
     /// Copies lane `i` back into its replication's components, as the
-    /// per-replication systems would have left them after the same moves;
-    /// φ(s) and φ(s′) only if `phi` (a trial that ends while the burst goes
-    /// on leaves them to be overwritten: the next trial's start sets φ(s),
-    /// its next copy back both, see [`Packet::store_phi`]); the working
-    /// expert stays resident if `keep_expert` (see [`Packet::resident`]),
-    /// else goes back too. At a trial's end, a non-finite predictor row is
-    /// the trial's fault, as the predictor systems set it.
-    pub fn store(&mut self, i: usize, r: &mut Replica<'_>, phi: bool, keep_expert: bool) {
+    /// per-replication systems would have left them after the same moves,
+    /// except, when the burst goes `on` after this trial's end, φ(s) and
+    /// φ(s′) (the next trial's start sets φ(s), its next copy back both, see
+    /// [`Packet::store_phi`]) and the working expert, which stays resident
+    /// (see [`Packet::resident`]). At a trial's end, a non-finite predictor
+    /// row is the trial's fault, as the predictor systems set it.
+    pub fn store(&mut self, i: usize, r: &mut Replica<'_>, on: bool) {
         let task = self.task[i];
-        if phi {
+        if !on {
             self.store_phi(i, &mut r.trial);
         }
         let t = &mut *r.trial;
@@ -388,7 +388,7 @@ impl Packet {
         r.competence.moves_done = self.moves_done[i];
         r.streams.train = self.rng[i].clone();
         self.resident |= 1 << i;
-        if !keep_expert {
+        if !on {
             self.write_back(i, &mut r.experts);
         }
         let row = if let Some(p) = &mut r.sp {
