@@ -36,6 +36,8 @@ pub enum Command {
     Resume(ResumeArgs),
     /// Put the shards of an experiment (`experiment --shard K/N`) together: the results one machine writes, byte for byte.
     Merge(MergeArgs),
+    /// Rebuild the evaluations table (every /eval record: one row per replication, evaluation and task) from the logs of a finished run or experiment.
+    Export(ExportArgs),
 }
 
 /// Checkpoint options of the commands that can be interrupted and resumed.
@@ -213,6 +215,20 @@ pub struct MergeArgs {
     /// Overwrite an output directory that already holds a finished experiment.
     #[arg(long)]
     pub force: bool,
+}
+
+/// `imsim export`.
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// The output directory of a finished run, experiment, shard or merge.
+    #[arg(value_name = "DIR")]
+    pub dir: PathBuf,
+    /// The file format: parquet (zstd) or csv (floats in shortest round-trip form).
+    #[arg(long, value_enum, default_value_t = crate::table::Format::Parquet)]
+    pub format: crate::table::Format,
+    /// Where to write it (default: DIR/evaluations.parquet, or DIR/evaluations.csv).
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
 }
 
 /// `imsim plot`.

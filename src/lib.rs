@@ -26,6 +26,7 @@ pub mod report;
 pub mod results;
 pub mod runner;
 pub mod stats;
+pub mod table;
 pub mod threads;
 
 use error::Result;
@@ -40,6 +41,7 @@ pub fn run(cli: cli::Cli) -> Result<()> {
         cli::Command::Inspect(args) => commands::inspect::inspect(&args),
         cli::Command::Resume(args) => commands::resume::resume(&args),
         cli::Command::Merge(args) => commands::merge::merge(&args),
+        cli::Command::Export(args) => commands::export::export(&args),
     };
     done.and(print::finish())
 }

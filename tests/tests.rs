@@ -9,6 +9,7 @@ mod determinism;
 mod experiment;
 mod golden;
 mod issue_13_viewer_logs;
+mod issue_24_evaluations;
 mod logs;
 mod reliability;
 mod resume;

@@ -2,6 +2,7 @@
 
 pub mod calibrate;
 pub mod experiment;
+pub mod export;
 pub mod inspect;
 pub mod merge;
 pub mod plot;

@@ -13,7 +13,7 @@ use crate::experiment::cells::{CELLS_CSV, read_cells, table};
 use crate::experiment::{self, Experiment, Finished, Progress, RepKey, open_logs};
 use crate::inits::Inits;
 use crate::results::{ReplicationResult, fault_error, write_csv};
-use crate::{outdir, progress, report};
+use crate::{outdir, progress, report, table};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
@@ -92,6 +92,9 @@ impl ExperimentJob {
                 outdir::prepare(&dir, CELLS_CSV, true)?;
             }
             let (finished, ran) = self.run_share(&share, &dir, exec)?;
+            if share.variant.is_none() {
+                table::write_job_table(out)?;
+            }
             let keys: Vec<RepKey> = finished.rows.iter().map(RepKey::from).collect();
             let cells = report::write(&dir, &share.run, &keys, |i| Ok(finished.evals[i].clone()))?;
             crate::out!("{}", table(&cells));
@@ -104,6 +107,7 @@ impl ExperimentJob {
             }
         }
         if !experiment.variants.is_empty() {
+            table::write_job_table(out)?;
             report::write_variants(out, &summaries)?;
             crate::outln!("variants summarised in {}", out.join(report::VARIANTS).display());
         }
@@ -149,6 +153,7 @@ impl ExperimentJob {
                 checkpoint::remove(&checkpoint::dir_of(&dir))?;
             }
         }
+        table::write_job_table(out)?;
         manifest.finished = true;
         manifest.write(out)?;
         crate::outln!("shard written to {} (put the shards together with `imsim merge`)", out.display());

@@ -16,8 +16,8 @@ use crate::experiment::{Experiment, FIG45_TRIALS, read_rep_keys};
 use crate::lock::OutputLock;
 use crate::log::{read_log, replication_log_path};
 use crate::outdir::{self, write_atomic};
-use crate::report;
 use crate::results::csv_header;
+use crate::{report, table};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
@@ -273,6 +273,9 @@ fn write(experiment: &Experiment, shards: &[ShardDir], out: &Path) -> Result<(Ga
             gather_logs(&share, &from, &dir, &mut gathered)?;
         }
         write_atomic(&dir.join("replications.csv"), csv.as_bytes())?;
+        if whole.variant.is_none() {
+            table::write_job_table(out)?;
+        }
         let keys = read_rep_keys(&dir.join("replications.csv"))?;
         faults.extend(csv.lines().skip(1).filter_map(|l| fault_of(l, &dir)));
         let cells = report::write(&dir, &whole.run, &keys, |i| {
@@ -287,6 +290,7 @@ fn write(experiment: &Experiment, shards: &[ShardDir], out: &Path) -> Result<(Ga
         }
     }
     if !experiment.variants.is_empty() {
+        table::write_job_table(out)?;
         report::write_variants(out, &summaries)?;
         crate::outln!("variants summarised in {}", out.join(report::VARIANTS).display());
     }

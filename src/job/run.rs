@@ -110,6 +110,7 @@ impl RunJob {
         let json = serde_json::to_vec_pretty(&file)
             .map_err(|e| Error::Output(format!("cannot encode results: {e}")))?;
         write_csv(out, &rows, params.objects.len())?;
+        crate::table::write_job_table(out)?;
         write_atomic(&out.join(MARKER), &json)?;
 
         crate::out!("{}", table(&rows));

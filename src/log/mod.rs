@@ -21,7 +21,7 @@ pub mod read;
 pub mod writer;
 
 pub use chunks::check_chunks;
-pub use read::{ChannelSummary, LogContents, read_log};
+pub use read::{ChannelSummary, LogContents, read_log, read_log_evals};
 pub use writer::LogSink;
 
 use crate::batch::Recording;

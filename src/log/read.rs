@@ -136,6 +136,16 @@ pub fn scan(bytes: &[u8], mut on: impl FnMut(u8, &[u8]) -> bool) -> mcap::McapRe
 /// or damaged, or an MCAP file imsim did not write, gives a one-line
 /// [`Error::Input`] saying which.
 pub fn read_log(path: &Path) -> Result<LogContents> {
+    read(path, true)
+}
+
+/// [`read_log`] with every check, but `/trial` left undecoded (`trials`
+/// empty): what the evaluations table needs of a log at any level.
+pub fn read_log_evals(path: &Path) -> Result<LogContents> {
+    read(path, false)
+}
+
+fn read(path: &Path, decode_trials: bool) -> Result<LogContents> {
     let bytes = std::fs::read(path).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => input(path, "missing (no such file)"),
         _ => input(path, format!("cannot read: {e}")),
@@ -227,7 +237,7 @@ pub fn read_log(path: &Path) -> Result<LogContents> {
         if m.channel.id == eval_channel {
             let e: Evaluation = serde_json::from_slice(&m.data).map_err(|e| bad(&e))?;
             evals.push(e.to_record().map_err(|e| bad(&e))?);
-        } else if m.channel.topic == TRIAL_TOPIC {
+        } else if decode_trials && m.channel.topic == TRIAL_TOPIC {
             let t: Trial = serde_json::from_slice(&m.data).map_err(|e| bad(&e))?;
             trials.push(t.to_record(moves_at(m.log_time)));
         }

@@ -1,0 +1,336 @@
+//! The evaluations table (issue 24): `evaluations.parquet` holds every
+//! `/eval` record of a job's logs, one row per (replication, evaluation,
+//! task), and is the same bytes however the job was made (threads, group
+//! sizes, shards and merge, interrupt and resume); `imsim export` rebuilds
+//! those bytes from the logs (and the same rows as CSV), and refuses a
+//! damaged log in one line.
+
+use crate::common::{imsim, scratch, stderr};
+use imsim::table::{COLUMNS, EVALUATIONS, ROW_GROUP_ROWS};
+use parquet::basic::{IntType, LogicalType, Type as Physical};
+use parquet::file::reader::{FileReader, SerializedFileReader};
+use parquet::record::RowAccessor;
+use std::path::{Path, PathBuf};
+
+/// 60 replications × 301 evaluations × 8 tasks = 144,480 rows: two row groups.
+const RUN: &[&str] = &[
+    "run",
+    "--condition",
+    "sap",
+    "--replications",
+    "60",
+    "--trials",
+    "300",
+    "--set",
+    "evaluation.every=1",
+    "--set",
+    "evaluation.trials=1",
+    "--checkpoint-every",
+    "100",
+];
+
+fn ok(args: &[&str]) -> std::process::Output {
+    let out = imsim(args);
+    assert!(out.status.success(), "{args:?}: {}", stderr(&out));
+    out
+}
+
+fn run_into(out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args: Vec<&str> = RUN.to_vec();
+    args.extend(["--out", out.to_str().unwrap()]);
+    args.extend(extra);
+    imsim(&args)
+}
+
+fn table(dir: &Path) -> Vec<u8> {
+    std::fs::read(dir.join(EVALUATIONS)).unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+}
+
+/// One row as text, field by field, floats as their bits: what the
+/// Parquet file holds, to compare with the logs and the CSV.
+fn parquet_rows(path: &Path) -> Vec<Vec<String>> {
+    let reader = SerializedFileReader::new(std::fs::File::open(path).unwrap()).unwrap();
+    reader
+        .get_row_iter(None)
+        .unwrap()
+        .map(|row| {
+            let row = row.unwrap();
+            let f = |i: usize| format!("{:016x}", row.get_double(i).unwrap().to_bits());
+            vec![
+                row.get_string(0).unwrap().clone(),
+                row.get_string(1).unwrap().clone(),
+                f(2),
+                row.get_long(3).unwrap().to_string(),
+                row.get_ulong(4).unwrap().to_string(),
+                row.get_long(5).unwrap().to_string(),
+                row.get_long(6).unwrap().to_string(),
+                row.get_long(7).unwrap().to_string(),
+                row.get_ubyte(8).unwrap().to_string(),
+                row.get_string(9).unwrap().clone(),
+                f(10),
+                f(11),
+                f(12),
+                f(13),
+                f(14),
+            ]
+        })
+        .collect()
+}
+
+/// The rows the logs of `dirs` (variant name, directory; in job order) give,
+/// in the table's order, from `replications.csv` and `read_log` alone.
+fn log_rows(dirs: &[(&str, PathBuf)]) -> Vec<Vec<String>> {
+    let mut rows = Vec::new();
+    for (variant, dir) in dirs {
+        let csv = std::fs::read_to_string(dir.join("replications.csv")).unwrap();
+        for line in csv.lines().skip(1) {
+            let f: Vec<&str> = line.split(',').collect();
+            let (condition, lr, k) =
+                (f[0].parse().unwrap(), f[1].parse::<f64>().unwrap(), f[2].parse().unwrap());
+            let log = imsim::log::read_log(&imsim::log::replication_log_path(dir, condition, lr, k)).unwrap();
+            assert_eq!(log.identity.seed.to_string(), f[3]);
+            let b = |x: f64| format!("{:016x}", x.to_bits());
+            for (e, eval) in log.evals.iter().enumerate() {
+                for t in 0..usize::from(eval.n_tasks) {
+                    rows.push(vec![
+                        variant.to_string(),
+                        f[0].to_string(),
+                        b(lr),
+                        f[2].to_string(),
+                        f[3].to_string(),
+                        e.to_string(),
+                        eval.trial.to_string(),
+                        eval.moves.to_string(),
+                        t.to_string(),
+                        log.params.objects[t].class.name().to_string(),
+                        b(eval.performance[t]),
+                        b(eval.probability[t]),
+                        b(eval.k[t]),
+                        b(eval.share[t]),
+                        b(eval.predictor[t]),
+                    ]);
+                }
+            }
+        }
+    }
+    rows
+}
+
+#[test]
+fn a_runs_table_holds_every_eval_record_in_typed_columns() {
+    let dir = scratch("table-run");
+    let out = dir.join("run");
+    ok(&[RUN, &["--out", out.to_str().unwrap(), "--threads", "2"]].concat());
+    let path = out.join(EVALUATIONS);
+    let reader = SerializedFileReader::new(std::fs::File::open(&path).unwrap()).unwrap();
+    let meta = reader.metadata();
+    let rows: usize = 60 * 301 * 8;
+    assert_eq!(meta.file_metadata().num_rows(), rows as i64);
+    assert_eq!(meta.num_row_groups(), rows.div_ceil(ROW_GROUP_ROWS));
+    assert_eq!(meta.row_group(0).num_rows(), ROW_GROUP_ROWS as i64);
+    assert_eq!(meta.file_metadata().created_by(), Some(concat!("imsim ", env!("CARGO_PKG_VERSION"))));
+    let schema = meta.file_metadata().schema_descr();
+    let types: Vec<(String, Physical, Option<LogicalType>)> = (0..schema.num_columns())
+        .map(|i| {
+            let c = schema.column(i);
+            (c.name().to_string(), c.physical_type(), c.logical_type_ref().cloned())
+        })
+        .collect();
+    let string = Some(LogicalType::String);
+    let unsigned = |bit_width| Some(LogicalType::Integer(IntType { bit_width, is_signed: false }));
+    let expected = [
+        ("variant", Physical::BYTE_ARRAY, string.clone()),
+        ("condition", Physical::BYTE_ARRAY, string.clone()),
+        ("predictor_lr", Physical::DOUBLE, None),
+        ("replication", Physical::INT64, None),
+        ("seed", Physical::INT64, unsigned(64)),
+        ("evaluation", Physical::INT64, None),
+        ("trial", Physical::INT64, None),
+        ("moves", Physical::INT64, None),
+        ("task", Physical::INT32, unsigned(8)),
+        ("task_class", Physical::BYTE_ARRAY, string),
+        ("performance", Physical::DOUBLE, None),
+        ("probability", Physical::DOUBLE, None),
+        ("k", Physical::DOUBLE, None),
+        ("share", Physical::DOUBLE, None),
+        ("predictor", Physical::DOUBLE, None),
+    ];
+    let expected: Vec<_> = expected.into_iter().map(|(n, p, l)| (n.to_string(), p, l)).collect();
+    assert_eq!(types, expected);
+    assert_eq!(COLUMNS.map(|c| c.0).to_vec(), expected.iter().map(|c| c.0.as_str()).collect::<Vec<_>>());
+    // Every value equals its /eval record's, bit for bit, in the table's order.
+    let got = parquet_rows(&path);
+    assert_eq!(got.len(), rows);
+    assert_eq!(got, log_rows(&[("", out.clone())]));
+    let classes: Vec<&str> = got[..8].iter().map(|r| r[9].as_str()).collect();
+    assert_eq!(
+        classes,
+        ["easy", "easy", "difficult", "difficult", "impossible", "impossible", "impossible", "impossible"]
+    );
+
+    // The same bytes at 1 thread, at group sizes 1 and 3, and stopped twice and resumed.
+    for (name, extra) in [
+        ("t1-g64", vec!["--threads", "1"]),
+        ("t2-g3", vec!["--threads", "2", "--group-size", "3"]),
+        ("t1-g1", vec!["--threads", "1", "--group-size", "1"]),
+    ] {
+        let other = dir.join(name);
+        ok(&[RUN, &["--out", other.to_str().unwrap()], &extra[..]].concat());
+        assert!(table(&other) == table(&out), "{name}: another evaluations.parquet");
+    }
+    let stopped = dir.join("stopped");
+    let first = run_into(&stopped, &["--threads", "2", "--group-size", "7", "--halt-after", "1500"]);
+    assert_eq!(first.status.code(), Some(130), "{}", stderr(&first));
+    assert!(!stopped.join(EVALUATIONS).exists(), "no table before the job is done");
+    let again = imsim(&["resume", stopped.to_str().unwrap(), "--threads", "1", "--halt-after", "2500"]);
+    assert_eq!(again.status.code(), Some(130), "{}", stderr(&again));
+    ok(&["resume", stopped.to_str().unwrap()]);
+    assert!(table(&stopped) == table(&out), "resumed: another evaluations.parquet");
+
+    // export: the same bytes from the logs, and the same rows as CSV.
+    let exported = dir.join("exported.parquet");
+    let said = ok(&["export", out.to_str().unwrap(), "--out", exported.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&said.stdout).contains(&format!("{rows} rows written to")));
+    assert!(std::fs::read(&exported).unwrap() == table(&out));
+    let csv_path = dir.join("exported.csv");
+    ok(&["export", out.to_str().unwrap(), "--format", "csv", "--out", csv_path.to_str().unwrap()]);
+    let csv = std::fs::read_to_string(&csv_path).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next().unwrap(), COLUMNS.map(|c| c.0).join(","));
+    let floats = [2, 10, 11, 12, 13, 14];
+    let from_csv: Vec<Vec<String>> = lines
+        .map(|l| {
+            l.split(',')
+                .enumerate()
+                .map(|(i, f)| {
+                    if floats.contains(&i) {
+                        format!("{:016x}", f.parse::<f64>().unwrap().to_bits())
+                    } else {
+                        f.to_string()
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    assert_eq!(from_csv, got, "the CSV gives back every value exactly");
+}
+
+/// 2 variants × (tp 2 + random 2 replications), as tests/cluster.rs.
+const VARIANTS: &str = "seed = 5\ntrials = 1200\nreplications = 2\npredictor_lrs = [0.05]\n\
+    [[cells]]\ncondition = \"tp\"\n[[cells]]\ncondition = \"random\"\n\
+    [[variants]]\nname = \"a\"\n[[variants]]\nname = \"b\"\nparams = { selector.tau = 0.05 }\n";
+
+#[test]
+fn an_experiments_table_is_one_file_over_its_variants_however_it_was_made() {
+    let dir = scratch("table-experiment");
+    let file = dir.join("v.toml");
+    std::fs::write(&file, VARIANTS).unwrap();
+    let experiment = |out: &Path, extra: &[&str]| {
+        let mut args = vec!["experiment", file.to_str().unwrap(), "--out", out.to_str().unwrap()];
+        args.extend(extra);
+        imsim(&args)
+    };
+    let whole = dir.join("whole");
+    assert!(experiment(&whole, &["--threads", "1"]).status.success());
+    let rows = parquet_rows(&whole.join(EVALUATIONS));
+    assert_eq!(rows, log_rows(&[("a", whole.join("a")), ("b", whole.join("b"))]));
+    assert_eq!(rows.len(), 2 * 4 * 3 * 8, "2 variants × 4 replications × 3 evaluations × 8 tasks");
+    assert!(!whole.join("a").join(EVALUATIONS).exists(), "one table per job");
+
+    for (name, extra) in [
+        ("t2-g1", ["--threads", "2", "--group-size", "1"]),
+        ("t2-g3", ["--threads", "2", "--group-size", "3"]),
+    ] {
+        let other = dir.join(name);
+        assert!(experiment(&other, &extra).status.success());
+        assert!(table(&other) == table(&whole), "{name}");
+    }
+    // 3 shards (the second across the variants), each with its own rows; merged: the same bytes.
+    let mut parts = Vec::new();
+    let mut shard_rows = Vec::new();
+    for k in 1..=3 {
+        let out = dir.join(format!("shard-{k}"));
+        assert!(experiment(&out, &["--shard", &format!("{k}/3")]).status.success());
+        shard_rows.extend(parquet_rows(&out.join(EVALUATIONS)));
+        parts.push(out);
+    }
+    assert_eq!(shard_rows, rows, "the shards' tables, in order, are the whole table");
+    let merged = dir.join("merged");
+    let mut args = vec!["merge"];
+    args.extend(parts.iter().map(|p| p.to_str().unwrap()));
+    args.extend(["--out", merged.to_str().unwrap()]);
+    ok(&args);
+    assert!(table(&merged) == table(&whole), "merged");
+    // Stopped inside variant a, resumed.
+    let stopped = dir.join("stopped");
+    let halted =
+        experiment(&stopped, &["--threads", "1", "--halt-after", "3000", "--checkpoint-every", "300"]);
+    assert_eq!(halted.status.code(), Some(130), "{}", stderr(&halted));
+    ok(&["resume", stopped.to_str().unwrap()]);
+    assert!(table(&stopped) == table(&whole), "resumed");
+
+    // export rebuilds it, in place too (a directory from before the table existed).
+    for d in [&whole, &merged] {
+        let before = table(d);
+        std::fs::remove_file(d.join(EVALUATIONS)).unwrap();
+        ok(&["export", d.to_str().unwrap()]);
+        assert!(table(d) == before, "{}", d.display());
+    }
+}
+
+#[test]
+fn export_refuses_a_damaged_log_or_an_unfinished_job_in_one_line() {
+    let dir = scratch("table-refusals");
+    let out = dir.join("run");
+    ok(&[
+        "run",
+        "--condition",
+        "tp",
+        "--replications",
+        "3",
+        "--trials",
+        "500",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let before = table(&out);
+    let log = out.join("logs/tp/lr-0.05/rep-1.mcap");
+    let bytes = std::fs::read(&log).unwrap();
+    let refused = |args: &[&str], expected: &str| {
+        let o = imsim(args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+        assert!(err.contains(expected) && !err.contains("panicked"), "{args:?}: {err}");
+    };
+    let dir_arg = out.to_str().unwrap();
+    std::fs::write(&log, &bytes[..bytes.len() / 2]).unwrap();
+    refused(&["export", dir_arg], "rep-1.mcap: truncated or damaged MCAP file");
+    refused(&["export", dir_arg, "--format", "csv"], "rep-1.mcap: truncated or damaged MCAP file");
+    assert!(table(&out) == before, "a refused export leaves the table as it was");
+    assert!(!out.join("evaluations.csv").exists() && !out.join("evaluations.csv.tmp").exists());
+    std::fs::remove_file(&log).unwrap();
+    refused(&["export", dir_arg], "rep-1.mcap: missing");
+    std::fs::write(&log, &bytes).unwrap();
+    ok(&["export", dir_arg]);
+    assert!(table(&out) == before);
+
+    refused(&["export", dir.join("nowhere").to_str().unwrap()], "no such directory");
+    refused(&["export", dir.to_str().unwrap()], "is not the output directory of an imsim run or experiment");
+    let stopped = dir.join("stopped");
+    let halted = imsim(&[
+        "run",
+        "--condition",
+        "tp",
+        "--replications",
+        "3",
+        "--trials",
+        "500",
+        "--halt-after",
+        "100",
+        "--out",
+        stopped.to_str().unwrap(),
+    ]);
+    assert_eq!(halted.status.code(), Some(130));
+    refused(&["export", stopped.to_str().unwrap()], "holds an interrupted job");
+}
