@@ -23,7 +23,7 @@ mod common;
 use common::{Discard, clock_suffix, inits, main_with_clock, model, run_worlds};
 use criterion::measurement::Measurement;
 use criterion::{BenchmarkId, Criterion, Throughput};
-use imsim::batch::RecordSink;
+use imsim::runner::batch::RecordSink;
 use imsim::log::{LogIdentity, LogLevel, LogSink, recording};
 use imsim::runner::{DEFAULT_GROUP_SIZE, GroupSink, Plan};
 use imsim_systems::spawn::{ReplicationInit, Role};

@@ -16,7 +16,7 @@
 mod common;
 
 use common::{Discard, burst, inits, training_model};
-use imsim::batch::Batch;
+use imsim::runner::batch::Batch;
 use imsim_systems::Condition;
 use imsim_systems::components::{
     Arm, Competence, Experts, Outbox, ReplicaId, SapPredictor, SapTdPredictor, Selector, SpPredictor,

@@ -25,7 +25,7 @@ mod common;
 use common::{Discard, burst, clock_suffix, main_with_clock, pool_threads, warm_batch};
 use criterion::measurement::Measurement;
 use criterion::{BenchmarkGroup, BenchmarkId, Criterion, Throughput};
-use imsim::batch::Batch;
+use imsim::runner::batch::Batch;
 use imsim_systems::Condition;
 use std::time::Duration;
 
@@ -58,7 +58,7 @@ fn configure<M: Measurement>(group: &mut BenchmarkGroup<'_, M>, replications: u3
     group.sample_size(samples);
     group.warm_up_time(Duration::from_secs_f64(warm_up));
     group.measurement_time(Duration::from_secs_f64(measure));
-    group.throughput(Throughput::Elements(u64::from(replications) * imsim::batch::BURST));
+    group.throughput(Throughput::Elements(u64::from(replications) * imsim::runner::batch::BURST));
 }
 
 /// Benches one burst of moves of a world built on first use.

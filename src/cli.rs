@@ -5,6 +5,7 @@
 #![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
 use crate::config;
+use crate::job::shard::Shard;
 use crate::log::LogLevel;
 use clap::{Args, Parser, Subcommand};
 use imsim_systems::Condition;
@@ -43,7 +44,7 @@ pub enum Command {
 pub struct CheckpointArgs {
     /// Write each group's state every N training trials (per replication;
     /// 0: only on SIGINT/SIGTERM). `imsim resume DIR` continues from it.
-    #[arg(long, value_name = "N", default_value_t = crate::checkpoint::DEFAULT_EVERY)]
+    #[arg(long, value_name = "N", default_value_t = crate::runner::checkpoint::DEFAULT_EVERY)]
     pub checkpoint_every: u64,
     /// Testing: behave as if SIGINT arrived once a group has made N moves.
     #[arg(long, value_name = "N", hide = true)]
@@ -81,7 +82,7 @@ pub struct ModelArgs {
     pub seed: u64,
     /// Replications per group (the runner's unit: a group runs to completion
     /// on one thread and checkpoints as one file). Results do not depend on it.
-    #[arg(long, alias = "world-size", default_value_t = crate::runner::DEFAULT_GROUP_SIZE, value_parser = group_size)]
+    #[arg(long, default_value_t = crate::runner::DEFAULT_GROUP_SIZE, value_parser = group_size)]
     pub group_size: usize,
 }
 
@@ -93,39 +94,10 @@ fn group_size(s: &str) -> Result<usize, String> {
     }
 }
 
-/// Part `k` (1-based) of `n` of a run's replications.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct Shard {
-    /// Which part, 1..=n.
-    pub k: u32,
-    /// How many parts.
-    pub n: u32,
-}
-
-impl Shard {
-    /// The replication indices of this part of `replications`: contiguous,
-    /// the parts' sizes differing by at most one.
-    pub fn range(self, replications: u32) -> std::ops::Range<u32> {
-        let at = |i: u32| (u64::from(i) * u64::from(replications) / u64::from(self.n)) as u32;
-        at(self.k - 1)..at(self.k)
-    }
-}
-
-/// Parses a shard: K/N with 1 <= K <= N.
-fn shard(s: &str) -> Result<Shard, String> {
-    let bad = || format!("expected K/N with 1 <= K <= N (e.g. 2/4), got '{s}'");
-    let (k, n) = s.split_once('/').ok_or_else(bad)?;
-    let (k, n) = (k.trim().parse::<u32>().map_err(|_| bad())?, n.trim().parse::<u32>().map_err(|_| bad())?);
-    if k == 0 || k > n {
-        return Err(bad());
-    }
-    Ok(Shard { k, n })
-}
-
 /// `imsim run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// Condition: tp, sp, sap, sp-td, sap-td or random.
+    /// Condition: tp, tp-pi, sp, sap, sp-td, sap-td or random.
     #[arg(long, default_value = "tp")]
     pub condition: Condition,
     /// Predictor learning rate η_p (default: the config's predictor.lr).
@@ -139,7 +111,7 @@ pub struct RunArgs {
     pub trials: u64,
     /// Run only part K of N of the replications (contiguous, by index), e.g.
     /// on N machines; each replication's row is the one the whole run gives.
-    #[arg(long, value_name = "K/N", value_parser = shard)]
+    #[arg(long, value_name = "K/N", value_parser = clap::value_parser!(Shard))]
     pub shard: Option<Shard>,
     /// Output directory (default: out/run-<condition>-lr-<η_p>-seed-<seed>).
     #[arg(long, value_name = "DIR")]
@@ -189,12 +161,12 @@ pub struct ExperimentArgs {
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub threads: Option<u32>,
     /// Replications per group (cells share groups). Results do not depend on it.
-    #[arg(long, alias = "world-size", default_value_t = crate::runner::DEFAULT_GROUP_SIZE, value_parser = group_size)]
+    #[arg(long, default_value_t = crate::runner::DEFAULT_GROUP_SIZE, value_parser = group_size)]
     pub group_size: usize,
     /// Run only part K of N of the whole replication list (variants, then
     /// cells, then replications, in file order; contiguous), e.g. one Slurm
     /// array task each; `imsim merge` puts the parts together.
-    #[arg(long, value_name = "K/N", value_parser = shard)]
+    #[arg(long, value_name = "K/N", value_parser = clap::value_parser!(Shard))]
     pub shard: Option<Shard>,
     /// Checkpoint options.
     #[command(flatten)]

@@ -156,11 +156,6 @@ fn edit_distance(a: &str, b: &str) -> usize {
 /// is 400,000; a replication makes at most 10¹⁵ moves, far from any counter's end).
 pub const MAX_TRIALS: u64 = 1_000_000_000_000;
 
-/// Whether `lr` is a predictor learning rate η_p imsim accepts: finite and >= 0.
-pub fn valid_predictor_lr(lr: f64) -> bool {
-    lr.is_finite() && lr >= 0.0
-}
-
 /// Collapses a multi-line parser message into one line.
 pub fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")

@@ -70,7 +70,7 @@ impl Error {
             Error::Config(_) | Error::Unreadable { .. } | Error::Input(_) => 2,
             Error::Io { .. } | Error::Output(_) | Error::Check(_) => 1,
             Error::Kept { cause, .. } => cause.exit_code(),
-            Error::Interrupted { signal, .. } => crate::interrupt::exit_status(*signal),
+            Error::Interrupted { signal, .. } => crate::runner::interrupt::exit_status(*signal),
         }
     }
 }

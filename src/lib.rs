@@ -3,35 +3,25 @@
 //! the runner (groups of replications on threads, checkpoints), the jobs
 //! (`run`, `experiment`) and their results, MCAP logs and the command line.
 #![deny(missing_docs)]
+#![forbid(unsafe_code)]
 
-pub mod batch;
-pub mod checkpoint;
 pub mod cli;
 pub mod commands;
 pub mod config;
+pub mod console;
 pub mod error;
 pub mod experiment;
-pub mod inits;
-pub mod interrupt;
 pub mod job;
-pub mod lock;
 pub mod log;
-pub mod memory;
 pub mod outdir;
-pub mod paths;
-pub mod plot;
-pub mod print;
-pub mod progress;
 pub mod report;
-pub mod results;
 pub mod runner;
-pub mod stats;
-pub mod threads;
 
 use error::Result;
 
 /// Runs the parsed command line; the binary maps the result to an exit code.
 pub fn run(cli: cli::Cli) -> Result<()> {
+    runner::isa::choose_from_env()?;
     let done = match cli.command {
         cli::Command::Run(args) => commands::run::run(&args),
         cli::Command::Calibrate(args) => commands::calibrate::calibrate(&args),
@@ -41,5 +31,5 @@ pub fn run(cli: cli::Cli) -> Result<()> {
         cli::Command::Resume(args) => commands::resume::resume(&args),
         cli::Command::Merge(args) => commands::merge::merge(&args),
     };
-    done.and(print::finish())
+    done.and(console::print::finish())
 }

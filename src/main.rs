@@ -1,5 +1,6 @@
 //! The `imsim` binary: parse, run, and turn the outcome into an exit code.
 //! This is the single place that prints an error and chooses the exit status.
+#![forbid(unsafe_code)]
 
 use clap::Parser;
 use clap::error::ErrorKind;
@@ -36,5 +37,5 @@ fn main() -> ExitCode {
 /// Prints the one error line (a value it echoes kept on one line and short);
 /// a stderr that cannot be written is no reason to panic.
 fn error(message: &str) {
-    let _ = writeln!(std::io::stderr(), "imsim: error: {}", imsim::print::one_line(message));
+    let _ = writeln!(std::io::stderr(), "imsim: error: {}", imsim::console::print::one_line(message));
 }

@@ -14,7 +14,7 @@ pub fn act(model: Res<Model>, mut q: Query<(&mut TrialState, &mut Arm, &Experts,
         let trial = &mut *trial;
         let (action, step) = model.explore(&experts.0[trial.task as usize], &trial.phi, &mut streams.train);
         trial.action = action;
-        trial.step = step;
+        trial.delta = step;
         model.geometry.apply_move(&mut arm.angles, step);
     });
 }

@@ -64,6 +64,21 @@ impl Condition {
     pub fn predictor_lr(self, lr: f64) -> f64 {
         if self.has_predictor() { lr } else { 0.0 }
     }
+
+    /// The rule for a resolved cell's η_p (an experiment's cells, a
+    /// checkpoint manifest's job): [`crate::params::check_predictor_lr`],
+    /// stored as 0 rather than −0, and 0 for a condition without a predictor.
+    pub fn check_predictor_lr(self, key: &str, lr: f64) -> Result<(), String> {
+        crate::params::check_predictor_lr(key, lr)?;
+        if lr.is_sign_negative() || lr != self.predictor_lr(lr) {
+            let want = if self.has_predictor() { "in [0, 1]" } else { "0" };
+            return Err(format!(
+                "{key} must be {want} for {self}, got {}",
+                crate::params::short_number(lr)
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl std::fmt::Display for Condition {

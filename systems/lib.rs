@@ -9,12 +9,15 @@
 //! ([`components`]). The systems, one file each, run in the order that
 //! [`build_reference_schedule`] declares once: evaluate, select, act, sense,
 //! reward, TD update, predict, trial end; in the lockstep form
-//! ([`build_step_schedule`], [`lockstep`], [`simd`]) the middle five run as
+//! ([`build_burst_schedule`], [`lockstep`], [`simd`]) the middle five run as
 //! one fused pass over packets of 8 replications, each packet making a burst
 //! of moves in a row. Every system touches only the
 //! components of its own entity, so a replication's bits depend on nothing but
 //! its seed and the parameters (docs/model.md §7).
 #![deny(missing_docs)]
+// `unsafe` lives in `simd` alone (its module documentation argues why it
+// is sound); everywhere else it is an error.
+#![deny(unsafe_code)]
 // bevy systems take wide query tuples by design.
 #![allow(clippy::type_complexity)]
 
@@ -25,10 +28,12 @@ pub mod lockstep;
 pub mod model;
 pub mod params;
 pub mod records;
+#[allow(unsafe_code)]
 pub mod simd;
 pub mod snapshot;
 pub mod spawn;
 pub mod state;
+pub mod state_digest;
 
 mod act;
 mod evaluate;
@@ -66,7 +71,7 @@ pub enum StepPhase {
     /// selected expert (TD update); the condition's per-move predictor step
     /// (predict) — in this order, as one fused lockstep pass per packet or
     /// as one system each in the per-replication form. The lockstep form's
-    /// one system ([`build_step_schedule`]) is in this set and runs every
+    /// one system ([`build_burst_schedule`]) is in this set and runs every
     /// phase of each move itself, in this enum's order.
     Move,
     /// Selector update, Task Predictor update and trial bookkeeping.
@@ -90,14 +95,14 @@ fn phased_schedule() -> Schedule {
 
 /// Builds the schedule of the lockstep form (issue 16): one run makes a
 /// burst of moves of every replication of the chunk's world, which must hold
-/// the [`lockstep::Packets`] of the burst ([`lockstep::begin`] …
-/// [`lockstep::end`]; without them nothing moves). Its one system walks the
+/// the [`lockstep::Packets`] of the burst (run it with
+/// [`lockstep::run_burst`]; without them nothing moves). Its one system walks the
 /// packets and, for each, every move of the burst through the phases of
 /// [`StepPhase`] in their order (evaluate, select, the fused move, trial
 /// end), so a replication goes through exactly the operations of as many
 /// runs of [`build_reference_schedule`]. A world is small and
 /// cache-resident; parallelism is across worlds, in the application.
-pub fn build_step_schedule() -> Schedule {
+pub fn build_burst_schedule() -> Schedule {
     let mut schedule = phased_schedule();
     schedule.add_systems(lockstep::burst.in_set(StepPhase::Move));
     schedule

@@ -234,6 +234,19 @@ pub const MAX_EVAL_MOVES: u64 = 20_000;
 /// The largest predictor learning rate η_p (the paper's sweep ends at 0.1).
 pub const MAX_PREDICTOR_LR: f64 = 1.0;
 
+/// The one rule for a predictor learning rate η_p as a user gives it
+/// (`--predictor-lr`, an experiment's `predictor_lrs`): finite and in
+/// [0, [`MAX_PREDICTOR_LR`]]; the error names `key`. −0 passes (it reads
+/// as 0). A resolved cell's η_p also goes through
+/// [`crate::Condition::check_predictor_lr`].
+pub fn check_predictor_lr(key: &str, lr: f64) -> Result<(), String> {
+    if lr.is_finite() && (0.0..=MAX_PREDICTOR_LR).contains(&lr) {
+        Ok(())
+    } else {
+        Err(format!("{key} must be in [0, {MAX_PREDICTOR_LR}], got {}", short_number(lr)))
+    }
+}
+
 /// `x` in its shortest round-trip form: Rust's plain decimal form when it
 /// is short (`0.05`), else the shorter exponent form (`1e308` rather than
 /// 309 digits). For messages and file names.

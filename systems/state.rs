@@ -227,7 +227,7 @@ pub fn describe<V: Visitor>(state: &mut ReplicationState, v: &mut V) {
         phi_next,
         value,
         action: Action { out, noisy },
-        step,
+        delta,
         contact,
         touched,
         ended,
@@ -260,7 +260,7 @@ pub fn describe<V: Visitor>(state: &mut ReplicationState, v: &mut V) {
     v.f64s(std::slice::from_mut(value), D);
     v.f64s(out, D);
     v.f64s(noisy, D);
-    v.f64s(step, D);
+    v.f64s(delta, D);
     v.bool(contact, S);
     v.bool(touched, S);
     v.bool(ended, S);
@@ -389,7 +389,7 @@ mod tests {
     use super::*;
     use crate::components::{Model, Outbox, Signals};
     use crate::condition::Condition;
-    use crate::digest::replication_digest;
+    use crate::state_digest::replication_digest;
     use crate::model::random::replication_seed;
     use crate::params::Params;
     use crate::snapshot::{Decoder, Encoder, restore_replication, save_replication};
@@ -411,9 +411,7 @@ mod tests {
             stop_at_criterion: false,
         };
         let entity = spawn_replication(&mut world, &init);
-        crate::lockstep::begin(&mut world, u64::from(moves));
-        crate::build_step_schedule().run(&mut world);
-        crate::lockstep::end(&mut world);
+        crate::lockstep::run_burst(&mut world, &mut crate::build_burst_schedule(), u64::from(moves));
         world.get_mut::<Outbox>(entity).expect("an outbox").0.clear();
         (world, entity)
     }

@@ -59,7 +59,7 @@ fn bad_input_is_a_one_line_error_with_exit_code_2() {
             "unknown key `expert.rbf_sigma` (did you mean `expert.rbf_sigma_deg`?)",
         ),
         (vec!["--config".into(), dir.join("missing.toml").display().to_string()], "cannot read config"),
-        (vec!["--predictor-lr=-1".into()], "--predictor-lr must be a finite number >= 0, got -1"),
+        (vec!["--predictor-lr=-1".into()], "--predictor-lr must be in [0, 1], got -1"),
     ];
     for (extra, expected) in cases {
         let mut args =

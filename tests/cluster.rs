@@ -59,7 +59,7 @@ fn merge(shards: &[PathBuf], out: &Path) -> std::process::Output {
 fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     crate::common::files_under(dir)
         .into_iter()
-        .filter(|p| p.file_name().is_none_or(|n| n != imsim::lock::LOCK_FILE))
+        .filter(|p| p.file_name().is_none_or(|n| n != imsim::outdir::lock::LOCK_FILE))
         .map(|p| (p.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&p).unwrap()))
         .collect()
 }

@@ -57,7 +57,7 @@ fn eval_every_does_not_change_the_training_trajectory() {
     assert_eq!(coarse.trials, fine.trials, "trial outcomes, predictions and R_s");
     assert_eq!(coarse.moves, fine.moves, "arm trajectories of sampled trials");
     assert!(fine.evals[0].len() > 10 * coarse.evals[0].len());
-    let state = |b: &imsim::batch::Batch| {
+    let state = |b: &imsim::runner::batch::Batch| {
         let mut rows: Vec<_> = b
             .worlds()
             .flat_map(|w| {
@@ -72,7 +72,7 @@ fn eval_every_does_not_change_the_training_trajectory() {
 }
 
 /// Replications of the thread tests: a group of them holds four chunks.
-const REPLICATIONS: usize = 4 * imsim::batch::CHUNK;
+const REPLICATIONS: usize = 4 * imsim::runner::batch::CHUNK;
 
 /// Runs the binary on [`REPLICATIONS`] replications in groups of
 /// `group_size` and returns its `replications.csv` (which holds every

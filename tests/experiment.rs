@@ -4,7 +4,7 @@
 use crate::common::{imsim, scratch, stderr};
 use imsim::experiment::file::{Overriding, parse};
 use imsim::experiment::{self, FIG45_TRIALS, learnable_tasks};
-use imsim::plot::{FIG45_SIZE, fig3_size, fig45};
+use imsim::report::plot::{FIG45_SIZE, fig3_size, fig45};
 use std::path::Path;
 use std::sync::Mutex;
 

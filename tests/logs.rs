@@ -4,7 +4,7 @@
 use crate::common::{imsim, init, params_every, scratch, stderr};
 use foxglove::Decode;
 use foxglove::messages::{JointStates, Log, SceneUpdate};
-use imsim::batch::{Batch, History, RecordSink};
+use imsim::runner::batch::{Batch, History, RecordSink};
 use imsim::log::messages::trial_precision;
 use imsim::log::{LogIdentity, LogLevel, LogSink, log_path, read_log, recording, sim_time};
 use imsim_systems::components::Model;
@@ -261,7 +261,7 @@ fn a_400k_trial_log_at_level_trials_stays_under_16_mb() {
 /// logging at `steps`; returns every replication's log digest.
 fn log_digests_at_threads(threads: u32) -> Vec<u64> {
     let dir = scratch(&format!("logs-threads-{threads}"));
-    let reps = (4 * imsim::batch::CHUNK).to_string();
+    let reps = (4 * imsim::runner::batch::CHUNK).to_string();
     let t = threads.to_string();
     let d = dir.to_str().unwrap();
     let args = ["run", "--condition", "sap-td", "--replications", &reps, "--trials", "200"];
@@ -269,7 +269,7 @@ fn log_digests_at_threads(threads: u32) -> Vec<u64> {
         ["--set", "evaluation.every=100", "--log", "steps", "--log-every", "40", "--threads", &t, "--out", d];
     let out = imsim(&[&args[..], &more[..]].concat());
     assert!(out.status.success(), "{}", stderr(&out));
-    (0..(4 * imsim::batch::CHUNK))
+    (0..(4 * imsim::runner::batch::CHUNK))
         .map(|k| read_log(&dir.join(format!("logs/sap-td/lr-0.05/rep-{k}.mcap"))).unwrap().digest)
         .collect()
 }
@@ -277,7 +277,7 @@ fn log_digests_at_threads(threads: u32) -> Vec<u64> {
 #[test]
 fn logs_are_identical_at_one_two_and_four_threads() {
     let one = log_digests_at_threads(1);
-    assert_eq!(one.len(), (4 * imsim::batch::CHUNK));
+    assert_eq!(one.len(), (4 * imsim::runner::batch::CHUNK));
     for threads in [2, 4] {
         assert_eq!(log_digests_at_threads(threads), one, "logs at {threads} threads");
     }

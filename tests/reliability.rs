@@ -7,7 +7,7 @@
 //! tampering of a checkpoint manifest per file).
 
 use crate::common::{imsim, results, scratch, stderr};
-use imsim::lock::OutputLock;
+use imsim::outdir::lock::OutputLock;
 use imsim::log::read_log;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
@@ -90,7 +90,7 @@ fn a_closed_or_full_stdout_loses_no_result_and_never_panics() {
 /// Waits until `dir`'s lock file names `pid` (the holder has the lock).
 fn wait_for_lock(dir: &Path, pid: u32) {
     let start = Instant::now();
-    let file = dir.join(imsim::lock::LOCK_FILE);
+    let file = dir.join(imsim::outdir::lock::LOCK_FILE);
     while !std::fs::read_to_string(&file).is_ok_and(|s| s.trim() == pid.to_string()) {
         assert!(start.elapsed() < Duration::from_secs(120), "the lock was never taken");
         std::thread::sleep(Duration::from_millis(2));

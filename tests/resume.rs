@@ -4,7 +4,7 @@
 //! stopped, at any thread count.
 
 use crate::common::{imsim, log_digests, mixed, params_every, results, run, scratch, stderr};
-use imsim::batch::{Batch, History};
+use imsim::runner::batch::{Batch, History};
 use imsim::log::read_log;
 use imsim_systems::components::Model;
 use imsim_systems::snapshot::{Decoder, Encoder};

@@ -4,7 +4,7 @@ use bevy_ecs::schedule::Schedule;
 use bevy_ecs::world::World;
 use imsim_systems::Params;
 use imsim_systems::components::{Model, Signals};
-use imsim_systems::{build_reference_schedule, build_step_schedule};
+use imsim_systems::{build_reference_schedule, build_burst_schedule};
 
 /// The systems of `schedule`, in the order it runs them.
 fn names(mut schedule: Schedule) -> Vec<String> {
@@ -23,7 +23,7 @@ fn names(mut schedule: Schedule) -> Vec<String> {
 fn the_schedule_has_no_ambiguity_and_runs_in_the_documented_order() {
     // One system makes the burst, every packet's moves in a row, each move
     // evaluate, select, the fused move and trial end per lane.
-    assert_eq!(names(build_step_schedule()), ["burst"]);
+    assert_eq!(names(build_burst_schedule()), ["burst"]);
 }
 
 #[test]

@@ -3,7 +3,7 @@
 
 #![allow(dead_code)]
 
-use imsim::batch::{Batch, RecordSink};
+use imsim::runner::batch::{Batch, RecordSink};
 use imsim_systems::components::Model;
 use imsim_systems::records::{EvalRecord, TrialRecord};
 use imsim_systems::spawn::ReplicationInit;
@@ -53,11 +53,11 @@ pub fn warm_batch(condition: Condition, replications: u32, warm_steps: usize) ->
     batch
 }
 
-/// A burst of [`imsim::batch::BURST`] moves of every replication and the
+/// A burst of [`imsim::runner::batch::BURST`] moves of every replication and the
 /// drain of its records (what `Batch::run` and the runner do).
 #[inline]
 pub fn burst(batch: &mut Batch, sink: &mut dyn RecordSink) {
-    batch.advance(imsim::batch::BURST);
+    batch.advance(imsim::runner::batch::BURST);
     batch.drain(sink);
 }
 
@@ -87,7 +87,7 @@ pub fn run_worlds<S: imsim::runner::GroupSink>(
     inits: &[imsim_systems::spawn::ReplicationInit],
     plan: imsim::runner::Plan,
     make_sink: impl Fn(std::ops::Range<usize>) -> S + Sync,
-) -> (Vec<imsim::batch::Outcome>, Vec<S>) {
+) -> (Vec<imsim::runner::batch::Outcome>, Vec<S>) {
     let sink = |r: std::ops::Range<usize>, _: Option<&mut imsim_systems::snapshot::Decoder>| Ok(make_sink(r));
     match imsim::runner::run(model, inits, plan, None, sink, &|_| {}).expect("the bench's run writes") {
         imsim::runner::Ran::Done(done) => (done.outcomes, done.sinks.into_iter().map(|(_, s)| s).collect()),
@@ -100,7 +100,7 @@ pub fn run_worlds<S: imsim::runner::GroupSink>(
 /// threads inside a world need two processes.
 pub fn pool_threads() -> usize {
     let wanted = std::env::var("IMSIM_BENCH_THREADS").ok().and_then(|s| s.parse().ok());
-    imsim::threads::init(wanted)
+    imsim::runner::threads::init(wanted)
 }
 
 /// Whether the benches measure process CPU time instead of wall time
@@ -222,6 +222,7 @@ pub fn main_with_clock(
     wall: impl FnOnce(&mut criterion::Criterion),
     cpu: impl FnOnce(&mut criterion::Criterion<CpuTime>),
 ) {
+    imsim::runner::isa::choose_from_env().expect("IMSIM_ISA names an instruction set this CPU has");
     if cpu_clock() {
         let mut c = criterion::Criterion::default().with_measurement(CpuTime).configure_from_args();
         cpu(&mut c);

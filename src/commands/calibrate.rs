@@ -3,11 +3,13 @@
 //! evaluation reaches the criterion. Impossible tasks are checked by sampling
 //! the joint square. Fails when the layout breaks docs/model.md §1's rule.
 
-use crate::batch::History;
+use crate::runner::batch::History;
 use crate::cli::CalibrateArgs;
 use crate::error::{Error, Result};
 use crate::runner::{self, Plan};
-use crate::{config, progress, threads};
+use crate::config;
+use crate::console::progress;
+use crate::runner::threads;
 use imsim_systems::components::Model;
 use imsim_systems::model::random::replication_seed;
 use imsim_systems::params::TaskClass;
@@ -63,7 +65,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
     let margins: Vec<f64> = (0..n).map(|t| reach_margin(&model, t)).collect();
 
     let reachable = margins.iter().filter(|m| **m <= 0.0).count() as u64;
-    crate::memory::check(reachable.saturating_mul(u64::from(args.seeds)), 0, args.model.group_size, threads)?;
+    crate::runner::memory::check(reachable.saturating_mul(u64::from(args.seeds)), 0, args.model.group_size, threads)?;
     let mut inits = Vec::new();
     for (task, margin) in margins.iter().enumerate() {
         if *margin > 0.0 {
@@ -83,7 +85,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
     let bar = progress::trials_bar(args.max_trials.saturating_mul(inits.len() as u64), "calibrate");
     let sink = |r: std::ops::Range<usize>, _: Option<&mut Decoder>| Ok(History::new(r.len()));
     let ran = runner::run(&model, &inits, plan, None, sink, &|d| bar.inc(d))?;
-    let Some(runner::Finished { outcomes, .. }) = ran.done() else {
+    let Some(runner::RunOutput { outcomes, .. }) = ran.done() else {
         unreachable!("a run without checkpoints is never interrupted");
     };
     bar.finish_and_clear();

@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 use crate::log::{
     ChannelSummary, EPOCH_NS, LogContents, LogIdentity, LogLevel, check_chunks, read_log, trials_to_criterion,
 };
-use crate::results::{ReplicationResult, table};
+use crate::report::results::{ReplicationResult, table};
 use serde::Serialize;
 use std::fmt::Write as _;
 

@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 use crate::experiment::cells::read_cells;
 use crate::experiment::{FIG45_TRIALS, learnable_tasks, read_rep_keys, representatives};
 use crate::log::replication_log_path;
-use crate::plot;
+use crate::report::plot;
 use imsim_systems::Params;
 use imsim_systems::records::EvalRecord;
 use serde::Deserialize;

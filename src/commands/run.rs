@@ -4,7 +4,7 @@ use crate::cli::RunArgs;
 use crate::config;
 use crate::error::{Error, Result};
 use crate::job::{Job, RunJob};
-use imsim_systems::params::{MAX_PREDICTOR_LR, short_number};
+use imsim_systems::params::check_predictor_lr;
 use std::path::PathBuf;
 
 /// Resolves the arguments into a [`RunJob`] and starts it.
@@ -12,28 +12,15 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let params = config::load(args.model.config.as_deref(), &args.model.sets)?;
     let condition = args.condition;
     let lr = args.predictor_lr.unwrap_or(params.predictor.lr);
-    if !config::valid_predictor_lr(lr) {
-        return Err(Error::Input(format!("--predictor-lr must be a finite number >= 0, got {lr}")));
-    }
-    if lr > MAX_PREDICTOR_LR {
-        return Err(Error::Input(format!(
-            "--predictor-lr must be in [0, {MAX_PREDICTOR_LR}], got {}",
-            short_number(lr)
-        )));
-    }
+    check_predictor_lr("--predictor-lr", lr).map_err(Error::Input)?;
     // −0 is 0: the same seeds, results and directory.
     let lr = if lr == 0.0 { 0.0 } else { condition.predictor_lr(lr) };
-    if let Some(s) = args.shard
-        && s.n > args.replications
-    {
-        return Err(Error::Input(format!(
-            "--shard {}/{}: {} parts of {} replications would leave some empty; use at most {} parts",
-            s.k, s.n, s.n, args.replications, args.replications
-        )));
+    if let Some(s) = args.shard {
+        s.check("--shard", u64::from(args.replications)).map_err(Error::Input)?;
     }
     let part = args.shard.map_or(String::new(), |s| format!("-shard-{}-of-{}", s.k, s.n));
     let out = args.out.clone().unwrap_or_else(|| {
-        let lr = crate::paths::number(lr);
+        let lr = crate::outdir::paths::number(lr);
         PathBuf::from(format!("out/run-{condition}-lr-{lr}-seed-{}{part}", args.model.seed))
     });
     let job = Job::Run(RunJob {

@@ -5,8 +5,9 @@
 
 use super::{Cell, Experiment, RepKey};
 use crate::error::{Error, Result};
+use crate::outdir::layout::CELLS_CSV;
 use crate::outdir::write_atomic;
-use crate::stats::{MeanCi, RESAMPLES, bootstrap_mean};
+use crate::report::stats::{MeanCi, RESAMPLES, bootstrap_mean};
 use imsim_systems::Condition;
 use imsim_systems::model::random::{fnv1a, replication_seed, splitmix64};
 use std::path::Path;
@@ -104,9 +105,6 @@ pub fn cells_csv(cells: &[CellSummary]) -> String {
     }
     text
 }
-
-/// The file of an experiment's cells; its presence marks the directory finished.
-pub const CELLS_CSV: &str = "cells.csv";
 
 /// Writes `cells.csv` into `dir`.
 pub fn write_cells(dir: &Path, cells: &[CellSummary]) -> Result<()> {

@@ -5,7 +5,7 @@ use super::{Cell, Experiment, Variant};
 use crate::config::{self, Overrides, one_line, unknown_key_among};
 use crate::error::{ConfigError, Error, Problem, Result};
 use imsim_systems::Condition;
-use imsim_systems::params::{MAX_PREDICTOR_LR, short_number};
+use imsim_systems::params::check_predictor_lr;
 use serde::de::DeserializeOwned;
 use std::path::Path;
 use toml::Table;
@@ -117,16 +117,8 @@ pub fn parse(text: &str, source: &str, name: &str, overriding: &Overriding) -> R
             if lrs.is_empty() {
                 return Err(Error::Input(format!("{source}: {key} is empty; give at least one η_p")));
             }
-            if let Some(bad) = lrs.iter().find(|l| !config::valid_predictor_lr(**l)) {
-                return Err(Error::Input(format!(
-                    "{source}: {key} must hold finite numbers >= 0, got {bad}"
-                )));
-            }
-            if let Some(bad) = lrs.iter().find(|l| **l > MAX_PREDICTOR_LR) {
-                return Err(Error::Input(format!(
-                    "{source}: {key} must hold numbers in [0, {MAX_PREDICTOR_LR}], got {}",
-                    short_number(*bad)
-                )));
+            for &lr in &lrs {
+                check_predictor_lr(&key, lr).map_err(|why| Error::Input(format!("{source}: {why}")))?;
             }
             // −0 is 0: the same seeds, results and directory.
             lrs.into_iter().map(|l| if l == 0.0 { 0.0 } else { l }).collect()
@@ -270,7 +262,7 @@ mod tests {
             ("[[cells]]\ncondition = \"tp\"\npredictor_lrs = []", "x.toml: cells[0].predictor_lrs is empty"),
             (
                 "[[cells]]\ncondition = \"tp\"\npredictor_lrs = [-1.0]",
-                "must hold finite numbers >= 0, got -1",
+                "must be in [0, 1], got -1",
             ),
             (
                 "[[cells]]\ncondition = \"tp\"\n[[cells]]\ncondition = \"tp\"",
@@ -301,7 +293,7 @@ mod tests {
             ("[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \"\"", "variants[0].name must be a name"),
             (
                 "[[cells]]\ncondition = \"tp\"\npredictor_lrs = [1e308]",
-                "cells[0].predictor_lrs must hold numbers in [0, 1], got 1e308",
+                "cells[0].predictor_lrs must be in [0, 1], got 1e308",
             ),
             (
                 "[[cells]]\ncondition = \"tp\"\n[[variants]]\nname = \"v\"\nparams = { selector.taux = 1 }",

@@ -1,7 +1,7 @@
-//! An experiment's replications, made on demand (see [`crate::inits`]).
+//! An experiment's replications, made on demand (see [`crate::runner::inits`]).
 
-use super::Cell;
-use crate::inits::{CellInits, Inits};
+use super::cell::Cell;
+use crate::runner::inits::{CellInits, Inits};
 use imsim_systems::spawn::ReplicationInit;
 use std::ops::Range;
 
@@ -14,8 +14,8 @@ pub struct ExperimentInits {
     /// Position of each cell's first replication in the whole list.
     starts: Vec<usize>,
     master: u64,
-    /// The part of the whole list held.
-    part: Range<usize>,
+    /// The range of the whole list held.
+    range: Range<usize>,
 }
 
 impl ExperimentInits {
@@ -27,20 +27,20 @@ impl ExperimentInits {
             starts.push(count);
             count += c.replications as usize;
         }
-        Self { cells: cells.to_vec(), starts, master, part: 0..count }
+        Self { cells: cells.to_vec(), starts, master, range: 0..count }
     }
 
-    /// Only the replications `part` of the whole list (positions beyond
+    /// Only the replications `range` of the whole list (positions beyond
     /// its end are left out).
-    pub fn part(self, part: Range<usize>) -> Self {
-        let end = part.end.min(self.part.end);
-        Self { part: part.start.min(end)..end, ..self }
+    pub fn within(self, range: Range<usize>) -> Self {
+        let end = range.end.min(self.range.end);
+        Self { range: range.start.min(end)..end, ..self }
     }
 
     /// The cell (its index) of the replication at `position` of the part,
     /// and the replication's init.
     pub fn cell_of(&self, position: usize) -> (usize, ReplicationInit) {
-        let position = self.part.start + position;
+        let position = self.range.start + position;
         let c = self.starts.partition_point(|&s| s <= position) - 1;
         let cell = &self.cells[c];
         let one = CellInits {
@@ -55,11 +55,11 @@ impl ExperimentInits {
 
     /// The indices of the cells the part has replications of.
     pub fn cells(&self) -> Range<usize> {
-        if self.part.is_empty() {
+        if self.range.is_empty() {
             return 0..0;
         }
         let first = self.cell_of(0).0;
-        first..self.cell_of(self.part.len() - 1).0 + 1
+        first..self.cell_of(self.range.len() - 1).0 + 1
     }
 
     /// The part's replications in order, each with its cell's index.
@@ -70,7 +70,7 @@ impl ExperimentInits {
 
 impl Inits for ExperimentInits {
     fn count(&self) -> usize {
-        self.part.len()
+        self.range.len()
     }
 
     fn init(&self, position: usize) -> ReplicationInit {
@@ -97,12 +97,12 @@ mod tests {
         assert_eq!(init.seed, replication_seed(3, "random", 0.0, 1));
         assert_eq!(all.init(3).id, 1, "index within the cell");
         assert_eq!(all.cell_of(1).0, 0);
-        let part = all.clone().part(1..4);
-        assert_eq!(part.count(), 3);
-        assert_eq!(part.iter().collect::<Vec<_>>(), (1..4).map(|i| all.cell_of(i)).collect::<Vec<_>>());
-        assert_eq!(part.cells(), 0..2);
-        assert_eq!(all.clone().part(2..5).cells(), 1..2);
-        assert_eq!(all.clone().part(3..3).cells(), 0..0);
-        assert_eq!(all.part(4..9).count(), 1, "cut at the end of the list");
+        let some = all.clone().within(1..4);
+        assert_eq!(some.count(), 3);
+        assert_eq!(some.iter().collect::<Vec<_>>(), (1..4).map(|i| all.cell_of(i)).collect::<Vec<_>>());
+        assert_eq!(some.cells(), 0..2);
+        assert_eq!(all.clone().within(2..5).cells(), 1..2);
+        assert_eq!(all.clone().within(3..3).cells(), 0..0);
+        assert_eq!(all.within(4..9).count(), 1, "cut at the end of the list");
     }
 }

@@ -5,16 +5,19 @@
 //! worker threads; replication k of a cell is seeded exactly as in
 //! `imsim run`, so its row does not depend on the grouping (docs/model.md §7).
 
+pub mod cell;
 pub mod cells;
 pub mod file;
 pub mod inits;
 
-use crate::batch::{RecordSink, Recording};
-use crate::checkpoint::Checkpointing;
+pub use cell::Cell;
+
+use crate::runner::batch::{RecordSink, Recording};
+use crate::runner::checkpoint::Checkpointing;
 use crate::error::{Error, Result};
-use crate::inits::Inits;
+use crate::runner::inits::Inits;
 use crate::log::{self, LogIdentity, LogLevel};
-use crate::results::ReplicationResult;
+use crate::report::results::ReplicationResult;
 use crate::runner::{self, GroupSink, Plan, Ran};
 use imsim_systems::components::Model;
 use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
@@ -29,19 +32,6 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering as AtomicOrdering};
 
 /// Figures 4–5 show the first this many trials.
 pub const FIG45_TRIALS: u64 = 150_000;
-
-/// One cell of the matrix.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Cell {
-    /// The condition.
-    pub condition: Condition,
-    /// Predictor learning rate η_p (0 for `random`).
-    pub predictor_lr: f64,
-    /// Replications.
-    pub replications: u32,
-    /// Training trials per replication.
-    pub trials: u64,
-}
 
 /// A resolved experiment.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -109,16 +99,7 @@ impl Experiment {
                 ));
             }
             let lr = c.predictor_lr;
-            let in_range =
-                lr.is_finite() && lr.is_sign_positive() && lr <= imsim_systems::params::MAX_PREDICTOR_LR;
-            if !in_range || (!c.condition.has_predictor() && lr != 0.0) {
-                return Err(format!(
-                    "cells[{i}]: η_p must be in [0, {}] (0 for {}), got {}",
-                    imsim_systems::params::MAX_PREDICTOR_LR,
-                    c.condition,
-                    imsim_systems::params::short_number(lr)
-                ));
-            }
+            c.condition.check_predictor_lr(&format!("cells[{i}].predictor_lr"), lr)?;
             if self.cells[..i].iter().any(|d| d.condition == c.condition && d.predictor_lr == lr) {
                 return Err(format!("cells[{i}]: the cell ({}, η_p = {lr}) is listed twice", c.condition));
             }
@@ -133,16 +114,16 @@ impl Experiment {
         Ok(())
     }
 
-    /// The inits of the replications `part` of [`Experiment::inits`];
+    /// The inits of the replications `range` of [`Experiment::inits`];
     /// an error if they are not all in the experiment.
-    pub fn part(&self, part: Range<usize>) -> Result<ExperimentInits> {
-        if part.start > part.end || part.end > self.total_replications() {
+    pub fn inits_within(&self, range: Range<usize>) -> Result<ExperimentInits> {
+        if range.start > range.end || range.end > self.total_replications() {
             return Err(Error::Input(format!(
-                "replications {part:?} are not all in the experiment's {}",
+                "replications {range:?} are not all in the experiment's {}",
                 self.total_replications()
             )));
         }
-        Ok(self.inits().part(part))
+        Ok(self.inits().within(range))
     }
 
     /// Replications over all cells.
@@ -168,14 +149,14 @@ impl Experiment {
 }
 
 /// Why `name` cannot name a variant (a directory under the output
-/// directory), if it cannot: it must be a plain name ([`crate::paths::plain_name`])
+/// directory), if it cannot: it must be a plain name ([`crate::outdir::paths::plain_name`])
 /// of letters, digits, `.`, `_` and `-`.
 pub fn check_variant_name(name: &str) -> std::result::Result<(), String> {
-    crate::paths::plain_name(name)?;
+    crate::outdir::paths::plain_name(name)?;
     if !name.chars().all(|c| c.is_ascii_alphanumeric() || "._-".contains(c)) {
         return Err(format!(
             "letters, digits, '.', '_' or '-' (it names a directory), got {}",
-            crate::print::quoted(name)
+            crate::console::print::quoted(name)
         ));
     }
     Ok(())
@@ -193,14 +174,14 @@ pub struct Progress {
 /// What an experiment's run returns: one row per replication it ran and
 /// each one's evaluations up to [`FIG45_TRIALS`], both in [`Experiment::inits`] order.
 #[derive(Debug)]
-pub struct Finished {
+pub struct ExperimentOutput {
     /// One row per replication.
     pub rows: Vec<ReplicationResult>,
     /// Evaluations per replication, those at trials ≤ [`FIG45_TRIALS`].
     pub evals: Vec<Vec<EvalRecord>>,
 }
 
-/// Runs the replications `part` of `experiment` (indices into
+/// Runs the replications `replications` of `experiment` (indices into
 /// [`Experiment::inits`]; all of them for `0..total_replications()`, a
 /// `--shard`'s share otherwise) through the runner: groups of at most
 /// `group_size` consecutive replications (cells share groups) on `threads`
@@ -211,14 +192,14 @@ pub struct Finished {
 /// interruption and resume changes a result.
 pub fn run(
     experiment: &Experiment,
-    part: Range<usize>,
+    replications: Range<usize>,
     group_size: usize,
     threads: usize,
     logs: Option<&OpenLogs>,
     checkpoints: Option<&Checkpointing>,
     progress: &(dyn Fn(Progress) + Sync),
-) -> Result<Ran<Finished>> {
-    let inits = experiment.part(part)?;
+) -> Result<Ran<ExperimentOutput>> {
+    let inits = experiment.inits_within(replications)?;
     let trials_done = AtomicU64::new(0);
     let finished = AtomicUsize::new(0);
     let plan = Plan { group_size: group_size.max(1), threads, recording: Recording::default() };
@@ -281,7 +262,7 @@ pub fn run(
     for (_, sink) in sinks {
         evals.extend(sink.keeper.evals);
     }
-    Ok(Ran::Done(Finished { rows, evals }))
+    Ok(Ran::Done(ExperimentOutput { rows, evals }))
 }
 
 /// One group's sink: its evaluations kept in memory, its logs, and the count
@@ -468,14 +449,14 @@ pub fn learnable_tasks(params: &Params) -> Vec<(usize, imsim_systems::params::Ta
         .collect()
 }
 
-/// The MCAP log hook of a [`run`] of the replications `part` of
+/// The MCAP log hook of a [`run`] of the replications `replications` of
 /// `experiment`: opens (or, given a checkpoint's state, resumes) the logs of
-/// the group holding replications `range` (indices into `part`) in `dir`,
+/// the group holding replications `range` (indices into `replications`) in `dir`,
 /// one file per replication at [`crate::log::log_path`], level summary. The
 /// log directories are created (and checked) now, so a directory that
 /// cannot be written fails before anything runs.
-pub fn open_logs(dir: &Path, experiment: &Experiment, part: Range<usize>) -> Result<Box<OpenLogs>> {
-    let inits = experiment.part(part)?;
+pub fn open_logs(dir: &Path, experiment: &Experiment, replications: Range<usize>) -> Result<Box<OpenLogs>> {
+    let inits = experiment.inits_within(replications)?;
     let cells: Vec<(Condition, f64)> =
         inits.cells().map(|c| (experiment.cells[c].condition, experiment.cells[c].predictor_lr)).collect();
     let all = experiment.cells.clone();

@@ -4,16 +4,18 @@
 //! whole replication list (`super::shard`) and no summary (that needs every
 //! replication: `imsim merge` writes it).
 
-use super::Execution;
-use super::shard::{self, SHARD_JSON, ShardManifest, Share};
-use crate::checkpoint;
-use crate::cli::Shard;
+use super::execution::Execution;
+use super::shard::{self, ShardManifest, Share};
+use crate::runner::checkpoint;
+use crate::job::shard::Shard;
 use crate::error::{Error, Result};
-use crate::experiment::cells::{CELLS_CSV, read_cells, table};
-use crate::experiment::{self, Experiment, Finished, Progress, RepKey, open_logs};
-use crate::inits::Inits;
-use crate::results::{ReplicationResult, fault_error, write_csv};
-use crate::{outdir, progress, report};
+use crate::experiment::cells::{read_cells, table};
+use crate::outdir::layout::{CELLS_CSV, SHARD_JSON, VARIANTS_CSV};
+use crate::experiment::{self, Experiment, ExperimentOutput, Progress, RepKey, open_logs};
+use crate::runner::inits::Inits;
+use crate::report::results::{ReplicationResult, fault_error, write_csv};
+use crate::console::progress;
+use crate::{outdir, report};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
@@ -36,19 +38,6 @@ pub struct ExperimentJob {
 }
 
 impl ExperimentJob {
-    /// The file whose presence marks the experiment's directory finished
-    /// (for a shard, its manifest: an unfinished shard also holds a
-    /// checkpoint, which is refused first).
-    pub(super) fn marker(&self) -> &'static str {
-        if self.shard.is_some() {
-            SHARD_JSON
-        } else if self.experiment.variants.is_empty() {
-            CELLS_CSV
-        } else {
-            report::VARIANTS
-        }
-    }
-
     /// With `--force`: every variant's checkpoints, finished marker and logs go.
     pub(super) fn clear(&self, out: &Path) -> Result<()> {
         for share in shard::shares(&self.experiment, 0..shard::total(&self.experiment)) {
@@ -89,7 +78,7 @@ impl ExperimentJob {
                     continue;
                 }
                 crate::outln!("variant {name}:");
-                outdir::prepare(&dir, CELLS_CSV, true)?;
+                outdir::create_dir(&dir)?;
             }
             let (finished, ran) = self.run_share(&share, &dir, exec)?;
             let keys: Vec<RepKey> = finished.rows.iter().map(RepKey::from).collect();
@@ -105,7 +94,7 @@ impl ExperimentJob {
         }
         if !experiment.variants.is_empty() {
             report::write_variants(out, &summaries)?;
-            crate::outln!("variants summarised in {}", out.join(report::VARIANTS).display());
+            crate::outln!("variants summarised in {}", out.join(VARIANTS_CSV).display());
         }
         Ok(first_fault)
     }
@@ -137,10 +126,10 @@ impl ExperimentJob {
                     continue;
                 }
                 crate::outln!("variant {name}:");
-                outdir::prepare(&dir, REPLICATIONS_CSV, true)?;
+                outdir::create_dir(&dir)?;
             }
             let (finished, ran) = self.run_share(&share, &dir, exec)?;
-            crate::out!("{}", crate::results::table(&finished.rows));
+            crate::out!("{}", crate::report::results::table(&finished.rows));
             crate::outln!("{ran}");
             if let Some(fault) = fault_error(&finished.rows, &dir) {
                 eprintln!("imsim: warning: {fault}");
@@ -156,21 +145,24 @@ impl ExperimentJob {
     }
 
     /// Runs (or resumes) one variant's share of the replications into `dir`
-    /// (logs, checkpoints) and writes its `experiment.json` and
-    /// `replications.csv`. Returns what ran and the throughput line.
-    fn run_share(&self, share: &Share, dir: &Path, exec: &Execution) -> Result<(Finished, String)> {
+    /// (logs, checkpoints) and writes its `replications.csv` (and, for a
+    /// variant, the variant's `experiment.json`; the job's own is written
+    /// once, into the job's directory). Returns what ran and the throughput line.
+    fn run_share(&self, share: &Share, dir: &Path, exec: &Execution) -> Result<(ExperimentOutput, String)> {
         let experiment = &share.run;
-        report::write_experiment_json(dir, experiment)?;
+        if share.variant.is_some() {
+            report::write_experiment_json(dir, experiment)?;
+        }
         let inits = share.inits();
         let total = inits.count();
         let bar = progress::trials_bar(inits.iter().map(|(_, i)| i.trials).sum(), "experiment");
         bar.set_message(format!("0/{total} replications"));
         let start = Instant::now();
-        let logs = open_logs(dir, experiment, share.part.clone())?;
+        let logs = open_logs(dir, experiment, share.replications.clone())?;
         let checkpoints = exec.checkpoints(dir, self.checkpoint_every);
         let ran = experiment::run(
             experiment,
-            share.part.clone(),
+            share.replications.clone(),
             self.group_size,
             exec.threads,
             Some(&*logs),

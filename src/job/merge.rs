@@ -8,16 +8,15 @@
 //! `crate::report`'s figures, `cells.csv` and `variants.csv`, with the
 //! representatives' evaluations read back from their logs.
 
-use super::shard::{self, SHARD_JSON, ShardManifest, Share, experiment_hash};
-use crate::checkpoint;
+use super::shard::{self, ShardManifest, Share, experiment_hash};
 use crate::error::{Error, Result};
-use crate::experiment::cells::{CELLS_CSV, table};
+use crate::experiment::cells::table;
+use crate::outdir::layout::{SHARD_JSON, VARIANTS_CSV, finished_by};
 use crate::experiment::{Experiment, FIG45_TRIALS, read_rep_keys};
-use crate::lock::OutputLock;
 use crate::log::{read_log, replication_log_path};
 use crate::outdir::{self, write_atomic};
 use crate::report;
-use crate::results::csv_header;
+use crate::report::results::csv_header;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
@@ -49,10 +48,7 @@ pub struct Gathered {
 /// replications that stopped on a non-finite value (every file written).
 pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(Gathered, Option<Error>)> {
     let (experiment, shards) = check(dirs, out)?;
-    let marker = if experiment.variants.is_empty() { CELLS_CSV } else { report::VARIANTS };
-    let _lock = OutputLock::acquire(out)?;
-    checkpoint::refuse_interrupted(out, force)?;
-    outdir::prepare(out, marker, force)?;
+    let _lock = outdir::claim(out, force)?;
     write(&experiment, &shards, out)
 }
 
@@ -128,8 +124,7 @@ fn check(dirs: &[PathBuf], out: &Path) -> Result<(Experiment, Vec<ShardDir>)> {
 }
 
 fn not_a_shard(dir: &Path) -> Error {
-    let finished = [CELLS_CSV, report::VARIANTS].iter().any(|m| dir.join(m).exists());
-    Error::Input(if finished {
+    Error::Input(if matches!(finished_by(dir), Some((file, _)) if file != SHARD_JSON) {
         format!(
             "{} holds a finished experiment (of `imsim experiment` or `imsim merge`), not a shard: give the --out directories of `imsim experiment --shard K/N`",
             dir.display()
@@ -235,12 +230,12 @@ fn shard_rows(share: &Share, dir: &Path) -> Result<Vec<String>> {
         return Err(Error::Input(format!("{}: not a replications.csv of this imsim", path.display())));
     }
     let rows: Vec<String> = lines.map(String::from).collect();
-    if rows.len() != share.part.len() {
+    if rows.len() != share.replications.len() {
         return Err(Error::Input(format!(
             "{}: {} rows, the shard has {} replications here",
             path.display(),
             rows.len(),
-            share.part.len()
+            share.replications.len()
         )));
     }
     Ok(rows)
@@ -254,8 +249,10 @@ fn write(experiment: &Experiment, shards: &[ShardDir], out: &Path) -> Result<(Ga
     let mut faults = Vec::new();
     for whole in shard::shares(experiment, 0..shard::total(experiment)) {
         let dir = whole.dir(out)?;
-        std::fs::create_dir_all(&dir).map_err(|e| Error::io("create", &dir, e))?;
-        report::write_experiment_json(&dir, &whole.run)?;
+        if whole.variant.is_some() {
+            outdir::create_dir(&dir)?;
+            report::write_experiment_json(&dir, &whole.run)?;
+        }
         let mut csv = csv_header(whole.run.params.objects.len());
         csv.push('\n');
         for s in shards {
@@ -288,7 +285,7 @@ fn write(experiment: &Experiment, shards: &[ShardDir], out: &Path) -> Result<(Ga
     }
     if !experiment.variants.is_empty() {
         report::write_variants(out, &summaries)?;
-        crate::outln!("variants summarised in {}", out.join(report::VARIANTS).display());
+        crate::outln!("variants summarised in {}", out.join(VARIANTS_CSV).display());
     }
     let fault = faults.first().map(|first| {
         Error::Check(format!(

@@ -8,24 +8,25 @@
 //! checkpoints. The commands (`crate::commands`) only turn arguments into
 //! a job.
 
+pub mod execution;
 pub mod experiment;
 pub mod manifest;
 pub mod merge;
 pub mod run;
 pub mod shard;
 
+pub use execution::Execution;
 pub use experiment::ExperimentJob;
 pub use run::RunJob;
 
-use crate::checkpoint::{self, Checkpointing};
+use crate::runner::checkpoint;
 use crate::error::{Error, Result};
 use crate::experiment::FIG45_TRIALS;
-use crate::lock::OutputLock;
-use crate::runner::Ran;
-use crate::{interrupt, memory, outdir, threads};
+use crate::outdir;
+use crate::runner::{interrupt, memory};
 use imsim_systems::records::EvalRecord;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// A resolved job: everything its results depend on, as the checkpoint
 /// manifest stores it for `imsim resume`.
@@ -36,21 +37,6 @@ pub enum Job {
     Run(RunJob),
     /// An `imsim experiment`.
     Experiment(ExperimentJob),
-}
-
-/// How this process executes a job. Nothing in it changes a result.
-#[derive(Clone, Debug)]
-pub struct Execution {
-    /// The job's output directory (what `imsim resume` takes).
-    pub out: PathBuf,
-    /// Worker threads in use.
-    pub threads: usize,
-    /// Go on from the checkpoints instead of starting afresh.
-    pub resume: bool,
-    /// Testing: act as if SIGINT arrived once a group has made this many moves.
-    pub halt_after: Option<u64>,
-    /// The job's [`checkpoint::job_hash`], which every group file carries.
-    pub job_hash: u64,
 }
 
 impl Job {
@@ -67,25 +53,41 @@ impl Job {
         halt_after: Option<u64>,
     ) -> Result<()> {
         self.check_memory(threads)?;
-        let _lock = OutputLock::acquire(out)?;
-        checkpoint::refuse_interrupted(out, force)?;
-        outdir::prepare(out, self.marker(), force)?;
+        let _lock = outdir::claim(out, force)?;
         if force {
             self.clear(out)?;
         }
         checkpoint::write_manifest(&checkpoint::dir_of(out), self)?;
-        self.execute(&Execution::new(self, out, threads, false, halt_after))
+        self.execute(&Execution::new(checkpoint::job_hash(self), out, threads, false, halt_after))
     }
 
     /// Continues the job whose checkpoints are in `out`, from where each of
     /// its groups stopped: locks `out` before reading anything, validates
-    /// the manifest's job as its command would have ([`manifest::read`]),
+    /// the manifest's job as its command would have ([`Job::from_manifest`]),
     /// and refuses one that cannot fit this machine's memory.
     pub fn resume(out: &Path, threads: Option<u32>, halt_after: Option<u64>) -> Result<()> {
-        let _lock = if out.is_dir() { Some(OutputLock::acquire(out)?) } else { None };
-        let job = manifest::read(out)?;
+        let _lock = if out.is_dir() { Some(outdir::lock::OutputLock::acquire(out)?) } else { None };
+        let job = Job::from_manifest(out)?;
         job.check_memory(threads)?;
-        job.execute(&Execution::new(&job, out, threads, true, halt_after))
+        job.execute(&Execution::new(checkpoint::job_hash(&job), out, threads, true, halt_after))
+    }
+
+    /// Reads the manifest of `out`'s checkpoints and checks its job as its
+    /// command would have (the parameters as a config file's, the counts and
+    /// ranges as the command line's options: [`manifest`]).
+    fn from_manifest(out: &Path) -> Result<Job> {
+        let job: Job = checkpoint::read_manifest(out)?;
+        let checked = match &job {
+            Job::Run(run) => manifest::check_run(run),
+            Job::Experiment(e) => manifest::check_experiment(e),
+        };
+        checked.map_err(|why| {
+            Error::Input(format!(
+                "checkpoint manifest {}: {why}; imsim never writes such a job (was the file edited?): restore it, or start over with --force",
+                checkpoint::manifest_file(&checkpoint::dir_of(out)).display()
+            ))
+        })?;
+        Ok(job)
     }
 
     /// Runs the job to its end; its checkpoints go once its results are
@@ -133,14 +135,6 @@ impl Job {
         }
     }
 
-    /// The file whose presence marks the output directory finished.
-    fn marker(&self) -> &'static str {
-        match self {
-            Job::Run(_) => run::MARKER,
-            Job::Experiment(job) => job.marker(),
-        }
-    }
-
     /// With `--force`: removes what an earlier job left in `out` that this
     /// one would not overwrite (old logs, checkpoints, finished markers).
     fn clear(&self, out: &Path) -> Result<()> {
@@ -149,57 +143,5 @@ impl Job {
             Job::Run(_) => outdir::remove_dir(&out.join("logs"), "old logs"),
             Job::Experiment(job) => job.clear(out),
         }
-    }
-}
-
-impl Execution {
-    fn new(job: &Job, out: &Path, threads: Option<u32>, resume: bool, halt_after: Option<u64>) -> Self {
-        Self {
-            out: out.to_path_buf(),
-            threads: threads::init(threads),
-            resume,
-            halt_after,
-            job_hash: checkpoint::job_hash(job),
-        }
-    }
-
-    /// How the replications written into `dir` checkpoint (`dir` is the
-    /// job's directory, or a variant's inside it), every `every` trials.
-    pub fn checkpoints(&self, dir: &Path, every: u64) -> Checkpointing {
-        Checkpointing {
-            dir: checkpoint::dir_of(dir),
-            every,
-            resume: self.resume,
-            halt_after: self.halt_after,
-            job: self.job_hash,
-        }
-    }
-
-    /// What the runner's end means for the job: what it ran, or the error
-    /// that says what was kept and how to go on.
-    pub fn completed<T>(&self, ran: Result<Ran<T>>) -> Result<T> {
-        let resume = format!("`imsim resume {}`", self.out.display());
-        match ran {
-            Ok(Ran::Done(done)) => Ok(done),
-            Ok(Ran::Interrupted(signal)) => Err(Error::Interrupted {
-                message: format!(
-                    "interrupted by {}: every group's state is saved in {}; continue with {resume}",
-                    interrupt::name(signal),
-                    checkpoint::dir_of(&self.out).display(),
-                ),
-                signal,
-            }),
-            Err(e @ (Error::Output(_) | Error::Io { .. })) => Err(Error::Kept { cause: Box::new(e), resume }),
-            Err(e) => Err(e),
-        }
-    }
-
-    /// The closing line of a job: how much was simulated, how fast.
-    pub fn throughput(&self, what: &str, moves: u64, wall: f64) -> String {
-        format!(
-            "{what} in {wall:.1} s on {} threads: {:.2} M training moves/s",
-            self.threads,
-            moves as f64 / wall.max(1e-9) / 1e6
-        )
     }
 }

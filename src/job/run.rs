@@ -2,22 +2,20 @@
 //! `--shard` part of them, with their MCAP logs; writes `replications.csv`
 //! and `results.json`.
 
-use super::Execution;
-use crate::cli::Shard;
+use super::execution::Execution;
+use crate::job::shard::Shard;
 use crate::error::{Error, Result};
-use crate::inits::{CellInits, Inits};
+use crate::runner::inits::{CellInits, Inits};
 use crate::log::{self, LogIdentity, LogLevel};
+use crate::outdir::layout::RESULTS_JSON;
 use crate::outdir::write_atomic;
-use crate::progress;
-use crate::results::{ReplicationResult, fault_error, table, write_csv};
+use crate::console::progress;
+use crate::report::results::{ReplicationResult, fault_error, table, write_csv};
 use crate::runner::{self, Plan};
 use imsim_systems::components::Model;
 use imsim_systems::{Condition, Params};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
-
-/// The file whose presence marks a run's directory finished.
-pub const MARKER: &str = "results.json";
 
 /// A resolved `imsim run`: everything its results depend on, and how it
 /// logs and checkpoints.
@@ -110,7 +108,7 @@ impl RunJob {
         let json = serde_json::to_vec_pretty(&file)
             .map_err(|e| Error::Output(format!("cannot encode results: {e}")))?;
         write_csv(out, &rows, params.objects.len())?;
-        write_atomic(&out.join(MARKER), &json)?;
+        write_atomic(&out.join(RESULTS_JSON), &json)?;
 
         crate::out!("{}", table(&rows));
         let what =

@@ -8,18 +8,67 @@
 //! replications by index. Part K of N is [`Shard::range`] of that list:
 //! contiguous, the parts' sizes differing by at most one.
 
-use crate::cli::Shard;
 use crate::error::{Error, Result};
 use crate::experiment::Experiment;
 use crate::experiment::inits::ExperimentInits;
+use crate::outdir::layout::SHARD_JSON;
 use crate::outdir::write_atomic;
 use imsim_systems::digest::Digest;
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-/// The shard manifest's file name; a directory holding it is a shard's.
-pub const SHARD_JSON: &str = "shard.json";
+/// Part `k` (1-based) of `n` of a job's replications (`--shard K/N`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// Which part, 1..=n.
+    pub k: u32,
+    /// How many parts.
+    pub n: u32,
+}
+
+impl Shard {
+    /// The replication indices of this part of `replications`: contiguous,
+    /// the parts' sizes differing by at most one. For a shard that passed
+    /// [`Shard::check`].
+    pub fn range(self, replications: u32) -> Range<u32> {
+        let at = |i: u32| (u64::from(i) * u64::from(replications) / u64::from(self.n)) as u32;
+        at(self.k - 1)..at(self.k)
+    }
+
+    /// The one rule for a shard of `replications` (the command line's, a
+    /// manifest's): 1 <= K <= N <= replications, so that no part is empty;
+    /// the error names `key`.
+    pub fn check(self, key: &str, replications: u64) -> std::result::Result<(), String> {
+        if self.k == 0 || self.k > self.n || u64::from(self.n) > replications {
+            return Err(format!(
+                "{key} must be K/N with 1 <= K <= N <= replications ({replications}), got {self}"
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.k, self.n)
+    }
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+
+    /// Parses `K/N` with 1 <= K <= N.
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        let bad = || format!("expected K/N with 1 <= K <= N (e.g. 2/4), got '{s}'");
+        let (k, n) = s.split_once('/').ok_or_else(bad)?;
+        let (k, n) = (k.trim().parse::<u32>().map_err(|_| bad())?, n.trim().parse::<u32>().map_err(|_| bad())?);
+        if k == 0 || k > n {
+            return Err(bad());
+        }
+        Ok(Shard { k, n })
+    }
+}
 
 /// One variant's share of a range of the whole replication list.
 #[derive(Clone, Debug, PartialEq)]
@@ -32,7 +81,7 @@ pub struct Share {
     pub offset: usize,
     /// The replications of the share, as indices into the variant's
     /// [`Experiment::inits`]; never empty.
-    pub part: Range<usize>,
+    pub replications: Range<usize>,
 }
 
 impl Share {
@@ -40,17 +89,17 @@ impl Share {
     /// (`out` itself, or the variant's sub-directory); a variant name that
     /// is not a plain name (one that would lead outside `out`) is an error.
     pub fn dir(&self, out: &Path) -> Result<PathBuf> {
-        self.variant.as_ref().map_or_else(|| Ok(out.to_path_buf()), |v| crate::paths::child(out, v))
+        self.variant.as_ref().map_or_else(|| Ok(out.to_path_buf()), |v| crate::outdir::paths::child(out, v))
     }
 
     /// The inits of the share's replications, in order.
     pub fn inits(&self) -> ExperimentInits {
-        self.run.inits().part(self.part.clone())
+        self.run.inits().within(self.replications.clone())
     }
 
     /// The global indices of the share's replications.
     pub fn global(&self) -> Range<usize> {
-        self.offset + self.part.start..self.offset + self.part.end
+        self.offset + self.replications.start..self.offset + self.replications.end
     }
 }
 
@@ -71,7 +120,7 @@ pub fn shares(experiment: &Experiment, global: Range<usize>) -> Vec<Share> {
             let offset = v * per;
             let start = global.start.clamp(offset, offset + per) - offset;
             let end = global.end.clamp(offset, offset + per) - offset;
-            (start < end).then_some(Share { variant, run, offset, part: start..end })
+            (start < end).then_some(Share { variant, run, offset, replications: start..end })
         })
         .collect()
 }
@@ -169,7 +218,7 @@ mod tests {
                 let global = range(e, Shard { k, n }).unwrap();
                 let held: Vec<_> = shares(e, global.clone())
                     .into_iter()
-                    .flat_map(|s| s.part.clone().map(move |i| (s.variant.clone(), i)))
+                    .flat_map(|s| s.replications.clone().map(move |i| (s.variant.clone(), i)))
                     .collect();
                 assert_eq!(held.len(), global.len(), "{k}/{n}");
                 held
@@ -205,7 +254,7 @@ mod tests {
         // 4/4 is the last four of variant b: tp η_p=0.02 #1 and #2, then sap's two.
         let s = shares(&e, range(&e, Shard { k: 4, n: 4 }).unwrap());
         assert_eq!(s.len(), 1);
-        assert_eq!((s[0].variant.as_deref(), s[0].offset, s[0].part.clone()), (Some("b"), 8, 4..8));
+        assert_eq!((s[0].variant.as_deref(), s[0].offset, s[0].replications.clone()), (Some("b"), 8, 4..8));
         let held: Vec<(usize, u32)> = s[0].inits().iter().map(|(c, i)| (c, i.id)).collect();
         assert_eq!(held, [(1, 1), (1, 2), (2, 0), (2, 1)]);
         // 2/3 straddles the variants.

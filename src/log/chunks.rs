@@ -55,7 +55,7 @@ pub fn check_chunks(path: &Path, log: &LogContents) -> Result<()> {
     match chunk_problem(&summary.chunk_indexes, first) {
         None => Ok(()),
         Some(why) => Err(Error::Input(format!(
-            "{}: {why}: Lichtblick and Foxglove would start the recording on 1970-01-01 and fail to preload it (imsim before the fix of issue 13 wrote such logs; run it again to get one they open)",
+            "{}: {why}: Lichtblick and Foxglove would start the recording on 1970-01-01 and fail to preload it (an older imsim wrote such logs; run it again to get one they open)",
             path.display()
         ))),
     }

@@ -5,8 +5,10 @@
 //!   with their JSON schemas from `schemas/`;
 //! - [`foxglove`]: the Foxglove well-known messages (`/arm/joints`,
 //!   `/arm/scene`, `/events`), protobuf;
-//! - [`writer`]: [`LogSink`], the [`RecordSink`](crate::batch::RecordSink)
+//! - [`writer`]: [`LogSink`], the [`RecordSink`](crate::runner::batch::RecordSink)
 //!   that writes the files;
+//! - [`resume`]: what a checkpoint keeps of each log, rebuilding logs on
+//!   resume, and [`opener`], which opens a group's logs;
 //! - [`read`]: [`read_log`], which reads one back (and refuses files that are
 //!   not imsim logs with one line);
 //! - [`chunks`]: [`check_chunks`], whether viewers can find the recording's
@@ -18,21 +20,23 @@ pub mod chunks;
 pub mod foxglove;
 pub mod messages;
 pub mod read;
+pub mod resume;
 pub mod writer;
 
 pub use chunks::check_chunks;
 pub use read::{ChannelSummary, LogContents, read_log};
+pub use resume::opener;
 pub use writer::LogSink;
 
-use crate::batch::Recording;
-use crate::error::Result;
+use crate::runner::batch::Recording;
 use imsim_systems::records::EvalRecord;
-use imsim_systems::snapshot::Decoder;
 use imsim_systems::spawn::ReplicationInit;
 use imsim_systems::{Condition, Params};
 use serde::{Deserialize, Serialize};
-use std::ops::Range;
 use std::path::{Path, PathBuf};
+
+/// Name of the metadata record that marks a file as an imsim log.
+pub const METADATA_NAME: &str = "imsim";
 
 /// How much a run logs.
 #[derive(
@@ -96,34 +100,6 @@ impl LogIdentity {
     }
 }
 
-/// Checks, before a run, that the logs of the replications of `cells`
-/// (condition, η_p) can be written under `dir` (valid options, writable
-/// directories, created once per cell), then returns what opens the logs
-/// of each group of a run: `open(range, saved)` creates the logs of the
-/// replications at positions `range` of the run, `identity(position)`
-/// naming each, or, given a checkpoint's state, rebuilds them and goes on.
-/// Identities are made per group, never for the whole run at once.
-pub fn opener<F>(
-    dir: PathBuf,
-    params: Params,
-    level: LogLevel,
-    log_every: u64,
-    cells: &[(Condition, f64)],
-    identity: F,
-) -> Result<impl Fn(Range<usize>, Option<&mut Decoder>) -> Result<LogSink> + Send + Sync + 'static>
-where
-    F: Fn(usize) -> LogIdentity + Send + Sync + 'static,
-{
-    LogSink::check(&dir, level, log_every, cells)?;
-    Ok(move |range: Range<usize>, saved: Option<&mut Decoder>| {
-        let ids = range.map(&identity).collect();
-        match saved {
-            None => LogSink::create(&dir, &params, level, log_every, ids),
-            Some(d) => LogSink::resume(&dir, &params, level, log_every, ids, d),
-        }
-    })
-}
-
 /// Where the log of `id` lives under the output directory `dir`:
 /// `dir/logs/<condition>/lr-<η_p>/rep-<k>.mcap`.
 pub fn log_path(dir: &Path, id: &LogIdentity) -> PathBuf {
@@ -133,7 +109,7 @@ pub fn log_path(dir: &Path, id: &LogIdentity) -> PathBuf {
 /// Where replication `k` of cell (`condition`, `lr`) writes its log under
 /// `dir` (the seed does not enter the path).
 pub fn replication_log_path(dir: &Path, condition: Condition, lr: f64, k: u32) -> PathBuf {
-    let lr = crate::paths::number(lr);
+    let lr = crate::outdir::paths::number(lr);
     dir.join("logs").join(condition.name()).join(format!("lr-{lr}")).join(format!("rep-{k}.mcap"))
 }
 

@@ -2,7 +2,7 @@
 //! log and returns its identity, configuration, channels and records.
 
 use super::messages::{EVAL_TOPIC, EVALUATION_SCHEMA_NAME, Evaluation, TRIAL_TOPIC, Trial};
-use super::writer::METADATA_NAME;
+use super::METADATA_NAME;
 use super::{LogIdentity, LogLevel, moves_at};
 use crate::error::{Error, Result};
 use imsim_systems::Params;

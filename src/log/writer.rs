@@ -7,7 +7,8 @@
 //! may open files (`ulimit -n`; a file that cannot be created says so).
 //! `imsim run` makes one sink per group (`--group-size`, default 64), so at
 //! most group size × threads files are open at once. What is written never
-//! depends on it.
+//! depends on it. What a checkpoint keeps of a log, and a log rebuilt
+//! from it on resume, are in [`super::resume`].
 
 use super::foxglove::{EVENTS_TOPIC, JOINTS_TOPIC, SCENE_TOPIC, event, joints, scene};
 use super::messages::{
@@ -15,23 +16,19 @@ use super::messages::{
     EVALUATION_TRIAL_SCHEMA_NAME, Evaluation, EvaluationTrial, TRIAL_SCHEMA, TRIAL_SCHEMA_NAME, TRIAL_TOPIC,
     Trial,
 };
-use super::{LogIdentity, LogLevel, log_path, meets_criterion, sim_time};
-use crate::batch::RecordSink;
+use super::{LogIdentity, LogLevel, METADATA_NAME, log_path, meets_criterion, sim_time};
+use crate::runner::batch::RecordSink;
 use crate::error::{Error, Result};
 use ::foxglove::Encode;
 use ::foxglove::messages::{JointStates, Log, SceneUpdate};
 use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
-use imsim_systems::snapshot::{Decoded, Decoder, Encoder, SnapshotError, load_eval, save_eval};
 use imsim_systems::{Condition, Params};
-use mcap::records::{MessageHeader, Metadata, Record};
+use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-
-/// Name of the metadata record that marks a file as an imsim log.
-pub const METADATA_NAME: &str = "imsim";
 
 /// Uncompressed bytes per chunk: 256 KiB (the `mcap` default is 1 MiB; a
 /// quarter of it holds less memory per open log and compresses as well).
@@ -47,25 +44,25 @@ pub fn library() -> String {
 
 /// A channel of one file: its id and the next sequence number.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Channel {
-    id: u16,
-    sequence: u32,
+pub(super) struct Channel {
+    pub(super) id: u16,
+    pub(super) sequence: u32,
 }
 
 /// The open log of one replication.
-struct ReplicationLog {
-    path: PathBuf,
-    identity: LogIdentity,
-    writer: Writer<BufWriter<File>>,
+pub(super) struct ReplicationLog {
+    pub(super) path: PathBuf,
+    pub(super) identity: LogIdentity,
+    pub(super) writer: Writer<BufWriter<File>>,
     /// The same file, to sync it at checkpoints.
     file: File,
     /// Messages written.
-    messages: u64,
-    channels: Channels,
+    pub(super) messages: u64,
+    pub(super) channels: Channels,
     /// Simulated time of the last message written.
-    last_time: u64,
-    last_eval: Option<EvalRecord>,
-    criterion: Option<u64>,
+    pub(super) last_time: u64,
+    pub(super) last_eval: Option<EvalRecord>,
+    pub(super) criterion: Option<u64>,
     buf: Vec<u8>,
 }
 
@@ -73,23 +70,23 @@ struct ReplicationLog {
 /// batch), at `log_path(dir, identity)`. Call [`LogSink::finish`] at the end:
 /// it writes every file's summary and reports the first error of the run.
 pub struct LogSink {
-    logs: Vec<ReplicationLog>,
-    params: Params,
-    error: Option<Error>,
+    pub(super) logs: Vec<ReplicationLog>,
+    pub(super) params: Params,
+    pub(super) error: Option<Error>,
     /// The files are closed (the group's run is over or was interrupted).
-    closed: bool,
+    pub(super) closed: bool,
     /// Once closed: each file's identity and the messages it holds (what a
     /// checkpoint of a finished group counts, for the resume to check).
-    finished: Vec<(LogIdentity, u64)>,
+    pub(super) finished: Vec<(LogIdentity, u64)>,
 }
 
-fn mcap_error(path: &Path, e: impl std::fmt::Display) -> Error {
+pub(super) fn mcap_error(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::Output(format!("cannot write log {}: {e}", path.display()))
 }
 
 /// What an MCAP error says, with the operating system's words for an I/O
 /// error (e.g. "No space left on device").
-fn disk(e: mcap::McapError) -> String {
+pub(super) fn disk(e: mcap::McapError) -> String {
     match e {
         mcap::McapError::Io(io) => io.to_string(),
         other => other.to_string(),
@@ -118,20 +115,20 @@ fn add_foxglove_channel<T: Encode>(
 /// A log's channels (id and next sequence number), by topic; a level
 /// without trials or steps has no `/trial` or `/arm/*` channel.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Channels {
-    eval: Channel,
+pub(super) struct Channels {
+    pub(super) eval: Channel,
     /// The `/eval/trial` channel: each message follows its `/eval` message
     /// with the same sequence number, so only its id is kept.
-    eval_trial: u16,
-    events: Channel,
-    trial: Option<Channel>,
-    joints: Option<Channel>,
-    scene: Option<Channel>,
+    pub(super) eval_trial: u16,
+    pub(super) events: Channel,
+    pub(super) trial: Option<Channel>,
+    pub(super) joints: Option<Channel>,
+    pub(super) scene: Option<Channel>,
 }
 
 impl Channels {
     /// Every channel's id and topic.
-    fn topics(&self) -> Vec<(u16, &'static str)> {
+    pub(super) fn topics(&self) -> Vec<(u16, &'static str)> {
         let optional = [(self.trial, TRIAL_TOPIC), (self.joints, JOINTS_TOPIC), (self.scene, SCENE_TOPIC)];
         let mut topics = vec![
             (self.eval.id, EVAL_TOPIC),
@@ -142,80 +139,6 @@ impl Channels {
         topics
     }
 
-    /// Takes the sequence numbers of `saved` (a checkpoint's), if it has
-    /// the same channels with the same ids as this freshly opened file;
-    /// false (nothing taken) if not.
-    fn take_counters(&mut self, saved: &Channels) -> bool {
-        let fits = self.topics() == saved.topics();
-        if fits {
-            *self = *saved;
-        }
-        fits
-    }
-
-    fn save(&self, e: &mut Encoder) {
-        let channel = |e: &mut Encoder, c: Option<Channel>| {
-            e.bool(c.is_some());
-            let c = c.unwrap_or(Channel { id: 0, sequence: 0 });
-            e.u32(u32::from(c.id));
-            e.u32(c.sequence);
-        };
-        channel(e, Some(self.eval));
-        e.u32(u32::from(self.eval_trial));
-        channel(e, Some(self.events));
-        channel(e, self.trial);
-        channel(e, self.joints);
-        channel(e, self.scene);
-    }
-
-    fn load(d: &mut Decoder) -> Decoded<Self> {
-        let id =
-            |d: &mut Decoder| u16::try_from(d.u32()?).map_err(|_| SnapshotError("bad channel id".into()));
-        let channel = |d: &mut Decoder| -> Decoded<Option<Channel>> {
-            let some = d.bool()?;
-            let id = id(d)?;
-            let sequence = d.u32()?;
-            Ok(some.then_some(Channel { id, sequence }))
-        };
-        let missing = || SnapshotError("a log without its /eval or /events channel".into());
-        let eval = channel(d)?.ok_or_else(missing)?;
-        let eval_trial = id(d)?;
-        let events = channel(d)?.ok_or_else(missing)?;
-        Ok(Self { eval, eval_trial, events, trial: channel(d)?, joints: channel(d)?, scene: channel(d)? })
-    }
-}
-
-/// Where a replication's log stood at a checkpoint: what it had written and
-/// the writer's counters, so [`LogSink::resume`] can rebuild the file from
-/// its first `messages` messages and go on.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct LogState {
-    messages: u64,
-    channels: Channels,
-    last_time: u64,
-    last_eval: Option<EvalRecord>,
-    criterion: Option<u64>,
-}
-
-impl LogState {
-    fn save(&self, e: &mut Encoder) {
-        e.u64(self.messages);
-        self.channels.save(e);
-        e.u64(self.last_time);
-        e.bool(self.last_eval.is_some());
-        if let Some(r) = &self.last_eval {
-            save_eval(e, r);
-        }
-        e.opt_u64(self.criterion);
-    }
-
-    fn load(d: &mut Decoder) -> Decoded<Self> {
-        let messages = d.u64()?;
-        let channels = Channels::load(d)?;
-        let last_time = d.u64()?;
-        let last_eval = if d.bool()? { Some(load_eval(d)?) } else { None };
-        Ok(Self { messages, channels, last_time, last_eval, criterion: d.opt_u64()? })
-    }
 }
 
 impl ReplicationLog {
@@ -242,149 +165,11 @@ impl ReplicationLog {
         Ok(log)
     }
 
-    /// Rebuilds the log of `identity` from the first `state.messages`
-    /// messages of the file an interrupted run left (complete or not):
-    /// they go into a new file beside it, which then replaces it.
-    fn resume(
-        dir: &Path,
-        level: LogLevel,
-        log_every: u64,
-        identity: LogIdentity,
-        config_json: &str,
-        state: &LogState,
-    ) -> Result<Self> {
-        let path = log_path(dir, &identity);
-        let old = std::fs::read(&path).map_err(|e| {
-            Error::Input(format!("cannot resume: cannot read the interrupted log {}: {e}", path.display()))
-        })?;
-        let part = path.with_extension("mcap.part");
-        let mut log = Self::open(path.clone(), &part, level, log_every, identity, config_json)?;
-        let short = |read: u64| {
-            Error::Input(format!(
-                "cannot resume: {} holds {read} readable messages, its checkpoint counts {}",
-                path.display(),
-                state.messages
-            ))
-        };
-        log.copy_from(&old, state.messages, &part, short)?;
-        if !log.channels.take_counters(&state.channels) {
-            return Err(Error::Input(format!(
-                "cannot resume: {} does not match its checkpoint's channels",
-                path.display()
-            )));
-        }
-        log.messages = state.messages;
-        log.last_time = state.last_time;
-        log.last_eval = state.last_eval;
-        log.criterion = state.criterion;
-        log.sync()?;
-        std::fs::rename(&part, &path).map_err(|e| mcap_error(&path, e))?;
-        Ok(log)
-    }
-
-    /// Checks the log of a replication whose run had finished at the
-    /// checkpoint, which counted its `messages`: a complete, undamaged file
-    /// holding them is kept; a file that lost only its end (summary,
-    /// footer) or has a damaged summary is rebuilt from its first
-    /// `messages` messages; one that lost messages (missing, emptied,
-    /// truncated, a chunk damaged) cannot be rebuilt and is refused, named.
-    fn check_finished(
-        dir: &Path,
-        level: LogLevel,
-        log_every: u64,
-        identity: LogIdentity,
-        config_json: &str,
-        messages: u64,
-    ) -> Result<()> {
-        let path = log_path(dir, &identity);
-        if let Ok(log) = super::read_log(&path)
-            && log.messages == messages
-            && log.identity == identity
-        {
-            return Ok(());
-        }
-        let lost = |what: String| {
-            Error::Input(format!(
-                "cannot resume: {}, the log of a replication that had finished, {what}; it cannot be rebuilt: restore it, or start over with --force",
-                path.display()
-            ))
-        };
-        let old = std::fs::read(&path).map_err(|e| lost(format!("cannot be read ({e})")))?;
-        let part = path.with_extension("mcap.part");
-        let mut log = Self::open(path.clone(), &part, level, log_every, identity, config_json)?;
-        let copied = log
-            .copy_from(&old, messages, &part, |read| {
-                lost(format!("holds {read} readable messages of the {messages} its checkpoint counts"))
-            })
-            .and_then(|()| log.close_file());
-        if let Err(e) = copied {
-            let _ = std::fs::remove_file(&part);
-            return Err(e);
-        }
-        std::fs::rename(&part, &path).map_err(|e| mcap_error(&path, e))
-    }
-
-    /// Copies the first `n` messages of `old` (an MCAP file's bytes, chunk
-    /// CRCs checked) into this new log, being written at `at`. Fewer
-    /// readable messages are the error `short(read)`; a message on a
-    /// channel this log does not have is an error too.
-    fn copy_from(&mut self, old: &[u8], n: u64, at: &Path, short: impl Fn(u64) -> Error) -> Result<()> {
-        let ours = self.channels.topics();
-        let mut theirs: BTreeMap<u16, String> = BTreeMap::new();
-        let (mut read, mut failed) = (0u64, None);
-        // Chunk CRCs are checked before a chunk's messages are passed on.
-        let _ = super::read::scan(old, |op, body| {
-            if read == n {
-                return false;
-            }
-            match mcap::parse_record(op, body) {
-                Ok(Record::Channel(c)) => {
-                    theirs.insert(c.id, c.topic);
-                }
-                Ok(Record::Message { header, data }) => {
-                    let topic = theirs.get(&header.channel_id).map(String::as_str);
-                    if topic.is_none()
-                        || topic != ours.iter().find(|(id, _)| *id == header.channel_id).map(|(_, t)| *t)
-                    {
-                        failed = Some(Error::Input(format!(
-                            "cannot resume: {} does not match its checkpoint (message {read} is on an unknown channel)",
-                            self.path.display()
-                        )));
-                        return false;
-                    }
-                    if let Err(e) = self.writer.write_to_known_channel(&header, &data) {
-                        failed = Some(mcap_error(at, disk(e)));
-                        return false;
-                    }
-                    read += 1;
-                }
-                Ok(_) => {}
-                Err(_) => return false,
-            }
-            true
-        });
-        match failed {
-            Some(e) => Err(e),
-            None if read < n => Err(short(read)),
-            None => Ok(()),
-        }
-    }
-
-    fn state(&self) -> LogState {
-        LogState {
-            messages: self.messages,
-            channels: self.channels,
-            last_time: self.last_time,
-            last_eval: self.last_eval,
-            criterion: self.criterion,
-        }
-    }
-
     /// Ends the current chunk and makes everything written so far durable,
-    /// so that a reader of the file finds at least [`LogState::messages`] messages.
+    /// so that a reader of the file finds every message written.
     /// Before the first message it does nothing: the open chunk holds only
     /// schemas and channels, and ending it would leave a chunk with no message.
-    fn sync(&mut self) -> Result<()> {
+    pub(super) fn sync(&mut self) -> Result<()> {
         if self.messages == 0 {
             return Ok(());
         }
@@ -394,7 +179,7 @@ impl ReplicationLog {
 
     /// Opens a new file at `at` for the log of `identity` (whose final path
     /// is `path`) and writes the metadata, schemas and channels.
-    fn open(
+    pub(super) fn open(
         path: PathBuf,
         at: &Path,
         level: LogLevel,
@@ -581,7 +366,7 @@ impl ReplicationLog {
     }
 
     /// Writes the summary and the footer and syncs the file.
-    fn close_file(self) -> Result<()> {
+    pub(super) fn close_file(self) -> Result<()> {
         let mut writer = self.writer;
         let finished = writer.finish().map_err(|e| mcap_error(&self.path, disk(e)));
         let flushed = writer
@@ -616,70 +401,6 @@ impl LogSink {
             .map(|id| ReplicationLog::create(dir, params, level, log_every, id, &config_json))
             .collect::<Result<Vec<_>>>()?;
         Ok(Self { logs, params: params.clone(), error: None, closed: false, finished: Vec::new() })
-    }
-
-    /// Goes on with the logs of an interrupted run from the state a
-    /// [`LogSink::save`] wrote: each file is rebuilt from its first messages
-    /// (those the checkpoint counts; later ones are dropped, as the run
-    /// makes them again). If the sink had closed (its group had finished),
-    /// nothing is opened: each file is checked to hold the messages the
-    /// checkpoint counts, and rebuilt from them or refused when it does not.
-    pub fn resume(
-        dir: &Path,
-        params: &Params,
-        level: LogLevel,
-        log_every: u64,
-        identities: Vec<LogIdentity>,
-        d: &mut Decoder,
-    ) -> Result<Self> {
-        let bad = |e: SnapshotError| Error::Input(format!("cannot resume the logs: bad checkpoint ({e})"));
-        let mut sink = Self {
-            logs: Vec::new(),
-            params: params.clone(),
-            error: None,
-            closed: d.bool().map_err(bad)?,
-            finished: Vec::new(),
-        };
-        let n = d.u64().map_err(bad)?;
-        if n != identities.len() as u64 {
-            return Err(bad(SnapshotError(format!("{n} logs saved for {} replications", identities.len()))));
-        }
-        let config_json = serde_json::to_string(params)
-            .map_err(|e| Error::Output(format!("cannot encode the configuration: {e}")))?;
-        if sink.closed {
-            for id in identities {
-                let messages = d.u64().map_err(bad)?;
-                ReplicationLog::check_finished(dir, level, log_every, id, &config_json, messages)?;
-                sink.finished.push((id, messages));
-            }
-            return Ok(sink);
-        }
-        for id in identities {
-            let state = LogState::load(d).map_err(bad)?;
-            sink.logs.push(ReplicationLog::resume(dir, level, log_every, id, &config_json, &state)?);
-        }
-        Ok(sink)
-    }
-
-    /// For a checkpoint: makes every message written so far durable (ends
-    /// each file's chunk and syncs it) and writes the state
-    /// [`LogSink::resume`] needs. Returns the first error met while writing.
-    pub fn save(&mut self, e: &mut Encoder) -> Result<()> {
-        if let Some(err) = self.error.take() {
-            return Err(err);
-        }
-        e.bool(self.closed);
-        if self.closed {
-            e.u64(self.finished.len() as u64);
-            self.finished.iter().for_each(|(_, messages)| e.u64(*messages));
-            return Ok(());
-        }
-        e.u64(self.logs.len() as u64);
-        for log in &mut self.logs {
-            log.sync()?;
-            log.state().save(e);
-        }
-        Ok(())
     }
 
     /// Closes every file (summary, indexes, footer; after an interruption
@@ -758,15 +479,5 @@ impl RecordSink for LogSink {
             let r = log.movement(&self.params, record);
             self.keep(r);
         }
-    }
-}
-
-impl crate::runner::GroupSink for LogSink {
-    fn save(&mut self, e: &mut Encoder) -> Result<()> {
-        LogSink::save(self, e)
-    }
-
-    fn close(&mut self, interrupted: Option<&str>) -> Result<()> {
-        LogSink::close(self, interrupted)
     }
 }

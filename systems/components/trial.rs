@@ -33,7 +33,7 @@ pub struct TrialState {
     /// The move's actor outputs.
     pub action: Action,
     /// The move Δ in degrees, as commanded (before the joint clamp).
-    pub step: [f64; 2],
+    pub delta: [f64; 2],
     /// The hand is in the selected object after the move (the trial ends).
     pub contact: bool,
     /// The contact is a success (R = 1): always with ρ = 1, else with probability ρ.
@@ -78,7 +78,7 @@ impl Default for TrialState {
             phi_next: [0.0; NF],
             value: 0.0,
             action: Action::default(),
-            step: [0.0; 2],
+            delta: [0.0; 2],
             contact: false,
             touched: false,
             ended: false,

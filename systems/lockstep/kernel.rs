@@ -3,7 +3,7 @@
 //! executing exactly their IEEE operations (docs/model.md §2, §4, §7). Lanes that are
 //! not active compute garbage that is never stored; their streams do not move.
 
-use super::packet::{Kind, Packet, bit};
+use super::packet::{MovePredictor, Packet, bit};
 use crate::components::{Model, NXI};
 use crate::model::kinematics::DEG;
 use crate::model::random::{uniform, uniform_in};
@@ -193,7 +193,7 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
     for j in 0..2 {
         out[j].store(&mut p.out[j]);
         noisy[j].store(&mut p.noisy[j]);
-        step[j].store(&mut p.step[j]);
+        step[j].store(&mut p.delta[j]);
     }
     a0.store(&mut p.angles[0]);
     a1.store(&mut p.angles[1]);
@@ -252,13 +252,13 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
     // The condition's predictor.
     let outcome = reward;
     match p.kind {
-        Kind::None => {}
-        Kind::Sp => {
+        MovePredictor::None => {}
+        MovePredictor::Sp => {
             let y = dot::<V>(&p.w, phi);
             axpy(&mut p.w[..NF], V::load(&p.lr) * (outcome - y), phi, None);
             y.store(&mut p.prediction);
         }
-        Kind::SpTd => {
+        MovePredictor::SpTd => {
             let fresh = dot::<V>(&p.w, phi);
             let first = (0..L).fold(0u8, |b, i| b | (u8::from(p.moves[i] == 0) << i));
             let y = V::select(V::mask(first), fresh, V::load(&p.y));
@@ -269,7 +269,7 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
             axpy(&mut p.w[..NF], V::load(&p.lr) * (target - y), phi, None);
             y.store(&mut p.prediction);
         }
-        Kind::Sap => {
+        MovePredictor::Sap => {
             let (hx, hy) = move_factors(m, step);
             let psi = Grid { x: &hx, y: &hy };
             let y = dot_xi::<V>(&p.w, phi, psi);
@@ -279,7 +279,7 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
             axpy(w_psi, c, psi, None);
             y.store(&mut p.prediction);
         }
-        Kind::SapTd => sap_td(p, m, step, outcome, contact, ended),
+        MovePredictor::SapTd => sap_td(p, m, step, outcome, contact, ended),
     }
 
     // trial_end's per-move part: counters, φ(s) ← φ(s′).

@@ -29,7 +29,7 @@ use crate::select::select_one;
 use crate::simd::{Isa, L};
 use crate::trial_end::close;
 use bevy_ecs::prelude::*;
-use packet::{Kind, Packet, Replica, bit};
+use packet::{MovePredictor, Packet, Replica, bit};
 use std::cell::RefCell;
 
 /// The packets of a chunk during a burst and the burst's length.
@@ -85,12 +85,21 @@ fn replica<'a>(q: &'a mut Query<'_, '_, ReplicaData>, e: Entity) -> Option<Repli
     })
 }
 
+/// One burst of `moves` moves of every replication of `world` (fewer for
+/// those whose run ends): the replications laid out in packets ([`begin`]),
+/// one run of `schedule` (a [`crate::build_burst_schedule`]), every lane
+/// written back ([`end`]). Outside a burst the components are the whole state.
+pub fn run_burst(world: &mut World, schedule: &mut Schedule, moves: u64) {
+    begin(world, moves);
+    schedule.run(world);
+    end(world);
+}
+
 /// Lays the chunk's replications out in packets (by predictor kind, then
 /// position) and inserts them as the [`Packets`] resource of a burst of
-/// `moves` moves, every lane waiting for its first move. Call before the
-/// burst's schedule run.
-pub fn begin(world: &mut World, moves: u64) {
-    let mut rows: Vec<(Kind, u32, Entity)> = world
+/// `moves` moves, every lane waiting for its first move.
+fn begin(world: &mut World, moves: u64) {
+    let mut rows: Vec<(MovePredictor, u32, Entity)> = world
         .query::<(
             Entity,
             &crate::components::ReplicaId,
@@ -102,11 +111,11 @@ pub fn begin(world: &mut World, moves: u64) {
         .iter(world)
         .map(|(e, id, sp, sap, sp_td, sap_td)| {
             let kind = match (sp, sap, sp_td, sap_td) {
-                (true, ..) => Kind::Sp,
-                (_, true, ..) => Kind::Sap,
-                (_, _, true, _) => Kind::SpTd,
-                (.., true) => Kind::SapTd,
-                _ => Kind::None,
+                (true, ..) => MovePredictor::Sp,
+                (_, true, ..) => MovePredictor::Sap,
+                (_, _, true, _) => MovePredictor::SpTd,
+                (.., true) => MovePredictor::SapTd,
+                _ => MovePredictor::None,
             };
             (kind, id.0, e)
         })
@@ -138,8 +147,8 @@ pub fn begin(world: &mut World, moves: u64) {
 }
 
 /// Copies every lane inside a trial back to its components and removes the
-/// [`Packets`] resource. Call after the burst's schedule run.
-pub fn end(world: &mut World) {
+/// [`Packets`] resource.
+fn end(world: &mut World) {
     let Some(mut packets) = world.remove_resource::<Packets>() else {
         return;
     };

@@ -16,7 +16,7 @@ use rand_xoshiro::rand_core::SeedableRng;
 
 /// Which predictor a packet's replications have (one kind per packet).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Kind {
+pub enum MovePredictor {
     /// No per-move predictor (`tp`, `tp-pi`, `random`, lone experts).
     None,
     /// `sp`.
@@ -33,7 +33,7 @@ pub enum Kind {
 /// replication's values of every field.
 pub struct Packet {
     /// The predictor kind of every lane.
-    pub kind: Kind,
+    pub kind: MovePredictor,
     /// The replication of each lane (`Entity::PLACEHOLDER` for padding).
     pub entity: [Entity; L],
     /// Lanes inside a trial: their state here is the current one.
@@ -78,7 +78,7 @@ pub struct Packet {
     /// Executed actor outputs.
     pub noisy: [F8; 2],
     /// The move Δ (degrees).
-    pub step: [F8; 2],
+    pub delta: [F8; 2],
     /// Lanes in contact with the selected object after the move.
     pub contact: u8,
     /// Lanes whose contact succeeded.
@@ -118,7 +118,7 @@ pub struct Packet {
 
 impl Packet {
     /// An empty packet of `kind` (every lane padding).
-    pub fn new(kind: Kind) -> Box<Self> {
+    pub fn new(kind: MovePredictor) -> Box<Self> {
         let zero = F8::default();
         Box::new(Self {
             kind,
@@ -142,7 +142,7 @@ impl Packet {
             value: zero,
             out: [zero; 2],
             noisy: [zero; 2],
-            step: [zero; 2],
+            delta: [zero; 2],
             contact: 0,
             touched: 0,
             ended: 0,
@@ -162,7 +162,7 @@ impl Packet {
     }
 
     /// Empties the packet for a new layout of `kind`.
-    pub fn reset(&mut self, kind: Kind) {
+    pub fn reset(&mut self, kind: MovePredictor) {
         self.kind = kind;
         self.entity = [Entity::PLACEHOLDER; L];
         self.active = 0;
@@ -254,7 +254,7 @@ impl Packet {
             self.centre[j].0[i] = model.centres[task][j];
             self.out[j].0[i] = t.action.out[j];
             self.noisy[j].0[i] = t.action.noisy[j];
-            self.step[j].0[i] = t.step[j];
+            self.delta[j].0[i] = t.delta[j];
         }
         self.radius.0[i] = model.radii[task];
         // φ(s) is the features of the arm's posture, whose factors the start
@@ -376,7 +376,7 @@ impl Packet {
         for j in 0..2 {
             t.action.out[j] = self.out[j].0[i];
             t.action.noisy[j] = self.noisy[j].0[i];
-            t.step[j] = self.step[j].0[i];
+            t.delta[j] = self.delta[j].0[i];
             r.arm.angles[j] = self.angles[j].0[i];
             r.arm.elbow[j] = self.elbow[j].0[i];
             r.arm.hand[j] = self.hand[j].0[i];

@@ -7,12 +7,12 @@
 //! digest and records must agree.
 
 use crate::components::{Model, Outbox, ReplicaId, Signals};
-use crate::digest::replication_digest;
+use crate::state_digest::replication_digest;
 use crate::params::{Params, StartPosture, TimeoutRule};
 use crate::records::Record;
 use crate::simd::Isa;
 use crate::spawn::{ReplicationInit, Role, spawn_replication};
-use crate::{Condition, build_reference_schedule, build_step_schedule};
+use crate::{Condition, build_reference_schedule, build_burst_schedule};
 use bevy_ecs::prelude::*;
 
 /// A world of `n` replications cycling through every role, with every
@@ -52,15 +52,13 @@ fn state(w: &mut World) -> Vec<(u32, u64, Vec<String>)> {
 fn compare(model: &Model, bursts: &[u64], n: u32) {
     for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
         let (mut a, mut b) = (world(model, n), world(model, n));
-        let (mut sa, mut sb) = (build_reference_schedule(), build_step_schedule());
+        let (mut sa, mut sb) = (build_reference_schedule(), build_burst_schedule());
         for (k, &burst) in bursts.iter().cycle().take(40).enumerate() {
             for _ in 0..burst {
                 sa.run(&mut a);
             }
             isa.with(|| {
-                crate::lockstep::begin(&mut b, burst);
-                sb.run(&mut b);
-                crate::lockstep::end(&mut b);
+                crate::lockstep::run_burst(&mut b, &mut sb, burst);
             });
             let (x, y) = (state(&mut a), state(&mut b));
             for (r, l) in x.iter().zip(&y) {

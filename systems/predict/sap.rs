@@ -1,7 +1,7 @@
 //! `sap`: the State-Action Predictor. y = u_e·[φ(s); ψ(Δ)] for the executed
 //! move; u_e += η_p (touch − y) [φ(s); ψ(Δ)].
 
-use super::{outcome, state_action};
+use super::common::{outcome, state_action};
 use crate::components::{Fault, Model, SapPredictor, TrialPhase, TrialState};
 use crate::model::lanes::{all_finite, axpy, dot};
 use bevy_ecs::prelude::*;
@@ -13,7 +13,7 @@ pub fn sap(model: Res<Model>, mut q: Query<(&mut TrialState, &mut SapPredictor)>
         if trial.phase != TrialPhase::Moving {
             return;
         }
-        let xi = state_action(model, &trial.phi, trial.step);
+        let xi = state_action(model, &trial.phi, trial.delta);
         let lr = pred.lr;
         let w = &mut pred.w[trial.task as usize];
         let y = dot(w, &xi);

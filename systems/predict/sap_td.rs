@@ -5,7 +5,7 @@
 //! the time-out Δ' is the expert's noise-free move from s' (with the expert's
 //! weights after this move's TD update).
 
-use super::{outcome, state_action};
+use super::common::{outcome, state_action};
 use crate::components::{Experts, Fault, Model, SapTdPredictor, TrialPhase, TrialState};
 use crate::model::lanes::{all_finite, axpy, dot};
 use bevy_ecs::prelude::*;
@@ -20,7 +20,7 @@ pub fn sap_td(model: Res<Model>, mut q: Query<(&mut TrialState, &mut SapTdPredic
         }
         let pred = &mut *pred;
         let task = trial.task as usize;
-        let xi = state_action(model, &trial.phi, trial.step);
+        let xi = state_action(model, &trial.phi, trial.delta);
         let w = &mut pred.w[task];
         let y = dot(w, &xi);
         if pred.has_pending {

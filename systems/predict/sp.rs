@@ -1,7 +1,7 @@
 //! `sp`: the State Predictor. y = u_e·φ(s) before the move; after it,
 //! u_e += η_p (touch − y) φ(s).
 
-use super::outcome;
+use super::common::outcome;
 use crate::components::{Fault, SpPredictor, TrialPhase, TrialState};
 use crate::model::lanes::{all_finite, axpy, dot};
 use bevy_ecs::prelude::*;

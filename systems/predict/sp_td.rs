@@ -3,7 +3,7 @@
 //! success, 0 after a failed contact, else γ_p u_e·φ(s') with the weights
 //! before the update (bootstrapped at the time-out too).
 
-use super::outcome;
+use super::common::outcome;
 use crate::components::{Fault, Model, SpTdPredictor, TrialPhase, TrialState};
 use crate::model::lanes::{all_finite, axpy, dot};
 use bevy_ecs::prelude::*;

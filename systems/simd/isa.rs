@@ -1,8 +1,12 @@
-//! The instruction sets a lockstep kernel can run on, detected at start and
-//! forced with `IMSIM_ISA`.
+//! The instruction sets a lockstep kernel can run on: detected at start,
+//! and one may be chosen for the process ([`Isa::activate`]; the
+//! application does it from `IMSIM_ISA`). Every one gives the same bits.
 
 use std::cell::Cell;
 use std::sync::OnceLock;
+
+/// The instruction set of this process, once chosen or first used.
+static ACTIVE: OnceLock<Isa> = OnceLock::new();
 
 thread_local! {
     /// An instruction set forced for this thread by [`Isa::with`].
@@ -30,7 +34,7 @@ impl Isa {
     /// Every instruction set, fastest first.
     pub const ALL: [Isa; 4] = [Isa::Avx512, Isa::Avx2, Isa::Sse2, Isa::Portable];
 
-    /// The name `IMSIM_ISA` takes and `inspect` prints.
+    /// The instruction set's name (`avx512`, `avx2`, `sse2`, `portable`).
     pub fn name(self) -> &'static str {
         match self {
             Isa::Avx512 => "avx512",
@@ -73,27 +77,22 @@ impl Isa {
         if self.available() { self } else { Isa::best() }
     }
 
-    /// The instruction set of this process: `IMSIM_ISA` (`avx512`, `avx2`,
-    /// `sse2` or `portable`) if set and available, else [`Isa::best`]. Read
-    /// once; a bad or unavailable value is reported on stderr, once.
+    /// Makes `self` the instruction set of this process, before any
+    /// lockstep work: an error if the CPU lacks it, or if the process already
+    /// uses another one.
+    pub fn activate(self) -> Result<(), String> {
+        if !self.available() {
+            let has: Vec<&str> = Isa::ALL.into_iter().filter(|i| i.available()).map(Isa::name).collect();
+            return Err(format!("this CPU lacks {self} (it has {})", has.join(", ")));
+        }
+        let active = *ACTIVE.get_or_init(|| self);
+        if active == self { Ok(()) } else { Err(format!("the process already runs on {active}")) }
+    }
+
+    /// The instruction set of this process: the one [`Isa::activate`] chose,
+    /// else (and from then on) [`Isa::best`].
     pub fn active() -> Isa {
-        static ACTIVE: OnceLock<Isa> = OnceLock::new();
-        *ACTIVE.get_or_init(|| match std::env::var("IMSIM_ISA") {
-            Err(_) => Isa::best(),
-            Ok(name) => match name.parse::<Isa>() {
-                Ok(isa) if isa.available() => isa,
-                Ok(isa) => {
-                    let best = Isa::best();
-                    eprintln!("imsim: warning: IMSIM_ISA={isa}: this CPU lacks it; using {best}");
-                    best
-                }
-                Err(e) => {
-                    let best = Isa::best();
-                    eprintln!("imsim: warning: {e}; using {best}");
-                    best
-                }
-            },
-        })
+        *ACTIVE.get_or_init(Isa::best)
     }
 }
 
@@ -125,7 +124,7 @@ impl std::str::FromStr for Isa {
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Isa::ALL.into_iter().find(|i| i.name() == s).ok_or_else(|| {
-            format!("IMSIM_ISA={s} is not an instruction set (expected avx512, avx2, sse2 or portable)")
+            format!("{s:?} is not an instruction set (expected avx512, avx2, sse2 or portable)")
         })
     }
 }
@@ -139,7 +138,7 @@ mod tests {
         for isa in Isa::ALL {
             assert_eq!(isa.name().parse::<Isa>().unwrap(), isa);
         }
-        assert!("avx".parse::<Isa>().unwrap_err().contains("IMSIM_ISA=avx"));
+        assert!("avx".parse::<Isa>().unwrap_err().contains("\"avx\" is not an instruction set"));
         assert!(Isa::BASELINE.available());
         assert!(Isa::best().available());
         assert_eq!(Isa::BASELINE.usable(), Isa::BASELINE);

@@ -14,6 +14,16 @@
 //! Kernels are written once, generic over [`Lane`], `#[inline(always)]`, and
 //! instantiated by `lanes_entry!` inside a `#[target_feature]` function per
 //! instruction set, chosen at run time ([`Isa::active`]).
+//!
+//! # Safety
+//! This is the crate's only `unsafe` code (`#![deny(unsafe_code)]` holds
+//! everywhere else), of two kinds. The `std::arch` intrinsics of `x86`'s
+//! lane types run only inside the `#[target_feature]` functions
+//! `lanes_entry!` defines, and the kernels are generic over [`Lane`] and
+//! reached only through those entries, so an AVX2 or AVX-512 instruction
+//! never runs where it was not enabled. `lanes_entry!` calls such a
+//! function only for an instruction set [`Isa::usable`] returned, which it
+//! does only when the CPU reports it (`is_x86_feature_detected!`).
 
 mod exp;
 mod isa;
@@ -120,6 +130,8 @@ pub trait Lane:
 macro_rules! lanes_entry {
     ($(#[$m:meta])* $vis:vis fn $name:ident($($a:ident : $t:ty),* $(,)?) $(-> $r:ty)? = $generic:ident;) => {
         $(#[$m])*
+        // The dispatch below is `simd`'s `unsafe`, wherever the macro is used.
+        #[allow(unsafe_code)]
         $vis fn $name(isa: $crate::simd::Isa, $($a: $t),*) $(-> $r)? {
             #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx512f")]

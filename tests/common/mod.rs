@@ -1,6 +1,6 @@
 //! Helpers shared by the integration tests.
 
-use imsim::batch::{Batch, History, Outcome, Recording};
+use imsim::runner::batch::{Batch, History, Outcome, Recording};
 use imsim_systems::components::Model;
 use imsim_systems::model::random::replication_seed;
 use imsim_systems::spawn::{ReplicationInit, Role};

@@ -5,11 +5,18 @@
 //! Replications are independent (docs/model.md §7), so neither the group size nor the
 //! thread count changes a bit of any result; only the speed.
 
-use crate::batch::{BURST, Batch, History, Outcome, RecordSink, Recording};
-use crate::checkpoint::{self, Checkpointing};
+pub mod batch;
+pub mod checkpoint;
+pub mod inits;
+pub mod interrupt;
+pub mod isa;
+pub mod memory;
+pub mod threads;
+
+use crate::runner::batch::{BURST, Batch, History, Outcome, RecordSink, Recording};
+use checkpoint::Checkpointing;
 use crate::error::{Error, Result};
-use crate::inits::Inits;
-use crate::interrupt;
+use crate::runner::inits::Inits;
 use imsim_systems::components::Model;
 use imsim_systems::snapshot::{Decoder, Encoder, SnapshotError};
 use imsim_systems::spawn::ReplicationInit;
@@ -81,7 +88,7 @@ impl<T> Ran<T> {
 }
 
 /// What a finished run returns.
-pub struct Finished<S> {
+pub struct RunOutput<S> {
     /// Every replication's outcome, in the order of the inits.
     pub outcomes: Vec<Outcome>,
     /// Each group's (closed) sink with the range of inits it held, in order.
@@ -106,7 +113,7 @@ enum GroupEnd<S> {
 /// that group (0..range.len()) and, when the group resumes from a
 /// checkpoint, the state its [`GroupSink::save`] wrote. With `checkpoints`,
 /// each group writes its state as [`Checkpointing`] says and stops at the
-/// next move boundary after SIGINT/SIGTERM (see [`crate::interrupt`]).
+/// next move boundary after SIGINT/SIGTERM (see [`crate::runner::interrupt`]).
 /// `progress(delta)` is called from the workers with the training trials
 /// done since their previous call. The first error of any group (a sink
 /// that cannot write, a checkpoint that cannot be read or written) stops the
@@ -118,7 +125,7 @@ pub fn run<S, F, I>(
     checkpoints: Option<&Checkpointing>,
     make_sink: F,
     progress: &(dyn Fn(u64) + Sync),
-) -> Result<Ran<Finished<S>>>
+) -> Result<Ran<RunOutput<S>>>
 where
     S: GroupSink,
     F: Fn(Range<usize>, Option<&mut Decoder>) -> Result<S> + Sync,
@@ -179,7 +186,7 @@ where
         outcomes.extend(d.outcomes);
         sinks.push((groups[d.group].clone(), d.sink));
     }
-    Ok(Ran::Done(Finished { outcomes, sinks }))
+    Ok(Ran::Done(RunOutput { outcomes, sinks }))
 }
 
 /// One group of a run: which replications it holds and under what.

@@ -7,14 +7,14 @@ use bevy_ecs::entity::Entity;
 use bevy_ecs::schedule::Schedule;
 use bevy_ecs::world::World;
 use imsim_systems::components::{Competence, Model, Outbox, Signals, TrialPhase, TrialState};
-use imsim_systems::digest::replication_digest;
+use imsim_systems::state_digest::replication_digest;
 use imsim_systems::model::MAX_TASKS;
 use imsim_systems::records::{EvalRecord, MoveRecord, Record, TrialRecord};
 use imsim_systems::snapshot::{
     Decoded, Decoder, Encoder, SnapshotError, restore_replication, save_replication,
 };
 use imsim_systems::spawn::{ReplicationInit, spawn_replication};
-use imsim_systems::{build_step_schedule, lockstep};
+use imsim_systems::{build_burst_schedule, lockstep};
 use std::sync::atomic::Ordering;
 
 /// Where drained records go, by the replication's index in the batch.
@@ -133,7 +133,7 @@ impl Chunk {
         });
         let entities = inits.iter().map(|init| spawn_replication(&mut world, init)).collect();
         let names = inits.iter().map(|i| (i.id, i.seed)).collect();
-        Self { world, schedule: build_step_schedule(), entities, names }
+        Self { world, schedule: build_burst_schedule(), entities, names }
     }
 
     fn is_finished(&self) -> bool {
@@ -147,9 +147,7 @@ impl Chunk {
         if self.is_finished() {
             return;
         }
-        lockstep::begin(&mut self.world, moves);
-        self.schedule.run(&mut self.world);
-        lockstep::end(&mut self.world);
+        lockstep::run_burst(&mut self.world, &mut self.schedule, moves);
     }
 
     fn drain(&mut self, base: usize, sink: &mut dyn RecordSink) {

@@ -1,7 +1,7 @@
 //! A run's results: one row per replication, written as `results.json` and
 //! `replications.csv`, and printed as a table.
 
-use crate::batch::Outcome;
+use crate::runner::batch::Outcome;
 use crate::error::{Error, Result};
 use crate::outdir::write_atomic;
 use imsim_systems::{Condition, Params};

@@ -1,22 +1,10 @@
-//! The output directory of a job: refusing one that holds finished results
-//! (an interrupted job is refused by [`crate::checkpoint::refuse_interrupted`]),
-//! writing files atomically, and removing what a finished job no longer needs.
+//! Files of an output directory written so that a crash never leaves half
+//! of one (temporary file, fsync, rename), and removed where a finished or
+//! forced job no longer needs them.
 
 use crate::error::{Error, Result};
 use std::io::Write;
 use std::path::Path;
-
-/// Creates the output directory `dir`, refusing one that already holds
-/// finished results (its `marker` file exists) unless `force`.
-pub fn prepare(dir: &Path, marker: &str, force: bool) -> Result<()> {
-    if dir.join(marker).exists() && !force {
-        return Err(Error::Input(format!(
-            "{} already holds results; pass --force to overwrite them or choose another --out",
-            dir.display()
-        )));
-    }
-    std::fs::create_dir_all(dir).map_err(|e| Error::io("create output directory", dir, e))
-}
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it, synced,
 /// then renamed over it. Errors name the file.

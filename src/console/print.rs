@@ -46,16 +46,16 @@ pub fn finish() -> Result<()> {
     }
 }
 
-/// Prints to stdout like `print!`, without panicking (see [`crate::print`]).
+/// Prints to stdout like `print!`, without panicking (see [`crate::console::print`]).
 #[macro_export]
 macro_rules! out {
-    ($($arg:tt)*) => { $crate::print::write(format_args!($($arg)*)) };
+    ($($arg:tt)*) => { $crate::console::print::write(format_args!($($arg)*)) };
 }
 
-/// Prints a line to stdout like `println!`, without panicking (see [`crate::print`]).
+/// Prints a line to stdout like `println!`, without panicking (see [`crate::console::print`]).
 #[macro_export]
 macro_rules! outln {
-    ($($arg:tt)*) => { $crate::print::write(format_args!("{}\n", format_args!($($arg)*))) };
+    ($($arg:tt)*) => { $crate::console::print::write(format_args!("{}\n", format_args!($($arg)*))) };
 }
 
 /// The longest run of non-space characters a message keeps whole.

@@ -13,6 +13,7 @@
 //! and is refused.
 
 use crate::error::{Error, Result};
+use crate::outdir::layout::finished_by;
 use crate::outdir::write_atomic;
 use imsim_systems::digest::Digest;
 use serde::Serialize;
@@ -184,11 +185,10 @@ pub fn write_manifest<T: Serialize>(dir: &Path, job: &T) -> Result<()> {
 pub fn read_manifest<T: DeserializeOwned>(out: &Path) -> Result<T> {
     let path = manifest_file(&dir_of(out));
     let text = std::fs::read_to_string(&path).map_err(|e| {
-        let finished = ["results.json", "cells.csv", "variants.csv"].iter().any(|m| out.join(m).exists());
-        let hint = if finished {
-            "; the run finished, there is nothing to resume"
+        let hint = if let Some((_, what)) = finished_by(out) {
+            format!("; it holds the finished results of {what}: there is nothing to resume")
         } else {
-            "; only a run started with this imsim can be resumed"
+            "; only a run started with this imsim can be resumed".to_string()
         };
         Error::Input(format!(
             "no checkpoint to resume in {}: cannot read {}: {e}{hint}",

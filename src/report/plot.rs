@@ -15,7 +15,7 @@ use plotters::style::{FontStyle, register_font};
 use std::path::Path;
 use std::sync::OnceLock;
 
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 /// Size of `fig3.png` per panel, in pixels.
 pub const FIG3_PANEL: (u32, u32) = (640, 480);

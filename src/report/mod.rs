@@ -5,17 +5,18 @@
 //! directory finished); for an experiment with variants, `variants.csv` and
 //! `fig-variants.png` over the variants' cells.
 
+pub mod plot;
+pub mod results;
+pub mod stats;
+
 use crate::error::{Error, Result};
 use crate::experiment::cells::{CellSummary, cells_csv, summarize, write_cells};
 use crate::experiment::{Experiment, FIG45_TRIALS, RepKey, learnable_tasks, representatives};
+use crate::outdir::layout::VARIANTS_CSV;
 use crate::outdir::write_atomic;
-use crate::plot;
 use imsim_systems::records::EvalRecord;
 use serde::Serialize;
 use std::path::Path;
-
-/// The file that marks an experiment with variants finished.
-pub const VARIANTS: &str = "variants.csv";
 
 /// What `experiment.json` holds: the resolved experiment.
 #[derive(Serialize)]
@@ -70,7 +71,7 @@ pub fn write_variants(dir: &Path, summaries: &[(String, Vec<CellSummary>)]) -> R
             }
         }
     }
-    write_atomic(&dir.join(VARIANTS), text.as_bytes())?;
+    write_atomic(&dir.join(VARIANTS_CSV), text.as_bytes())?;
     let mut cells = Vec::new();
     let mut labels = Vec::new();
     for (name, of) in summaries {
