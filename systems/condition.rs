@@ -72,10 +72,7 @@ impl Condition {
         crate::params::check_predictor_lr(key, lr)?;
         if lr.is_sign_negative() || lr != self.predictor_lr(lr) {
             let want = if self.has_predictor() { "in [0, 1]" } else { "0" };
-            return Err(format!(
-                "{key} must be {want} for {self}, got {}",
-                crate::params::short_number(lr)
-            ));
+            return Err(format!("{key} must be {want} for {self}, got {}", crate::params::short_number(lr)));
         }
         Ok(())
     }

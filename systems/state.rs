@@ -389,11 +389,11 @@ mod tests {
     use super::*;
     use crate::components::{Model, Outbox, Signals};
     use crate::condition::Condition;
-    use crate::state_digest::replication_digest;
     use crate::model::random::replication_seed;
     use crate::params::Params;
     use crate::snapshot::{Decoder, Encoder, restore_replication, save_replication};
     use crate::spawn::{ReplicationInit, Role, spawn_replication};
+    use crate::state_digest::replication_digest;
     use bevy_ecs::entity::Entity;
     use bevy_ecs::world::World;
 

@@ -79,7 +79,8 @@ fn use_statements(code: &str) -> (Vec<(bool, String)>, String) {
         // A statement: at the start of its line, after nothing but `pub`.
         let line_start = code[..i].rfind('\n').map_or(0, |n| n + 1);
         let before = code[line_start..i].trim();
-        let statement = before.is_empty() || before == "pub" || before.starts_with("pub(") && before.ends_with(')');
+        let statement =
+            before.is_empty() || before == "pub" || before.starts_with("pub(") && before.ends_with(')');
         let Some(end) = code[i..].find(';').map(|e| i + e) else { break };
         if !statement {
             rest.push_str(&code[at..i + 4]);
@@ -89,7 +90,9 @@ fn use_statements(code: &str) -> (Vec<(bool, String)>, String) {
         let public = !before.is_empty();
         let words: Vec<&str> = code[i + 4..end].split_whitespace().collect();
         let tree = words.join(" ");
-        let tree = ["::", "{", "}", ","].iter().fold(tree, |t, p| t.replace(&format!(" {p}"), p).replace(&format!("{p} "), p));
+        let tree = ["::", "{", "}", ","]
+            .iter()
+            .fold(tree, |t, p| t.replace(&format!(" {p}"), p).replace(&format!("{p} "), p));
         uses.push((public, tree));
         rest.push_str(&code[at..i]);
         at = end + 1;
@@ -133,7 +136,8 @@ fn expand(tree: &str) -> Vec<(Vec<String>, String)> {
             return;
         }
         let full = [prefix, &segments].concat();
-        let full: Vec<String> = if full.last().is_some_and(|s| s == "self") { full[..full.len() - 1].to_vec() } else { full };
+        let full: Vec<String> =
+            if full.last().is_some_and(|s| s == "self") { full[..full.len() - 1].to_vec() } else { full };
         let name = alias.unwrap_or_else(|| full.last().cloned().unwrap_or_default());
         out.push((full.into_iter().filter(|s| s != "*").collect(), name));
     }
@@ -193,8 +197,14 @@ impl Crate {
             while let Some(line) = lines.next() {
                 if line.trim() == "#[macro_export]" {
                     let def = lines.find(|l| l.contains("macro_rules!")).unwrap_or_default();
-                    let name: String =
-                        def.split("macro_rules!").nth(1).unwrap_or_default().trim().chars().take_while(|c| is_ident(*c)).collect();
+                    let name: String = def
+                        .split("macro_rules!")
+                        .nth(1)
+                        .unwrap_or_default()
+                        .trim()
+                        .chars()
+                        .take_while(|c| is_ident(*c))
+                        .collect();
                     macros.insert(name, module.clone());
                 }
             }
@@ -354,7 +364,8 @@ fn circles(edges: &BTreeMap<Module, BTreeSet<Module>>) -> Vec<Vec<Module>> {
             }
         }
     }
-    let mut w = Walk { edges, index: BTreeMap::new(), low: BTreeMap::new(), stack: Vec::new(), found: Vec::new() };
+    let mut w =
+        Walk { edges, index: BTreeMap::new(), low: BTreeMap::new(), stack: Vec::new(), found: Vec::new() };
     for v in edges.keys() {
         if !w.index.contains_key(v) {
             visit(&mut w, v);
@@ -399,7 +410,10 @@ fn no_two_files_import_each_other_in_either_crate_and_nothing_imports_commands()
             let inner: Vec<String> = set
                 .iter()
                 .flat_map(|a| {
-                    edges[a].iter().filter(|b| set.contains(b)).map(|b| format!("{} → {}", krate.file(a), krate.file(b)))
+                    edges[a]
+                        .iter()
+                        .filter(|b| set.contains(b))
+                        .map(|b| format!("{} → {}", krate.file(a), krate.file(b)))
                 })
                 .collect();
             panic!("import circle among {}: {}", files.join(", "), inner.join("; "));
@@ -407,7 +421,9 @@ fn no_two_files_import_each_other_in_either_crate_and_nothing_imports_commands()
         for (module, targets) in &edges {
             let commands = m("commands");
             let outside = !module.starts_with(&commands) && !module.is_empty();
-            if let Some(t) = targets.iter().find(|t| t.starts_with(&commands)).filter(|_| outside && name == "src") {
+            if let Some(t) =
+                targets.iter().find(|t| t.starts_with(&commands)).filter(|_| outside && name == "src")
+            {
                 panic!("{} imports {}: nothing below the commands may", krate.file(module), krate.file(t));
             }
         }
@@ -418,9 +434,15 @@ fn no_two_files_import_each_other_in_either_crate_and_nothing_imports_commands()
 fn no_source_file_is_over_600_lines() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     for dir in ["src", "systems", "tests", "benches"] {
-        for file in files_under(&root.join(dir)).into_iter().filter(|f| f.extension().is_some_and(|e| e == "rs")) {
+        for file in
+            files_under(&root.join(dir)).into_iter().filter(|f| f.extension().is_some_and(|e| e == "rs"))
+        {
             let lines = std::fs::read_to_string(&file).unwrap().lines().count();
-            assert!(lines <= 600, "{} has {lines} lines: split it", file.strip_prefix(root).unwrap().display());
+            assert!(
+                lines <= 600,
+                "{} has {lines} lines: split it",
+                file.strip_prefix(root).unwrap().display()
+            );
         }
     }
 }
@@ -455,14 +477,21 @@ fn the_readme_is_a_front_door_whose_map_names_every_folder_once() {
     for entry in std::fs::read_dir(root).unwrap() {
         let path = entry.unwrap().path();
         let name = path.file_name().unwrap().to_string_lossy().to_string();
-        if path.is_dir() && !name.starts_with('.') && name != "target" && !folders.contains(&format!("{name}/")) {
+        if path.is_dir()
+            && !name.starts_with('.')
+            && name != "target"
+            && !folders.contains(&format!("{name}/"))
+        {
             folders.insert(format!("{name}/"));
         }
     }
     let rows: BTreeSet<String> = rows.into_iter().collect();
     let missing: Vec<&String> = folders.difference(&rows).collect();
     let stale: Vec<&String> = rows.difference(&folders).collect();
-    assert!(missing.is_empty() && stale.is_empty(), "README map: folders without a row {missing:?}, rows without a folder {stale:?}");
+    assert!(
+        missing.is_empty() && stale.is_empty(),
+        "README map: folders without a row {missing:?}, rows without a folder {stale:?}"
+    );
 }
 
 #[test]

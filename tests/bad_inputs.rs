@@ -78,7 +78,10 @@ fn bad_arguments_get_one_line_errors() {
         ),
         (&["run", "--shard", "3/2"], "invalid value '3/2' for '--shard <K/N>'"),
         (&["run", "--shard", "half"], "invalid value 'half' for '--shard <K/N>'"),
-        (&["run", "--replications", "2", "--shard", "1/3"], "--shard must be K/N with 1 <= K <= N <= replications (2), got 1/3"),
+        (
+            &["run", "--replications", "2", "--shard", "1/3"],
+            "--shard must be K/N with 1 <= K <= N <= replications (2), got 1/3",
+        ),
         (&["run", "--threads", "0"], "invalid value '0' for '--threads"),
         (&["run", "--group-size", "0"], "invalid value '0' for '--group-size"),
         (&["run", "--replications", "0"], "invalid value '0' for '--replications"),
@@ -87,7 +90,10 @@ fn bad_arguments_get_one_line_errors() {
         (&["run", "--frobnicate"], "unexpected argument '--frobnicate'"),
         (&["run", "--predictor-lr=NaN"], "--predictor-lr must be in [0, 1], got NaN"),
         (&["run", "--set", "selector.tau"], "--set selector.tau: expected key=value"),
-        (&["run", "--trials", "10", "--out", done], "already holds results; pass --force"),
+        (
+            &["run", "--trials", "10", "--out", done],
+            "already holds the results of `imsim run` (results.json); pass --force",
+        ),
         (&["calibrate", "--seeds", "0"], "invalid value '0' for '--seeds"),
     ];
     for (args, expected) in cases {

@@ -23,7 +23,7 @@ fn run_writes_results_and_refuses_to_overwrite_them() {
 
     let again = imsim(&args);
     assert_eq!(again.status.code(), Some(2));
-    assert!(stderr(&again).contains("already holds results; pass --force"));
+    assert!(stderr(&again).contains("already holds the results of `imsim run` (results.json); pass --force"));
     let mut forced = args.to_vec();
     forced.push("--force");
     assert!(imsim(&forced).status.success());

@@ -158,7 +158,11 @@ fn merge_refuses_shards_that_are_not_one_whole_experiment() {
     refused(&parts, &out, "rep-1.mcap: missing (shard 2/3");
     std::fs::rename(log.with_extension("moved"), &log).unwrap();
     // The merged directory is finished: merging into it again needs --force.
-    refused(&parts, &merged, "already holds results; pass --force");
+    refused(
+        &parts,
+        &merged,
+        "already holds the results of `imsim experiment` or `imsim merge` (cells.csv); pass --force",
+    );
 }
 
 /// Every log under `dir/logs` with its decoded message digest.

@@ -87,7 +87,13 @@ fn a_small_experiment_runs_end_to_end_and_its_rows_equal_imsim_run() {
     // A finished directory is not overwritten without --force.
     let again = imsim(&["experiment", f, "--out", o]);
     assert_eq!(again.status.code(), Some(2));
-    assert!(stderr(&again).contains("already holds results; pass --force"), "{}", stderr(&again));
+    assert!(
+        stderr(&again).contains(
+            "already holds the results of `imsim experiment` or `imsim merge` (cells.csv); pass --force"
+        ),
+        "{}",
+        stderr(&again)
+    );
 
     // `imsim plot DIR` redraws every figure from the files in DIR, the same
     // bytes: fig3 from cells.csv, Figures 4–5 from the representative

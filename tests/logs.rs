@@ -4,9 +4,9 @@
 use crate::common::{imsim, init, params_every, scratch, stderr};
 use foxglove::Decode;
 use foxglove::messages::{JointStates, Log, SceneUpdate};
-use imsim::runner::batch::{Batch, History, RecordSink};
 use imsim::log::messages::trial_precision;
 use imsim::log::{LogIdentity, LogLevel, LogSink, log_path, read_log, recording, sim_time};
+use imsim::runner::batch::{Batch, History, RecordSink};
 use imsim_systems::components::Model;
 use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
 use imsim_systems::spawn::{ReplicationInit, Role};
@@ -247,7 +247,7 @@ fn golden_log_digest_is_unchanged_and_a_replication_logs_the_same_alone_or_in_a_
 
 #[test]
 fn a_400k_trial_log_at_level_trials_stays_under_16_mb() {
-    // The two conditions with the largest `/trial` logs (README, "Logs").
+    // The two conditions with the largest `/trial` logs (docs/logs.md).
     let dir = scratch("logs-size");
     let inits = [init(0, Condition::SpTd, 0.05, 0, 400_000), init(1, Condition::Sap, 0.05, 0, 400_000)];
     let (_, paths) = run_logged(&dir, &Params::default(), &inits, &[0, 0], LogLevel::Trials, 1000);

@@ -7,8 +7,8 @@
 //! tampering of a checkpoint manifest per file).
 
 use crate::common::{imsim, results, scratch, stderr};
-use imsim::outdir::lock::OutputLock;
 use imsim::log::read_log;
+use imsim::outdir::lock::OutputLock;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};

@@ -4,8 +4,8 @@
 //! stopped, at any thread count.
 
 use crate::common::{imsim, log_digests, mixed, params_every, results, run, scratch, stderr};
-use imsim::runner::batch::{Batch, History};
 use imsim::log::read_log;
+use imsim::runner::batch::{Batch, History};
 use imsim_systems::components::Model;
 use imsim_systems::snapshot::{Decoder, Encoder};
 use std::path::{Path, PathBuf};

@@ -4,7 +4,7 @@ use bevy_ecs::schedule::Schedule;
 use bevy_ecs::world::World;
 use imsim_systems::Params;
 use imsim_systems::components::{Model, Signals};
-use imsim_systems::{build_reference_schedule, build_burst_schedule};
+use imsim_systems::{build_burst_schedule, build_reference_schedule};
 
 /// The systems of `schedule`, in the order it runs them.
 fn names(mut schedule: Schedule) -> Vec<String> {

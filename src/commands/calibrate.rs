@@ -3,13 +3,13 @@
 //! evaluation reaches the criterion. Impossible tasks are checked by sampling
 //! the joint square. Fails when the layout breaks docs/model.md §1's rule.
 
-use crate::runner::batch::History;
 use crate::cli::CalibrateArgs;
-use crate::error::{Error, Result};
-use crate::runner::{self, Plan};
 use crate::config;
 use crate::console::progress;
+use crate::error::{Error, Result};
+use crate::runner::batch::History;
 use crate::runner::threads;
+use crate::runner::{self, Plan};
 use imsim_systems::components::Model;
 use imsim_systems::model::random::replication_seed;
 use imsim_systems::params::TaskClass;
@@ -65,7 +65,12 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
     let margins: Vec<f64> = (0..n).map(|t| reach_margin(&model, t)).collect();
 
     let reachable = margins.iter().filter(|m| **m <= 0.0).count() as u64;
-    crate::runner::memory::check(reachable.saturating_mul(u64::from(args.seeds)), 0, args.model.group_size, threads)?;
+    crate::runner::memory::check(
+        reachable.saturating_mul(u64::from(args.seeds)),
+        0,
+        args.model.group_size,
+        threads,
+    )?;
     let mut inits = Vec::new();
     for (task, margin) in margins.iter().enumerate() {
         if *margin > 0.0 {

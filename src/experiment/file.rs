@@ -260,10 +260,7 @@ mod tests {
             ("[[cells]]\ncondition = \"tp\"\ntrials = -3", "x.toml: cells[0].trials: "),
             ("[[cells]]\ncondition = \"tp\"\ntrials = 0", "x.toml: cells[0]: trials must be >= 1, got 0"),
             ("[[cells]]\ncondition = \"tp\"\npredictor_lrs = []", "x.toml: cells[0].predictor_lrs is empty"),
-            (
-                "[[cells]]\ncondition = \"tp\"\npredictor_lrs = [-1.0]",
-                "must be in [0, 1], got -1",
-            ),
+            ("[[cells]]\ncondition = \"tp\"\npredictor_lrs = [-1.0]", "must be in [0, 1], got -1"),
             (
                 "[[cells]]\ncondition = \"tp\"\n[[cells]]\ncondition = \"tp\"",
                 "cells[1]: the cell (tp, η_p = 0.05) is listed twice",

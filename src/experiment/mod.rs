@@ -12,12 +12,12 @@ pub mod inits;
 
 pub use cell::Cell;
 
-use crate::runner::batch::{RecordSink, Recording};
-use crate::runner::checkpoint::Checkpointing;
 use crate::error::{Error, Result};
-use crate::runner::inits::Inits;
 use crate::log::{self, LogIdentity, LogLevel};
 use crate::report::results::ReplicationResult;
+use crate::runner::batch::{RecordSink, Recording};
+use crate::runner::checkpoint::Checkpointing;
+use crate::runner::inits::Inits;
 use crate::runner::{self, GroupSink, Plan, Ran};
 use imsim_systems::components::Model;
 use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};

@@ -25,14 +25,14 @@ pub struct Execution {
 impl Execution {
     /// How this process executes a job whose [`checkpoint::job_hash`] is
     /// `job_hash` in `out`.
-    pub fn new(job_hash: u64, out: &Path, threads: Option<u32>, resume: bool, halt_after: Option<u64>) -> Self {
-        Self {
-            out: out.to_path_buf(),
-            threads: threads::init(threads),
-            resume,
-            halt_after,
-            job_hash,
-        }
+    pub fn new(
+        job_hash: u64,
+        out: &Path,
+        threads: Option<u32>,
+        resume: bool,
+        halt_after: Option<u64>,
+    ) -> Self {
+        Self { out: out.to_path_buf(), threads: threads::init(threads), resume, halt_after, job_hash }
     }
 
     /// How the replications written into `dir` checkpoint (`dir` is the

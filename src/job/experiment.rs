@@ -6,15 +6,15 @@
 
 use super::execution::Execution;
 use super::shard::{self, ShardManifest, Share};
-use crate::runner::checkpoint;
-use crate::job::shard::Shard;
+use crate::console::progress;
 use crate::error::{Error, Result};
 use crate::experiment::cells::{read_cells, table};
-use crate::outdir::layout::{CELLS_CSV, SHARD_JSON, VARIANTS_CSV};
 use crate::experiment::{self, Experiment, ExperimentOutput, Progress, RepKey, open_logs};
-use crate::runner::inits::Inits;
+use crate::job::shard::Shard;
+use crate::outdir::layout::{CELLS_CSV, SHARD_JSON, VARIANTS_CSV};
 use crate::report::results::{ReplicationResult, fault_error, write_csv};
-use crate::console::progress;
+use crate::runner::checkpoint;
+use crate::runner::inits::Inits;
 use crate::{outdir, report};
 use serde::{Deserialize, Serialize};
 use std::path::Path;

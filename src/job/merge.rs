@@ -11,9 +11,9 @@
 use super::shard::{self, ShardManifest, Share, experiment_hash};
 use crate::error::{Error, Result};
 use crate::experiment::cells::table;
-use crate::outdir::layout::{SHARD_JSON, VARIANTS_CSV, finished_by};
 use crate::experiment::{Experiment, FIG45_TRIALS, read_rep_keys};
 use crate::log::{read_log, replication_log_path};
+use crate::outdir::layout::{SHARD_JSON, VARIANTS_CSV, finished_by};
 use crate::outdir::{self, write_atomic};
 use crate::report;
 use crate::report::results::csv_header;

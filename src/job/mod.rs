@@ -19,10 +19,10 @@ pub use execution::Execution;
 pub use experiment::ExperimentJob;
 pub use run::RunJob;
 
-use crate::runner::checkpoint;
 use crate::error::{Error, Result};
 use crate::experiment::FIG45_TRIALS;
 use crate::outdir;
+use crate::runner::checkpoint;
 use crate::runner::{interrupt, memory};
 use imsim_systems::records::EvalRecord;
 use serde::{Deserialize, Serialize};

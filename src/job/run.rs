@@ -3,14 +3,14 @@
 //! and `results.json`.
 
 use super::execution::Execution;
-use crate::job::shard::Shard;
+use crate::console::progress;
 use crate::error::{Error, Result};
-use crate::runner::inits::{CellInits, Inits};
+use crate::job::shard::Shard;
 use crate::log::{self, LogIdentity, LogLevel};
 use crate::outdir::layout::RESULTS_JSON;
 use crate::outdir::write_atomic;
-use crate::console::progress;
 use crate::report::results::{ReplicationResult, fault_error, table, write_csv};
+use crate::runner::inits::{CellInits, Inits};
 use crate::runner::{self, Plan};
 use imsim_systems::components::Model;
 use imsim_systems::{Condition, Params};

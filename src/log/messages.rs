@@ -38,7 +38,7 @@ pub const TRIAL_DECIMALS: u32 = 6;
 /// p and R_s are of order 1 (p predicts a touch, R_s is in [0, 1]), so six
 /// decimals are far below anything a plot or a per-trial analysis resolves;
 /// the selector state they feed is in `/eval` at full precision. Written
-/// exactly, the two would be a third of a 400,000-trial log (README, "Logs").
+/// exactly, the two would be a third of a 400,000-trial log (docs/logs.md).
 pub fn trial_precision(x: f64) -> f64 {
     const SCALE: f64 = 10u64.pow(TRIAL_DECIMALS) as f64;
     (x * SCALE).round() / SCALE + 0.0
@@ -119,7 +119,7 @@ impl Evaluation {
 /// It exists for viewers: a Plot whose x axis is a message path on the same
 /// topic as its series draws nothing in Lichtblick 1.28 (its plot data
 /// builder drops the series of the x axis's topic), so the layout's Figures
-/// 4–5 take their x axis, training trials, from this topic (README,
+/// 4–5 take their x axis, training trials, from this topic (docs/logs.md,
 /// "Opening a run in Foxglove").
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -1,8 +1,8 @@
 //! Reading a log back: [`read_log`] checks that a file is a complete imsim
 //! log and returns its identity, configuration, channels and records.
 
-use super::messages::{EVAL_TOPIC, EVALUATION_SCHEMA_NAME, Evaluation, TRIAL_TOPIC, Trial};
 use super::METADATA_NAME;
+use super::messages::{EVAL_TOPIC, EVALUATION_SCHEMA_NAME, Evaluation, TRIAL_TOPIC, Trial};
 use super::{LogIdentity, LogLevel, moves_at};
 use crate::error::{Error, Result};
 use imsim_systems::Params;

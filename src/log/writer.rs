@@ -17,8 +17,8 @@ use super::messages::{
     Trial,
 };
 use super::{LogIdentity, LogLevel, METADATA_NAME, log_path, meets_criterion, sim_time};
-use crate::runner::batch::RecordSink;
 use crate::error::{Error, Result};
+use crate::runner::batch::RecordSink;
 use ::foxglove::Encode;
 use ::foxglove::messages::{JointStates, Log, SceneUpdate};
 use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
@@ -138,7 +138,6 @@ impl Channels {
         topics.extend(optional.iter().filter_map(|(c, t)| c.map(|c| (c.id, *t))));
         topics
     }
-
 }
 
 impl ReplicationLog {
@@ -330,7 +329,7 @@ impl ReplicationLog {
     fn trial(&mut self, r: &TrialRecord) -> Result<()> {
         if let Some(ch) = self.channels.trial {
             // Sequence 0 ("not set" to the MCAP libraries): the `trial` field numbers
-            // the messages, and a counter costs 3.5 B a message after zstd (README, "Logs").
+            // the messages, and a counter costs 3.5 B a message after zstd (docs/logs.md).
             self.write_json(Channel { sequence: 0, ..ch }, sim_time(r.moves_total), &Trial::from(r))?;
         }
         Ok(())

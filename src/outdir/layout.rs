@@ -21,14 +21,14 @@ pub const SHARD_JSON: &str = "shard.json";
 /// The files whose presence marks finished results, each with the job that
 /// writes it, in the order they are looked for.
 const FINISHED: [(&str, &str); 4] = [
-    (RESULTS_JSON, "a run (`imsim run`)"),
-    (VARIANTS_CSV, "an experiment with variants"),
-    (CELLS_CSV, "an experiment"),
-    (SHARD_JSON, "an experiment shard (`imsim experiment --shard`)"),
+    (RESULTS_JSON, "`imsim run`"),
+    (VARIANTS_CSV, "`imsim experiment` (with variants)"),
+    (CELLS_CSV, "`imsim experiment` or `imsim merge`"),
+    (SHARD_JSON, "`imsim experiment --shard`"),
 ];
 
-/// What wrote the finished results `dir` holds (e.g. "a run (`imsim
-/// run`)"), with the file that marks them; `None` when it holds none.
+/// The file that marks the finished results `dir` holds and what wrote
+/// them (e.g. "`imsim run`"); `None` when it holds none.
 pub fn finished_by(dir: &Path) -> Option<(&'static str, &'static str)> {
     FINISHED.into_iter().find(|(file, _)| dir.join(file).exists())
 }

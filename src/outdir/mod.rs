@@ -28,7 +28,7 @@ pub fn claim(dir: &Path, force: bool) -> Result<OutputLock> {
         && !force
     {
         return Err(Error::Input(format!(
-            "{} already holds results, of {what} ({file}); pass --force to replace them or choose another --out",
+            "{} already holds the results of {what} ({file}); pass --force to replace them or choose another --out",
             dir.display()
         )));
     }

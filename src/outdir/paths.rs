@@ -20,7 +20,10 @@ pub fn plain_name(name: &str) -> std::result::Result<(), String> {
         return Err(format!("a plain name, not {name:?} (it names a directory inside the output directory)"));
     }
     if name.contains(['/', '\\', '\0']) {
-        return Err(format!("a plain name without '/', '\\' or NUL, got {}", crate::console::print::quoted(name)));
+        return Err(format!(
+            "a plain name without '/', '\\' or NUL, got {}",
+            crate::console::print::quoted(name)
+        ));
     }
     Ok(())
 }

@@ -1,9 +1,9 @@
 //! A run's results: one row per replication, written as `results.json` and
 //! `replications.csv`, and printed as a table.
 
-use crate::runner::batch::Outcome;
 use crate::error::{Error, Result};
 use crate::outdir::write_atomic;
+use crate::runner::batch::Outcome;
 use imsim_systems::{Condition, Params};
 use serde::Serialize;
 use std::path::Path;

@@ -7,13 +7,13 @@ use bevy_ecs::entity::Entity;
 use bevy_ecs::schedule::Schedule;
 use bevy_ecs::world::World;
 use imsim_systems::components::{Competence, Model, Outbox, Signals, TrialPhase, TrialState};
-use imsim_systems::state_digest::replication_digest;
 use imsim_systems::model::MAX_TASKS;
 use imsim_systems::records::{EvalRecord, MoveRecord, Record, TrialRecord};
 use imsim_systems::snapshot::{
     Decoded, Decoder, Encoder, SnapshotError, restore_replication, save_replication,
 };
 use imsim_systems::spawn::{ReplicationInit, spawn_replication};
+use imsim_systems::state_digest::replication_digest;
 use imsim_systems::{build_burst_schedule, lockstep};
 use std::sync::atomic::Ordering;
 

@@ -18,7 +18,9 @@ pub fn choose_from_env() -> Result<Isa> {
         return Ok(Isa::active());
     };
     let name = name.to_string_lossy();
-    let bad = |why: String| Error::Input(format!("{VAR}={name}: {why}; unset {VAR} to use the fastest the CPU has"));
+    let bad = |why: String| {
+        Error::Input(format!("{VAR}={name}: {why}; unset {VAR} to use the fastest the CPU has"))
+    };
     let isa: Isa = name.parse().map_err(bad)?;
     isa.activate().map_err(bad)?;
     Ok(isa)

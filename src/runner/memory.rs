@@ -15,7 +15,7 @@ use crate::error::{Error, Result};
 pub const RESULT_BYTES: u64 = 2_560;
 
 /// Bytes of one replication's state while its group runs: ≈ 36 KB for
-/// `sap-td`, the largest (README, "Speed"), with room for its bevy world.
+/// `sap-td`, the largest (docs/performance.md), with room for its bevy world.
 pub const STATE_BYTES: u64 = 40 * 1024;
 
 /// The estimated peak memory of a run of `replications`, each also

@@ -13,10 +13,10 @@ pub mod isa;
 pub mod memory;
 pub mod threads;
 
-use crate::runner::batch::{BURST, Batch, History, Outcome, RecordSink, Recording};
-use checkpoint::Checkpointing;
 use crate::error::{Error, Result};
+use crate::runner::batch::{BURST, Batch, History, Outcome, RecordSink, Recording};
 use crate::runner::inits::Inits;
+use checkpoint::Checkpointing;
 use imsim_systems::components::Model;
 use imsim_systems::snapshot::{Decoder, Encoder, SnapshotError};
 use imsim_systems::spawn::ReplicationInit;

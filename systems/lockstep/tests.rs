@@ -7,12 +7,12 @@
 //! digest and records must agree.
 
 use crate::components::{Model, Outbox, ReplicaId, Signals};
-use crate::state_digest::replication_digest;
 use crate::params::{Params, StartPosture, TimeoutRule};
 use crate::records::Record;
 use crate::simd::Isa;
 use crate::spawn::{ReplicationInit, Role, spawn_replication};
-use crate::{Condition, build_reference_schedule, build_burst_schedule};
+use crate::state_digest::replication_digest;
+use crate::{Condition, build_burst_schedule, build_reference_schedule};
 use bevy_ecs::prelude::*;
 
 /// A world of `n` replications cycling through every role, with every

@@ -23,12 +23,12 @@ mod tests {
     //! Each predictor system alone on one entity, against hand-computed updates.
     use super::common::state_action;
     use super::*;
+    use crate::components::NXI;
     use crate::components::{
         Experts, Model, SapTdPredictor, SpPredictor, SpTdPredictor, TrialPhase, TrialState,
     };
     use crate::model::MAX_TASKS;
     use crate::model::rbf::NF;
-    use crate::components::NXI;
     use crate::params::Params;
     use bevy_ecs::system::RunSystemOnce;
     use bevy_ecs::world::World;

@@ -1,6 +1,6 @@
 //! Lane-wise `exp` and `sincos` against libm 0.2.16, bit for bit, on every
 //! instruction set this CPU has: a sample here, ≥ 10⁸ inputs each in the
-//! ignored `*_long` tests (`cargo test -p imsim-systems --release -- --ignored lanes`).
+//! ignored `*_long` tests (`cargo test --workspace --release -- --ignored long`).
 
 use super::{F8, Isa, L, exp_f8, sincos_f8};
 use crate::model::kinematics::DEG;
