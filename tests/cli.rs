@@ -23,7 +23,7 @@ fn run_writes_results_and_refuses_to_overwrite_them() {
 
     let again = imsim(&args);
     assert_eq!(again.status.code(), Some(2));
-    assert!(stderr(&again).contains("already holds results; pass --force"));
+    assert!(stderr(&again).contains("already holds the results of `imsim run` (results.json); pass --force"));
     let mut forced = args.to_vec();
     forced.push("--force");
     assert!(imsim(&forced).status.success());
@@ -59,7 +59,7 @@ fn bad_input_is_a_one_line_error_with_exit_code_2() {
             "unknown key `expert.rbf_sigma` (did you mean `expert.rbf_sigma_deg`?)",
         ),
         (vec!["--config".into(), dir.join("missing.toml").display().to_string()], "cannot read config"),
-        (vec!["--predictor-lr=-1".into()], "--predictor-lr must be a finite number >= 0, got -1"),
+        (vec!["--predictor-lr=-1".into()], "--predictor-lr must be in [0, 1], got -1"),
     ];
     for (extra, expected) in cases {
         let mut args =

@@ -59,7 +59,7 @@ fn merge(shards: &[PathBuf], out: &Path) -> std::process::Output {
 fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     crate::common::files_under(dir)
         .into_iter()
-        .filter(|p| p.file_name().is_none_or(|n| n != imsim::lock::LOCK_FILE))
+        .filter(|p| p.file_name().is_none_or(|n| n != imsim::outdir::lock::LOCK_FILE))
         .map(|p| (p.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&p).unwrap()))
         .collect()
 }
@@ -158,7 +158,11 @@ fn merge_refuses_shards_that_are_not_one_whole_experiment() {
     refused(&parts, &out, "rep-1.mcap: missing (shard 2/3");
     std::fs::rename(log.with_extension("moved"), &log).unwrap();
     // The merged directory is finished: merging into it again needs --force.
-    refused(&parts, &merged, "already holds results; pass --force");
+    refused(
+        &parts,
+        &merged,
+        "already holds the results of `imsim experiment` or `imsim merge` (cells.csv); pass --force",
+    );
 }
 
 /// Every log under `dir/logs` with its decoded message digest.

@@ -4,7 +4,7 @@
 
 use crate::cli::ExportArgs;
 use crate::error::{Error, Result};
-use crate::lock::OutputLock;
+use crate::outdir::lock::OutputLock;
 use crate::table::{self, Format, source};
 
 /// Checks that `DIR` holds a finished job, writes its table and says where.

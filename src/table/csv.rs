@@ -1,10 +1,11 @@
 //! [`CsvTable`]: the table as CSV, for readers without Arrow: a header line
-//! of [`super::COLUMNS`], then one line per row; floats in shortest
+//! of [`COLUMNS`], then one line per row; floats in shortest
 //! round-trip form (Rust's `Display`, as `replications.csv`), so parsing a
 //! field gives back the very `f64`. No field needs quoting: names are plain.
 
-use super::rows::Rows;
-use super::{COLUMNS, Staged, Table};
+use super::columns::COLUMNS;
+use super::rows::{Rows, Table};
+use super::staged::Staged;
 use crate::error::{Error, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};

@@ -4,8 +4,9 @@
 //! `created_by` and key-value metadata name imsim's version and the table
 //! only, never the machine or the run, so equal rows give equal bytes.
 
-use super::rows::Rows;
-use super::{COLUMNS, ROW_GROUP_ROWS, Staged, Table};
+use super::columns::{COLUMNS, ROW_GROUP_ROWS};
+use super::rows::{Rows, Table};
+use super::staged::Staged;
 use crate::error::{Error, Result};
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::data_type::{ByteArrayType, DataType, DoubleType, Int32Type, Int64Type};

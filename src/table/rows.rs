@@ -1,7 +1,7 @@
 //! [`Rows`]: up to a row group of the evaluations table, one vector per
 //! column ([`super::COLUMNS`]), filled from one replication's log at a time.
 
-use super::ROW_GROUP_ROWS;
+use super::columns::ROW_GROUP_ROWS;
 use super::source::Entry;
 use crate::error::{Error, Result};
 use crate::log::LogContents;
@@ -126,4 +126,12 @@ impl Rows {
         }
         Ok(())
     }
+}
+
+/// Where one format's rows go, one row group at a time.
+pub trait Table {
+    /// Writes `rows` as the next row group.
+    fn write(&mut self, rows: &Rows) -> Result<()>;
+    /// Completes the file (footer, sync, rename into place).
+    fn finish(self: Box<Self>) -> Result<()>;
 }

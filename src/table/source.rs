@@ -7,8 +7,9 @@
 //! finished job of any earlier imsim left.
 
 use crate::error::{Error, Result};
-use crate::job::shard::{SHARD_JSON, ShardManifest};
 use crate::log::{LogContents, check_chunks, read_log_evals, replication_log_path};
+use crate::outdir::layout::{CELLS_CSV, RESULTS_JSON, SHARD_JSON, VARIANTS_CSV};
+use crate::runner::checkpoint;
 use imsim_systems::Condition;
 use std::path::{Path, PathBuf};
 
@@ -43,7 +44,7 @@ pub fn entries(dir: &Path) -> Result<Vec<Entry>> {
     match variants(dir)? {
         Some(names) if !names.is_empty() => {
             for name in names {
-                let sub = crate::paths::child(dir, &name)?;
+                let sub = crate::outdir::paths::child(dir, &name)?;
                 if !shard || sub.join(REPLICATIONS_CSV).exists() {
                     rows(&sub, &name, &mut entries)?;
                 }
@@ -59,20 +60,24 @@ pub fn entries(dir: &Path) -> Result<Vec<Entry>> {
 /// what [`entries`] reads must be complete before `imsim export` reads it.
 pub fn check_finished(dir: &Path) -> Result<()> {
     let resume = format!("finish it with `imsim resume {}`", dir.display());
-    if crate::checkpoint::dir_of(dir).exists() {
+    if checkpoint::dir_of(dir).exists() {
         return Err(Error::Input(format!("{} holds an interrupted job: {resume}", dir.display())));
     }
     let marker = if dir.join(SHARD_JSON).exists() {
-        let manifest = ShardManifest::read(dir)?;
-        if !manifest.is_some_and(|m| m.finished) {
+        // A shard is finished when its manifest says so (written last).
+        let path = dir.join(SHARD_JSON);
+        let bytes = std::fs::read(&path).map_err(|e| Error::unreadable("", &path, e))?;
+        let manifest: serde_json::Value = serde_json::from_slice(&bytes)
+            .map_err(|e| Error::Input(format!("{}: not a shard manifest of imsim: {e}", path.display())))?;
+        if manifest.get("finished").and_then(serde_json::Value::as_bool) != Some(true) {
             return Err(Error::Input(format!("{} holds an unfinished shard: {resume}", dir.display())));
         }
         return Ok(());
     } else {
         match variants(dir)? {
-            None => crate::job::run::MARKER,
-            Some(names) if names.is_empty() => crate::experiment::cells::CELLS_CSV,
-            Some(_) => crate::report::VARIANTS,
+            None => RESULTS_JSON,
+            Some(names) if names.is_empty() => CELLS_CSV,
+            Some(_) => VARIANTS_CSV,
         }
     };
     if dir.join(marker).exists() {
@@ -89,7 +94,7 @@ fn variants(dir: &Path) -> Result<Option<Vec<String>>> {
     let bytes = match std::fs::read(&path) {
         Ok(b) => b,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            return if dir.join(REPLICATIONS_CSV).exists() || dir.join(crate::job::run::MARKER).exists() {
+            return if dir.join(REPLICATIONS_CSV).exists() || dir.join(RESULTS_JSON).exists() {
                 Ok(None)
             } else {
                 Err(Error::Input(format!(
