@@ -157,7 +157,20 @@ fn a_runs_table_holds_every_eval_record_in_typed_columns() {
     ];
     let expected: Vec<_> = expected.into_iter().map(|(n, p, l)| (n.to_string(), p, l)).collect();
     assert_eq!(types, expected);
-    assert_eq!(COLUMNS.map(|c| c.0).to_vec(), expected.iter().map(|c| c.0.as_str()).collect::<Vec<_>>());
+    // COLUMNS (and so docs/tables.md) names the file's columns and types.
+    let named = |(name, p, l): &(String, Physical, Option<LogicalType>)| {
+        let t = match (p, l) {
+            (Physical::BYTE_ARRAY, Some(LogicalType::String)) => "string",
+            (Physical::DOUBLE, None) => "double",
+            (Physical::INT64, None) => "int64",
+            (Physical::INT64, Some(_)) => "uint64",
+            (Physical::INT32, Some(_)) => "uint8",
+            other => panic!("{other:?}"),
+        };
+        (name.clone(), t.to_string())
+    };
+    let listed: Vec<(String, String)> = COLUMNS.iter().map(|(n, t)| (n.to_string(), t.to_string())).collect();
+    assert_eq!(expected.iter().map(named).collect::<Vec<_>>(), listed);
     // Every value equals its /eval record's, bit for bit, in the table's order.
     let got = parquet_rows(&path);
     assert_eq!(got.len(), rows);
@@ -333,4 +346,24 @@ fn export_refuses_a_damaged_log_or_an_unfinished_job_in_one_line() {
     ]);
     assert_eq!(halted.status.code(), Some(130));
     refused(&["export", stopped.to_str().unwrap()], "holds an interrupted job");
+}
+
+#[test]
+fn docs_tables_md_lists_the_columns_the_file_has() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let doc = std::fs::read_to_string(root.join("docs/tables.md")).unwrap();
+    let section = doc.split("## `evaluations.parquet`").nth(1).unwrap();
+    let documented: Vec<(String, String)> = section
+        .lines()
+        .skip_while(|l| !l.starts_with("| column"))
+        .skip(2)
+        .take_while(|l| l.starts_with("| `"))
+        .map(|l| {
+            let cells: Vec<&str> = l.split('|').map(str::trim).collect();
+            (cells[1].trim_matches('`').to_string(), cells[2].to_string())
+        })
+        .collect();
+    let columns: Vec<(String, String)> =
+        COLUMNS.iter().map(|(n, t)| (n.to_string(), t.to_string())).collect();
+    assert_eq!(documented, columns);
 }

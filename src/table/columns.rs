@@ -8,34 +8,31 @@ pub const EVALUATIONS: &str = "evaluations.parquet";
 /// 1,668,160 rows are 13 groups and a group's buffers stay near 20 MB.
 pub const ROW_GROUP_ROWS: usize = 1 << 17;
 
-/// The table's columns, in file order: name, Parquet type, meaning.
-pub const COLUMNS: [(&str, &str, &str); 15] = [
-    ("variant", "string", "the model variant (empty when the experiment has none)"),
-    ("condition", "string", "the condition: tp, tp-pi, sp, sap, sp-td, sap-td, random"),
-    ("predictor_lr", "double", "the predictor learning rate η_p (0 for random)"),
-    ("replication", "int64", "the replication's index within its cell"),
-    ("seed", "uint64", "the replication's seed (docs/model.md §7)"),
-    ("evaluation", "int64", "the evaluation's index within the replication (0: before training)"),
-    ("trial", "int64", "training trials done at the evaluation"),
-    ("moves", "int64", "training moves done at the evaluation"),
-    ("task", "uint8", "the task (object) index"),
-    ("task_class", "string", "the task's class in the configuration: easy, difficult, impossible"),
-    ("performance", "double", "touches / evaluation trials of the task's expert"),
-    ("probability", "double", "the selector's probability of choosing the task"),
-    ("k", "double", "the selector unit K of the task"),
-    ("share", "double", "the task's share of the training trials since the previous evaluation"),
-    (
-        "predictor",
-        "double",
-        "tp, tp-pi: u; sp, sap, sp-td, sap-td: mean p of the task's trials since the previous evaluation",
-    ),
+/// The table's columns, in file order, with their Parquet types (the
+/// schema of [`crate::table::parquet::SCHEMA`]; their meaning is in
+/// `docs/tables.md`, whose schema table a test holds to this list).
+pub const COLUMNS: [(&str, &str); 15] = [
+    ("variant", "string"),
+    ("condition", "string"),
+    ("predictor_lr", "double"),
+    ("replication", "int64"),
+    ("seed", "uint64"),
+    ("evaluation", "int64"),
+    ("trial", "int64"),
+    ("moves", "int64"),
+    ("task", "uint8"),
+    ("task_class", "string"),
+    ("performance", "double"),
+    ("probability", "double"),
+    ("k", "double"),
+    ("share", "double"),
+    ("predictor", "double"),
 ];
 
 /// A file format of the table.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Format {
     /// Apache Parquet, zstd-compressed (default).
-    #[default]
     Parquet,
     /// CSV with a header line, floats in shortest round-trip form.
     Csv,
