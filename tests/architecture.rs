@@ -405,7 +405,7 @@ fn no_two_files_import_each_other_in_either_crate_and_nothing_imports_commands()
     for name in ["src", "systems"] {
         let krate = Crate::read(name);
         let edges = krate.imports();
-        for set in circles(&edges) {
+        if let Some(set) = circles(&edges).first() {
             let files: Vec<String> = set.iter().map(|f| krate.file(f)).collect();
             let inner: Vec<String> = set
                 .iter()

@@ -6,6 +6,7 @@ use crate::error::{Error, Result};
 use crate::experiment::cells::read_cells;
 use crate::experiment::{FIG45_TRIALS, learnable_tasks, read_rep_keys, representatives};
 use crate::log::replication_log_path;
+use crate::outdir::layout::CELLS_CSV;
 use crate::report::plot;
 use imsim_systems::Params;
 use imsim_systems::records::EvalRecord;
@@ -33,9 +34,25 @@ pub fn plot(args: &PlotArgs) -> Result<()> {
 }
 
 /// fig3 from `cells.csv`, then each condition's fig4-5 from its
-/// representative replication's MCAP log.
+/// representative replication's MCAP log; for an experiment with variants,
+/// each variant's figures, then `fig-variants.png`.
 fn plot_dir(dir: &Path) -> Result<()> {
-    let cells = read_cells(&dir.join("cells.csv"))?;
+    let variants = match dir.join(CELLS_CSV).exists() {
+        true => Vec::new(),
+        false => read_variant_names(&dir.join("experiment.json")).unwrap_or_default(),
+    };
+    if !variants.is_empty() {
+        let mut summaries = Vec::new();
+        for name in variants {
+            let sub = crate::outdir::paths::child(dir, &name)?;
+            plot_dir(&sub)?;
+            summaries.push((name, read_cells(&sub.join(CELLS_CSV))?));
+        }
+        crate::report::draw_variants(dir, &summaries)?;
+        crate::outln!("wrote {}", dir.join("fig-variants.png").display());
+        return Ok(());
+    }
+    let cells = read_cells(&dir.join(CELLS_CSV))?;
     let fig3 = dir.join("fig3.png");
     plot::fig3(&fig3, &cells)?;
     crate::outln!("wrote {}", fig3.display());
@@ -53,12 +70,26 @@ fn plot_dir(dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// The names of the variants of the experiment an `experiment.json` holds
+/// (none for one without variants).
+fn read_variant_names(path: &Path) -> Result<Vec<String>> {
+    let json = read_json(path)?;
+    Ok(json["variants"]
+        .as_array()
+        .map(|vs| vs.iter().filter_map(|v| v["name"].as_str().map(str::to_string)).collect())
+        .unwrap_or_default())
+}
+
+/// An experiment directory's `experiment.json`, parsed.
+fn read_json(path: &Path) -> Result<serde_json::Value> {
+    let bytes = std::fs::read(path).map_err(|e| Error::unreadable("", path, e))?;
+    serde_json::from_slice(&bytes).map_err(|e| Error::Input(format!("{}: invalid JSON: {e}", path.display())))
+}
+
 /// The model configuration an experiment directory was run with.
 fn read_params(path: &Path) -> Result<Params> {
     let name = path.display();
-    let bytes = std::fs::read(path).map_err(|e| Error::unreadable("", path, e))?;
-    let json: serde_json::Value =
-        serde_json::from_slice(&bytes).map_err(|e| Error::Input(format!("{name}: invalid JSON: {e}")))?;
+    let json = read_json(path)?;
     Params::deserialize(&json["params"]).map_err(|e| Error::Input(format!("{name}: params: {e}")))
 }
 

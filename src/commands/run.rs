@@ -16,7 +16,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     // −0 is 0: the same seeds, results and directory.
     let lr = if lr == 0.0 { 0.0 } else { condition.predictor_lr(lr) };
     if let Some(s) = args.shard {
-        s.check("--shard", u64::from(args.replications)).map_err(Error::Input)?;
+        s.check("--shard", Some(u64::from(args.replications))).map_err(Error::Input)?;
     }
     let part = args.shard.map_or(String::new(), |s| format!("-shard-{}-of-{}", s.k, s.n));
     let out = args.out.clone().unwrap_or_else(|| {

@@ -49,7 +49,9 @@ impl Execution {
 
     /// What the runner's end means for the job: what it ran, or the error
     /// that says what was kept and how to go on.
-    pub fn completed<T>(&self, ran: Result<Ran<T>>) -> Result<T> {
+    /// `dir` is where the run wrote (the job's directory, or a variant's),
+    /// whose checkpoints the message names.
+    pub fn completed<T>(&self, ran: Result<Ran<T>>, dir: &Path) -> Result<T> {
         let resume = format!("`imsim resume {}`", self.out.display());
         match ran {
             Ok(Ran::Done(done)) => Ok(done),
@@ -57,7 +59,7 @@ impl Execution {
                 message: format!(
                     "interrupted by {}: every group's state is saved in {}; continue with {resume}",
                     interrupt::name(signal),
-                    checkpoint::dir_of(&self.out).display(),
+                    checkpoint::dir_of(dir).display(),
                 ),
                 signal,
             }),

@@ -173,7 +173,7 @@ impl ExperimentJob {
             },
         );
         bar.finish_and_clear();
-        let finished = exec.completed(ran)?;
+        let finished = exec.completed(ran, dir)?;
         let wall = start.elapsed().as_secs_f64();
         write_csv(dir, &finished.rows, experiment.params.objects.len())?;
         let moves = finished.rows.iter().map(|r: &ReplicationResult| r.moves).sum();

@@ -13,6 +13,9 @@ use crate::config::MAX_TRIALS;
 /// [`ExperimentJob`].
 pub fn check_experiment(job: &ExperimentJob) -> Result<(), String> {
     job.experiment.validate()?;
+    if let Some(s) = job.shard {
+        s.check("shard", None)?;
+    }
     at_least_one("group_size", job.group_size as u64)
 }
 
@@ -25,7 +28,7 @@ pub fn check_run(job: &RunJob) -> Result<(), String> {
         return Err(format!("trials must be in [1, {MAX_TRIALS}], got {}", job.trials));
     }
     if let Some(s) = job.shard {
-        s.check("shard", u64::from(job.replications))?;
+        s.check("shard", Some(u64::from(job.replications)))?;
     }
     at_least_one("log_every", job.log_every)?;
     at_least_one("group_size", job.group_size as u64)

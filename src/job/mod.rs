@@ -63,13 +63,15 @@ impl Job {
 
     /// Continues the job whose checkpoints are in `out`, from where each of
     /// its groups stopped: locks `out` before reading anything, validates
-    /// the manifest's job as its command would have ([`Job::from_manifest`]),
+    /// the manifest's job as its command would have (`Job::from_manifest`),
     /// and refuses one that cannot fit this machine's memory.
     pub fn resume(out: &Path, threads: Option<u32>, halt_after: Option<u64>) -> Result<()> {
         let _lock = if out.is_dir() { Some(outdir::lock::OutputLock::acquire(out)?) } else { None };
         let job = Job::from_manifest(out)?;
+        let hash = checkpoint::job_hash(&job);
+        checkpoint::check_job_files(out, hash)?;
         job.check_memory(threads)?;
-        job.execute(&Execution::new(checkpoint::job_hash(&job), out, threads, true, halt_after))
+        job.execute(&Execution::new(hash, out, threads, true, halt_after))
     }
 
     /// Reads the manifest of `out`'s checkpoints and checks its job as its

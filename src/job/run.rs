@@ -84,7 +84,7 @@ impl RunJob {
         let start = Instant::now();
         let ran = runner::run(&Model::new(params), &inits, plan, Some(&checkpoints), open, &|d| bar.inc(d));
         bar.finish_and_clear();
-        let outcomes = exec.completed(ran)?.outcomes;
+        let outcomes = exec.completed(ran, &exec.out)?.outcomes;
         let wall = start.elapsed().as_secs_f64();
 
         let rows: Vec<ReplicationResult> = (0..inits.count())

@@ -36,16 +36,19 @@ impl Shard {
         at(self.k - 1)..at(self.k)
     }
 
-    /// The one rule for a shard of `replications` (the command line's, a
-    /// manifest's): 1 <= K <= N <= replications, so that no part is empty;
-    /// the error names `key`.
-    pub fn check(self, key: &str, replications: u64) -> std::result::Result<(), String> {
-        if self.k == 0 || self.k > self.n || u64::from(self.n) > replications {
-            return Err(format!(
-                "{key} must be K/N with 1 <= K <= N <= replications ({replications}), got {self}"
-            ));
+    /// The one rule for a shard (the command line's, a manifest's): 1 <= K
+    /// <= N, and N <= `replications` where given (a run's parts are never
+    /// empty; an experiment's may be, so that a fixed-size job array can run
+    /// any experiment); the error names `key`.
+    pub fn check(self, key: &str, replications: Option<u64>) -> std::result::Result<(), String> {
+        let parts = self.k >= 1 && self.k <= self.n;
+        match replications {
+            Some(r) if !parts || u64::from(self.n) > r => {
+                Err(format!("{key} must be K/N with 1 <= K <= N <= replications ({r}), got {self}"))
+            }
+            None if !parts => Err(format!("{key} must be K/N with 1 <= K <= N, got {self}")),
+            _ => Ok(()),
         }
-        Ok(())
     }
 }
 
@@ -136,10 +139,12 @@ pub fn range(experiment: &Experiment, shard: Shard) -> Result<Range<usize>> {
 }
 
 /// The experiment's identity across machines: a digest of its resolved
-/// form (every cell, variant and parameter, and the file it was read
-/// from), as hex.
+/// content (every cell, variant and parameter, the overrides applied), as
+/// hex; never of the path it was read from (`exp.toml`, `./exp.toml` and
+/// its absolute path are one experiment).
 pub fn experiment_hash(experiment: &Experiment) -> Result<String> {
-    let json = serde_json::to_vec(experiment)
+    let content = Experiment { source: String::new(), ..experiment.clone() };
+    let json = serde_json::to_vec(&content)
         .map_err(|e| Error::Output(format!("cannot encode the experiment: {e}")))?;
     let mut d = Digest::default();
     d.bytes(&json);
@@ -273,5 +278,10 @@ mod tests {
         let other =
             parse(FILE, "t.toml", "t", &Overriding { trials: Some(11), ..Default::default() }).unwrap();
         assert_ne!(experiment_hash(&other).unwrap(), h);
+        // Issue 23: the path it was read from, however spelled, is no part of it.
+        for source in ["./t.toml", "/abs/t.toml", "t.toml"] {
+            let moved = parse(FILE, source, "t", &Overriding::default()).unwrap();
+            assert_eq!(experiment_hash(&moved).unwrap(), h, "{source}");
+        }
     }
 }

@@ -40,14 +40,12 @@ pub fn chunk_problem(chunks: &[ChunkIndex], first: Option<u64>) -> Option<String
     None
 }
 
-/// Checks that the chunk indexes of the log at `path` (already read as
-/// `log`) all hold messages and start no earlier than its first message; an
-/// [`Error::Input`] of one line says which chunk does not, and what a viewer
-/// makes of it.
-pub fn check_chunks(path: &Path, log: &LogContents) -> Result<()> {
-    let bytes =
-        std::fs::read(path).map_err(|e| Error::Input(format!("{}: cannot read: {e}", path.display())))?;
-    let summary = Summary::read(&bytes)
+/// Checks that the chunk indexes of the log `bytes` (read from `path` and
+/// already read as `log`) all hold messages and start no earlier than its
+/// first message; an [`Error::Input`] of one line says which chunk does
+/// not, and what a viewer makes of it.
+pub fn check_chunks(path: &Path, bytes: &[u8], log: &LogContents) -> Result<()> {
+    let summary = Summary::read(bytes)
         .ok()
         .flatten()
         .ok_or_else(|| Error::Input(format!("{}: no readable summary section", path.display())))?;

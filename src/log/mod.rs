@@ -24,7 +24,7 @@ pub mod resume;
 pub mod writer;
 
 pub use chunks::check_chunks;
-pub use read::{ChannelSummary, LogContents, read_log};
+pub use read::{ChannelSummary, LogContents, read_file, read_log, read_log_bytes};
 pub use resume::opener;
 pub use writer::LogSink;
 

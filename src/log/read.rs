@@ -3,7 +3,7 @@
 
 use super::METADATA_NAME;
 use super::messages::{EVAL_TOPIC, EVALUATION_SCHEMA_NAME, Evaluation, TRIAL_TOPIC, Trial};
-use super::{LogIdentity, LogLevel, moves_at};
+use super::{EPOCH_NS, LogIdentity, LogLevel, moves_at};
 use crate::error::{Error, Result};
 use imsim_systems::Params;
 use imsim_systems::digest::Digest;
@@ -136,25 +136,35 @@ pub fn scan(bytes: &[u8], mut on: impl FnMut(u8, &[u8]) -> bool) -> mcap::McapRe
 /// or damaged, or an MCAP file imsim did not write, gives a one-line
 /// [`Error::Input`] saying which.
 pub fn read_log(path: &Path) -> Result<LogContents> {
-    let bytes = std::fs::read(path).map_err(|e| match e.kind() {
+    read_log_bytes(path, &read_file(path)?)
+}
+
+/// The bytes of the file at `path` (read once: `path` may be a pipe), or a
+/// one-line [`Error::Input`].
+pub fn read_file(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => input(path, "missing (no such file)"),
         _ => input(path, format!("cannot read: {e}")),
-    })?;
+    })
+}
+
+/// [`read_log`] of a log's `bytes`, read from `path` (which errors name).
+pub fn read_log_bytes(path: &Path, bytes: &[u8]) -> Result<LogContents> {
     if bytes.is_empty() {
         return Err(input(path, "empty file, not an MCAP file"));
     }
-    if bytes.len() < MAGIC.len() && MAGIC.starts_with(&bytes) {
-        return Err(truncated(path, &bytes, format!("only {} bytes", bytes.len())));
+    if bytes.len() < MAGIC.len() && MAGIC.starts_with(bytes) {
+        return Err(truncated(path, bytes, format!("only {} bytes", bytes.len())));
     }
     if !bytes.starts_with(MAGIC) {
         return Err(input(path, "not an MCAP file (it does not start with the MCAP magic bytes)"));
     }
     // Every CRC first: no other parser sees damaged bytes.
-    verify_crcs(&bytes).map_err(|e| truncated(path, &bytes, format!("{e}")))?;
-    let summary = match Summary::read(&bytes) {
+    verify_crcs(bytes).map_err(|e| truncated(path, bytes, format!("{e}")))?;
+    let summary = match Summary::read(bytes) {
         Ok(Some(s)) => s,
-        Ok(None) => return Err(truncated(path, &bytes, "no summary section")),
-        Err(e) => return Err(truncated(path, &bytes, format!("no valid footer: {e}"))),
+        Ok(None) => return Err(truncated(path, bytes, "no summary section")),
+        Err(e) => return Err(truncated(path, bytes, format!("no valid footer: {e}"))),
     };
     let mut by_id: Vec<_> = summary.channels.values().cloned().collect();
     by_id.sort_by_key(|c| c.id);
@@ -167,8 +177,8 @@ pub fn read_log(path: &Path) -> Result<LogContents> {
         .iter()
         .find(|m| m.name == METADATA_NAME)
         .ok_or_else(|| foreign("no `imsim` metadata record"))?;
-    let metadata = mcap::read::metadata(&bytes, index)
-        .map_err(|e| truncated(path, &bytes, format!("unreadable metadata: {e}")))?
+    let metadata = mcap::read::metadata(bytes, index)
+        .map_err(|e| truncated(path, bytes, format!("unreadable metadata: {e}")))?
         .metadata;
     let eval_channel = by_id
         .iter()
@@ -205,10 +215,21 @@ pub fn read_log(path: &Path) -> Result<LogContents> {
     let (mut evals, mut trials) = (Vec::new(), Vec::new());
     let mut digest = Digest::default();
     let mut messages = 0u64;
-    let stream = MessageStream::new_with_options(&bytes, Options::ValidateChunkCrcs.into())
-        .map_err(|e| truncated(path, &bytes, e))?;
+    let stream = MessageStream::new_with_options(bytes, Options::ValidateChunkCrcs.into())
+        .map_err(|e| truncated(path, bytes, e))?;
     for m in stream {
-        let m = m.map_err(|e| truncated(path, &bytes, e))?;
+        let m = m.map_err(|e| truncated(path, bytes, e))?;
+        if m.log_time < EPOCH_NS {
+            return Err(input(
+                path,
+                format!(
+                    "{} message {} is stamped {} ns, before imsim's epoch ({EPOCH_NS} ns): not a log imsim wrote (was it rewritten?)",
+                    m.channel.topic,
+                    counts.get(&m.channel.id).map_or(0, |c| c.0) + 1,
+                    m.log_time
+                ),
+            ));
+        }
         messages += 1;
         let entry = counts.entry(m.channel.id).or_default();
         entry.0 += 1;
@@ -237,7 +258,7 @@ pub fn read_log(path: &Path) -> Result<LogContents> {
     {
         return Err(truncated(
             path,
-            &bytes,
+            bytes,
             format!("the summary counts {} messages, the data section holds {messages}", stats.message_count),
         ));
     }

@@ -31,13 +31,26 @@ impl OutputLock {
         std::fs::create_dir_all(dir).map_err(|e| Error::io("create output directory", dir, e))?;
         let path = dir.join(LOCK_FILE);
         let fail = |e: std::io::Error| Error::io("lock", &path, e);
-        let mut file = OpenOptions::new()
-            .read(true)
-            .write(true)
-            .create(true)
-            .truncate(false)
-            .open(&path)
-            .map_err(fail)?;
+        let not_a_file = || {
+            Error::Input(format!(
+                "{} is not a regular file (a symlink, a directory, a pipe?): imsim's lock file must be one; remove it and try again",
+                path.display()
+            ))
+        };
+        if std::fs::symlink_metadata(&path).is_ok_and(|m| !m.is_file()) {
+            return Err(not_a_file());
+        }
+        let mut options = OpenOptions::new();
+        options.read(true).write(true).create(true).truncate(false);
+        // Never through a symlink put there after the check above.
+        #[cfg(unix)]
+        std::os::unix::fs::OpenOptionsExt::custom_flags(&mut options, libc::O_NOFOLLOW);
+        let mut file = options.open(&path).map_err(|e| {
+            if std::fs::symlink_metadata(&path).is_ok_and(|m| !m.is_file()) { not_a_file() } else { fail(e) }
+        })?;
+        if !file.metadata().map_err(fail)?.is_file() {
+            return Err(not_a_file());
+        }
         match file.try_lock() {
             Ok(()) => {}
             Err(TryLockError::WouldBlock) => {
@@ -85,6 +98,25 @@ mod tests {
         drop(lock);
         let again = OutputLock::acquire(&dir).unwrap();
         drop(again);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_lock_file_that_is_a_symlink_is_refused_and_its_target_untouched() {
+        let dir = std::env::temp_dir().join(format!("imsim-lock-link-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let target = dir.join("precious.txt");
+        std::fs::write(&target, "keep me\n").unwrap();
+        std::os::unix::fs::symlink(&target, dir.join(LOCK_FILE)).unwrap();
+        let e = OutputLock::acquire(&dir).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains("is not a regular file"), "{e}");
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep me\n");
+        std::fs::remove_file(dir.join(LOCK_FILE)).unwrap();
+        std::fs::create_dir(dir.join(LOCK_FILE)).unwrap();
+        assert!(OutputLock::acquire(&dir).unwrap_err().to_string().contains("is not a regular file"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

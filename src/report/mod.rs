@@ -72,6 +72,12 @@ pub fn write_variants(dir: &Path, summaries: &[(String, Vec<CellSummary>)]) -> R
         }
     }
     write_atomic(&dir.join(VARIANTS_CSV), text.as_bytes())?;
+    draw_variants(dir, summaries)
+}
+
+/// Draws `fig-variants.png` into `dir`: every variant's cells side by side,
+/// grouped by condition.
+pub fn draw_variants(dir: &Path, summaries: &[(String, Vec<CellSummary>)]) -> Result<()> {
     let mut cells = Vec::new();
     let mut labels = Vec::new();
     for (name, of) in summaries {

@@ -167,6 +167,38 @@ pub fn check_groups(dir: &Path, groups: usize) -> Result<()> {
     }
 }
 
+/// Checks, before a resume, every group file under the job's directory
+/// `out` (its `checkpoint/` and each variant's `<variant>/checkpoint/`),
+/// whether or not the job as the manifest now says would read it: each
+/// must be a checkpoint of the job whose hash is `job`, so that a manifest
+/// edited to another part of the work is refused rather than leaving the
+/// interrupted work behind, orphaned.
+pub fn check_job_files(out: &Path, job: u64) -> Result<()> {
+    let mut dirs = vec![dir_of(out)];
+    if let Ok(entries) = std::fs::read_dir(out) {
+        let mut variants: Vec<PathBuf> =
+            entries.filter_map(|e| e.ok().map(|e| dir_of(&e.path()))).filter(|d| d.is_dir()).collect();
+        variants.sort();
+        dirs.extend(variants);
+    }
+    for dir in dirs {
+        let Ok(entries) = std::fs::read_dir(&dir) else { continue };
+        let mut files: Vec<PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| {
+                p.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.starts_with("group-") && n.ends_with(".ckpt"))
+            })
+            .collect();
+        files.sort();
+        for file in files {
+            read_group(&file, job)?;
+        }
+    }
+    Ok(())
+}
+
 /// Writes the manifest: the job `imsim resume` runs again, with the version
 /// of imsim that started it.
 pub fn write_manifest<T: Serialize>(dir: &Path, job: &T) -> Result<()> {

@@ -4,11 +4,11 @@
 //! instruction set chosen at start ([`Isa::current`]).
 //!
 //! The packets are a resource of the chunk's world, [`Packets`], present
-//! only during a burst: [`begin`] lays the replications out in packets, the
+//! only during a burst: `begin` lays the replications out in packets, the
 //! `burst` system (one schedule run) makes every packet's moves, packet by
 //! packet, copying a replication into its lane when its trial starts (or, at
 //! the burst's first move, when it is inside one) and back when it ends, and
-//! [`end`] copies every lane still inside a trial back before removing the
+//! `end` copies every lane still inside a trial back before removing the
 //! resource. Between bursts the components are the whole state, exactly as
 //! the per-replication systems leave it, so snapshots, digests, outcomes and
 //! checkpoints see today's state; during a burst the packet is the state of
@@ -86,9 +86,9 @@ fn replica<'a>(q: &'a mut Query<'_, '_, ReplicaData>, e: Entity) -> Option<Repli
 }
 
 /// One burst of `moves` moves of every replication of `world` (fewer for
-/// those whose run ends): the replications laid out in packets ([`begin`]),
+/// those whose run ends): the replications laid out in packets (`begin`),
 /// one run of `schedule` (a [`crate::build_burst_schedule`]), every lane
-/// written back ([`end`]). Outside a burst the components are the whole state.
+/// written back (`end`). Outside a burst the components are the whole state.
 pub fn run_burst(world: &mut World, schedule: &mut Schedule, moves: u64) {
     begin(world, moves);
     schedule.run(world);
