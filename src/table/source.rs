@@ -7,7 +7,7 @@
 //! finished job of any earlier imsim left.
 
 use crate::error::{Error, Result};
-use crate::log::{LogContents, check_chunks, read_log_evals, replication_log_path};
+use crate::log::{LogContents, check_chunks, read_file, read_log_evals, replication_log_path};
 use crate::outdir::layout::{CELLS_CSV, RESULTS_JSON, SHARD_JSON, VARIANTS_CSV};
 use crate::runner::checkpoint;
 use imsim_systems::Condition;
@@ -156,8 +156,9 @@ fn rows(dir: &Path, variant: &str, entries: &mut Vec<Entry>) -> Result<()> {
 /// Reads the log of `entry`, checked as `imsim inspect` checks a log, and
 /// that it is the log of the replication its row names.
 pub fn read(entry: &Entry) -> Result<LogContents> {
-    let log = read_log_evals(&entry.log)?;
-    check_chunks(&entry.log, &log)?;
+    let bytes = read_file(&entry.log)?;
+    let log = read_log_evals(&entry.log, &bytes)?;
+    check_chunks(&entry.log, &bytes, &log)?;
     let id = &log.identity;
     if (id.condition, id.predictor_lr.to_bits(), id.replication, id.seed)
         != (entry.condition, entry.predictor_lr.to_bits(), entry.replication, entry.seed)
