@@ -155,7 +155,7 @@ fn merge_refuses_shards_that_are_not_one_whole_experiment() {
     // A shard missing a log.
     let log = p2.join("logs/sp/lr-0.02/rep-1.mcap");
     std::fs::rename(&log, log.with_extension("moved")).unwrap();
-    refused(&parts, &out, "rep-1.mcap: missing (shard 2/3");
+    refused(&parts, &out, "rep-1.mcap: missing (no such file) (shard 2/3");
     std::fs::rename(log.with_extension("moved"), &log).unwrap();
     // The merged directory is finished: merging into it again needs --force.
     refused(

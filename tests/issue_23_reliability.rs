@@ -34,6 +34,9 @@ fn ok(o: Output) -> Output {
 
 /// Every file under `dir` with its bytes, but the lock (it holds a pid).
 fn snapshot(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    if !dir.exists() {
+        return Vec::new();
+    }
     files_under(dir)
         .into_iter()
         .filter(|p| p.file_name().is_none_or(|n| n != imsim::outdir::lock::LOCK_FILE))
@@ -214,4 +217,190 @@ fn plot_draws_an_experiment_with_variants_and_inspect_reads_a_pipe() {
         .unwrap());
     let body = |o: &Output| String::from_utf8_lossy(&o.stdout).lines().skip(1).collect::<Vec<_>>().join("\n");
     assert_eq!(body(&piped), body(&direct), "the same log through a pipe");
+}
+
+/// Relative paths of every file under `dir` (not the lock).
+fn listing(dir: &Path) -> Vec<PathBuf> {
+    snapshot(dir).into_iter().map(|(p, _)| p).collect()
+}
+
+#[test]
+fn force_leaves_exactly_what_the_new_command_writes() {
+    let dir = scratch("issue-23-force");
+    let plain = file(&dir, "plain.toml", PLAIN);
+    let variants = file(&dir, "variants.toml", VARIANTS);
+    let fresh = dir.join("fresh");
+    ok(experiment(&plain, &fresh, &[]));
+    let parts: Vec<PathBuf> = (1..=2)
+        .map(|k| {
+            let out = dir.join(format!("part-{k}"));
+            ok(experiment(&plain, &out, &["--shard", &format!("{k}/2")]));
+            out
+        })
+        .collect();
+    let merge = |out: &Path, extra: &[&str]| {
+        let mut args = vec!["merge"];
+        args.extend(parts.iter().map(|p| s(p)));
+        args.extend(["--out", s(out)]);
+        args.extend(extra);
+        imsim(&args)
+    };
+    for (case, over) in [("experiment", true), ("merge", false)] {
+        let out = dir.join(format!("over-{case}"));
+        ok(experiment(&variants, &out, &[]));
+        std::fs::write(out.join("notes.txt"), "mine\n").unwrap();
+        std::fs::create_dir_all(out.join("mine")).unwrap();
+        std::fs::write(out.join("mine/plan.txt"), "mine too\n").unwrap();
+        let o = if over { ok(experiment(&plain, &out, &["--force"])) } else { ok(merge(&out, &["--force"])) };
+        let warning = stderr(&o);
+        assert!(
+            warning.contains("--force left what imsim does not write")
+                && warning.contains("notes.txt")
+                && warning.contains("mine"),
+            "{case}: {warning}"
+        );
+        assert_eq!(
+            warning.lines().filter(|l| l.contains("warning")).count(),
+            1,
+            "{case}: one line: {warning}"
+        );
+        let mut expected = listing(&fresh);
+        expected.extend([PathBuf::from("mine/plan.txt"), PathBuf::from("notes.txt")]);
+        expected.sort();
+        assert_eq!(listing(&out), expected, "{case}: what the new command writes, and the user's files");
+        assert_eq!(
+            std::fs::read(out.join("cells.csv")).unwrap(),
+            std::fs::read(fresh.join("cells.csv")).unwrap()
+        );
+    }
+}
+
+#[test]
+fn merge_checks_what_it_merges_and_a_refusal_changes_nothing() {
+    let dir = scratch("issue-23-merge");
+    let plain = file(&dir, "plain.toml", PLAIN);
+    let good: Vec<PathBuf> = (1..=2)
+        .map(|k| {
+            let out = dir.join(format!("part-{k}"));
+            ok(experiment(&plain, &out, &["--shard", &format!("{k}/2")]));
+            out
+        })
+        .collect();
+    let log = PathBuf::from("logs/tp/lr-0.05/rep-0.mcap");
+    let bytes = std::fs::read(good[0].join(&log)).unwrap();
+    let rows = std::fs::read_to_string(good[1].join("replications.csv")).unwrap();
+    type Damage = Box<dyn Fn(&Path)>;
+    let cut = bytes[..bytes.len() / 2].to_vec();
+    let mut flipped = bytes.clone();
+    flipped[bytes.len() / 3] ^= 0x10;
+    let cut_row = rows[..rows.len() - 9].to_string();
+    let cases: Vec<(&str, usize, Damage, &str)> = vec![
+        (
+            "a log cut in half",
+            0,
+            Box::new(move |d| std::fs::write(d.join("logs/tp/lr-0.05/rep-0.mcap"), &cut).unwrap()),
+            "rep-0.mcap",
+        ),
+        (
+            "an emptied log",
+            0,
+            Box::new(|d| std::fs::write(d.join("logs/tp/lr-0.05/rep-0.mcap"), b"").unwrap()),
+            "rep-0.mcap",
+        ),
+        (
+            "a flipped byte",
+            0,
+            Box::new(move |d| std::fs::write(d.join("logs/tp/lr-0.05/rep-0.mcap"), &flipped).unwrap()),
+            "rep-0.mcap",
+        ),
+        (
+            "a row cut short",
+            1,
+            Box::new(move |d| std::fs::write(d.join("replications.csv"), &cut_row).unwrap()),
+            "replications.csv",
+        ),
+    ];
+    let existing = dir.join("existing");
+    ok(experiment(&plain, &existing, &[]));
+    for (case, which, damage, named) in &cases {
+        let shards: Vec<PathBuf> = good
+            .iter()
+            .enumerate()
+            .map(|(i, g)| {
+                let copy = dir.join(format!("copy-{i}"));
+                let _ = std::fs::remove_dir_all(&copy);
+                assert!(
+                    std::process::Command::new("cp").args(["-a", s(g), s(&copy)]).status().unwrap().success()
+                );
+                copy
+            })
+            .collect();
+        damage(&shards[*which]);
+        for (target, force) in [(dir.join("new"), false), (existing.clone(), true)] {
+            let before = snapshot(&target);
+            let mut args = vec!["merge", s(&shards[0]), s(&shards[1]), "--out", s(&target)];
+            if force {
+                args.push("--force");
+            }
+            let o = imsim(&args);
+            refused(&o, named, case);
+            assert!(
+                stderr(&o).contains(s(&shards[*which])),
+                "{case}: names the shard's file: {}",
+                stderr(&o)
+            );
+            if force {
+                assert!(snapshot(&target) == before, "{case}: the finished experiment is as it was");
+            } else {
+                assert!(listing(&target).is_empty(), "{case}: nothing written: {:?}", listing(&target));
+            }
+        }
+    }
+}
+
+/// Rewrites the imsim log `good` into `bad` with every message stamped `at`.
+fn restamped(good: &Path, bad: &Path, at: u64) {
+    let bytes = std::fs::read(good).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let file = std::io::BufWriter::new(std::fs::File::create(bad).unwrap());
+    let mut w = mcap::WriteOptions::new().library("imsim/restamped").create(file).unwrap();
+    for index in &summary.metadata_indexes {
+        w.write_metadata(&mcap::read::metadata(&bytes, index).unwrap()).unwrap();
+    }
+    let mut ids = std::collections::BTreeMap::new();
+    for (id, c) in &summary.channels {
+        let s = c.schema.as_ref().unwrap();
+        let sid = w.add_schema(&s.name, &s.encoding, &s.data).unwrap();
+        ids.insert(*id, w.add_channel(sid, &c.topic, &c.message_encoding, &c.metadata).unwrap());
+    }
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let header = mcap::records::MessageHeader {
+            channel_id: ids[&m.channel.id],
+            sequence: m.sequence,
+            log_time: at,
+            publish_time: at,
+        };
+        w.write_to_known_channel(&header, &m.data).unwrap();
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn a_log_stamped_before_imsims_epoch_is_refused() {
+    let dir = scratch("issue-23-epoch");
+    let out = dir.join("run");
+    ok(run(&out, &[]));
+    let good = out.join("logs/tp/lr-0.05/rep-0.mcap");
+    let zero = dir.join("zero.mcap");
+    restamped(&good, &zero, 0);
+    let o = imsim(&["inspect", s(&zero)]);
+    refused(&o, "stamped 0 ns, before imsim's epoch", "all times 0");
+    // The same rewrite at imsim's own first time still reads.
+    let at_epoch = dir.join("epoch.mcap");
+    restamped(&good, &at_epoch, imsim::log::EPOCH_NS);
+    assert_eq!(
+        imsim::log::read_log(&at_epoch).unwrap().messages,
+        imsim::log::read_log(&good).unwrap().messages
+    );
 }

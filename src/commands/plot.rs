@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 use crate::experiment::cells::read_cells;
 use crate::experiment::{FIG45_TRIALS, learnable_tasks, read_rep_keys, representatives};
 use crate::log::replication_log_path;
-use crate::outdir::layout::CELLS_CSV;
+use crate::outdir::layout::{CELLS_CSV, EXPERIMENT_JSON, REPLICATIONS_CSV};
 use crate::report::plot;
 use imsim_systems::Params;
 use imsim_systems::records::EvalRecord;
@@ -39,7 +39,7 @@ pub fn plot(args: &PlotArgs) -> Result<()> {
 fn plot_dir(dir: &Path) -> Result<()> {
     let variants = match dir.join(CELLS_CSV).exists() {
         true => Vec::new(),
-        false => read_variant_names(&dir.join("experiment.json")).unwrap_or_default(),
+        false => read_variant_names(&dir.join(EXPERIMENT_JSON)).unwrap_or_default(),
     };
     if !variants.is_empty() {
         let mut summaries = Vec::new();
@@ -56,9 +56,9 @@ fn plot_dir(dir: &Path) -> Result<()> {
     let fig3 = dir.join("fig3.png");
     plot::fig3(&fig3, &cells)?;
     crate::outln!("wrote {}", fig3.display());
-    let params = read_params(&dir.join("experiment.json"))?;
+    let params = read_params(&dir.join(EXPERIMENT_JSON))?;
     let tasks = learnable_tasks(&params);
-    let keys = read_rep_keys(&dir.join("replications.csv"))?;
+    let keys = read_rep_keys(&dir.join(REPLICATIONS_CSV))?;
     for i in representatives(&keys) {
         let k = &keys[i];
         let log = replication_log_path(dir, k.condition, k.predictor_lr, k.replication);

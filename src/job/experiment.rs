@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::experiment::cells::{read_cells, table};
 use crate::experiment::{self, Experiment, ExperimentOutput, Progress, RepKey, open_logs};
 use crate::job::shard::Shard;
-use crate::outdir::layout::{CELLS_CSV, SHARD_JSON, VARIANTS_CSV};
+use crate::outdir::layout::{CELLS_CSV, REPLICATIONS_CSV, VARIANTS_CSV};
 use crate::report::results::{ReplicationResult, fault_error, write_csv};
 use crate::runner::checkpoint;
 use crate::runner::inits::Inits;
@@ -19,10 +19,6 @@ use crate::{outdir, report};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
-
-/// The file of a variant's (or a shard's) rows; in a shard's variant
-/// directory, its presence marks the variant's share done.
-const REPLICATIONS_CSV: &str = "replications.csv";
 
 /// A resolved `imsim experiment`, as the checkpoint manifest stores it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -38,20 +34,6 @@ pub struct ExperimentJob {
 }
 
 impl ExperimentJob {
-    /// With `--force`: every variant's checkpoints, finished marker and logs go.
-    pub(super) fn clear(&self, out: &Path) -> Result<()> {
-        for share in shard::shares(&self.experiment, 0..shard::total(&self.experiment)) {
-            let dir = share.dir(out)?;
-            checkpoint::remove(&checkpoint::dir_of(&dir))?;
-            outdir::remove_file(&dir.join(CELLS_CSV), "old results")?;
-            outdir::remove_file(&dir.join(REPLICATIONS_CSV), "old results")?;
-            // Removed, not overwritten in place: `imsim merge` may have
-            // hard-linked them.
-            outdir::remove_dir(&dir.join("logs"), "old logs")?;
-        }
-        outdir::remove_file(&out.join(SHARD_JSON), "old shard manifest")
-    }
-
     /// Runs (or resumes) every variant, or the shard's share of them; a
     /// variant whose results are written is done and is not run again on
     /// resume. Returns the error to report for replications that stopped

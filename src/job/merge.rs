@@ -12,8 +12,8 @@ use super::shard::{self, ShardManifest, Share, experiment_hash};
 use crate::error::{Error, Result};
 use crate::experiment::cells::table;
 use crate::experiment::{Experiment, FIG45_TRIALS, read_rep_keys};
-use crate::log::{read_log, replication_log_path};
-use crate::outdir::layout::{SHARD_JSON, VARIANTS_CSV, finished_by};
+use crate::log::{LogIdentity, check_chunks, read_file, read_log, read_log_bytes, replication_log_path};
+use crate::outdir::layout::{EXPERIMENT_JSON, REPLICATIONS_CSV, SHARD_JSON, VARIANTS_CSV, finished_by};
 use crate::outdir::{self, write_atomic};
 use crate::report;
 use crate::report::results::csv_header;
@@ -42,14 +42,27 @@ pub struct Gathered {
     pub copied: usize,
 }
 
-/// Checks the shard directories `dirs`, then writes the merged experiment
-/// into `out` (refused if it holds a finished experiment, unless `force`).
-/// Returns how the logs were gathered, and the error to report for
-/// replications that stopped on a non-finite value (every file written).
+/// Checks the shard directories `dirs` and everything in them (every row
+/// parsed, every log read and its CRCs checked as `inspect` does), then
+/// builds the merged experiment beside `out` and moves it into `out`
+/// (refused if `out` holds finished results, unless `force`). A refusal or
+/// a failed write leaves `out` as it was. Returns how the logs were
+/// gathered, and the error to report for replications that stopped on a
+/// non-finite value (every file written).
 pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<(Gathered, Option<Error>)> {
     let (experiment, shards) = check(dirs, out)?;
     let _lock = outdir::claim(out, force)?;
-    write(&experiment, &shards, out)
+    let staged = outdir::staging(out)?;
+    match write(&experiment, &shards, &staged, out) {
+        Ok(done) => {
+            outdir::install(&staged, out)?;
+            Ok(done)
+        }
+        Err(e) => {
+            let _ = outdir::remove_dir(&staged, "the staging directory");
+            Err(e)
+        }
+    }
 }
 
 /// Reads and checks every shard; returns the experiment and the shards in
@@ -139,7 +152,7 @@ fn not_a_shard(dir: &Path) -> Error {
 
 /// The resolved experiment a shard's `experiment.json` holds.
 fn read_experiment(dir: &Path) -> Result<Experiment> {
-    let path = dir.join("experiment.json");
+    let path = dir.join(EXPERIMENT_JSON);
     let bytes = std::fs::read(&path).map_err(|e| Error::unreadable("", &path, e))?;
     serde_json::from_slice(&bytes)
         .map_err(|e| Error::Input(format!("{}: not an experiment of this imsim: {e}", path.display())))
@@ -205,7 +218,7 @@ fn check_files(experiment: &Experiment, s: &ShardDir) -> Result<()> {
             if !row.starts_with(&id) {
                 return Err(Error::Input(format!(
                     "{}: line {} is not replication {} #{} of the shard ({})",
-                    dir.join("replications.csv").display(),
+                    dir.join(REPLICATIONS_CSV).display(),
                     line + 2,
                     cell.condition,
                     init.id,
@@ -213,23 +226,56 @@ fn check_files(experiment: &Experiment, s: &ShardDir) -> Result<()> {
                 )));
             }
             let log = replication_log_path(&dir, cell.condition, cell.predictor_lr, init.id);
-            if !log.is_file() {
-                return Err(Error::Input(format!("{}: missing ({})", log.display(), s.name())));
-            }
+            check_log(&log, cell.condition, cell.predictor_lr, init.id, init.seed).map_err(|e| {
+                Error::Input(format!("{e} ({}); finish that shard again or restore the file", s.name()))
+            })?;
         }
     }
     Ok(())
 }
 
-/// A share's rows from its `replications.csv`, checked for count and header.
+/// The shard's log of replication `id` of cell (`condition`, `lr`) with
+/// `seed`, checked as `imsim inspect` checks a log (readable, every CRC,
+/// its chunks), and that it is that replication's.
+fn check_log(path: &Path, condition: imsim_systems::Condition, lr: f64, id: u32, seed: u64) -> Result<()> {
+    let bytes = read_file(path)?;
+    let log = read_log_bytes(path, &bytes)?;
+    check_chunks(path, &bytes, &log)?;
+    let ours = LogIdentity { condition, predictor_lr: lr, replication: id, seed };
+    if log.identity != ours {
+        return Err(Error::Input(format!(
+            "{}: the log of {} η_p={} #{} seed {}, not of this replication",
+            path.display(),
+            log.identity.condition,
+            log.identity.predictor_lr,
+            log.identity.replication,
+            log.identity.seed
+        )));
+    }
+    Ok(())
+}
+
+/// A share's rows from its `replications.csv`, checked for header, count,
+/// and whole rows (every field, the last line ended).
 fn shard_rows(share: &Share, dir: &Path) -> Result<Vec<String>> {
-    let path = dir.join("replications.csv");
+    let path = dir.join(REPLICATIONS_CSV);
     let text = std::fs::read_to_string(&path).map_err(|e| Error::unreadable("", &path, e))?;
     let mut lines = text.lines();
     if lines.next() != Some(csv_header(share.run.params.objects.len()).as_str()) {
         return Err(Error::Input(format!("{}: not a replications.csv of this imsim", path.display())));
     }
     let rows: Vec<String> = lines.map(String::from).collect();
+    let fields = csv_header(share.run.params.objects.len()).split(',').count();
+    if let Some((i, _)) = rows.iter().enumerate().find(|(_, r)| r.split(',').count() != fields) {
+        return Err(Error::Input(format!(
+            "{}: line {} is cut short or damaged (not {fields} fields)",
+            path.display(),
+            i + 2
+        )));
+    }
+    if !text.ends_with('\n') {
+        return Err(Error::Input(format!("{}: cut short (its last line is not ended)", path.display())));
+    }
     if rows.len() != share.replications.len() {
         return Err(Error::Input(format!(
             "{}: {} rows, the shard has {} replications here",
@@ -241,8 +287,14 @@ fn shard_rows(share: &Share, dir: &Path) -> Result<Vec<String>> {
     Ok(rows)
 }
 
-/// Writes the merged experiment (everything checked).
-fn write(experiment: &Experiment, shards: &[ShardDir], out: &Path) -> Result<(Gathered, Option<Error>)> {
+/// Writes the merged experiment (everything checked) into `out`, which
+/// will be moved to `shown` (the paths the messages name).
+fn write(
+    experiment: &Experiment,
+    shards: &[ShardDir],
+    out: &Path,
+    shown: &Path,
+) -> Result<(Gathered, Option<Error>)> {
     report::write_experiment_json(out, experiment)?;
     let mut gathered = Gathered::default();
     let mut summaries = Vec::new();
@@ -269,23 +321,24 @@ fn write(experiment: &Experiment, shards: &[ShardDir], out: &Path) -> Result<(Ga
             }
             gather_logs(&share, &from, &dir, &mut gathered)?;
         }
-        write_atomic(&dir.join("replications.csv"), csv.as_bytes())?;
-        let keys = read_rep_keys(&dir.join("replications.csv"))?;
-        faults.extend(csv.lines().skip(1).filter_map(|l| fault_of(l, &dir)));
+        write_atomic(&dir.join(REPLICATIONS_CSV), csv.as_bytes())?;
+        let keys = read_rep_keys(&dir.join(REPLICATIONS_CSV))?;
+        let dir_shown = whole.dir(shown)?;
+        faults.extend(csv.lines().skip(1).filter_map(|l| fault_of(l, &dir_shown)));
         let cells = report::write(&dir, &whole.run, &keys, |i| {
             let k = &keys[i];
             let log = read_log(&replication_log_path(&dir, k.condition, k.predictor_lr, k.replication))?;
             Ok(log.evals.into_iter().filter(|e| e.trial <= FIG45_TRIALS).collect())
         })?;
         crate::out!("{}", table(&cells));
-        crate::outln!("results written to {}", dir.display());
+        crate::outln!("results written to {}", dir_shown.display());
         if let Some(name) = whole.variant {
             summaries.push((name, cells));
         }
     }
     if !experiment.variants.is_empty() {
         report::write_variants(out, &summaries)?;
-        crate::outln!("variants summarised in {}", out.join(VARIANTS_CSV).display());
+        crate::outln!("variants summarised in {}", shown.join(VARIANTS_CSV).display());
     }
     let fault = faults.first().map(|first| {
         Error::Check(format!(
@@ -307,7 +360,7 @@ fn fault_of(row: &str, dir: &Path) -> Option<String> {
         f[0],
         f.get(2).unwrap_or(&"?"),
         f.get(3).unwrap_or(&"?"),
-        dir.join("replications.csv").display()
+        dir.join(REPLICATIONS_CSV).display()
     ))
 }
 

@@ -55,7 +55,7 @@ impl Job {
         self.check_memory(threads)?;
         let _lock = outdir::claim(out, force)?;
         if force {
-            self.clear(out)?;
+            outdir::clear(out)?;
         }
         checkpoint::write_manifest(&checkpoint::dir_of(out), self)?;
         self.execute(&Execution::new(checkpoint::job_hash(self), out, threads, false, halt_after))
@@ -134,16 +134,6 @@ impl Job {
                 let count = count.min(experiment.total_replications());
                 memory::check(count as u64, kept, e.group_size, threads)
             }
-        }
-    }
-
-    /// With `--force`: removes what an earlier job left in `out` that this
-    /// one would not overwrite (old logs, checkpoints, finished markers).
-    fn clear(&self, out: &Path) -> Result<()> {
-        checkpoint::remove(&checkpoint::dir_of(out))?;
-        match self {
-            Job::Run(_) => outdir::remove_dir(&out.join("logs"), "old logs"),
-            Job::Experiment(job) => job.clear(out),
         }
     }
 }

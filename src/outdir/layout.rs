@@ -18,6 +18,18 @@ pub const VARIANTS_CSV: &str = "variants.csv";
 /// (`imsim experiment --shard K/N`).
 pub const SHARD_JSON: &str = "shard.json";
 
+/// Every run's and experiment's rows, one per replication.
+pub const REPLICATIONS_CSV: &str = "replications.csv";
+
+/// The resolved experiment (and each variant's).
+pub const EXPERIMENT_JSON: &str = "experiment.json";
+
+/// A job's MCAP logs, one per replication.
+pub const LOGS: &str = "logs";
+
+/// A job's checkpoints (while it runs, or after an interruption).
+pub const CHECKPOINT: &str = "checkpoint";
+
 /// The files whose presence marks finished results, each with the job that
 /// writes it, in the order they are looked for.
 const FINISHED: [(&str, &str); 4] = [
@@ -26,6 +38,30 @@ const FINISHED: [(&str, &str); 4] = [
     (CELLS_CSV, "`imsim experiment` or `imsim merge`"),
     (SHARD_JSON, "`imsim experiment --shard`"),
 ];
+
+/// Whether imsim writes an entry of this name into an output directory (or
+/// a variant's): the results, summaries, figures, logs and checkpoints, and
+/// the temporary files of atomic writes; not the lock, which stays.
+pub fn is_written(name: &str) -> bool {
+    let name = name.strip_suffix(".tmp").unwrap_or(name);
+    [RESULTS_JSON, REPLICATIONS_CSV, CELLS_CSV, VARIANTS_CSV, EXPERIMENT_JSON, SHARD_JSON, LOGS, CHECKPOINT]
+        .contains(&name)
+        || ["fig3.png", "fig-variants.png", "evaluations.parquet"].contains(&name)
+        || name.starts_with("fig4-5-") && name.ends_with(".png")
+}
+
+/// Whether `dir` (a sub-directory of an output directory) is one imsim
+/// wrote: a variant's, holding any entry imsim writes.
+pub fn is_variant_dir(dir: &Path) -> bool {
+    std::fs::read_dir(dir).is_ok_and(|entries| {
+        entries.filter_map(|e| e.ok()).any(|e| e.file_name().to_str().is_some_and(is_written))
+    })
+}
+
+/// Whether a file of this name marks the results of its directory finished.
+pub fn is_marker(name: &str) -> bool {
+    FINISHED.iter().any(|(file, _)| *file == name)
+}
 
 /// The file that marks the finished results `dir` holds and what wrote
 /// them (e.g. "`imsim run`"); `None` when it holds none.

@@ -14,7 +14,7 @@ pub use files::{remove_dir, remove_file, write_atomic};
 use crate::error::{Error, Result};
 use crate::runner::checkpoint;
 use lock::OutputLock;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Claims `dir` for a job that will write into it: locks it for this
 /// process's life (another process holding it is refused, naming its pid),
@@ -34,6 +34,77 @@ pub fn claim(dir: &Path, force: bool) -> Result<OutputLock> {
     }
     create_dir(dir)?;
     Ok(lock)
+}
+
+/// Empties `dir` of everything imsim writes there (results, summaries,
+/// figures, logs, checkpoints, and whole variant directories of any earlier
+/// job), for `--force`: afterwards it holds exactly what the new command
+/// writes. What imsim never writes is left in place and named in one
+/// warning line; the lock stays.
+pub fn clear(dir: &Path) -> Result<()> {
+    let mut left = Vec::new();
+    clear_into(dir, &mut left, true)?;
+    if !left.is_empty() {
+        let names: Vec<String> = left.iter().map(|p| p.display().to_string()).collect();
+        eprintln!(
+            "imsim: warning: --force left what imsim does not write in {}: {}",
+            dir.display(),
+            names.join(", ")
+        );
+    }
+    Ok(())
+}
+
+fn clear_into(dir: &Path, left: &mut Vec<PathBuf>, top: bool) -> Result<()> {
+    let Ok(entries) = std::fs::read_dir(dir) else { return Ok(()) };
+    let mut entries: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    entries.sort();
+    for path in entries {
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+        if name == lock::LOCK_FILE {
+            continue;
+        }
+        let is_dir = path.symlink_metadata().is_ok_and(|m| m.is_dir());
+        if layout::is_written(name) {
+            if is_dir { remove_dir(&path, "old results")? } else { remove_file(&path, "old results")? }
+        } else if top && is_dir && layout::is_variant_dir(&path) {
+            clear_into(&path, left, false)?;
+            // Gone if it held nothing else.
+            let _ = std::fs::remove_dir(&path);
+        } else {
+            left.push(path);
+        }
+    }
+    Ok(())
+}
+
+/// A new, empty directory beside `dir` (same file system) in which a
+/// command builds what it will [`install`] into `dir`.
+pub fn staging(dir: &Path) -> Result<PathBuf> {
+    let name = dir.file_name().map_or_else(|| "out".into(), |n| n.to_string_lossy().to_string());
+    let staged = dir.with_file_name(format!(".{name}.imsim-{}", std::process::id()));
+    remove_dir(&staged, "an old staging directory")?;
+    create_dir(&staged)?;
+    Ok(staged)
+}
+
+/// Moves everything `staged` holds into `dir`, after emptying `dir` of what
+/// imsim writes ([`clear`]): the files marking results finished move last,
+/// so `dir` is never marked finished before it is whole. Then `staged` goes.
+pub fn install(staged: &Path, dir: &Path) -> Result<()> {
+    clear(dir)?;
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(staged)
+        .map_err(|e| Error::io("read", staged, e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    // A variant's directory moves whole; the files marking `dir` finished last.
+    entries
+        .sort_by_key(|p| (p.file_name().and_then(|n| n.to_str()).is_some_and(layout::is_marker), p.clone()));
+    for from in entries {
+        let to = dir.join(from.file_name().unwrap_or_default());
+        std::fs::rename(&from, &to).map_err(|e| Error::io("move into place", &to, e))?;
+    }
+    remove_dir(staged, "the staging directory")
 }
 
 /// Creates the directory `dir` (and its parents) where a job writes.

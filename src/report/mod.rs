@@ -12,7 +12,7 @@ pub mod stats;
 use crate::error::{Error, Result};
 use crate::experiment::cells::{CellSummary, cells_csv, summarize, write_cells};
 use crate::experiment::{Experiment, FIG45_TRIALS, RepKey, learnable_tasks, representatives};
-use crate::outdir::layout::VARIANTS_CSV;
+use crate::outdir::layout::{EXPERIMENT_JSON, VARIANTS_CSV};
 use crate::outdir::write_atomic;
 use imsim_systems::records::EvalRecord;
 use serde::Serialize;
@@ -32,7 +32,7 @@ pub fn write_experiment_json(dir: &Path, experiment: &Experiment) -> Result<()> 
     let file = ExperimentFile { imsim_version: env!("CARGO_PKG_VERSION"), command: "experiment", experiment };
     let json = serde_json::to_vec_pretty(&file)
         .map_err(|e| Error::Output(format!("cannot encode the experiment: {e}")))?;
-    write_atomic(&dir.join("experiment.json"), &json)
+    write_atomic(&dir.join(EXPERIMENT_JSON), &json)
 }
 
 /// Writes the report of one experiment without variants into `dir`, whose

@@ -2,6 +2,7 @@
 //! `replications.csv`, and printed as a table.
 
 use crate::error::{Error, Result};
+use crate::outdir::layout::REPLICATIONS_CSV;
 use crate::outdir::write_atomic;
 use crate::runner::batch::Outcome;
 use imsim_systems::{Condition, Params};
@@ -110,7 +111,7 @@ pub fn write_csv(dir: &Path, rows: &[ReplicationResult], n_tasks: usize) -> Resu
         text.push_str(&csv_row(r));
         text.push('\n');
     }
-    write_atomic(&dir.join("replications.csv"), text.as_bytes())
+    write_atomic(&dir.join(REPLICATIONS_CSV), text.as_bytes())
 }
 
 /// The error for replications that stopped on a non-finite value, naming
@@ -126,7 +127,7 @@ pub fn fault_error(rows: &[ReplicationResult], dir: &Path) -> Option<Error> {
         first.replication,
         first.seed,
         first.fault.as_deref().unwrap_or_default(),
-        dir.join("replications.csv").display()
+        dir.join(REPLICATIONS_CSV).display()
     )))
 }
 
