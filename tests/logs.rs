@@ -19,8 +19,10 @@ use std::path::{Path, PathBuf};
 /// --log-every 50`. A change is a change of the log's content: make it only
 /// on purpose, and regenerate it with
 ///     IMSIM_PRINT_GOLDEN=1 cargo test golden_log -- --nocapture
-/// (Changed by issue 13 from 0xba4c307448b6ee17: the `/eval/trial` messages.)
-const GOLDEN_LOG_DIGEST: u64 = 0x69c1c083c33225ca;
+/// (Changed by issue 13 from 0xba4c307448b6ee17: the `/eval/trial` messages;
+/// by issue 25 from 0x69c1c083c33225ca: `/arm/scene` rings and labels the
+/// selected object, the arm is dark blue, unselected discs fainter.)
+const GOLDEN_LOG_DIGEST: u64 = 0x3a64212340a8cbb8;
 
 /// Sends every record to two sinks.
 struct Tee<'a>(&'a mut dyn RecordSink, &'a mut dyn RecordSink);
@@ -450,6 +452,26 @@ fn the_foxglove_layout_plots_fields_the_logs_have() {
         assert!(plotted.contains(&format!("performance[{t}]")), "learnable task {t}'s performance");
     }
     assert!(plotted.iter().filter(|f| f.starts_with("probability[")).count() == 8);
+    // Readable at a glance (issue 25): legends beside the data, not over it;
+    // a task at 0 or 1 off the frame's edge; coinciding probabilities drawn
+    // thin over thick so each shows; a grid that is not the arm's colour.
+    for id in ["Plot!performance", "Plot!probability"] {
+        assert_eq!(panels[id]["legendDisplay"], "left", "{id}");
+        assert!(
+            panels[id]["minYValue"].as_f64().unwrap() < 0.0
+                && panels[id]["maxYValue"].as_f64().unwrap() > 1.0
+        );
+    }
+    let widths: Vec<f64> = panels["Plot!probability"]["paths"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["lineSize"].as_f64().unwrap())
+        .collect();
+    // Lichtblick draws the first series on top: the later ones widen under it.
+    assert!(widths[2..].windows(2).all(|w| w[0] < w[1]), "tasks 2-7 thin to thick: {widths:?}");
+    assert!(widths[0] < widths[1], "the easy tasks thin to thick: {widths:?}");
+    assert_ne!(panels["3D!arm"]["layers"]["grid"]["color"], "#248eff", "not the default blue");
     assert_eq!(panels["3D!arm"]["topics"]["/arm/scene"]["visible"], true);
     assert_eq!(panels["3D!arm"]["followTf"], imsim::log::foxglove::FRAME);
     // Every panel id in the layout tree has a config.

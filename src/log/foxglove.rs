@@ -5,7 +5,7 @@
 use super::sim_time;
 use ::foxglove::messages::{
     Color, CylinderPrimitive, JointState, JointStates, KeyValuePair, LinePrimitive, Log, Point3, Pose,
-    Quaternion, SceneEntity, SceneUpdate, Timestamp, Vector3, line_primitive, log,
+    Quaternion, SceneEntity, SceneUpdate, TextPrimitive, Timestamp, Vector3, line_primitive, log,
 };
 use imsim_systems::Params;
 use imsim_systems::params::TaskClass;
@@ -55,19 +55,35 @@ fn pose_at(x: f64, y: f64) -> Pose {
     }
 }
 
-/// The colour of an object of `class`; the selected object is opaque and
-/// lighter, the others translucent.
+/// The colour of an object of `class`: the selected object in its class's
+/// full colour, opaque; the others the same colour, faint (translucent), so
+/// the class stays readable and the selected one stands out on a light and
+/// on a dark background alike.
 pub fn object_color(class: TaskClass, selected: bool) -> Color {
     let (r, g, b) = match class {
         TaskClass::Easy => (0.20, 0.70, 0.30),
         TaskClass::Difficult => (0.95, 0.55, 0.10),
         TaskClass::Impossible => (0.55, 0.55, 0.60),
     };
-    if selected {
-        Color { r: (r + 1.0) / 2.0, g: (g + 1.0) / 2.0, b: (b + 1.0) / 2.0, a: 1.0 }
-    } else {
-        Color { r, g, b, a: 0.35 }
-    }
+    Color { r, g, b, a: if selected { 1.0 } else { 0.25 } }
+}
+
+/// The ring drawn around the selected object: a colour no other part of
+/// the scene (or the viewers' grids) uses.
+pub const SELECTED_RING: Color = Color { r: 0.85, g: 0.10, b: 0.40, a: 1.0 };
+
+/// The arm's colour: dark blue, apart from the viewers' default grid blue.
+pub const ARM: Color = Color { r: 0.10, g: 0.20, b: 0.55, a: 1.0 };
+
+/// Points of a circle of radius `r` around (`x`, `y`), closed.
+fn circle(x: f64, y: f64, r: f64) -> Vec<Point3> {
+    const N: usize = 48;
+    (0..=N)
+        .map(|i| {
+            let (s, c) = libm::sincos(2.0 * std::f64::consts::PI * i as f64 / N as f64);
+            point(x + r * c, y + r * s)
+        })
+        .collect()
 }
 
 /// The scene after move `m`: entity `arm`, a line strip base → elbow → hand,
@@ -93,11 +109,21 @@ pub fn scene(params: &Params, m: &MoveRecord) -> SceneUpdate {
             thickness: 0.02,
             scale_invariant: false,
             points: vec![point(0.0, 0.0), point(m.elbow[0], m.elbow[1]), point(m.hand[0], m.hand[1])],
-            color: Some(Color { r: 0.2, g: 0.6, b: 1.0, a: 1.0 }),
+            color: Some(ARM),
             ..Default::default()
         }],
         ..entity("arm")
     };
+    let selected = params.objects.get(usize::from(m.task));
+    let ring = selected.map(|o| LinePrimitive {
+        r#type: line_primitive::Type::LineStrip as i32,
+        pose: Some(pose_at(0.0, 0.0)),
+        thickness: 0.012,
+        scale_invariant: false,
+        points: circle(o.x, o.y, o.r + 0.02),
+        color: Some(SELECTED_RING),
+        ..Default::default()
+    });
     let objects = SceneEntity {
         cylinders: params
             .objects
@@ -110,6 +136,18 @@ pub fn scene(params: &Params, m: &MoveRecord) -> SceneUpdate {
                 top_scale: 1.0,
                 color: Some(object_color(o.class, t == usize::from(m.task))),
             })
+            .collect(),
+        lines: ring.into_iter().collect(),
+        texts: selected
+            .map(|o| TextPrimitive {
+                pose: Some(pose_at(o.x, o.y + o.r + 0.06)),
+                billboard: true,
+                font_size: 14.0,
+                scale_invariant: true,
+                color: Some(SELECTED_RING),
+                text: format!("T{} selected", m.task),
+            })
+            .into_iter()
             .collect(),
         ..entity("objects")
     };
@@ -163,6 +201,15 @@ mod tests {
         assert_eq!(discs.len(), params.objects.len());
         let opaque: Vec<usize> = (0..discs.len()).filter(|&t| discs[t].color.unwrap().a == 1.0).collect();
         assert_eq!(opaque, vec![2]);
+        // A ring and a label mark it too, in a colour nothing else uses.
+        let objects = &s.entities[1];
+        assert_eq!(objects.lines.len(), 1);
+        assert_eq!(objects.lines[0].color, Some(SELECTED_RING));
+        let o = &params.objects[2];
+        let d = |p: &Point3| ((p.x - o.x) * (p.x - o.x) + (p.y - o.y) * (p.y - o.y)).sqrt();
+        assert!(objects.lines[0].points.iter().all(|p| (d(p) - (o.r + 0.02)).abs() < 1e-12));
+        assert_eq!(objects.texts[0].text, "T2 selected");
+        assert_ne!(arm.lines[0].color, Some(SELECTED_RING));
         assert!(s.entities.iter().all(|e| e.frame_id == FRAME));
     }
 }

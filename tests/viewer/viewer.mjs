@@ -144,6 +144,21 @@ try {
   check(end.scene.found, "3D panel present");
   check(end.scene.armPixels >= 40, "3D panel draws the arm", `${end.scene.armPixels} arm pixels`);
   check(end.scene.errors.length === 0, "3D panel: no frame errors after the seek", end.scene.errors.join(" | "));
+  // Issue 25: the selected object is unmistakable: ringed, and in full
+  // colour where the others are faint.
+  // Issue 25: every task's line can be found, even where several coincide
+  // (thin over thick: stripes; anti-aliased, so a looser colour match).
+  for (const plot of end.plots) {
+    const near = await seriesNear(page, plot);
+    const hidden = plot.series.filter((x, i) => near[i] < 5).map((x) => x.label);
+    check(hidden.length === 0, `${plot.id}: every series shows`, `hidden: ${hidden.join(", ")} (${near.join(", ")})`);
+  }
+  check(end.scene.ringPixels >= 40, "3D panel rings the selected object", `${end.scene.ringPixels} ring pixels`);
+  check(
+    end.scene.selectedPixels >= 100 && end.scene.fainterPixels >= 100,
+    "3D panel draws the selected disc in full colour, the others faint",
+    `${end.scene.selectedPixels} full-colour pixels, ${end.scene.fainterPixels} faint ones`,
+  );
   check(end.log.includes("run end:"), "seeked to the end: the Log panel shows the run-end event");
   for (const [id, box] of Object.entries(end.boxes)) {
     if (box) {
@@ -296,18 +311,34 @@ async function readPage(page, plots) {
       series: plot.series.map((s, i) => ({ ...s, pixels: counts[i] })),
     });
   }
-  const scene = { found: false, armPixels: 0, errors: [] };
+  const scene = { found: false, armPixels: 0, ringPixels: 0, selectedPixels: 0, fainterPixels: 0, errors: [] };
   if (boxes["3D!arm"]) {
     scene.found = true;
     const p = panel("3D!arm");
     const canvas = p.locator("canvas").first();
     const png = (await canvas.count()) > 0 ? await canvas.screenshot().catch(() => null) : null;
-    // The arm's line strip: rgb(0.2, 0.6, 1.0) (src/log/foxglove.rs).
-    scene.armPixels = png ? (await countColors(page, png, ["#3399ff"]))[0] : 0;
+    // The arm's line strip: rgb(0.10, 0.20, 0.55); the ring around the
+    // selected object: rgb(0.85, 0.10, 0.40) (src/log/foxglove.rs).
+    const [arm, ring] = png ? await countColors(page, png, ["#1a338c", "#d91a66"]) : [0, 0];
+    scene.armPixels = arm;
+    scene.ringPixels = ring;
+    // The selected disc in its class's full colour (easy, difficult,
+    // impossible); an unselected disc is faint, far from all three.
+    const full = png ? await countColors(page, png, ["#33b34d", "#f28c1a", "#8c8c99"], 24) : [0, 0, 0];
+    scene.selectedPixels = full.reduce((a, b) => a + b, 0);
+    scene.fainterPixels = png ? (await countColors(page, png, ["#c6e6cc", "#fbdfc3", "#dcdce0"], 24)).reduce((a, b) => a + b, 0) : 0;
     scene.errors = await settingsErrors(page, p);
   }
   const log = boxes["RosOut!events"] ? await panel("RosOut!events").innerText() : "";
   return { text, time, alerts, plots: out, scene, log, boxes };
+}
+
+/// Pixels of a plot's chart near each of its series' colours.
+async function seriesNear(page, plot) {
+  const p = page.locator(`[data-testid~="${plot.id}"]`).first();
+  const canvas = p.locator("canvas").first();
+  const png = await canvas.screenshot().catch(() => null);
+  return png ? await countColors(page, png, plot.series.map((s) => s.color), 30) : plot.series.map(() => 0);
 }
 
 /// The errors of the 3D panel's settings tree (e.g. "Frame world not
@@ -350,10 +381,10 @@ async function readAlerts(page, text) {
 
 /// Pixels of `png` within a small distance of each of `colors` (#rrggbb),
 /// counted in the page (a 2D canvas decodes the PNG).
-async function countColors(page, png, colors) {
+async function countColors(page, png, colors, tolerance = 6) {
   const dataUrl = `data:image/png;base64,${png.toString("base64")}`;
   return await page.evaluate(
-    async ({ dataUrl, colors }) => {
+    async ({ dataUrl, colors, tolerance }) => {
       const img = new Image();
       img.src = dataUrl;
       await img.decode();
@@ -368,13 +399,13 @@ async function countColors(page, png, colors) {
       for (let p = 0; p < d.length; p += 4) {
         for (let k = 0; k < rgb.length; k++) {
           const [r, g, b] = rgb[k];
-          if (Math.abs(d[p] - r) <= 6 && Math.abs(d[p + 1] - g) <= 6 && Math.abs(d[p + 2] - b) <= 6) {
+          if (Math.abs(d[p] - r) <= tolerance && Math.abs(d[p + 1] - g) <= tolerance && Math.abs(d[p + 2] - b) <= tolerance) {
             counts[k] += 1;
           }
         }
       }
       return counts;
     },
-    { dataUrl, colors },
+    { dataUrl, colors, tolerance },
   );
 }
