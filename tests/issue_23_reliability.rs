@@ -64,6 +64,26 @@ fn experiment(spec: &Path, out: &Path, extra: &[&str]) -> Output {
     imsim(&args)
 }
 
+/// `spec`'s two halves, `--shard 1/2` and `2/2`, in `dir/part-1`, `dir/part-2`.
+fn halves(spec: &Path, dir: &Path) -> Vec<PathBuf> {
+    (1..=2)
+        .map(|k| {
+            let out = dir.join(format!("part-{k}"));
+            ok(experiment(spec, &out, &["--shard", &format!("{k}/2")]));
+            out
+        })
+        .collect()
+}
+
+/// `imsim merge` of `parts` into `out`, with `extra` options.
+fn merge(parts: &[PathBuf], out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["merge"];
+    args.extend(parts.iter().map(|p| s(p)));
+    args.extend(["--out", s(out)]);
+    args.extend(extra);
+    imsim(&args)
+}
+
 #[test]
 fn no_command_overwrites_another_commands_finished_results() {
     let dir = scratch("issue-23-cross");
@@ -75,19 +95,8 @@ fn no_command_overwrites_another_commands_finished_results() {
     ok(experiment(&plain, &exp_dir, &[]));
     let var_dir = dir.join("variants");
     ok(experiment(&variants, &var_dir, &[]));
-    let parts: Vec<PathBuf> = (1..=2)
-        .map(|k| {
-            let out = dir.join(format!("part-{k}"));
-            ok(experiment(&plain, &out, &["--shard", &format!("{k}/2")]));
-            out
-        })
-        .collect();
-    let merge = |out: &Path| {
-        let mut args = vec!["merge"];
-        args.extend(parts.iter().map(|p| s(p)));
-        args.extend(["--out", s(out)]);
-        imsim(&args)
-    };
+    let parts = halves(&plain, &dir);
+    let merge = |out: &Path| merge(&parts, out, &[]);
     let of_run = "already holds the results of `imsim run` (results.json)";
     let of_experiment = "already holds the results of `imsim experiment` or `imsim merge` (cells.csv)";
     let of_variants = "already holds the results of `imsim experiment` (with variants) (variants.csv)";
@@ -231,27 +240,18 @@ fn force_leaves_exactly_what_the_new_command_writes() {
     let variants = file(&dir, "variants.toml", VARIANTS);
     let fresh = dir.join("fresh");
     ok(experiment(&plain, &fresh, &[]));
-    let parts: Vec<PathBuf> = (1..=2)
-        .map(|k| {
-            let out = dir.join(format!("part-{k}"));
-            ok(experiment(&plain, &out, &["--shard", &format!("{k}/2")]));
-            out
-        })
-        .collect();
-    let merge = |out: &Path, extra: &[&str]| {
-        let mut args = vec!["merge"];
-        args.extend(parts.iter().map(|p| s(p)));
-        args.extend(["--out", s(out)]);
-        args.extend(extra);
-        imsim(&args)
-    };
+    let parts = halves(&plain, &dir);
     for (case, over) in [("experiment", true), ("merge", false)] {
         let out = dir.join(format!("over-{case}"));
         ok(experiment(&variants, &out, &[]));
         std::fs::write(out.join("notes.txt"), "mine\n").unwrap();
         std::fs::create_dir_all(out.join("mine")).unwrap();
         std::fs::write(out.join("mine/plan.txt"), "mine too\n").unwrap();
-        let o = if over { ok(experiment(&plain, &out, &["--force"])) } else { ok(merge(&out, &["--force"])) };
+        let o = if over {
+            ok(experiment(&plain, &out, &["--force"]))
+        } else {
+            ok(merge(&parts, &out, &["--force"]))
+        };
         let warning = stderr(&o);
         assert!(
             warning.contains("--force left what imsim does not write")
@@ -279,13 +279,7 @@ fn force_leaves_exactly_what_the_new_command_writes() {
 fn merge_checks_what_it_merges_and_a_refusal_changes_nothing() {
     let dir = scratch("issue-23-merge");
     let plain = file(&dir, "plain.toml", PLAIN);
-    let good: Vec<PathBuf> = (1..=2)
-        .map(|k| {
-            let out = dir.join(format!("part-{k}"));
-            ok(experiment(&plain, &out, &["--shard", &format!("{k}/2")]));
-            out
-        })
-        .collect();
+    let good = halves(&plain, &dir);
     let log = PathBuf::from("logs/tp/lr-0.05/rep-0.mcap");
     let bytes = std::fs::read(good[0].join(&log)).unwrap();
     let rows = std::fs::read_to_string(good[1].join("replications.csv")).unwrap();
@@ -338,11 +332,7 @@ fn merge_checks_what_it_merges_and_a_refusal_changes_nothing() {
         damage(&shards[*which]);
         for (target, force) in [(dir.join("new"), false), (existing.clone(), true)] {
             let before = snapshot(&target);
-            let mut args = vec!["merge", s(&shards[0]), s(&shards[1]), "--out", s(&target)];
-            if force {
-                args.push("--force");
-            }
-            let o = imsim(&args);
+            let o = merge(&shards, &target, if force { &["--force"] } else { &[] });
             refused(&o, named, case);
             assert!(
                 stderr(&o).contains(s(&shards[*which])),
