@@ -245,8 +245,10 @@ fn force_leaves_exactly_what_the_new_command_writes() {
         let out = dir.join(format!("over-{case}"));
         ok(experiment(&variants, &out, &[]));
         std::fs::write(out.join("notes.txt"), "mine\n").unwrap();
-        std::fs::create_dir_all(out.join("mine")).unwrap();
+        // A folder of the user's that holds a `logs/` is not a variant's.
+        std::fs::create_dir_all(out.join("mine/logs")).unwrap();
         std::fs::write(out.join("mine/plan.txt"), "mine too\n").unwrap();
+        std::fs::write(out.join("mine/logs/keep.txt"), "and this\n").unwrap();
         let o = if over {
             ok(experiment(&plain, &out, &["--force"]))
         } else {
@@ -265,7 +267,7 @@ fn force_leaves_exactly_what_the_new_command_writes() {
             "{case}: one line: {warning}"
         );
         let mut expected = listing(&fresh);
-        expected.extend([PathBuf::from("mine/plan.txt"), PathBuf::from("notes.txt")]);
+        expected.extend(["mine/logs/keep.txt", "mine/plan.txt", "notes.txt"].map(PathBuf::from));
         expected.sort();
         assert_eq!(listing(&out), expected, "{case}: what the new command writes, and the user's files");
         assert_eq!(

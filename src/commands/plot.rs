@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 use crate::experiment::cells::read_cells;
 use crate::experiment::{FIG45_TRIALS, learnable_tasks, read_rep_keys, representatives};
 use crate::log::replication_log_path;
-use crate::outdir::layout::{CELLS_CSV, EXPERIMENT_JSON, REPLICATIONS_CSV};
+use crate::outdir::layout::{CELLS_CSV, EXPERIMENT_JSON, REPLICATIONS_CSV, variant_dirs};
 use crate::report::plot;
 use imsim_systems::Params;
 use imsim_systems::records::EvalRecord;
@@ -39,7 +39,7 @@ pub fn plot(args: &PlotArgs) -> Result<()> {
 fn plot_dir(dir: &Path) -> Result<()> {
     let variants = match dir.join(CELLS_CSV).exists() {
         true => Vec::new(),
-        false => read_variant_names(&dir.join(EXPERIMENT_JSON)).unwrap_or_default(),
+        false => variant_dirs(dir),
     };
     if !variants.is_empty() {
         let mut summaries = Vec::new();
@@ -68,16 +68,6 @@ fn plot_dir(dir: &Path) -> Result<()> {
         crate::outln!("wrote {}", png.display());
     }
     Ok(())
-}
-
-/// The names of the variants of the experiment an `experiment.json` holds
-/// (none for one without variants).
-fn read_variant_names(path: &Path) -> Result<Vec<String>> {
-    let json = read_json(path)?;
-    Ok(json["variants"]
-        .as_array()
-        .map(|vs| vs.iter().filter_map(|v| v["name"].as_str().map(str::to_string)).collect())
-        .unwrap_or_default())
 }
 
 /// An experiment directory's `experiment.json`, parsed.

@@ -50,12 +50,16 @@ pub fn is_written(name: &str) -> bool {
         || name.starts_with("fig4-5-") && name.ends_with(".png")
 }
 
-/// Whether `dir` (a sub-directory of an output directory) is one imsim
-/// wrote: a variant's, holding any entry imsim writes.
-pub fn is_variant_dir(dir: &Path) -> bool {
-    std::fs::read_dir(dir).is_ok_and(|entries| {
-        entries.filter_map(|e| e.ok()).any(|e| e.file_name().to_str().is_some_and(is_written))
-    })
+/// The variant directories an earlier job left in `dir`: the names its
+/// `experiment.json` lists (none when there is none, or it has no variants).
+/// Only these sub-directories are imsim's; any other is the user's.
+pub fn variant_dirs(dir: &Path) -> Vec<String> {
+    let Ok(bytes) = std::fs::read(dir.join(EXPERIMENT_JSON)) else { return Vec::new() };
+    let Ok(json) = serde_json::from_slice::<serde_json::Value>(&bytes) else { return Vec::new() };
+    json["variants"]
+        .as_array()
+        .map(|vs| vs.iter().filter_map(|v| v["name"].as_str().map(str::to_string)).collect())
+        .unwrap_or_default()
 }
 
 /// Whether a file of this name marks the results of its directory finished.

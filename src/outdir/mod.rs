@@ -43,7 +43,8 @@ pub fn claim(dir: &Path, force: bool) -> Result<OutputLock> {
 /// warning line; the lock stays.
 pub fn clear(dir: &Path) -> Result<()> {
     let mut left = Vec::new();
-    clear_into(dir, &mut left, true)?;
+    let variants = layout::variant_dirs(dir);
+    clear_into(dir, &mut left, &variants)?;
     if !left.is_empty() {
         let names: Vec<String> = left.iter().map(|p| p.display().to_string()).collect();
         eprintln!(
@@ -55,7 +56,9 @@ pub fn clear(dir: &Path) -> Result<()> {
     Ok(())
 }
 
-fn clear_into(dir: &Path, left: &mut Vec<PathBuf>, top: bool) -> Result<()> {
+/// Removes what imsim writes from `dir` and, recursively, from its
+/// sub-directories named in `variants`; collects the rest in `left`.
+fn clear_into(dir: &Path, left: &mut Vec<PathBuf>, variants: &[String]) -> Result<()> {
     let Ok(entries) = std::fs::read_dir(dir) else { return Ok(()) };
     let mut entries: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
     entries.sort();
@@ -67,8 +70,8 @@ fn clear_into(dir: &Path, left: &mut Vec<PathBuf>, top: bool) -> Result<()> {
         let is_dir = path.symlink_metadata().is_ok_and(|m| m.is_dir());
         if layout::is_written(name) {
             if is_dir { remove_dir(&path, "old results")? } else { remove_file(&path, "old results")? }
-        } else if top && is_dir && layout::is_variant_dir(&path) {
-            clear_into(&path, left, false)?;
+        } else if is_dir && variants.iter().any(|v| v == name) {
+            clear_into(&path, left, &[])?;
             // Gone if it held nothing else.
             let _ = std::fs::remove_dir(&path);
         } else {
