@@ -14,7 +14,7 @@ pub use files::{remove_dir, remove_file, write_atomic};
 use crate::error::{Error, Result};
 use crate::runner::checkpoint;
 use lock::OutputLock;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Claims `dir` for a job that will write into it: locks it for this
 /// process's life (another process holding it is refused, naming its pid),
@@ -34,6 +34,80 @@ pub fn claim(dir: &Path, force: bool) -> Result<OutputLock> {
     }
     create_dir(dir)?;
     Ok(lock)
+}
+
+/// Empties `dir` of everything imsim writes there (results, summaries,
+/// figures, logs, checkpoints, and whole variant directories of any earlier
+/// job), for `--force`: afterwards it holds exactly what the new command
+/// writes. What imsim never writes is left in place and named in one
+/// warning line; the lock stays.
+pub fn clear(dir: &Path) -> Result<()> {
+    let mut left = Vec::new();
+    let variants = layout::variant_dirs(dir);
+    clear_into(dir, &mut left, &variants)?;
+    if !left.is_empty() {
+        let names: Vec<String> = left.iter().map(|p| p.display().to_string()).collect();
+        eprintln!(
+            "imsim: warning: --force left what imsim does not write in {}: {}",
+            dir.display(),
+            names.join(", ")
+        );
+    }
+    Ok(())
+}
+
+/// Removes what imsim writes from `dir` and, recursively, from its
+/// sub-directories named in `variants`; collects the rest in `left`.
+fn clear_into(dir: &Path, left: &mut Vec<PathBuf>, variants: &[String]) -> Result<()> {
+    let Ok(entries) = std::fs::read_dir(dir) else { return Ok(()) };
+    let mut entries: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    entries.sort();
+    for path in entries {
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+        if name == lock::LOCK_FILE {
+            continue;
+        }
+        let is_dir = path.symlink_metadata().is_ok_and(|m| m.is_dir());
+        if layout::is_written(name) {
+            if is_dir { remove_dir(&path, "old results")? } else { remove_file(&path, "old results")? }
+        } else if is_dir && variants.iter().any(|v| v == name) {
+            clear_into(&path, left, &[])?;
+            // Gone if it held nothing else.
+            let _ = std::fs::remove_dir(&path);
+        } else {
+            left.push(path);
+        }
+    }
+    Ok(())
+}
+
+/// A new, empty directory beside `dir` (same file system) in which a
+/// command builds what it will [`install`] into `dir`.
+pub fn staging(dir: &Path) -> Result<PathBuf> {
+    let name = dir.file_name().map_or_else(|| "out".into(), |n| n.to_string_lossy().to_string());
+    let staged = dir.with_file_name(format!(".{name}.imsim-{}", std::process::id()));
+    remove_dir(&staged, "an old staging directory")?;
+    create_dir(&staged)?;
+    Ok(staged)
+}
+
+/// Moves everything `staged` holds into `dir`, after emptying `dir` of what
+/// imsim writes ([`clear`]): the files marking results finished move last,
+/// so `dir` is never marked finished before it is whole. Then `staged` goes.
+pub fn install(staged: &Path, dir: &Path) -> Result<()> {
+    clear(dir)?;
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(staged)
+        .map_err(|e| Error::io("read", staged, e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    // A variant's directory moves whole; the files marking `dir` finished last.
+    entries
+        .sort_by_key(|p| (p.file_name().and_then(|n| n.to_str()).is_some_and(layout::is_marker), p.clone()));
+    for from in entries {
+        let to = dir.join(from.file_name().unwrap_or_default());
+        std::fs::rename(&from, &to).map_err(|e| Error::io("move into place", &to, e))?;
+    }
+    remove_dir(staged, "the staging directory")
 }
 
 /// Creates the directory `dir` (and its parents) where a job writes.
