@@ -5,7 +5,7 @@ pub const EVALUATIONS: &str = "evaluations.parquet";
 
 /// Rows per row group (the last one holds the rest): 2¹⁷, about 41
 /// replications of 401 evaluations × 8 tasks, so the paper matrix's
-/// 1,668,160 rows are 13 groups and a group's buffers stay near 20 MB.
+/// 1,668,160 rows are 13 groups (`imsim export` of it peaks at 38 MB).
 pub const ROW_GROUP_ROWS: usize = 1 << 17;
 
 /// The table's columns, in file order, with their Parquet types (the
