@@ -84,19 +84,23 @@ fn dot_xi<V: Lane>(a: &[F8], phi: Grid, psi: Grid) -> V {
 }
 
 /// `lanes::axpy` in every lane, y += c · g, in the lanes of `m` only (the
-/// others keep their bits; `None`: every lane).
+/// others keep their bits; `None`: every lane). The others add −0.0, which
+/// leaves every value's bits as they are (x + −0.0 = x, −0.0 included), so
+/// every lane is stored in full: no masked store (AVX2's `vmaskmovpd` is
+/// microcoded on AMD Zen 2/3).
 #[inline(always)]
 fn axpy<V: Lane>(y: &mut [F8], c: V, g: Grid, m: Option<V::Mask>) {
+    let none = V::splat(-0.0);
     for i in 0..GRID {
         let x = V::load(&g.x[i]);
         for j in 0..GRID {
             let yi = &mut y[i * GRID + j];
-            let old = V::load(yi);
-            let new = old + c * (x * V::load(&g.y[j]));
-            match m {
-                Some(m) => V::select(m, new, old).store(yi),
-                None => new.store(yi),
-            }
+            let step = c * (x * V::load(&g.y[j]));
+            let step = match m {
+                Some(m) => V::select(m, step, none),
+                None => step,
+            };
+            (V::load(yi) + step).store(yi);
         }
     }
 }
@@ -117,12 +121,13 @@ fn td_update<V: Lane>(critic: &mut [F8; NF], actor: &mut [[F8; NF]; 2], cv: V, c
     }
 }
 
-/// y += c · x in the lanes of `m` only, x stored.
+/// y += c · x in the lanes of `m` only, x stored; the others add −0.0 (see
+/// [`axpy`]).
 #[inline(always)]
 fn axpy_masked<V: Lane>(y: &mut [F8], c: V, x: &[F8], m: V::Mask) {
+    let none = V::splat(-0.0);
     for (yi, xi) in y.iter_mut().zip(x) {
-        let old = V::load(yi);
-        V::select(m, old + c * V::load(xi), old).store(yi);
+        (V::load(yi) + V::select(m, c * V::load(xi), none)).store(yi);
     }
 }
 
