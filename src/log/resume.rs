@@ -2,9 +2,16 @@
 //! ([`LogSink::save`]), how [`LogSink::resume`] rebuilds an interrupted
 //! log from the messages its checkpoint counts (or checks a finished one),
 //! and [`opener`], which opens a group's logs, new or resumed.
+//!
+//! A checkpoint never ends a chunk: it syncs the chunks ended so far and
+//! keeps the open chunk's messages itself (under [`CHUNK_SIZE`](super::writer::CHUNK_SIZE) bytes per
+//! log). A resume copies the ended chunks' messages from the file (CRCs
+//! checked) and writes the kept ones after them, through the one path every
+//! message takes, so the rebuilt file is byte for byte the file of a run
+//! that was never stopped.
 
 use super::read::{read_log, scan};
-use super::writer::{Channel, Channels, LogSink, ReplicationLog, disk, mcap_error};
+use super::writer::{Channel, Channels, LogSink, ReplicationLog, mcap_error};
 use super::{LogIdentity, LogLevel, log_path};
 use crate::error::{Error, Result};
 use crate::runner::GroupSink;
@@ -61,12 +68,16 @@ impl Channels {
     }
 }
 
-/// Where a replication's log stood at a checkpoint: what it had written and
-/// the writer's counters, so [`LogSink::resume`] can rebuild the file from
-/// its first `messages` messages and go on.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Where a replication's log stood at a checkpoint, so [`LogSink::resume`]
+/// can rebuild the file and go on: the messages written, those of them in
+/// ended chunks (in the file), the open chunk's messages (MCAP message
+/// records) and the writer's counters. [`ReplicationLog::save_state`]
+/// writes it.
+#[derive(Clone, Debug, PartialEq)]
 struct LogState {
     messages: u64,
+    completed: u64,
+    pending: Vec<u8>,
     channels: Channels,
     last_time: u64,
     last_eval: Option<EvalRecord>,
@@ -74,30 +85,23 @@ struct LogState {
 }
 
 impl LogState {
-    fn save(&self, e: &mut Encoder) {
-        e.u64(self.messages);
-        self.channels.save(e);
-        e.u64(self.last_time);
-        e.bool(self.last_eval.is_some());
-        if let Some(r) = &self.last_eval {
-            save_eval(e, r);
-        }
-        e.opt_u64(self.criterion);
-    }
-
     fn load(d: &mut Decoder) -> Decoded<Self> {
         let messages = d.u64()?;
+        let completed = d.u64()?;
+        let pending = d.bytes()?.to_vec();
         let channels = Channels::load(d)?;
         let last_time = d.u64()?;
         let last_eval = if d.bool()? { Some(load_eval(d)?) } else { None };
-        Ok(Self { messages, channels, last_time, last_eval, criterion: d.opt_u64()? })
+        Ok(Self { messages, completed, pending, channels, last_time, last_eval, criterion: d.opt_u64()? })
     }
 }
 
 impl ReplicationLog {
-    /// Rebuilds the log of `identity` from the first `state.messages`
-    /// messages of the file an interrupted run left (complete or not):
-    /// they go into a new file beside it, which then replaces it.
+    /// Rebuilds the log of `identity` as its checkpoint `state` saw it: the
+    /// messages of its ended chunks, copied from the file an interrupted run
+    /// left (complete or not), then the open chunk's messages the
+    /// checkpoint kept. They go into a new file beside it, which then
+    /// replaces it.
     fn resume(
         dir: &Path,
         level: LogLevel,
@@ -107,26 +111,38 @@ impl ReplicationLog {
         state: &LogState,
     ) -> Result<Self> {
         let path = log_path(dir, &identity);
-        let old = std::fs::read(&path).map_err(|e| {
-            Error::Input(format!("cannot resume: cannot read the interrupted log {}: {e}", path.display()))
-        })?;
         let part = path.with_extension("mcap.part");
         let mut log = Self::open(path.clone(), &part, level, log_every, identity, config_json)?;
-        let short = |read: u64| {
-            Error::Input(format!(
-                "cannot resume: {} holds {read} readable messages, its checkpoint counts {}",
-                path.display(),
-                state.messages
-            ))
-        };
-        log.copy_from(&old, state.messages, &part, short)?;
-        if !log.channels.take_counters(&state.channels) {
-            return Err(Error::Input(format!(
-                "cannot resume: {} does not match its checkpoint's channels",
-                path.display()
-            )));
+        // A log whose first chunk had not ended holds nothing the checkpoint lacks.
+        if state.completed > 0 {
+            let old = std::fs::read(&path).map_err(|e| {
+                Error::Input(format!(
+                    "cannot resume: cannot read the interrupted log {}: {e}",
+                    path.display()
+                ))
+            })?;
+            let short = |read: u64| {
+                Error::Input(format!(
+                    "cannot resume: {} holds {read} readable messages in ended chunks, its checkpoint counts {}",
+                    path.display(),
+                    state.completed
+                ))
+            };
+            log.copy_from(&old, state.completed, short)?;
         }
-        log.messages = state.messages;
+        let mismatch = |what: &str| {
+            Error::Input(format!("cannot resume: {} does not match its checkpoint's {what}", path.display()))
+        };
+        if log.completed != state.completed || !log.pending.is_empty() {
+            return Err(mismatch("chunks"));
+        }
+        log.replay(&state.pending)?;
+        if log.messages != state.messages {
+            return Err(mismatch("message count"));
+        }
+        if !log.channels.take_counters(&state.channels) {
+            return Err(mismatch("channels"));
+        }
         log.last_time = state.last_time;
         log.last_eval = state.last_eval;
         log.criterion = state.criterion;
@@ -166,7 +182,7 @@ impl ReplicationLog {
         let part = path.with_extension("mcap.part");
         let mut log = Self::open(path.clone(), &part, level, log_every, identity, config_json)?;
         let copied = log
-            .copy_from(&old, messages, &part, |read| {
+            .copy_from(&old, messages, |read| {
                 lost(format!("holds {read} readable messages of the {messages} its checkpoint counts"))
             })
             .and_then(|()| log.close_file());
@@ -178,10 +194,10 @@ impl ReplicationLog {
     }
 
     /// Copies the first `n` messages of `old` (an MCAP file's bytes, chunk
-    /// CRCs checked) into this new log, being written at `at`. Fewer
-    /// readable messages are the error `short(read)`; a message on a
-    /// channel this log does not have is an error too.
-    fn copy_from(&mut self, old: &[u8], n: u64, at: &Path, short: impl Fn(u64) -> Error) -> Result<()> {
+    /// CRCs checked) into this new log. Fewer readable messages are the
+    /// error `short(read)`; a message on a channel this log does not have
+    /// is an error too.
+    fn copy_from(&mut self, old: &[u8], n: u64, short: impl Fn(u64) -> Error) -> Result<()> {
         let ours = self.channels.topics();
         let mut theirs: BTreeMap<u16, String> = BTreeMap::new();
         let (mut read, mut failed) = (0u64, None);
@@ -205,8 +221,8 @@ impl ReplicationLog {
                         )));
                         return false;
                     }
-                    if let Err(e) = self.writer.write_to_known_channel(&header, &data) {
-                        failed = Some(mcap_error(at, disk(e)));
+                    if let Err(e) = self.put(&header, &data) {
+                        failed = Some(e);
                         return false;
                     }
                     read += 1;
@@ -223,14 +239,42 @@ impl ReplicationLog {
         }
     }
 
-    fn state(&self) -> LogState {
-        LogState {
-            messages: self.messages,
-            channels: self.channels,
-            last_time: self.last_time,
-            last_eval: self.last_eval,
-            criterion: self.criterion,
+    /// Writes the open chunk's messages of a checkpoint (`pending`, the
+    /// records [`ReplicationLog::put`] kept) after the copied ones. A
+    /// record that does not parse is a damaged checkpoint.
+    fn replay(&mut self, pending: &[u8]) -> Result<()> {
+        let mut rest = pending;
+        while !rest.is_empty() {
+            let Some((op, body, next)) = split_record(rest) else {
+                return Err(Error::Input(format!(
+                    "cannot resume: the checkpoint of {} holds a damaged message",
+                    self.path.display()
+                )));
+            };
+            let Ok(Record::Message { header, data }) = mcap::parse_record(op, body) else {
+                return Err(Error::Input(format!(
+                    "cannot resume: the checkpoint of {} holds a record that is not a message",
+                    self.path.display()
+                )));
+            };
+            self.put(&header, &data)?;
+            rest = next;
         }
+        Ok(())
+    }
+
+    /// Writes what [`LogState::load`] reads.
+    fn save_state(&self, e: &mut Encoder) {
+        e.u64(self.messages);
+        e.u64(self.completed);
+        e.bytes(&self.pending);
+        self.channels.save(e);
+        e.u64(self.last_time);
+        e.bool(self.last_eval.is_some());
+        if let Some(r) = &self.last_eval {
+            save_eval(e, r);
+        }
+        e.opt_u64(self.criterion);
     }
 }
 
@@ -278,8 +322,9 @@ impl LogSink {
         Ok(sink)
     }
 
-    /// For a checkpoint: makes every message written so far durable (ends
-    /// each file's chunk and syncs it) and writes the state
+    /// For a checkpoint: makes every message written so far durable (each
+    /// file's ended chunks synced, its open chunk's messages, under
+    /// [`CHUNK_SIZE`](super::writer::CHUNK_SIZE) bytes, in the state) and writes the state
     /// [`LogSink::resume`] needs. Returns the first error met while writing.
     pub fn save(&mut self, e: &mut Encoder) -> Result<()> {
         if let Some(err) = self.error.take() {
@@ -294,10 +339,21 @@ impl LogSink {
         e.u64(self.logs.len() as u64);
         for log in &mut self.logs {
             log.sync()?;
-            log.state().save(e);
+            log.save_state(e);
         }
         Ok(())
     }
+}
+
+/// The first record of `bytes` (MCAP records one after the other: opcode,
+/// little-endian length, body): its opcode, its body and the bytes after
+/// it; `None` if it is cut short.
+fn split_record(bytes: &[u8]) -> Option<(u8, &[u8], &[u8])> {
+    let (&op, rest) = bytes.split_first()?;
+    let (len, rest) = rest.split_first_chunk::<8>()?;
+    let len = usize::try_from(u64::from_le_bytes(*len)).ok().filter(|&n| n <= rest.len())?;
+    let (body, next) = rest.split_at(len);
+    Some((op, body, next))
 }
 
 impl GroupSink for LogSink {
@@ -336,4 +392,33 @@ where
             Some(d) => LogSink::resume(&dir, &params, level, log_every, ids, d),
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::split_record;
+    use crate::log::writer::push_record;
+    use mcap::records::{MessageHeader, Record};
+
+    #[test]
+    fn kept_records_parse_back_into_the_messages_and_a_cut_one_is_refused() {
+        let header = |sequence| MessageHeader { channel_id: 3, sequence, log_time: 7, publish_time: 7 };
+        let mut kept = Vec::new();
+        push_record(&mut kept, &header(1), b"{\"a\":1}");
+        push_record(&mut kept, &header(2), b"");
+        let mut rest = &kept[..];
+        let mut got = Vec::new();
+        while let Some((op, body, next)) = split_record(rest) {
+            let Ok(Record::Message { header, data }) = mcap::parse_record(op, body) else {
+                panic!("not a message")
+            };
+            got.push((header, data.into_owned()));
+            rest = next;
+        }
+        assert!(rest.is_empty());
+        assert_eq!(got, vec![(header(1), b"{\"a\":1}".to_vec()), (header(2), Vec::new())]);
+        assert!(split_record(&kept[..kept.len() - 1]).is_some(), "the first record is whole");
+        assert!(split_record(&kept[..20]).is_none());
+        assert!(split_record(&kept[..5]).is_none());
+    }
 }

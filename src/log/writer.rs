@@ -2,9 +2,10 @@
 //! the batch drains them.
 //!
 //! Every file of a sink stays open until [`LogSink::finish`] (one file
-//! descriptor, one chunk buffer of at most [`CHUNK_SIZE`] bytes and one zstd
-//! context each), so one sink can log as many replications as the process
-//! may open files (`ulimit -n`; a file that cannot be created says so).
+//! descriptor, one zstd context and the open chunk's messages, under
+//! [`CHUNK_SIZE`] bytes, each), so one sink can log as many replications as
+//! the process may open files (`ulimit -n`; a file that cannot be created
+//! says so).
 //! `imsim run` makes one sink per group (`--group-size`, default 64), so at
 //! most group size × threads files are open at once. What is written never
 //! depends on it. What a checkpoint keeps of a log, and a log rebuilt
@@ -30,8 +31,13 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
-/// Uncompressed bytes per chunk: 256 KiB (the `mcap` default is 1 MiB; a
-/// quarter of it holds less memory per open log and compresses as well).
+/// Uncompressed bytes of messages per chunk: 256 KiB (the `mcap` default is
+/// 1 MiB; a quarter of it holds less memory per open log and compresses as
+/// well). imsim ends a chunk itself, right after the message that brings
+/// the MCAP records of the chunk's messages to this many bytes or more (the
+/// writer's own cut is off, and nothing else ends a chunk), so where chunks
+/// end, and hence every byte of a log, depends on its messages alone: not
+/// on checkpoints, groups, threads, shards or interruptions.
 pub const CHUNK_SIZE: u64 = 256 * 1024;
 
 /// zstd level of the chunks (0: the library default, 3).
@@ -49,6 +55,20 @@ pub(super) struct Channel {
     pub(super) sequence: u32,
 }
 
+/// Appends the MCAP message record of `header` and `data` (opcode, length,
+/// header fields, payload, little-endian) to `buf`, as a chunk holds it.
+pub(super) fn push_record(buf: &mut Vec<u8>, header: &MessageHeader, data: &[u8]) {
+    // Channel id, sequence, log time and publish time: 2 + 4 + 8 + 8 bytes.
+    let len = 22 + data.len() as u64;
+    buf.push(mcap::records::op::MESSAGE);
+    buf.extend_from_slice(&len.to_le_bytes());
+    buf.extend_from_slice(&header.channel_id.to_le_bytes());
+    buf.extend_from_slice(&header.sequence.to_le_bytes());
+    buf.extend_from_slice(&header.log_time.to_le_bytes());
+    buf.extend_from_slice(&header.publish_time.to_le_bytes());
+    buf.extend_from_slice(data);
+}
+
 /// The open log of one replication.
 pub(super) struct ReplicationLog {
     pub(super) path: PathBuf,
@@ -58,6 +78,15 @@ pub(super) struct ReplicationLog {
     file: File,
     /// Messages written.
     pub(super) messages: u64,
+    /// Messages in the chunks ended so far, all in the file (the others are
+    /// in `pending`).
+    pub(super) completed: u64,
+    /// The messages of the open chunk, each as the MCAP message record the
+    /// chunk holds (uncompressed): what a checkpoint keeps of them, as the
+    /// file does not hold them readably until the chunk ends.
+    pub(super) pending: Vec<u8>,
+    /// `completed` when the file was last synced.
+    synced: u64,
     pub(super) channels: Channels,
     /// Simulated time of the last message written.
     pub(super) last_time: u64,
@@ -164,16 +193,37 @@ impl ReplicationLog {
         Ok(log)
     }
 
-    /// Ends the current chunk and makes everything written so far durable,
-    /// so that a reader of the file finds every message written.
-    /// Before the first message it does nothing: the open chunk holds only
-    /// schemas and channels, and ending it would leave a chunk with no message.
+    /// Makes the chunks ended so far durable (each was handed to the
+    /// operating system when it ended), if one ended since the last sync.
+    /// The open chunk is left open: its messages are in `pending`, which a
+    /// checkpoint keeps.
     pub(super) fn sync(&mut self) -> Result<()> {
-        if self.messages == 0 {
+        if self.completed == self.synced {
             return Ok(());
         }
-        self.writer.flush().map_err(|e| mcap_error(&self.path, disk(e)))?;
-        self.file.sync_data().map_err(|e| mcap_error(&self.path, e))
+        self.file.sync_data().map_err(|e| mcap_error(&self.path, e))?;
+        self.synced = self.completed;
+        Ok(())
+    }
+
+    /// Writes one message into the open chunk and keeps its record in
+    /// `pending`; ends the chunk once its messages' records take
+    /// [`CHUNK_SIZE`] bytes or more. Every message of a log, new, copied or
+    /// replayed on resume, goes through here, so its chunks end at the same
+    /// messages however the log was made.
+    pub(super) fn put(&mut self, header: &MessageHeader, data: &[u8]) -> Result<()> {
+        let fail = |e| mcap_error(&self.path, disk(e));
+        self.writer.write_to_known_channel(header, data).map_err(fail)?;
+        push_record(&mut self.pending, header, data);
+        self.messages += 1;
+        if self.pending.len() as u64 >= CHUNK_SIZE {
+            // Ends the chunk, writes its message indexes and flushes the
+            // buffer: every ended chunk is in the file.
+            self.writer.flush().map_err(|e| mcap_error(&self.path, disk(e)))?;
+            self.completed = self.messages;
+            self.pending.clear();
+        }
+        Ok(())
     }
 
     /// Opens a new file at `at` for the log of `identity` (whose final path
@@ -204,7 +254,8 @@ impl ReplicationLog {
             .compression(Some(Compression::Zstd))
             .compression_threads(0)
             .compression_level(LEVEL)
-            .chunk_size(Some(CHUNK_SIZE))
+            // imsim ends chunks itself (`put`).
+            .chunk_size(None)
             .create(BufWriter::new(file))
             .map_err(fail)?;
         // The metadata record first: it lives outside chunks, so the writer ends
@@ -260,6 +311,9 @@ impl ReplicationLog {
             writer,
             file: handle,
             messages: 0,
+            completed: 0,
+            pending: Vec::new(),
+            synced: 0,
             channels: Channels { eval, eval_trial, events, trial, joints, scene },
             last_time: sim_time(0),
             last_eval: None,
@@ -284,10 +338,10 @@ impl ReplicationLog {
             log_time: t,
             publish_time: t,
         };
-        self.writer
-            .write_to_known_channel(&header, &self.buf)
-            .map_err(|e| mcap_error(&self.path, disk(e)))?;
-        self.messages += 1;
+        let buf = std::mem::take(&mut self.buf);
+        let put = self.put(&header, &buf);
+        self.buf = buf;
+        put?;
         Ok(Channel { sequence: channel.sequence.wrapping_add(1), ..channel })
     }
 

@@ -8,9 +8,9 @@
 //! hash of the job it belongs to (the manifest's, see [`job_hash`]), the
 //! payload's length and checksum, then the payload: the state of every
 //! replication of the group (every component, both random streams) and the
-//! state of its record sink (e.g. how many messages each log holds). A
-//! manifest that was edited or replaced no longer matches its group files
-//! and is refused.
+//! state of its record sink (e.g. how many messages each log holds, and
+//! the messages of its open chunk). A manifest that was edited or replaced
+//! no longer matches its group files and is refused.
 
 use crate::error::{Error, Result};
 use crate::outdir::layout::finished_by;
@@ -24,8 +24,10 @@ use std::path::{Path, PathBuf};
 const MAGIC: &[u8; 8] = b"IMSIMCKP";
 
 /// The layout of group files this build writes and reads (3: the job hash
-/// in the header, the message counts of finished logs in the payload).
-pub const FORMAT_VERSION: u32 = 3;
+/// in the header, the message counts of finished logs in the payload; 4:
+/// each open log's messages since its last ended chunk, as the file shows
+/// only ended chunks).
+pub const FORMAT_VERSION: u32 = 4;
 
 /// Bytes before the payload: magic, version, job hash, length, checksum.
 const HEADER: usize = 8 + 4 + 8 + 8 + 8;
