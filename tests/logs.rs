@@ -21,8 +21,9 @@ use std::path::{Path, PathBuf};
 ///     IMSIM_PRINT_GOLDEN=1 cargo test golden_log -- --nocapture
 /// (Changed by issue 13 from 0xba4c307448b6ee17: the `/eval/trial` messages;
 /// by issue 25 from 0x69c1c083c33225ca: `/arm/scene` rings and labels the
-/// selected object, the arm is dark blue, unselected discs fainter.)
-const GOLDEN_LOG_DIGEST: u64 = 0x3a64212340a8cbb8;
+/// selected object, the arm is dark blue, unselected discs fainter, and a
+/// scene at the run's start, at every level.)
+const GOLDEN_LOG_DIGEST: u64 = 0x449604e28e21cc50;
 
 /// Sends every record to two sinks.
 struct Tee<'a>(&'a mut dyn RecordSink, &'a mut dyn RecordSink);
@@ -193,6 +194,10 @@ fn reading_back_gives_exactly_the_records_the_run_produced() {
         }
         let moves = &history.moves[i];
         assert!(!moves.is_empty() && moves.iter().all(|m| m.trial % 50 == 0), "one trial in 50");
+        // First the run-start scene: the objects, none selected.
+        let (t0, start) = scenes.remove(0);
+        assert_eq!(t0, sim_time(0));
+        assert!(start.entities[1].cylinders.iter().all(|c| c.color.unwrap().a < 1.0), "none selected");
         assert_eq!((joints.len(), scenes.len()), (moves.len(), moves.len()));
         for ((m, (tj, j)), (ts, s)) in moves.iter().zip(&joints).zip(&scenes) {
             assert_eq!((*tj, *ts), (sim_time(m.moves_total), sim_time(m.moves_total)));
@@ -210,14 +215,17 @@ fn reading_back_gives_exactly_the_records_the_run_produced() {
 }
 
 #[test]
-fn summary_logs_hold_only_evaluations_and_events() {
+fn summary_logs_hold_evaluations_events_and_the_run_start_scene() {
     let dir = scratch("logs-summary");
     let params = params_every(100);
     let inits = [init(0, Condition::Sp, 0.05, 0, 300)];
     let (history, paths) = run_logged(&dir, &params, &inits, &[0], LogLevel::Summary, 1000);
     let log = read_log(&paths[0]).unwrap();
     let topics: Vec<&str> = log.channels.iter().map(|c| c.topic.as_str()).collect();
-    assert_eq!(topics, ["/eval", "/eval/trial", "/events"]);
+    assert_eq!(topics, ["/eval", "/eval/trial", "/events", "/arm/scene"]);
+    // One scene, at the run's start (issue 25: the 3D panel is never empty).
+    let scene = log.channels.iter().find(|c| c.topic == "/arm/scene").unwrap();
+    assert_eq!((scene.messages, scene.first_time), (1, Some(imsim::log::EPOCH_NS)));
     assert_eq!(log.evals, history.evals[0]);
     assert!(log.trials.is_empty() && history.trials[0].is_empty());
     assert_eq!(paths[0], log_path(&dir, &log.identity));

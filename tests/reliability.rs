@@ -244,7 +244,13 @@ fn resume_checks_the_logs_of_finished_worlds_and_rebuilds_or_refuses() {
         match damage {
             0 => std::fs::remove_file(&log).unwrap(),
             1 => std::fs::write(&log, b"").unwrap(),
-            _ => std::fs::write(&log, &bytes[..bytes.len() / 2]).unwrap(),
+            // Cut in the middle of its last chunk: messages are lost.
+            _ => {
+                let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+                let last = summary.chunk_indexes.iter().max_by_key(|c| c.chunk_start_offset).unwrap();
+                let cut = (last.chunk_start_offset + last.chunk_length / 2) as usize;
+                std::fs::write(&log, &bytes[..cut]).unwrap()
+            }
         }
         let resumed = imsim(&["resume", out.to_str().unwrap()]);
         assert_refused(&resumed, "rep-1.mcap, the log of a replication that had finished", name);

@@ -8,6 +8,7 @@ use ::foxglove::messages::{
     Quaternion, SceneEntity, SceneUpdate, TextPrimitive, Timestamp, Vector3, line_primitive, log,
 };
 use imsim_systems::Params;
+use imsim_systems::components::Model;
 use imsim_systems::params::TaskClass;
 use imsim_systems::records::MoveRecord;
 
@@ -86,10 +87,19 @@ fn circle(x: f64, y: f64, r: f64) -> Vec<Point3> {
         .collect()
 }
 
+/// The scene at a run's start, at every log level: the objects, none
+/// selected, and the arm at the configured start posture (`arm.start_deg`).
+pub fn start_scene(params: &Params) -> SceneUpdate {
+    let angles = params.arm.start_deg;
+    let (elbow, hand) = Model::new(params).geometry.forward(angles);
+    let rest = MoveRecord { trial: 0, moves_total: 0, move_in_trial: 0, task: 0, angles, elbow, hand };
+    scene(params, &rest, None)
+}
+
 /// The scene after move `m`: entity `arm`, a line strip base → elbow → hand,
 /// and entity `objects`, one flat disc per object coloured by class with the
-/// selected task's highlighted, all in frame [`FRAME`].
-pub fn scene(params: &Params, m: &MoveRecord) -> SceneUpdate {
+/// `selected` task's (if any) ringed and labelled, all in frame [`FRAME`].
+pub fn scene(params: &Params, m: &MoveRecord, selected: Option<usize>) -> SceneUpdate {
     let ts = timestamp(sim_time(m.moves_total));
     let entity = |id: &str| SceneEntity {
         timestamp: Some(ts),
@@ -114,8 +124,8 @@ pub fn scene(params: &Params, m: &MoveRecord) -> SceneUpdate {
         }],
         ..entity("arm")
     };
-    let selected = params.objects.get(usize::from(m.task));
-    let ring = selected.map(|o| LinePrimitive {
+    let chosen = selected.and_then(|t| params.objects.get(t));
+    let ring = chosen.map(|o| LinePrimitive {
         r#type: line_primitive::Type::LineStrip as i32,
         pose: Some(pose_at(0.0, 0.0)),
         thickness: 0.012,
@@ -134,18 +144,18 @@ pub fn scene(params: &Params, m: &MoveRecord) -> SceneUpdate {
                 size: Some(Vector3 { x: 2.0 * o.r, y: 2.0 * o.r, z: 0.001 }),
                 bottom_scale: 1.0,
                 top_scale: 1.0,
-                color: Some(object_color(o.class, t == usize::from(m.task))),
+                color: Some(object_color(o.class, Some(t) == selected)),
             })
             .collect(),
         lines: ring.into_iter().collect(),
-        texts: selected
+        texts: chosen
             .map(|o| TextPrimitive {
                 pose: Some(pose_at(o.x, o.y + o.r + 0.06)),
                 billboard: true,
                 font_size: 14.0,
                 scale_invariant: true,
                 color: Some(SELECTED_RING),
-                text: format!("T{} selected", m.task),
+                text: format!("T{} selected", selected.unwrap_or_default()),
             })
             .into_iter()
             .collect(),
@@ -193,7 +203,7 @@ mod tests {
     #[test]
     fn the_scene_draws_the_arm_and_highlights_the_selected_object() {
         let params = Params::default();
-        let s = scene(&params, &record());
+        let s = scene(&params, &record(), Some(2));
         let arm = &s.entities[0];
         assert_eq!(arm.lines[0].points.len(), 3);
         assert_eq!(arm.lines[0].points[2], point(-0.35, 0.85));
@@ -210,6 +220,12 @@ mod tests {
         assert!(objects.lines[0].points.iter().all(|p| (d(p) - (o.r + 0.02)).abs() < 1e-12));
         assert_eq!(objects.texts[0].text, "T2 selected");
         assert_ne!(arm.lines[0].color, Some(SELECTED_RING));
+        // At the run's start nothing is selected; the arm is at the start posture.
+        let rest = start_scene(&params);
+        assert!(rest.entities[1].lines.is_empty() && rest.entities[1].texts.is_empty());
+        assert!(rest.entities[1].cylinders.iter().all(|c| c.color.unwrap().a < 1.0));
+        let (_, hand) = Model::new(&params).geometry.forward(params.arm.start_deg);
+        assert_eq!(rest.entities[0].lines[0].points[2], point(hand[0], hand[1]));
         assert!(s.entities.iter().all(|e| e.frame_id == FRAME));
     }
 }

@@ -11,7 +11,7 @@
 //! depends on it. What a checkpoint keeps of a log, and a log rebuilt
 //! from it on resume, are in [`super::resume`].
 
-use super::foxglove::{EVENTS_TOPIC, JOINTS_TOPIC, SCENE_TOPIC, event, joints, scene};
+use super::foxglove::{EVENTS_TOPIC, JOINTS_TOPIC, SCENE_TOPIC, event, joints, scene, start_scene};
 use super::messages::{
     EVAL_TOPIC, EVAL_TRIAL_TOPIC, EVALUATION_SCHEMA, EVALUATION_SCHEMA_NAME, EVALUATION_TRIAL_SCHEMA,
     EVALUATION_TRIAL_SCHEMA_NAME, Evaluation, EvaluationTrial, TRIAL_SCHEMA, TRIAL_SCHEMA_NAME, TRIAL_TOPIC,
@@ -190,6 +190,10 @@ impl ReplicationLog {
             params.objects.len()
         );
         log.write_event(sim_time(0), start)?;
+        if let Some(s) = log.channels.scene {
+            let rest = start_scene(params);
+            log.channels.scene = Some(log.write_proto(s, sim_time(0), &rest)?);
+        }
         Ok(log)
     }
 
@@ -297,14 +301,15 @@ impl ReplicationLog {
         } else {
             None
         };
-        let (joints, scene) = if level >= LogLevel::Steps {
-            (
-                Some(add_foxglove_channel::<JointStates>(&mut writer, JOINTS_TOPIC).map_err(fail)?),
-                Some(add_foxglove_channel::<SceneUpdate>(&mut writer, SCENE_TOPIC).map_err(fail)?),
-            )
+        // The scene at every level (its run-start message draws the objects
+        // and the start posture, so the 3D panel is never empty); the joints
+        // of sampled trials at `steps` only.
+        let joints = if level >= LogLevel::Steps {
+            Some(add_foxglove_channel::<JointStates>(&mut writer, JOINTS_TOPIC).map_err(fail)?)
         } else {
-            (None, None)
+            None
         };
+        let scene = Some(add_foxglove_channel::<SceneUpdate>(&mut writer, SCENE_TOPIC).map_err(fail)?);
         Ok(Self {
             path,
             identity,
@@ -393,7 +398,8 @@ impl ReplicationLog {
         let t = sim_time(r.moves_total);
         if let (Some(j), Some(s)) = (self.channels.joints, self.channels.scene) {
             self.channels.joints = Some(self.write_proto(j, t, &joints(r))?);
-            self.channels.scene = Some(self.write_proto(s, t, &scene(params, r))?);
+            self.channels.scene =
+                Some(self.write_proto(s, t, &scene(params, r, Some(usize::from(r.task))))?);
         }
         Ok(())
     }

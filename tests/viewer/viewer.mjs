@@ -128,8 +128,11 @@ try {
   commonChecks(start, startNs, "at the start");
   await csvChecks(page, "at the start");
   check(start.log.includes("run start:"), "at the start: the Log panel shows the run-start event");
-  // Not a vacuous check below: before the first scene message, frame `world` does not exist yet.
-  console.log(`info at the start: the 3D panel reports ${start.scene.errors.length} error(s) (no scene yet): ${start.scene.errors.join(" | ")}`);
+  // Issue 25: every log has a scene at its start (the objects, the start
+  // posture), so the 3D panel has no frame error even before the first
+  // sampled trial, and on a summary log.
+  check(start.scene.errors.length === 0, "at the start: the 3D panel has no frame error", start.scene.errors.join(" | "));
+  check(start.scene.armPixels >= 40, "at the start: the 3D panel draws the arm at its start posture", `${start.scene.armPixels} arm pixels`);
 
   // 2. Seeked to the end (the `time=` parameter), where the 3D panel draws the
   // last sampled trial and the Log panel shows the run-end event.
