@@ -190,10 +190,7 @@ fn an_interrupted_shard_resumes_and_merges_to_the_same_results() {
     assert!(stderr(&halt).contains(&format!("imsim resume {}", stopped.display())));
     let out = dir.join("out");
     refused(&[parts[0].clone(), stopped.clone()], &out, "unfinished: shard 2/2");
-    // The same command again is refused (the sbatch script resumes instead).
-    let again = experiment(&file, &stopped, &["--shard", "2/2"]);
-    assert_eq!(again.status.code(), Some(2));
-    assert!(stderr(&again).contains("holds an interrupted run; continue it with `imsim resume"));
+    // (The same command again would resume it too: issue_23_idempotent_shard.rs.)
     ok(&["resume", stopped.to_str().unwrap()]);
     let m = merge(&[parts[0].clone(), stopped], &out);
     assert!(m.status.success(), "{}", stderr(&m));

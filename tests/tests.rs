@@ -9,6 +9,7 @@ mod determinism;
 mod experiment;
 mod golden;
 mod issue_13_viewer_logs;
+mod issue_23_idempotent_shard;
 mod issue_23_reliability;
 mod logs;
 mod reliability;

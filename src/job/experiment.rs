@@ -37,7 +37,82 @@ pub struct ExperimentJob {
     pub checkpoint_every: u64,
 }
 
+/// What a shard (`imsim experiment --shard K/N`) finds in its output
+/// directory when it is started: see [`ExperimentJob::rerun`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Rerun {
+    /// No shard there: start it (the directory is claimed as for any job).
+    Start,
+    /// Its own interrupted checkpoint: resume it.
+    Resume,
+    /// Itself, finished: nothing to do.
+    Finished,
+}
+
 impl ExperimentJob {
+    /// What to do when this job, shard `shard`, is started in `out` without
+    /// `--force`, its lock held: resume the interrupted checkpoint of the
+    /// same shard of the same experiment (its [`shard::experiment_hash`]:
+    /// content and overrides, never the file's path; the manifest's job,
+    /// checked as `imsim resume` checks it, is the one resumed); nothing to
+    /// do when `shard.json` says the same shard of the same experiment, by
+    /// this imsim, is finished; start when there is no shard. Anything else
+    /// (another experiment's shard or checkpoint, another K/N, another
+    /// imsim's shard, an unfinished shard whose checkpoint is gone) is
+    /// refused, one line, nothing touched.
+    pub(super) fn rerun(&self, out: &Path, shard: Shard) -> Result<Rerun> {
+        let hash = shard::experiment_hash(&self.experiment)?;
+        let dir = out.display();
+        let refuse =
+            |holds: String, remedy: &str| Err(Error::Input(format!("{dir} holds {holds}: {remedy}")));
+        // Another shard's description, against this one's.
+        let other = |s: Shard, theirs: &str| {
+            if theirs == hash {
+                format!("shard {s} of this experiment, not shard {shard}")
+            } else {
+                format!(
+                    "shard {s} of another experiment (hash {theirs}), not shard {shard} of this one (hash {hash})"
+                )
+            }
+        };
+        if checkpoint::manifest_file(&checkpoint::dir_of(out)).exists() {
+            let what = match super::Job::from_manifest(out)? {
+                super::Job::Experiment(e) => match e.shard {
+                    Some(s) => {
+                        let theirs = shard::experiment_hash(&e.experiment)?;
+                        if s == shard && theirs == hash {
+                            return Ok(Rerun::Resume);
+                        }
+                        format!("an interrupted {}", other(s, &theirs))
+                    }
+                    None => "an interrupted `imsim experiment`".to_string(),
+                },
+                super::Job::Run(_) => "an interrupted `imsim run`".to_string(),
+            };
+            return refuse(
+                what,
+                &format!("continue it with `imsim resume {dir}`, or pass --force to start over"),
+            );
+        }
+        let Some(there) = ShardManifest::read(out)? else { return Ok(Rerun::Start) };
+        let version = env!("CARGO_PKG_VERSION");
+        let replace = "pass --force to replace it, or choose another --out";
+        if there.experiment != hash || there.shard != shard {
+            refuse(other(there.shard, &there.experiment), replace)
+        } else if there.imsim_version != version {
+            let what = format!(
+                "shard {shard} of this experiment as imsim {} ran it (this is {version})",
+                there.imsim_version
+            );
+            refuse(what, "pass --force to run it again with this imsim, or choose another --out")
+        } else if !there.finished {
+            let what = format!("shard {shard} of this experiment unfinished, and its checkpoint is gone");
+            refuse(what, "pass --force to start it over")
+        } else {
+            Ok(Rerun::Finished)
+        }
+    }
+
     /// With `--force`: every variant's checkpoints, finished marker and logs go.
     pub(super) fn clear(&self, out: &Path) -> Result<()> {
         for share in shard::shares(&self.experiment, 0..shard::total(&self.experiment)) {

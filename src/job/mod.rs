@@ -17,6 +17,7 @@ pub mod shard;
 
 pub use execution::Execution;
 pub use experiment::ExperimentJob;
+use experiment::Rerun;
 pub use run::RunJob;
 
 use crate::error::{Error, Result};
@@ -45,6 +46,13 @@ impl Job {
     /// process gets an error naming the holder), refuses a directory holding
     /// finished results or an interrupted job (unless `force`, which clears
     /// them), writes the manifest, then executes it.
+    ///
+    /// A shard (`experiment --shard K/N`) run again is idempotent, so that
+    /// any scheduler can simply re-run a task: it resumes its own
+    /// interrupted checkpoint, does nothing when `out` holds it finished
+    /// (the same experiment hash, K/N and imsim), and refuses anything else
+    /// in `out` (another experiment's shard, another K/N) unless `force`
+    /// (`ExperimentJob::rerun`).
     pub fn start(
         &self,
         out: &Path,
@@ -52,6 +60,28 @@ impl Job {
         threads: Option<u32>,
         halt_after: Option<u64>,
     ) -> Result<()> {
+        if let Job::Experiment(job) = self
+            && let Some(shard) = job.shard
+            && !force
+        {
+            let lock = outdir::lock::OutputLock::acquire(out)?;
+            match job.rerun(out, shard)? {
+                Rerun::Finished => {
+                    crate::outln!(
+                        "{}: shard {shard} of this experiment is already finished (shard.json): nothing to do",
+                        out.display()
+                    );
+                    return Ok(());
+                }
+                Rerun::Resume => {
+                    crate::outln!("{}: shard {shard} was interrupted: resuming it", out.display());
+                    return Job::resume_locked(out, threads, halt_after);
+                }
+                // `claim` below takes the lock again and refuses, as for
+                // any job, what is not a shard.
+                Rerun::Start => drop(lock),
+            }
+        }
         self.check_memory(threads)?;
         let _lock = outdir::claim(out, force)?;
         if force {
@@ -67,6 +97,11 @@ impl Job {
     /// and refuses one that cannot fit this machine's memory.
     pub fn resume(out: &Path, threads: Option<u32>, halt_after: Option<u64>) -> Result<()> {
         let _lock = if out.is_dir() { Some(outdir::lock::OutputLock::acquire(out)?) } else { None };
+        Job::resume_locked(out, threads, halt_after)
+    }
+
+    /// [`Job::resume`] once the caller holds `out`'s lock.
+    fn resume_locked(out: &Path, threads: Option<u32>, halt_after: Option<u64>) -> Result<()> {
         let job = Job::from_manifest(out)?;
         let hash = checkpoint::job_hash(&job);
         checkpoint::check_job_files(out, hash)?;
