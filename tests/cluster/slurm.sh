@@ -1,20 +1,29 @@
 #!/usr/bin/env bash
-# The real-Slurm test (issue 15), run by .ci/run after the test suite and
-# tests/cluster/aarch64.sh. It starts a single-node Slurm cluster (munged,
-# slurmctld, slurmd from Debian's packages, every file in a temporary
-# directory), submits the shipped examples/slurm scripts unchanged for
+# The real-Slurm test (issues 15 and 23), run by .ci/run after the test
+# suite and tests/cluster/aarch64.sh. It starts a single-node Slurm cluster
+# (munged, slurmctld, slurmd from Debian's packages, every file in a
+# temporary directory; no DependencyParameters, so the merge job is
+# cancelled by submit.sh's own --kill-on-invalid-dep) and submits the
+# shipped examples/slurm scripts unchanged, with SBATCH_EXPORT=NONE, for
 # tests/cluster/experiment.toml (reduced: --trials 3000 --replications 3,
-# 4 array tasks), with shard 1 run by the cross-built aarch64 binary under
-# qemu, waits
-# for the merge job, runs the same experiment on one machine and compares
-# the two directories byte for byte (diff -r, all but the lock file: every CSV, JSON, figure and
-# MCAP log). The daemons it started are stopped by pid on exit.
+# checkpointed every 1,000 trials, so longer than one checkpoint interval;
+# 4 array tasks), shard 1 run by the cross-built aarch64 binary under qemu.
+# Then the recovery path of docs/cluster.md: task 3 stops once midway (as
+# a preempted or cancelled task does: the wrapper adds --halt-after, and it
+# exits 130 with its checkpoint), which fails the array and cancels the
+# merge; submit.sh run again finishes the pipeline (tasks 1, 2 and 4
+# already finished, task 3 resumed, then the merge). The merged directory
+# is compared byte for byte (diff -r, all but the lock file: every CSV,
+# JSON, figure and MCAP log) with the same experiment run on one machine.
+# Last, a submission with another --seed into the same IMSIM_OUT: every
+# task refuses the stale shard, touching nothing, and the merge is
+# cancelled. The daemons it started are stopped by pid on exit.
 #
 # In CI (CI=true) a cluster that cannot start is a failure with the reason;
 # elsewhere, without root or Slurm, it says so and skips.
 #
-# Environment: IMSIM_BIN (x86-64 imsim, default target/debug/imsim from
-# `cargo test`), IMSIM_AARCH64_BIN (default
+# Environment: IMSIM_BIN (x86-64 imsim, default $CARGO_TARGET_DIR/debug/imsim,
+# target/ when unset, from `cargo test`), IMSIM_AARCH64_BIN (default
 # target/aarch64-unknown-linux-gnu/debug/imsim from tests/cluster/aarch64.sh),
 # IMSIM_SLURM_PORT (slurmctld's port, default 16817; slurmd uses the next).
 set -euo pipefail
@@ -34,7 +43,7 @@ cannot() {
     exit 0
 }
 
-x86=${IMSIM_BIN:-$repo/target/debug/imsim}
+x86=${IMSIM_BIN:-${CARGO_TARGET_DIR:-$repo/target}/debug/imsim}
 a64=${IMSIM_AARCH64_BIN:-$repo/target/aarch64-unknown-linux-gnu/debug/imsim}
 [ -x "$x86" ] || fail "no imsim binary at $x86: run cargo test --workspace first (or set IMSIM_BIN)"
 [ "$(id -u)" = 0 ] || cannot "the single-node cluster needs root"
@@ -118,7 +127,6 @@ ReturnToService=2
 MpiDefault=none
 JobCompType=jobcomp/none
 AccountingStorageType=accounting_storage/none
-DependencyParameters=kill_invalid_depend
 NodeName=$host CPUs=$(nproc) RealMemory=1000 State=UNKNOWN
 PartitionName=main Nodes=ALL Default=YES MaxTime=INFINITE State=UP
 CONF
@@ -132,11 +140,14 @@ done
 [ "$state" = idle ] || fail "the node is not idle after 60 s (sinfo: '$state'): $(tail -5 "$tmp/log/d.log")"
 echo "slurm.sh: single-node cluster up in $(($(date +%s) - started)) s"
 
-# Shard 1 runs the aarch64 binary. (An interrupted shard that resumes is
-# tested in tests/cluster.rs: a task stopped with exit 130 here would fail
-# the array, and kill_invalid_depend would cancel the merge.)
+# Shard 1 runs the aarch64 binary; task 3 stops once midway.
+touch "$tmp/stop-task-3-once"
 cat >"$tmp/imsim" <<WRAP
 #!/usr/bin/env bash
+if [ "\${SLURM_ARRAY_TASK_ID:-}" = 3 ] && [ "\$1" = experiment ] && rm "$tmp/stop-task-3-once" 2>/dev/null; then
+    echo "imsim wrapper: task 3 stops midway this once" >&2
+    set -- "\$@" --halt-after 3000
+fi
 if [ "\${SLURM_ARRAY_TASK_ID:-}" = 1 ] && [ -n "$a64" ]; then
     echo "imsim wrapper: aarch64 binary under qemu" >&2
     exec qemu-aarch64 -L /usr/aarch64-linux-gnu "$a64" "\$@"
@@ -145,39 +156,95 @@ exec "$x86" "\$@"
 WRAP
 chmod +x "$tmp/imsim"
 
-export IMSIM=$tmp/imsim IMSIM_OUT=$tmp/run IMSIM_SHARDS=4 IMSIM_CPUS=1
-export IMSIM_ARGS="--trials 3000 --replications 3"
+export IMSIM=$tmp/imsim IMSIM_OUT=$tmp/run IMSIM_SHARDS=4 IMSIM_CPUS=1 SBATCH_EXPORT=NONE
+export IMSIM_ARGS="--trials 3000 --replications 3 --checkpoint-every 1000"
 file=$repo/tests/cluster/experiment.toml
-submitted=$(examples/slurm/submit.sh "$file") || fail "submit.sh failed"
-echo "$submitted"
-merge=$(echo "$submitted" | sed -n 's/^merge: job \([0-9]*\).*/\1/p')
-[ -n "$merge" ] || fail "no merge job id in submit.sh's output"
+slurm_out=$IMSIM_OUT/slurm
 
-job_state() { scontrol show job "$1" -o 2>/dev/null | sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p'; }
+job_state() { scontrol show job "$1" -o 2>/dev/null | sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p' | head -1; }
 deadline=$(($(date +%s) + ${IMSIM_SLURM_TIMEOUT:-1200}))
-while :; do
-    state=$(job_state "$merge")
-    case "$state" in
-    COMPLETED) break ;;
-    PENDING | RUNNING | CONFIGURING | COMPLETING | REQUEUED) ;;
-    *)
-        tail -n 5 "$IMSIM_OUT"/slurm/*.out >&2 || true
-        fail "the merge job $merge ended $state (outputs above)"
-        ;;
-    esac
-    [ "$(date +%s)" -lt "$deadline" ] || fail "the merge job $merge is still $state after the timeout"
-    sleep 2
-done
-echo "slurm.sh: shards and merge done in $(($(date +%s) - started)) s"
+# Submits the pipeline (submit.sh with the environment above and "$@"
+# before it); sets $array and $merge to the job ids.
+submit() {
+    local submitted
+    submitted=$(env "$@" examples/slurm/submit.sh "$file") || fail "submit.sh failed"
+    echo "$submitted"
+    array=$(echo "$submitted" | sed -n 's/^shards: job \([0-9]*\).*/\1/p')
+    merge=$(echo "$submitted" | sed -n 's/^merge: job \([0-9]*\).*/\1/p')
+    [ -n "$array" ] && [ -n "$merge" ] || fail "no job ids in submit.sh's output"
+}
+# Waits for job $1 to end; fails unless it ended in state $2.
+wait_for() {
+    local state
+    while :; do
+        state=$(job_state "$1")
+        case "$state" in
+        PENDING | RUNNING | CONFIGURING | COMPLETING | REQUEUED | "") ;;
+        "$2") break ;;
+        *)
+            tail -n 5 "$slurm_out"/*.out >&2 || true
+            fail "job $1 ended $state, not $2 (outputs above)"
+            ;;
+        esac
+        [ "$(date +%s)" -lt "$deadline" ] || fail "job $1 is still $state after the timeout"
+        sleep 1
+    done
+}
+# Waits until no task of array $1 is queued or running.
+wait_array() {
+    while squeue -h -j "$1" 2>/dev/null | grep -q .; do
+        [ "$(date +%s)" -lt "$deadline" ] || fail "array $1 still has tasks after the timeout"
+        sleep 1
+    done
+}
+task_out() { echo "$slurm_out/shard-$1_$2.out"; }
+
+# 1. The pipeline, with task 3 stopped: the merge is cancelled, not stuck.
+submit
+first=$array
+env examples/slurm/submit.sh "$file" >/dev/null 2>"$tmp/again.err" && fail "submit.sh accepted a second submission while the first is queued"
+grep -q "are still queued or running" "$tmp/again.err" || fail "submit.sh's refusal: $(cat "$tmp/again.err")"
+wait_for "$merge" CANCELLED
+wait_array "$first"
+[ "$(job_state "${first}_3")" = FAILED ] || fail "task 3 ended $(job_state "${first}_3"), not FAILED"
+[ -f "$IMSIM_OUT/shards/shard-3-of-4/checkpoint/manifest.json" ] || fail "task 3 left no checkpoint"
+[ ! -e "$IMSIM_OUT/merged" ] || fail "the cancelled merge wrote $IMSIM_OUT/merged"
 if [ -n "$a64" ]; then
-    grep -q "aarch64 binary under qemu" "$IMSIM_OUT/slurm/shard-1.out" || fail "shard 1 did not run the aarch64 binary"
+    grep -q "aarch64 binary under qemu" "$(task_out "$first" 1)" || fail "shard 1 did not run the aarch64 binary"
 fi
+echo "slurm.sh: task 3 stopped, merge job $merge cancelled in $(($(date +%s) - started)) s"
+
+# 2. The documented recovery: the same submit.sh again.
+submit
+wait_for "$merge" COMPLETED
+for k in 1 2 4; do
+    grep -q "shard $k/4 of this experiment is already finished" "$(task_out "$array" "$k")" \
+        || fail "task $k did not find its shard finished: $(cat "$(task_out "$array" "$k")")"
+done
+grep -q "shard 3/4 was interrupted: resuming it" "$(task_out "$array" 3)" \
+    || fail "task 3 did not resume: $(cat "$(task_out "$array" 3)")"
+echo "slurm.sh: recovered: shards and merge done in $(($(date +%s) - started)) s"
 
 # The same experiment on one machine, the same file path (experiment.json records it).
 # shellcheck disable=SC2086
 "$x86" experiment "$file" $IMSIM_ARGS --out "$tmp/one" >/dev/null || fail "the one-machine run failed"
 diff -r -x imsim.lock "$tmp/one" "$IMSIM_OUT/merged" >&2 || fail "the merged directory differs from the one-machine run's (above)"
 files=$(find "$tmp/one" -type f ! -name imsim.lock | wc -l)
+
+# 3. Another experiment into the same IMSIM_OUT: the stale shards are
+# refused by every task, untouched, and the merge is cancelled.
+mv "$IMSIM_OUT/merged" "$tmp/merged"
+sums() { (cd "$IMSIM_OUT/shards" && find . -type f ! -name imsim.lock -print0 | sort -z | xargs -0 md5sum); }
+before=$(sums)
+submit IMSIM_ARGS="$IMSIM_ARGS --seed 12"
+wait_for "$merge" CANCELLED
+wait_array "$array"
+for k in 1 2 3 4; do
+    grep -q "holds shard $k/4 of another experiment" "$(task_out "$array" "$k")" \
+        || fail "task $k did not refuse the stale shard: $(cat "$(task_out "$array" "$k")")"
+done
+[ "$(sums)" = "$before" ] || fail "a refused task changed its shard's files"
+
 arch=x86-64
 [ -n "$a64" ] && arch=aarch64
-echo "slurm.sh: OK: the merged run is byte-identical to one machine's ($files files; shard 1 ran on $arch) in $(($(date +%s) - started)) s"
+echo "slurm.sh: OK: recovered from a stopped task; the merged run is byte-identical to one machine's ($files files; shard 1 ran on $arch); stale shards refused; in $(($(date +%s) - started)) s"
