@@ -33,6 +33,16 @@ pub struct ExperimentJob {
     pub checkpoint_every: u64,
 }
 
+/// The interrupted job whose checkpoint manifest an output directory holds,
+/// for [`ExperimentJob::rerun`].
+#[derive(Clone, Copy, Debug)]
+pub(super) enum Interrupted<'a> {
+    /// An `imsim run`.
+    Run,
+    /// An `imsim experiment` (a shard or a whole one).
+    Experiment(&'a ExperimentJob),
+}
+
 /// What a shard (`imsim experiment --shard K/N`) finds in its output
 /// directory when it is started: see [`ExperimentJob::rerun`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -47,16 +57,18 @@ pub(super) enum Rerun {
 
 impl ExperimentJob {
     /// What to do when this job, shard `shard`, is started in `out` without
-    /// `--force`, its lock held: resume the interrupted checkpoint of the
+    /// `--force`, its lock held, `interrupted` the job of the checkpoint
+    /// manifest `out` holds (checked as `imsim resume` checks it), if any:
+    /// resume the interrupted checkpoint of the
     /// same shard of the same experiment (its [`shard::experiment_hash`]:
-    /// content and overrides, never the file's path; the manifest's job,
-    /// checked as `imsim resume` checks it, is the one resumed); nothing to
+    /// content and overrides, never the file's path; the manifest's job is
+    /// the one resumed); nothing to
     /// do when `shard.json` says the same shard of the same experiment, by
     /// this imsim, is finished; start when there is no shard. Anything else
     /// (another experiment's shard or checkpoint, another K/N, another
     /// imsim's shard, an unfinished shard whose checkpoint is gone) is
     /// refused, one line, nothing touched.
-    pub(super) fn rerun(&self, out: &Path, shard: Shard) -> Result<Rerun> {
+    pub(super) fn rerun(&self, out: &Path, shard: Shard, interrupted: Option<Interrupted>) -> Result<Rerun> {
         let hash = shard::experiment_hash(&self.experiment)?;
         let dir = out.display();
         let refuse =
@@ -71,9 +83,9 @@ impl ExperimentJob {
                 )
             }
         };
-        if checkpoint::manifest_file(&checkpoint::dir_of(out)).exists() {
-            let what = match super::Job::from_manifest(out)? {
-                super::Job::Experiment(e) => match e.shard {
+        if let Some(interrupted) = interrupted {
+            let what = match interrupted {
+                Interrupted::Experiment(e) => match e.shard {
                     Some(s) => {
                         let theirs = shard::experiment_hash(&e.experiment)?;
                         if s == shard && theirs == hash {
@@ -83,7 +95,7 @@ impl ExperimentJob {
                     }
                     None => "an interrupted `imsim experiment`".to_string(),
                 },
-                super::Job::Run(_) => "an interrupted `imsim run`".to_string(),
+                Interrupted::Run => "an interrupted `imsim run`".to_string(),
             };
             return refuse(
                 what,

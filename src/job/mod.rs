@@ -17,7 +17,7 @@ pub mod shard;
 
 pub use execution::Execution;
 pub use experiment::ExperimentJob;
-use experiment::Rerun;
+use experiment::{Interrupted, Rerun};
 pub use run::RunJob;
 
 use crate::error::{Error, Result};
@@ -65,7 +65,15 @@ impl Job {
             && !force
         {
             let lock = outdir::lock::OutputLock::acquire(out)?;
-            match job.rerun(out, shard)? {
+            let manifest = checkpoint::manifest_file(&checkpoint::dir_of(out))
+                .exists()
+                .then(|| Job::from_manifest(out))
+                .transpose()?;
+            let interrupted = manifest.as_ref().map(|m| match m {
+                Job::Run(_) => Interrupted::Run,
+                Job::Experiment(e) => Interrupted::Experiment(e),
+            });
+            match job.rerun(out, shard, interrupted)? {
                 Rerun::Finished => {
                     crate::outln!(
                         "{}: shard {shard} of this experiment is already finished (shard.json): nothing to do",
