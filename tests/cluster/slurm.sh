@@ -44,7 +44,7 @@ cannot() {
 }
 
 x86=${IMSIM_BIN:-${CARGO_TARGET_DIR:-$repo/target}/debug/imsim}
-a64=${IMSIM_AARCH64_BIN:-$repo/target/aarch64-unknown-linux-gnu/debug/imsim}
+a64=${IMSIM_AARCH64_BIN:-${CARGO_TARGET_DIR:-$repo/target}/aarch64-unknown-linux-gnu/debug/imsim}
 [ -x "$x86" ] || fail "no imsim binary at $x86: run cargo test --workspace first (or set IMSIM_BIN)"
 [ "$(id -u)" = 0 ] || cannot "the single-node cluster needs root"
 for tool in slurmctld slurmd sbatch scontrol munged munge; do
