@@ -214,8 +214,9 @@ if [ -n "$a64" ]; then
 fi
 echo "slurm.sh: task 3 stopped, merge job $merge cancelled in $(($(date +%s) - started)) s"
 
-# 2. The documented recovery: the same submit.sh again.
-submit
+# 2. The documented recovery: the same submit.sh again (throttled, to
+# exercise --array=...%M).
+submit IMSIM_MAX_RUNNING=3
 wait_for "$merge" COMPLETED
 for k in 1 2 4; do
     grep -q "shard $k/4 of this experiment is already finished" "$(task_out "$array" "$k")" \
