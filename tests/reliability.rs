@@ -175,7 +175,9 @@ fn a_tampered_manifest_is_refused_and_the_checkpoints_stay_usable() {
     let expected = results(&reference);
     let out = dir.join("interrupted");
     assert_eq!(small(&out, &["--halt-after", "800", "--threads", "2"]).status.code(), Some(130));
-    assert!(out.join("checkpoint/group-00001.ckpt").exists());
+    // Group 0 always has its checkpoint; group 1 only if it had started when
+    // the halt stopped every group (under load it may not have: issue 13's race).
+    assert!(out.join("checkpoint/group-00000.ckpt").exists());
     let manifest = out.join("checkpoint/manifest.json");
     let original = std::fs::read_to_string(&manifest).unwrap();
     let cases = manifest_corpus();
