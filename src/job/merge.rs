@@ -12,7 +12,7 @@ use super::shard::{self, ShardManifest, Share, experiment_hash};
 use crate::error::{Error, Result};
 use crate::experiment::cells::table;
 use crate::experiment::{Experiment, FIG45_TRIALS, read_rep_keys};
-use crate::log::{LogIdentity, check_chunks, read_file, read_log, read_log_bytes, replication_log_path};
+use crate::log::{LogIdentity, read_checked, read_log, replication_log_path};
 use crate::outdir::layout::{EXPERIMENT_JSON, REPLICATIONS_CSV, SHARD_JSON, VARIANTS_CSV, finished_by};
 use crate::outdir::{self, write_atomic};
 use crate::report;
@@ -227,31 +227,16 @@ fn check_files(experiment: &Experiment, s: &ShardDir) -> Result<()> {
                 )));
             }
             let log = replication_log_path(&dir, cell.condition, cell.predictor_lr, init.id);
-            check_log(&log, cell.condition, cell.predictor_lr, init.id, init.seed).map_err(|e| {
+            let id = LogIdentity {
+                condition: cell.condition,
+                predictor_lr: cell.predictor_lr,
+                replication: init.id,
+                seed: init.seed,
+            };
+            read_checked(&log, &id).map_err(|e| {
                 Error::Input(format!("{e} ({}); finish that shard again or restore the file", s.name()))
             })?;
         }
-    }
-    Ok(())
-}
-
-/// The shard's log of replication `id` of cell (`condition`, `lr`) with
-/// `seed`, checked as `imsim inspect` checks a log (readable, every CRC,
-/// its chunks), and that it is that replication's.
-fn check_log(path: &Path, condition: imsim_systems::Condition, lr: f64, id: u32, seed: u64) -> Result<()> {
-    let bytes = read_file(path)?;
-    let log = read_log_bytes(path, &bytes)?;
-    check_chunks(path, &bytes, &log)?;
-    let ours = LogIdentity { condition, predictor_lr: lr, replication: id, seed };
-    if log.identity != ours {
-        return Err(Error::Input(format!(
-            "{}: the log of {} η_p={} #{} seed {}, not of this replication",
-            path.display(),
-            log.identity.condition,
-            log.identity.predictor_lr,
-            log.identity.replication,
-            log.identity.seed
-        )));
     }
     Ok(())
 }

@@ -9,7 +9,8 @@
 //! MCAP libraries' readers read it without a word. Hence every chunk must
 //! hold messages and none may start before the first message.
 
-use super::LogContents;
+use super::read::{read_file, read_log_evals};
+use super::{LogContents, LogIdentity};
 use crate::error::{Error, Result};
 use mcap::Summary;
 use mcap::records::ChunkIndex;
@@ -57,4 +58,32 @@ pub fn check_chunks(path: &Path, bytes: &[u8], log: &LogContents) -> Result<()> 
             path.display()
         ))),
     }
+}
+
+/// Reads the log at `path` as `imsim inspect` checks it (every CRC, the
+/// summary, the chunk indexes; `/trial` left undecoded) and that it is the
+/// log of `expected`: what `imsim merge` and the evaluations table take
+/// from a log. Every refusal is one line naming the file.
+pub fn read_checked(path: &Path, expected: &LogIdentity) -> Result<LogContents> {
+    let bytes = read_file(path)?;
+    let log = read_log_evals(path, &bytes)?;
+    check_chunks(path, &bytes, &log)?;
+    let id = &log.identity;
+    if (id.condition, id.predictor_lr.to_bits(), id.replication, id.seed)
+        != (expected.condition, expected.predictor_lr.to_bits(), expected.replication, expected.seed)
+    {
+        return Err(Error::Input(format!(
+            "{}: the log of {} η_p={} #{} seed {}, not of {} η_p={} #{} seed {}",
+            path.display(),
+            id.condition,
+            id.predictor_lr,
+            id.replication,
+            id.seed,
+            expected.condition,
+            expected.predictor_lr,
+            expected.replication,
+            expected.seed
+        )));
+    }
+    Ok(log)
 }

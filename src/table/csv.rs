@@ -5,8 +5,8 @@
 
 use super::columns::COLUMNS;
 use super::rows::{Rows, Table};
-use super::staged::Staged;
 use crate::error::{Error, Result};
+use crate::outdir::files::Staged;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 

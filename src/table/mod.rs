@@ -23,13 +23,12 @@ pub mod csv;
 pub mod parquet;
 pub mod rows;
 pub mod source;
-pub mod staged;
 
 pub use columns::{COLUMNS, EVALUATIONS, Format, ROW_GROUP_ROWS};
 
 use crate::error::Result;
+use crate::outdir::files::tmp_path;
 use rows::{Rows, Table};
-use staged::tmp_path;
 use std::path::Path;
 
 /// Writes the table of the job whose output directory is `dir` to `path`

@@ -6,8 +6,8 @@
 
 use super::columns::{COLUMNS, ROW_GROUP_ROWS};
 use super::rows::{Rows, Table};
-use super::staged::Staged;
 use crate::error::{Error, Result};
+use crate::outdir::files::Staged;
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::data_type::{ByteArrayType, DataType, DoubleType, Int32Type, Int64Type};
 use parquet::file::metadata::KeyValue;

@@ -7,8 +7,10 @@
 //! finished job of any earlier imsim left.
 
 use crate::error::{Error, Result};
-use crate::log::{LogContents, check_chunks, read_file, read_log_evals, replication_log_path};
-use crate::outdir::layout::{CELLS_CSV, RESULTS_JSON, SHARD_JSON, VARIANTS_CSV};
+use crate::log::{LogContents, LogIdentity, read_checked, replication_log_path};
+use crate::outdir::layout::{
+    CELLS_CSV, EXPERIMENT_JSON, REPLICATIONS_CSV, RESULTS_JSON, SHARD_JSON, VARIANTS_CSV,
+};
 use crate::runner::checkpoint;
 use imsim_systems::Condition;
 use std::path::{Path, PathBuf};
@@ -30,9 +32,6 @@ pub struct Entry {
     /// Its log.
     pub log: PathBuf,
 }
-
-/// The file of a job's (or a variant's) rows.
-const REPLICATIONS_CSV: &str = "replications.csv";
 
 /// The replications of the job in `dir` (a run's, an experiment's, a
 /// shard's or a merge's output directory), in the job's order: the variants
@@ -90,7 +89,7 @@ pub fn check_finished(dir: &Path) -> Result<()> {
 /// The variant names of the experiment in `dir`, in file order (`None` for
 /// a run's directory). A directory that is neither is bad input.
 fn variants(dir: &Path) -> Result<Option<Vec<String>>> {
-    let path = dir.join("experiment.json");
+    let path = dir.join(EXPERIMENT_JSON);
     let bytes = match std::fs::read(&path) {
         Ok(b) => b,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
@@ -156,25 +155,11 @@ fn rows(dir: &Path, variant: &str, entries: &mut Vec<Entry>) -> Result<()> {
 /// Reads the log of `entry`, checked as `imsim inspect` checks a log, and
 /// that it is the log of the replication its row names.
 pub fn read(entry: &Entry) -> Result<LogContents> {
-    let bytes = read_file(&entry.log)?;
-    let log = read_log_evals(&entry.log, &bytes)?;
-    check_chunks(&entry.log, &bytes, &log)?;
-    let id = &log.identity;
-    if (id.condition, id.predictor_lr.to_bits(), id.replication, id.seed)
-        != (entry.condition, entry.predictor_lr.to_bits(), entry.replication, entry.seed)
-    {
-        return Err(Error::Input(format!(
-            "{}: the log of {} η_p={} #{} seed {}, where replications.csv names {} η_p={} #{} seed {}",
-            entry.log.display(),
-            id.condition,
-            id.predictor_lr,
-            id.replication,
-            id.seed,
-            entry.condition,
-            entry.predictor_lr,
-            entry.replication,
-            entry.seed
-        )));
-    }
-    Ok(log)
+    let expected = LogIdentity {
+        condition: entry.condition,
+        predictor_lr: entry.predictor_lr,
+        replication: entry.replication,
+        seed: entry.seed,
+    };
+    read_checked(&entry.log, &expected)
 }
