@@ -58,7 +58,7 @@ pub enum EvalStart {
     Training,
     /// Always at `arm.start_deg`.
     Fixed,
-    /// Drawn uniformly from the joint square (evaluation stream).
+    /// Drawn uniformly from the joint square (the evaluation trial's stream).
     Random,
 }
 

@@ -36,9 +36,9 @@ mod tests {
         w.insert_resource(Model::new(&params));
         let hand = if contact { [0.25, 0.65] } else { [0.5, 0.5] };
         let arm = Arm { hand, ..Default::default() };
-        let (train, eval) = streams(9);
+        let (train, eval_key) = streams(9);
         let trial = TrialState { phase: TrialPhase::Moving, task: 0, moves: 3, ..Default::default() };
-        let e = w.spawn((trial, arm, Streams { train, eval })).id();
+        let e = w.spawn((trial, arm, Streams { train, eval_key })).id();
         w.run_system_once(reward).unwrap();
         (w.get::<TrialState>(e).unwrap().clone(), w.get::<Streams>(e).unwrap().clone())
     }

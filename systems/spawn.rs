@@ -71,7 +71,7 @@ pub fn initial_experts(half_width: f64, train: &mut Xoshiro256PlusPlus) -> Exper
 /// Spawns one replication entity with all-zero weights and the trial-0
 /// evaluation due.
 pub fn spawn_replication(world: &mut World, init: &ReplicationInit) -> Entity {
-    let (mut train, eval) = streams(init.seed);
+    let (mut train, eval_key) = streams(init.seed);
     let half_width = world.get_resource::<Model>().map_or(0.0, |m| m.init_half_width);
     let experts = initial_experts(half_width, &mut train);
     let rule = match init.role {
@@ -84,7 +84,7 @@ pub fn spawn_replication(world: &mut World, init: &ReplicationInit) -> Entity {
         Arm::default(),
         experts,
         Selector { k: [0.0; MAX_TASKS], rule },
-        Streams { train, eval },
+        Streams { train, eval_key },
         TrialState::default(),
         Competence::new(init.trials, init.stop_at_criterion),
         Outbox::default(),

@@ -307,9 +307,9 @@ pub fn describe<V: Visitor>(state: &mut ReplicationState, v: &mut V) {
         }
     };
 
-    let Streams { train, eval } = streams;
+    let Streams { train, eval_key } = streams;
     v.stream(train, D);
-    v.stream(eval, D);
+    v.u64(eval_key, D);
 }
 
 fn describe_predictor<V: Visitor>(predictor: &mut Predictor, v: &mut V) {

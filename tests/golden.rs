@@ -8,21 +8,25 @@ use imsim_systems::simd::Isa;
 
 /// (condition, replication) → digest of the final state and evaluation record
 /// after 3,000 trials, master seed 1, η_p = 0.05, evaluations every 500 trials.
+/// (Re-taken once by issue 22: every evaluation trial draws from a stream of
+/// its own, keyed by (replication, evaluation, task, trial), in place of one
+/// evaluation stream per replication; no training draw moved, every
+/// competence record did, and the state holds the key instead of a stream.)
 const GOLDEN: [(&str, u32, u64); 14] = [
-    ("sap", 0, 0x5d4075460dcf20c2),
-    ("sap", 1, 0x8d01c3b95c004aa6),
-    ("sp", 0, 0xa606471fd9b1e74b),
-    ("sp", 1, 0xb4061a6b8f5645b9),
-    ("sap-td", 0, 0x40bcd52dfbf27dc1),
-    ("sap-td", 1, 0xd5d3f8171bbee94b),
-    ("sp-td", 0, 0x0224e5d75b36553b),
-    ("sp-td", 1, 0x7a7cd774186c0933),
-    ("tp", 0, 0xe4d1d1a5d0bf3cf8),
-    ("tp", 1, 0xa9152114a223ecc1),
-    ("random", 0, 0x665d6a451a9a9324),
-    ("random", 1, 0x17c0ec8fac27aaca),
-    ("tp-pi", 0, 0x007f733d9ec89d61),
-    ("tp-pi", 1, 0xfef1f8b0d098e7b3),
+    ("sap", 0, 0xf6a346752fbe4f51),
+    ("sap", 1, 0x16703d53be29f72e),
+    ("sp", 0, 0x60f71a0b939ae749),
+    ("sp", 1, 0x83d5841d0ae030c9),
+    ("sap-td", 0, 0x84c78f05252d8790),
+    ("sap-td", 1, 0xb28682dfa31188ef),
+    ("sp-td", 0, 0x6d05a1248bb33f79),
+    ("sp-td", 1, 0x4414d3328442e6ca),
+    ("tp", 0, 0x4ba8d0ec34c009c6),
+    ("tp", 1, 0x63a7da30f133b619),
+    ("random", 0, 0x05c110dff7998cc8),
+    ("random", 1, 0x8442d76ab6cc68e9),
+    ("tp-pi", 0, 0x81e4a825732a4499),
+    ("tp-pi", 1, 0x950235a4088beb26),
 ];
 
 #[test]
@@ -63,7 +67,7 @@ fn golden_digests_are_the_same_on_every_instruction_set_of_this_cpu() {
 /// critic weight overflows, then `inf - inf` makes a NaN): its digest is
 /// pinned, so it must be the same on every instruction set, although x86
 /// and aarch64 give that NaN different bits (the digest canonicalises NaN).
-const FAULT_GOLDEN: u64 = 0xc6d7_be33_962c_6485;
+const FAULT_GOLDEN: u64 = 0x473b_66a3_4464_8fea;
 
 #[test]
 fn a_replication_that_faults_has_a_pinned_digest() {

@@ -22,8 +22,10 @@ use std::path::{Path, PathBuf};
 /// (Changed by issue 13 from 0xba4c307448b6ee17: the `/eval/trial` messages;
 /// by issue 25 from 0x69c1c083c33225ca: `/arm/scene` rings and labels the
 /// selected object, the arm is dark blue, unselected discs fainter, and a
-/// scene at the run's start, at every level.)
-const GOLDEN_LOG_DIGEST: u64 = 0x449604e28e21cc50;
+/// scene at the run's start, at every level; by issue 22 from
+/// 0x449604e28e21cc50: keyed evaluation streams change every `/eval` and
+/// `/eval/trial` message's performances.)
+const GOLDEN_LOG_DIGEST: u64 = 0x06b34b3f0c5c03a3;
 
 /// Sends every record to two sinks.
 struct Tee<'a>(&'a mut dyn RecordSink, &'a mut dyn RecordSink);

@@ -37,6 +37,9 @@ pub struct Model {
     pub radii: [f64; MAX_TASKS],
     /// Whether each task counts for the criterion.
     pub learnable: [bool; MAX_TASKS],
+    /// Whether no posture can touch each task's object
+    /// ([`Geometry::out_of_reach`]): its evaluations score 0 without a move.
+    pub unreachable: [bool; MAX_TASKS],
     /// State RBF φ over (α, β).
     pub state_rbf: Rbf2,
     /// Move RBF ψ over (Δα, Δβ).
@@ -81,6 +84,10 @@ impl Model {
         let half = p.expert.move_range_deg / 2.0;
         let geometry =
             Geometry { upper: p.arm.upper_length, fore: p.arm.fore_length, joint_min: lo, joint_max: hi };
+        let mut unreachable = [false; MAX_TASKS];
+        for t in 0..n_tasks {
+            unreachable[t] = geometry.out_of_reach(centres[t], radii[t]);
+        }
         let state_rbf = Rbf2::square(lo, hi, p.expert.rbf_sigma_deg);
         let (elbow, hand) = geometry.forward(p.arm.start_deg);
         let mut phi = [0.0; NF];
@@ -103,6 +110,7 @@ impl Model {
             centres,
             radii,
             learnable,
+            unreachable,
             state_rbf,
             move_rbf: Rbf2::square(-half, half, p.predictor.move_rbf_sigma_deg),
             noise: p.expert.noise,

@@ -16,9 +16,11 @@ use crate::simd::{F8, L, Lane, exp, sincos};
 /// written out (a packet's working set stays in the first-level cache); the
 /// loops below walk it row by row, so no element index is divided.
 #[derive(Clone, Copy)]
-struct Grid<'a> {
-    x: &'a [F8; GRID],
-    y: &'a [F8; GRID],
+pub(super) struct Grid<'a> {
+    /// The Gaussians of the first input.
+    pub(super) x: &'a [F8; GRID],
+    /// The Gaussians of the second input.
+    pub(super) y: &'a [F8; GRID],
 }
 
 /// Adds a[f] · g[f] for every element f of the grid, in order, to the
@@ -68,7 +70,7 @@ fn combine<V: Lane>(acc: [V; 8], tail: V) -> V {
 
 /// `lanes::dot(a, φ)` in every lane, φ given by its factors.
 #[inline(always)]
-fn dot<V: Lane>(a: &[F8], phi: Grid) -> V {
+pub(super) fn dot<V: Lane>(a: &[F8], phi: Grid) -> V {
     let (mut acc, mut tail) = ([V::splat(0.0); 8], V::splat(0.0));
     grid_terms::<V, 0, { NF / 8 * 8 }>(&mut acc, &mut tail, &a[..NF], phi);
     combine(acc, tail)
@@ -133,7 +135,7 @@ fn axpy_masked<V: Lane>(y: &mut [F8], c: V, x: &[F8], m: V::Mask) {
 
 /// The factors of an RBF grid's features at (x, y), into `gx` and `gy`.
 #[inline(always)]
-fn factors<V: Lane>(rbf: &Rbf2, x: V, y: V, gx: &mut [F8; GRID], gy: &mut [F8; GRID]) {
+pub(super) fn factors<V: Lane>(rbf: &Rbf2, x: V, y: V, gx: &mut [F8; GRID], gy: &mut [F8; GRID]) {
     let (a, b) = (rbf.first.eval_lanes(x), rbf.second.eval_lanes(y));
     for i in 0..GRID {
         a[i].store(&mut gx[i]);
@@ -143,7 +145,7 @@ fn factors<V: Lane>(rbf: &Rbf2, x: V, y: V, gx: &mut [F8; GRID], gy: &mut [F8; G
 
 /// The logistic 1 / (1 + e⁻ˣ).
 #[inline(always)]
-fn logistic<V: Lane>(x: V) -> V {
+pub(super) fn logistic<V: Lane>(x: V) -> V {
     V::splat(1.0) / (V::splat(1.0) + exp(-x))
 }
 

@@ -14,6 +14,7 @@
 //! checkpoints see today's state; during a burst the packet is the state of
 //! a trial under way.
 
+mod evaluation;
 mod kernel;
 mod packet;
 #[cfg(test)]
@@ -188,23 +189,23 @@ pub(crate) fn burst(
     let Some(mut packets) = packets else { return };
     let Packets { packets, moves, isa } = &mut *packets;
     for p in packets.iter_mut() {
-        start_trials(p, &model, &signals, &mut q);
+        start_trials(p, &model, &signals, &mut q, *isa);
         for m in 1..=*moves {
             if p.active == 0 {
                 break;
             }
             kernel::advance_on(*isa, p, &model);
-            end_trials(p, &model, &signals, &mut q, m < *moves);
+            end_trials(p, &model, &signals, &mut q, m < *moves, *isa);
         }
     }
 }
 
 /// At a burst's first move: every lane not done starts (see [`start`]).
-fn start_trials(p: &mut Packet, model: &Model, signals: &Signals, q: &mut Query<ReplicaData>) {
+fn start_trials(p: &mut Packet, model: &Model, signals: &Signals, q: &mut Query<ReplicaData>, isa: Isa) {
     let idle = !(p.active | p.done);
     for i in (0..L).filter(|&i| bit(idle, i)) {
         match replica(q, p.entity[i]) {
-            Some(mut r) => start(p, i, &mut r, model, signals),
+            Some(mut r) => start(p, i, &mut r, model, signals, isa),
             None => p.done |= 1 << i,
         }
     }
@@ -214,21 +215,22 @@ fn start_trials(p: &mut Packet, model: &Model, signals: &Signals, q: &mut Query<
 /// evaluation that is due, the next trial's start when the replication is
 /// between trials, and the copy of its trial into the lane; a finished run
 /// makes the lane done.
-fn start(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals: &Signals) {
+fn start(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals: &Signals, isa: Isa) {
     if r.competence.eval_due {
         // The evaluation reads every expert from the components.
         p.write_back(i, &mut r.experts);
         let task_u = r.tp.as_ref().map(|t| &t.u).or(r.pi.as_ref().map(|t| &t.u));
+        let (key, index) = (r.streams.eval_key, r.competence.evaluations);
+        let performance = evaluation::performances(isa, model, key, index, &r.experts, &r.selector);
         evaluate_one(
             model,
             signals,
             &mut r.trial,
             &mut r.competence,
-            &mut r.streams,
             &mut r.outbox,
-            &r.experts,
             &r.selector,
             task_u,
+            performance,
         );
     }
     if r.trial.phase == TrialPhase::Between {
@@ -264,7 +266,14 @@ fn start(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals: 
 /// the burst goes `on`, the start of the next move (what the next move
 /// would do first; at the burst's end the replication stays between trials,
 /// as after the same schedule runs of the reference).
-fn end_trials(p: &mut Packet, model: &Model, signals: &Signals, q: &mut Query<ReplicaData>, on: bool) {
+fn end_trials(
+    p: &mut Packet,
+    model: &Model,
+    signals: &Signals,
+    q: &mut Query<ReplicaData>,
+    on: bool,
+    isa: Isa,
+) {
     let due = p.active & (p.record | p.ended);
     for i in (0..L).filter(|&i| bit(due, i)) {
         let Some(mut r) = replica(q, p.entity[i]) else { continue };
@@ -296,7 +305,7 @@ fn end_trials(p: &mut Packet, model: &Model, signals: &Signals, q: &mut Query<Re
             );
             p.active &= !(1 << i);
             if on {
-                start(p, i, &mut r, model, signals);
+                start(p, i, &mut r, model, signals, isa);
                 if bit(p.done, i) {
                     // The run is over: its last φ is part of its final state.
                     p.store_phi(i, &mut r.trial);

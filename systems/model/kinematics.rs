@@ -7,6 +7,10 @@
 /// Degrees to radians.
 pub const DEG: f64 = core::f64::consts::PI / 180.0;
 
+/// The relative margin of [`Geometry::out_of_reach`]: 10⁻⁹, about 10⁶
+/// times the rounding error it must cover.
+pub const REACH_MARGIN: f64 = 1e-9;
+
 /// The arm's fixed geometry.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Geometry {
@@ -30,6 +34,17 @@ impl Geometry {
         let (sg, cg) = libm::sincos((deg[0] + deg[1] - 180.0) * DEG);
         let hand = [elbow[0] + self.fore * cg, elbow[1] + self.fore * sg];
         (elbow, hand)
+    }
+
+    /// Whether no posture can bring the hand inside the circle (`centre`,
+    /// `radius`) as [`inside`] computes it in binary64: the centre lies
+    /// farther from the shoulder than L1 + L2 + radius by a relative margin
+    /// of [`REACH_MARGIN`], far above the rounding of either side
+    /// (docs/model.md §5 gives the proof). Inputs are finite, lengths and
+    /// radius positive.
+    pub fn out_of_reach(&self, centre: [f64; 2], radius: f64) -> bool {
+        let reach = (self.upper + self.fore + radius) * (1.0 + REACH_MARGIN);
+        centre[0] * centre[0] + centre[1] * centre[1] > reach * reach
     }
 
     /// Adds the move `step` (degrees) to `deg` and clamps both joints to the range.

@@ -1,9 +1,11 @@
 //! Random draws and seed derivation (docs/model.md §2 "Random draws", docs/model.md §7).
 //!
 //! A replication's seed is a SplitMix64 chain over the master seed, the
-//! condition's name, the bits of η_p and the replication index. It owns two
-//! Xoshiro256++ streams: training, and evaluation (a `long_jump` of the
-//! training state), so evaluation never moves the training stream.
+//! condition's name, the bits of η_p and the replication index. It owns one
+//! Xoshiro256++ training stream and an evaluation key; every evaluation
+//! trial draws from a stream of its own, keyed by (key, evaluation index,
+//! task, evaluation trial), so evaluation never moves the training stream
+//! and the trials of an evaluation are independent of each other.
 
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::{Rng, SeedableRng};
@@ -31,14 +33,26 @@ pub fn replication_seed(master: u64, condition: &str, predictor_lr: f64, index: 
     splitmix64(h ^ u64::from(index))
 }
 
-/// The training and evaluation streams of a seed: training is
-/// `Xoshiro256PlusPlus::seed_from_u64(seed)`, evaluation is a copy of it
-/// advanced by `long_jump` (2¹⁹² draws).
-pub fn streams(seed: u64) -> (Xoshiro256PlusPlus, Xoshiro256PlusPlus) {
-    let train = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let mut eval = train.clone();
-    eval.long_jump();
-    (train, eval)
+/// The training stream and the evaluation key of a seed: training is
+/// `Xoshiro256PlusPlus::seed_from_u64(seed)`, the key is
+/// SplitMix64(seed ⊕ [`EVAL_DOMAIN`]).
+pub fn streams(seed: u64) -> (Xoshiro256PlusPlus, u64) {
+    (Xoshiro256PlusPlus::seed_from_u64(seed), splitmix64(seed ^ EVAL_DOMAIN))
+}
+
+/// The constant that separates a seed's evaluation key from its training
+/// seed (the bytes of "eval" in ASCII, then zeros).
+pub const EVAL_DOMAIN: u64 = 0x6576_616C_0000_0000;
+
+/// The stream of one evaluation trial (docs/model.md §2 "Random draws"):
+/// `Xoshiro256PlusPlus::seed_from_u64` of the SplitMix64 chain
+/// key → evaluation (0 at trial 0) → task → trial, each step
+/// `h = splitmix64(h ⊕ x)`, as the replication seeds are made.
+#[inline]
+pub fn eval_stream(key: u64, evaluation: u32, task: usize, trial: u32) -> Xoshiro256PlusPlus {
+    let mut h = splitmix64(key ^ u64::from(evaluation));
+    h = splitmix64(h ^ task as u64);
+    Xoshiro256PlusPlus::seed_from_u64(splitmix64(h ^ u64::from(trial)))
 }
 
 /// A uniform draw in [0, 1): `(next_u64 >> 11) · 2⁻⁵³` (docs/model.md §2).
@@ -82,14 +96,31 @@ mod tests {
 
     #[test]
     fn uniform_is_in_unit_interval_and_uses_the_top_53_bits() {
-        let (mut train, mut eval) = streams(42);
+        let (mut train, key) = streams(42);
         let mut copy = train.clone();
         let raw = copy.next_u64();
         let u = uniform(&mut train);
         assert_eq!(u, (raw >> 11) as f64 / 9_007_199_254_740_992.0);
         assert!((0.0..1.0).contains(&u));
-        // The evaluation stream is a different sequence.
-        assert_ne!(uniform(&mut eval), uniform(&mut streams(42).0));
+        // An evaluation stream is a different sequence.
+        assert_ne!(uniform(&mut eval_stream(key, 0, 0, 0)), uniform(&mut streams(42).0));
+    }
+
+    /// The first draw of the stream keyed (0, 0, 0, 0).
+    const EVAL_STREAM_ZERO: u64 = 13_455_478_169_099_370_058;
+
+    #[test]
+    fn evaluation_streams_separate_every_coordinate() {
+        let first = |s: &mut Xoshiro256PlusPlus| s.next_u64();
+        let key = streams(7).1;
+        let base = first(&mut eval_stream(key, 3, 2, 5));
+        assert_eq!(base, first(&mut eval_stream(key, 3, 2, 5)));
+        assert_ne!(base, first(&mut eval_stream(streams(8).1, 3, 2, 5)));
+        assert_ne!(base, first(&mut eval_stream(key, 4, 2, 5)));
+        assert_ne!(base, first(&mut eval_stream(key, 3, 1, 5)));
+        assert_ne!(base, first(&mut eval_stream(key, 3, 2, 6)));
+        // Pinned: a change of the keying would change every evaluation.
+        assert_eq!(first(&mut eval_stream(0, 0, 0, 0)), EVAL_STREAM_ZERO);
     }
 
     #[test]
