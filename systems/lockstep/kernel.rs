@@ -272,7 +272,7 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
             let y_next = dot::<V>(&p.w, phi_next);
             let c = V::mask(contact);
             let target = V::select(c, outcome, V::splat(m.predictor_gamma) * y_next);
-            V::select(c, V::load(&p.y), y_next).store(&mut p.y);
+            V::blend_store(!c, y_next, &mut p.y);
             axpy(&mut p.w[..NF], V::load(&p.lr) * (target - y), phi, None);
             y.store(&mut p.prediction);
         }
@@ -343,12 +343,11 @@ fn sap_td<V: Lane>(p: &mut Packet, m: &Model, step: [V; 2], outcome: V, contact:
         for i in 0..GRID {
             let x = V::load(&g.x[i]);
             for j in 0..GRID {
-                let e = &mut pending[i * GRID + j];
-                V::select(keep, x * V::load(&g.y[j]), V::load(e)).store(e);
+                V::blend_store(keep, x * V::load(&g.y[j]), &mut pending[i * GRID + j]);
             }
         }
     }
-    V::select(keep, y, V::load(&p.pending_y)).store(&mut p.pending_y);
+    V::blend_store(keep, y, &mut p.pending_y);
     p.has_pending = (p.has_pending & !p.active) | wait;
     p.pending_written |= wait;
     y.store(&mut p.prediction);

@@ -100,6 +100,15 @@ pub trait Lane:
     /// The mask of lanes whose bit is set in `bits`.
     fn mask(bits: u8) -> Self::Mask;
 
+    /// Stores `a` into the lanes of `m` of `to`, the others keeping their
+    /// bits: a blend with the old value and a full store, never a masked
+    /// store (AVX2's `vmaskmovpd` store is microcoded on AMD Zen 1–3, tens
+    /// of cycles; see the AVX2 implementation).
+    #[inline(always)]
+    fn blend_store(m: Self::Mask, a: Self, to: &mut F8) {
+        Self::select(m, a, Self::load(to)).store(to);
+    }
+
     /// Every lane as an array.
     #[inline(always)]
     fn to_array(self) -> [f64; L] {

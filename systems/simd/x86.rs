@@ -161,6 +161,21 @@ impl Lane for Avx512 {
 
 // ---------------------------------------------------------------- AVX2
 
+/// `x` itself, through an empty `asm!` the optimiser must treat as an
+/// unknown pure function of `x` (no instruction is emitted).
+///
+/// # Safety
+/// The CPU must have AVX (every caller runs under AVX2).
+#[target_feature(enable = "avx")]
+#[inline]
+unsafe fn opaque(mut x: __m256d) -> __m256d {
+    // SAFETY: the template is empty; it reads and writes only `x`'s register.
+    unsafe {
+        core::arch::asm!("/* {0} */", inout(ymm_reg) x, options(pure, nomem, nostack, preserves_flags))
+    };
+    x
+}
+
 /// Eight lanes in two 256-bit registers.
 #[derive(Clone, Copy, Debug)]
 pub struct Avx2([__m256d; 2]);
@@ -233,6 +248,16 @@ impl Lane for Avx2 {
     fn select(m: Mask256, a: Self, b: Self) -> Self {
         // SAFETY: see the module documentation.
         Avx2(each!([0, 1], i => unsafe { _mm256_blendv_pd(b.0[i], a.0[i], m.0[i]) }))
+    }
+    #[inline(always)]
+    fn blend_store(m: Mask256, a: Self, to: &mut F8) {
+        // LLVM folds load–blend–store of one address into `vmaskmovpd`, a
+        // microcoded store on AMD Zen 1–3; an empty `asm!` it cannot see
+        // through keeps the blend, and the store is a plain full one.
+        let v = Self::select(m, a, Self::load(to));
+        // SAFETY: see the module documentation (AVX is enabled wherever
+        // this runs, so `opaque` inlines into its caller).
+        Avx2(each!([0, 1], i => unsafe { opaque(v.0[i]) })).store(to);
     }
     #[inline(always)]
     fn abs(self) -> Self {
