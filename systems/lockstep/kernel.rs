@@ -357,3 +357,30 @@ crate::simd::lanes_entry! {
     /// One move of every active lane of `p` on the instruction set `isa`.
     pub(super) fn advance_on(p: &mut Packet, m: &Model) = advance;
 }
+
+/// The lanes whose working expert has every weight finite
+/// (`Expert::is_finite`), all lanes in one pass: x · 0 is ±0 for a finite x
+/// and NaN otherwise, so a lane's sum of them is 0 exactly when all its
+/// weights are finite, in whatever order it is summed.
+#[inline(always)]
+fn finite<V: Lane>(p: &Packet) -> u8 {
+    let zero = V::splat(0.0);
+    let mut acc = [zero; 4];
+    for xs in [&p.critic[..], &p.actor[0][..], &p.actor[1][..], &p.bias[..]] {
+        let (body, tail) = xs.as_chunks::<4>();
+        for c in body {
+            for k in 0..4 {
+                acc[k] = acc[k] + V::load(&c[k]) * zero;
+            }
+        }
+        for x in tail {
+            acc[0] = acc[0] + V::load(x) * zero;
+        }
+    }
+    V::bits(((acc[0] + acc[1]) + (acc[2] + acc[3])).eq(zero))
+}
+
+crate::simd::lanes_entry! {
+    /// See [`finite`], on the instruction set `isa`.
+    pub(super) fn finite_on(p: &Packet) -> u8 = finite;
+}

@@ -275,6 +275,8 @@ fn end_trials(
     isa: Isa,
 ) {
     let due = p.active & (p.record | p.ended);
+    // Every ended lane's expert as the move left it, checked in one pass.
+    let finite = if p.active & p.ended != 0 { kernel::finite_on(isa, p) } else { 0 };
     for i in (0..L).filter(|&i| bit(due, i)) {
         let Some(mut r) = replica(q, p.entity[i]) else { continue };
         if bit(p.record, i) {
@@ -290,7 +292,7 @@ fn end_trials(
             signals.record_move(&mut r.outbox, record);
         }
         if bit(p.ended, i) {
-            let expert_finite = p.expert_finite(i);
+            let expert_finite = bit(finite, i);
             p.store(i, &mut r, on);
             close(
                 model,

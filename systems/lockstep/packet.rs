@@ -329,27 +329,6 @@ impl Packet {
         self.resident &= !(1 << i);
     }
 
-    /// Whether every weight of lane `i`'s working expert is finite
-    /// (`Expert::is_finite`, read from the lane in place: a gathered copy
-    /// of the expert made the experiment 12% slower).
-    pub fn expert_finite(&self, i: usize) -> bool {
-        // x · 0 is ±0 for a finite x and NaN otherwise (as `lanes::all_finite`),
-        // in four independent sums.
-        let mut acc = [0.0; 4];
-        for xs in [&self.critic[..], &self.actor[0][..], &self.actor[1][..], &self.bias[..]] {
-            let (body, tail) = xs.as_chunks::<4>();
-            for c in body {
-                for k in 0..4 {
-                    acc[k] += c[k].0[i] * 0.0;
-                }
-            }
-            for x in tail {
-                acc[0] += x.0[i] * 0.0;
-            }
-        }
-        (acc[0] + acc[1]) + (acc[2] + acc[3]) == 0.0
-    }
-
     /// V(s) = `Expert::value(phi)` of lane `i`'s working expert: the same
     /// dot product over its critic weights.
     pub fn value_of(&self, i: usize, phi: &[f64; NF]) -> f64 {

@@ -88,3 +88,36 @@ fn lockstep_equals_the_reference_on_the_rare_branches() {
     p.expert.timeout = TimeoutRule::Bootstrap;
     compare(&Model::new(&p), &[2, 9], 9);
 }
+
+/// `kernel::finite` finds a NaN or an infinity in any weight of any lane's
+/// working expert, and only in that lane, under every instruction set.
+#[test]
+fn the_finiteness_check_finds_each_bad_weight_in_its_lane() {
+    use super::kernel::finite_on;
+    use super::packet::{MovePredictor, Packet};
+    use crate::model::rbf::NF;
+    let mut p = Packet::new(MovePredictor::None);
+    for (f, x) in p.critic.iter_mut().chain(p.actor.as_flattened_mut()).chain(&mut p.bias).enumerate() {
+        x.0 = std::array::from_fn(|i| (f as f64 - 150.0) * (i as f64 + 0.5) * 1e300);
+    }
+    for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
+        assert_eq!(finite_on(isa, &p), 0xFF, "{isa:?}: all finite (some near f64::MAX)");
+        for (lane, at) in [(0, 0), (3, NF - 1), (5, NF), (7, 2 * NF + 7), (2, 3 * NF), (6, 3 * NF + 1)] {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let weights = || p.critic.iter().chain(p.actor.as_flattened()).chain(&p.bias);
+                let keep = weights().nth(at).unwrap().0[lane];
+                let set = |p: &mut Packet, x: f64| {
+                    let w = p.critic.iter_mut().chain(p.actor.as_flattened_mut()).chain(&mut p.bias);
+                    w.into_iter().nth(at).unwrap().0[lane] = x;
+                };
+                set(&mut p, bad);
+                assert_eq!(
+                    finite_on(isa, &p),
+                    !(1u8 << lane),
+                    "{isa:?}: {bad} at weight {at} of lane {lane}"
+                );
+                set(&mut p, keep);
+            }
+        }
+    }
+}
