@@ -50,6 +50,48 @@ pub enum TimeoutRule {
     Terminal,
 }
 
+/// Which state the State Predictor `sp` reads (docs/model.md §4, reading H1).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PredictorState {
+    /// φ(s), the state the move starts from (default).
+    #[default]
+    Before,
+    /// φ(s′), the state the move reaches.
+    Reached,
+}
+
+/// What `sp` and `sap` learn towards (docs/model.md §4, reading H3).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PredictorTarget {
+    /// Whether this move ends in a success (default).
+    #[default]
+    Move,
+    /// Whether the trial ends in a success, for every move of the trial.
+    Trial,
+}
+
+/// Which of a trial's predictions makes the selector's reinforcement R_s
+/// for `sp`, `sap`, `sp-td` and `sap-td` (docs/model.md §3, §4, reading H2).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PredictorSignal {
+    /// p = y of the trial's last move; R_s = 1 − p after a success (default).
+    #[default]
+    Last,
+    /// p = y of the trial's first move; R_s = 1 − p after a success.
+    First,
+    /// R_s = the mean |target − y| over the trial's moves, touch or not.
+    MeanError,
+}
+
+/// Whether `x` is its type's default (a reading at its default is left out
+/// of the serialized configuration, so the default's jobs keep their bytes).
+fn is_default<T: Default + PartialEq>(x: &T) -> bool {
+    *x == T::default()
+}
+
 /// Where evaluation trials start (docs/model.md §5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -167,6 +209,15 @@ pub struct PredictorParams {
     pub move_rbf_sigma_deg: f64,
     /// Window W of `tp-pi`, in trials of one task (default: 20).
     pub window: u32,
+    /// The state `sp` reads (default: before).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub state: PredictorState,
+    /// What `sp` and `sap` learn towards (default: move).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub target: PredictorTarget,
+    /// Which prediction of a trial reinforces the selector (default: last).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub signal: PredictorSignal,
 }
 
 /// Competence evaluation (docs/model.md §5).
@@ -356,6 +407,13 @@ impl Params {
         let max_window = crate::model::improvement::MAX_WINDOW;
         if p.window == 0 || p.window as usize > max_window {
             c.fail("predictor.window", &format!("in [1, {max_window}]"), p.window);
+        }
+        if p.signal == PredictorSignal::MeanError && p.target == PredictorTarget::Trial {
+            c.fail(
+                "predictor.signal",
+                "\"last\" or \"first\" with predictor.target = \"trial\"",
+                "\"mean-error\"",
+            );
         }
         let v = &self.evaluation;
         if v.every == 0 {

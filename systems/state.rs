@@ -232,6 +232,8 @@ pub fn describe<V: Visitor>(state: &mut ReplicationState, v: &mut V) {
         touched,
         ended,
         prediction,
+        error,
+        trace,
         fault,
     } = trial;
     let mut code = match phase {
@@ -265,6 +267,11 @@ pub fn describe<V: Visitor>(state: &mut ReplicationState, v: &mut V) {
     v.bool(touched, S);
     v.bool(ended, S);
     v.f64s(std::slice::from_mut(prediction), D);
+    // The readings' per-trial sums (docs/model.md §4): 0 unless a reading
+    // uses them, and consumed at the trial's end, where their effect is in
+    // the weights and K the digest covers.
+    v.f64s(std::slice::from_mut(error), S);
+    v.f64s(trace, S);
     describe_fault(fault, v);
 
     let Competence {

@@ -6,6 +6,7 @@ use crate::components::{
     Arm, Competence, Experts, Fault, Model, Outbox, SelectionRule, Selector, Signals, TpPiPredictor,
     TpPredictor, TrialPhase, TrialState,
 };
+use crate::params::PredictorSignal;
 use crate::records::{MoveRecord, Record, TrialRecord};
 use bevy_ecs::prelude::*;
 use std::sync::atomic::Ordering;
@@ -89,7 +90,12 @@ pub(crate) fn close(
         }
         (None, None) => {
             let p = trial.prediction;
-            (p, if trial.touched { 1.0 - p.clamp(0.0, 1.0) } else { 0.0 })
+            let r = match model.signal {
+                PredictorSignal::MeanError => trial.error / f64::from(trial.moves),
+                _ if trial.touched => 1.0 - p.clamp(0.0, 1.0),
+                _ => 0.0,
+            };
+            (p, r)
         }
     };
     if selector.rule == SelectionRule::Softmax {
@@ -217,6 +223,51 @@ mod tests {
             "the run's last trial triggers the final evaluation"
         );
         assert!(w.get::<Outbox>(e).unwrap().0.is_empty(), "trial records are off");
+    }
+}
+
+#[cfg(test)]
+mod signal_tests {
+    use super::*;
+    use crate::components::SelectionRule;
+    use crate::model::MAX_TASKS;
+    use crate::params::{Params, PredictorSignal};
+    use bevy_ecs::system::RunSystemOnce;
+
+    #[test]
+    fn mean_error_reinforces_with_the_trials_mean_error_touch_or_not() {
+        let mut params = Params::default();
+        params.predictor.signal = PredictorSignal::MeanError;
+        for touched in [false, true] {
+            let mut w = World::new();
+            w.insert_resource(Model::new(&params));
+            w.insert_resource(Signals::default());
+            let trial = TrialState {
+                phase: TrialPhase::Moving,
+                task: 2,
+                moves: 3,
+                ended: true,
+                touched,
+                contact: touched,
+                prediction: 0.9,
+                error: 1.5,
+                ..Default::default()
+            };
+            let selector = Selector { k: [0.0; MAX_TASKS], rule: SelectionRule::Softmax };
+            let e = w
+                .spawn((
+                    trial,
+                    selector,
+                    Competence::new(10, false),
+                    Outbox::default(),
+                    Arm::default(),
+                    Experts::default(),
+                ))
+                .id();
+            w.run_system_once(trial_end).unwrap();
+            // 4 moves: R_s = 1.5 / 4, whatever the touch and p.
+            assert_eq!(w.get::<Selector>(e).unwrap().k[2], 0.35 * (1.5 / 4.0), "touched {touched}");
+        }
     }
 }
 

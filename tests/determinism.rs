@@ -75,14 +75,14 @@ fn eval_every_does_not_change_the_training_trajectory() {
 const REPLICATIONS: usize = 4 * imsim::runner::batch::CHUNK;
 
 /// Runs the binary on [`REPLICATIONS`] replications in groups of
-/// `group_size` and returns its `replications.csv` (which holds every
-/// replication's digest). A group of several chunks steps them side by side
-/// on the threads; smaller groups run side by side on the threads.
-fn csv_at_threads(condition: &str, threads: u32, group_size: usize, rho: f64) -> String {
-    let dir = scratch(&format!("threads-{condition}-{threads}-{group_size}-{rho}"));
+/// `group_size` with the override `set` and returns its `replications.csv`
+/// (which holds every replication's digest). A group of several chunks steps
+/// them side by side on the threads; smaller groups run side by side on the
+/// threads.
+fn csv_at_threads(condition: &str, threads: u32, group_size: usize, set: &str) -> String {
+    let dir = scratch(&format!("threads-{condition}-{threads}-{group_size}-{set}"));
     let reps = REPLICATIONS.to_string();
-    let (t, w, r) =
-        (threads.to_string(), group_size.to_string(), format!("environment.touch_probability={rho}"));
+    let (t, w, r) = (threads.to_string(), group_size.to_string(), set);
     #[rustfmt::skip]
     let out = imsim(&[
         "run", "--condition", condition, "--replications", &reps, "--trials", "200",
@@ -101,11 +101,34 @@ fn thread_counts_and_group_sizes_give_identical_bits() {
     let runs =
         Condition::ALL.map(|c| (c, 1.0)).into_iter().chain([(Condition::Tp, 0.7), (Condition::TpPi, 0.7)]);
     for (condition, rho) in runs {
-        let one = csv_at_threads(condition.name(), 1, whole, rho);
+        let rho = format!("environment.touch_probability={rho}");
+        let one = csv_at_threads(condition.name(), 1, whole, &rho);
         assert_eq!(one.lines().count(), whole + 1);
         for (threads, group) in [(2, whole), (4, whole), (2, 37), (1, 64)] {
-            let other = csv_at_threads(condition.name(), threads, group, rho);
-            assert_eq!(other, one, "{condition} (ρ = {rho}) at {threads} threads, groups of {group}");
+            let other = csv_at_threads(condition.name(), threads, group, &rho);
+            assert_eq!(other, one, "{condition} ({rho}) at {threads} threads, groups of {group}");
+        }
+    }
+}
+
+#[test]
+fn every_predictor_reading_is_thread_and_group_size_independent_and_takes_effect() {
+    // docs/model.md §4: H1 changes `sp`, H3 `sp` and `sap`, H2 all four.
+    let readings: [(&str, &[Condition]); 4] = [
+        ("predictor.state=reached", &[Condition::Sp]),
+        ("predictor.target=trial", &[Condition::Sp, Condition::Sap]),
+        ("predictor.signal=first", &[Condition::Sp, Condition::Sap, Condition::SpTd, Condition::SapTd]),
+        ("predictor.signal=mean-error", &[Condition::Sp, Condition::Sap, Condition::SpTd, Condition::SapTd]),
+    ];
+    for (reading, conditions) in readings {
+        for &condition in conditions {
+            let one = csv_at_threads(condition.name(), 1, REPLICATIONS, reading);
+            let default = csv_at_threads(condition.name(), 1, REPLICATIONS, "predictor.signal=last");
+            assert_ne!(one, default, "{condition}: {reading} changes the replications");
+            for (threads, group) in [(2, 37), (4, REPLICATIONS)] {
+                let other = csv_at_threads(condition.name(), threads, group, reading);
+                assert_eq!(other, one, "{condition} ({reading}) at {threads} threads, groups of {group}");
+            }
         }
     }
 }

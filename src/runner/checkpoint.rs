@@ -26,8 +26,9 @@ const MAGIC: &[u8; 8] = b"IMSIMCKP";
 /// The layout of group files this build writes and reads (3: the job hash
 /// in the header, the message counts of finished logs in the payload; 4:
 /// each open log's messages since its last ended chunk, as the file shows
-/// only ended chunks).
-pub const FORMAT_VERSION: u32 = 4;
+/// only ended chunks; 5: a trial's per-trial sums of the predictor readings,
+/// docs/model.md §4).
+pub const FORMAT_VERSION: u32 = 5;
 
 /// Bytes before the payload: magic, version, job hash, length, checksum.
 const HEADER: usize = 8 + 4 + 8 + 8 + 8;

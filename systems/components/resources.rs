@@ -3,7 +3,9 @@ use crate::model::expert::{Action, Expert, Rates};
 use crate::model::kinematics::Geometry;
 use crate::model::random::uniform_in;
 use crate::model::rbf::{GRID, NF, Rbf2};
-use crate::params::{EvalStart, Params, StartPosture, TimeoutRule};
+use crate::params::{
+    EvalStart, Params, PredictorSignal, PredictorState, PredictorTarget, StartPosture, TimeoutRule,
+};
 use bevy_ecs::resource::Resource;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::sync::atomic::{AtomicBool, AtomicU32};
@@ -53,6 +55,13 @@ pub struct Model {
     pub alpha: f64,
     /// γ_p of the TD predictors.
     pub predictor_gamma: f64,
+    /// `sp` reads φ(s′) instead of φ(s) (`predictor.state = "reached"`).
+    pub sp_reached: bool,
+    /// `sp` and `sap` learn the trial's outcome on every move
+    /// (`predictor.target = "trial"`).
+    pub trial_target: bool,
+    /// Which prediction of a trial makes R_s (`predictor.signal`).
+    pub signal: PredictorSignal,
     /// W of `tp-pi`.
     pub pi_window: usize,
     /// Training trials between evaluations.
@@ -111,6 +120,9 @@ impl Model {
             tau: p.selector.tau,
             alpha: p.selector.alpha,
             predictor_gamma: p.predictor.gamma,
+            sp_reached: p.predictor.state == PredictorState::Reached,
+            trial_target: p.predictor.target == PredictorTarget::Trial,
+            signal: p.predictor.signal,
             pi_window: p.predictor.window as usize,
             eval_every: p.evaluation.every,
             eval_trials: p.evaluation.trials,

@@ -1,3 +1,4 @@
+use crate::components::NXI;
 use crate::model::expert::Action;
 use crate::model::rbf::NF;
 use bevy_ecs::component::Component;
@@ -40,8 +41,13 @@ pub struct TrialState {
     pub touched: bool,
     /// The trial ends with this move (contact or time-out).
     pub ended: bool,
-    /// The predictor's latest prediction y (docs/model.md §4: p of the touching move).
+    /// The predictor's latest prediction y (docs/model.md §4: p of the touching move;
+    /// of the first move with `predictor.signal = "first"`).
     pub prediction: f64,
+    /// `predictor.signal = "mean-error"`: Σ |target − y| over the trial's moves so far.
+    pub error: f64,
+    /// `predictor.target = "trial"`: the inputs of the trial's moves so far, summed.
+    pub trace: [f64; NXI],
     /// A quantity found non-finite at the end of this trial.
     pub fault: Option<Fault>,
 }
@@ -83,6 +89,8 @@ impl Default for TrialState {
             touched: false,
             ended: false,
             prediction: 0.0,
+            error: 0.0,
+            trace: [0.0; NXI],
             fault: None,
         }
     }

@@ -8,6 +8,7 @@ use crate::components::{Model, NXI};
 use crate::model::kinematics::DEG;
 use crate::model::random::{uniform, uniform_in};
 use crate::model::rbf::{GRID, NF, Rbf2};
+use crate::params::PredictorSignal;
 use crate::simd::{F8, L, Lane, exp, sincos};
 
 /// The features of a 10×10 RBF grid from its two 1-D Gaussians: element
@@ -254,35 +255,50 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
     td_update(&mut p.critic, &mut p.actor, V::splat(m.rates.critic) * delta, ca, phi);
     next_value.store(&mut p.value);
 
-    // The condition's predictor.
+    // The condition's predictor (and the readings of docs/model.md §4).
     let outcome = reward;
+    let first = first_moves(&p.moves);
     match p.kind {
         MovePredictor::None => {}
         MovePredictor::Sp => {
-            let y = dot::<V>(&p.w, phi);
-            axpy(&mut p.w[..NF], V::load(&p.lr) * (outcome - y), phi, None);
-            y.store(&mut p.prediction);
+            let x = if m.sp_reached { phi_next } else { phi };
+            let y = dot::<V>(&p.w, x);
+            let d = if m.trial_target { zero } else { outcome } - y;
+            let lr = V::load(&p.lr);
+            axpy(&mut p.w[..NF], lr * d, x, None);
+            if m.trial_target {
+                trace_add::<V>(&mut p.trace[..NF], x, first);
+                axpy_masked(&mut p.w[..NF], lr, &p.trace[..NF], V::mask(touched));
+            }
+            signal(m, &mut p.error, &mut p.prediction, first, y, Some(d));
         }
         MovePredictor::SpTd => {
             let fresh = dot::<V>(&p.w, phi);
-            let first = (0..L).fold(0u8, |b, i| b | (u8::from(p.moves[i] == 0) << i));
             let y = V::select(V::mask(first), fresh, V::load(&p.y));
             let y_next = dot::<V>(&p.w, phi_next);
             let c = V::mask(contact);
             let target = V::select(c, outcome, V::splat(m.predictor_gamma) * y_next);
             V::select(c, V::load(&p.y), y_next).store(&mut p.y);
-            axpy(&mut p.w[..NF], V::load(&p.lr) * (target - y), phi, None);
-            y.store(&mut p.prediction);
+            let d = target - y;
+            axpy(&mut p.w[..NF], V::load(&p.lr) * d, phi, None);
+            signal(m, &mut p.error, &mut p.prediction, first, y, Some(d));
         }
         MovePredictor::Sap => {
             let (hx, hy) = move_factors(m, step);
             let psi = Grid { x: &hx, y: &hy };
             let y = dot_xi::<V>(&p.w, phi, psi);
-            let c = V::load(&p.lr) * (outcome - y);
+            let d = if m.trial_target { zero } else { outcome } - y;
+            let lr = V::load(&p.lr);
             let (w_phi, w_psi) = p.w.split_at_mut(NF);
-            axpy(w_phi, c, phi, None);
-            axpy(w_psi, c, psi, None);
-            y.store(&mut p.prediction);
+            axpy(w_phi, lr * d, phi, None);
+            axpy(w_psi, lr * d, psi, None);
+            if m.trial_target {
+                let (t_phi, t_psi) = p.trace.split_at_mut(NF);
+                trace_add::<V>(t_phi, phi, first);
+                trace_add::<V>(t_psi, psi, first);
+                axpy_masked(&mut p.w, lr, &p.trace, V::mask(touched));
+            }
+            signal(m, &mut p.error, &mut p.prediction, first, y, Some(d));
         }
         MovePredictor::SapTd => sap_td(p, m, step, outcome, contact, ended),
     }
@@ -308,12 +324,16 @@ fn sap_td<V: Lane>(p: &mut Packet, m: &Model, step: [V; 2], outcome: V, contact:
     let (hx, hy) = move_factors(m, step);
     let (phi, psi) = (Grid { x: &p.gx[cur], y: &p.gy[cur] }, Grid { x: &hx, y: &hy });
     let y = dot_xi::<V>(&p.w, phi, psi);
+    let first = first_moves(&p.moves);
+    let mean_error = m.signal == PredictorSignal::MeanError;
+    let mut error = V::select(V::mask(first), V::splat(0.0), V::load(&p.error));
     if p.has_pending & p.active != 0 {
-        let c = lr * (gamma * y - V::load(&p.pending_y));
-        axpy_masked(&mut p.w, c, &p.pending, V::mask(p.has_pending));
+        let d = gamma * y - V::load(&p.pending_y);
+        axpy_masked(&mut p.w, lr * d, &p.pending, V::mask(p.has_pending));
+        error = V::select(V::mask(p.has_pending), error + d.abs(), error);
     }
     let timed_out = ended & !contact;
-    let mut c = lr * (outcome - y);
+    let mut d = outcome - y;
     if timed_out != 0 {
         // Δ′: the expert's noise-free move from s′ (weights after this move's update).
         let phi_next = Grid { x: &p.gx[nxt], y: &p.gy[nxt] };
@@ -324,8 +344,9 @@ fn sap_td<V: Lane>(p: &mut Packet, m: &Model, step: [V; 2], outcome: V, contact:
         ];
         let (nx, ny) = move_factors(m, next_step);
         let y_next = dot_xi::<V>(&p.w, phi_next, Grid { x: &nx, y: &ny });
-        c = V::select(V::mask(timed_out), lr * (gamma * y_next - y), c);
+        d = V::select(V::mask(timed_out), gamma * y_next - y, d);
     }
+    let c = lr * d;
     let learn = contact | ended;
     if learn != 0 {
         let mask = Some(V::mask(learn));
@@ -349,7 +370,48 @@ fn sap_td<V: Lane>(p: &mut Packet, m: &Model, step: [V; 2], outcome: V, contact:
     V::select(keep, y, V::load(&p.pending_y)).store(&mut p.pending_y);
     p.has_pending = (p.has_pending & !p.active) | wait;
     p.pending_written |= wait;
-    y.store(&mut p.prediction);
+    if mean_error {
+        V::select(V::mask(learn), error + d.abs(), error).store(&mut p.error);
+    }
+    signal(m, &mut p.error, &mut p.prediction, first, y, None);
+}
+
+/// The lanes at their trial's first move.
+#[inline(always)]
+fn first_moves(moves: &[u32; L]) -> u8 {
+    (0..L).fold(0u8, |b, i| b | (u8::from(moves[i] == 0) << i))
+}
+
+/// `predictor.target = "trial"`: trace = g on a lane's first move (`first`),
+/// else trace + g, over one grid's features.
+#[inline(always)]
+fn trace_add<V: Lane>(trace: &mut [F8], g: Grid, first: u8) {
+    let first = V::mask(first);
+    for i in 0..GRID {
+        let x = V::load(&g.x[i]);
+        for j in 0..GRID {
+            let t = &mut trace[i * GRID + j];
+            let f = x * V::load(&g.y[j]);
+            V::select(first, f, V::load(t) + f).store(t);
+        }
+    }
+}
+
+/// The per-move part of `predictor.signal` (docs/model.md §4): with
+/// `mean-error` the trial's error sum gains |d|, d = target − y (`None`:
+/// already added); the trial's p is y, or with `first` only on the first move.
+#[inline(always)]
+fn signal<V: Lane>(m: &Model, error: &mut F8, prediction: &mut F8, first: u8, y: V, d: Option<V>) {
+    if let (PredictorSignal::MeanError, Some(d)) = (m.signal, d) {
+        let base = V::select(V::mask(first), V::splat(0.0), V::load(error));
+        (base + d.abs()).store(error);
+    }
+    let y = if m.signal == PredictorSignal::First {
+        V::select(V::mask(first), y, V::load(prediction))
+    } else {
+        y
+    };
+    y.store(prediction);
 }
 
 crate::simd::lanes_entry! {

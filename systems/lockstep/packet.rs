@@ -114,6 +114,13 @@ pub struct Packet {
     pub pending_written: u8,
     /// `sp-td`: y(s) of the current state.
     pub y: F8,
+    /// `predictor.signal = "mean-error"`: the trial's error sum so far.
+    pub error: F8,
+    /// `predictor.target = "trial"`: the trial's inputs summed so far (the
+    /// first NF for `sp`); copied in and out only under that reading.
+    pub trace: [F8; NXI],
+    /// Whether `trace` is in use (`predictor.target = "trial"`).
+    pub traced: bool,
 }
 
 impl Packet {
@@ -158,6 +165,9 @@ impl Packet {
             has_pending: 0,
             pending_written: 0,
             y: zero,
+            error: zero,
+            trace: [zero; NXI],
+            traced: false,
         })
     }
 
@@ -269,6 +279,11 @@ impl Packet {
         put(&mut self.gy[self.cur], i, &gy);
         self.value.0[i] = t.value;
         self.prediction.0[i] = t.prediction;
+        self.error.0[i] = t.error;
+        self.traced = model.trial_target;
+        if self.traced {
+            put(&mut self.trace, i, &t.trace);
+        }
         if !keep {
             let e = &r.experts.0[task];
             put(&mut self.critic, i, &e.critic);
@@ -385,6 +400,10 @@ impl Packet {
         t.touched = bit(self.touched, i);
         t.ended = bit(self.ended, i);
         t.prediction = self.prediction.0[i];
+        t.error = self.error.0[i];
+        if self.traced {
+            get(&self.trace, i, &mut t.trace);
+        }
         r.competence.moves_done = self.moves_done[i];
         r.streams.train = self.rng[i].clone();
         self.resident |= 1 << i;

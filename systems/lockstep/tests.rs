@@ -3,13 +3,15 @@
 //! both schedules, under the default model and models that take the rare
 //! branches (ρ < 1, random starts, terminal time-outs, random initial
 //! weights, 1- and 3-move trials), on every instruction set this CPU has,
-//! in bursts of several lengths; after every burst each replication's
-//! digest and records must agree.
+//! in bursts of several lengths, and under every predictor reading
+//! (docs/model.md §4); after every burst each replication's digest, records
+//! and snapshot bytes must agree.
 
 use crate::components::{Model, Outbox, ReplicaId, Signals};
-use crate::params::{Params, StartPosture, TimeoutRule};
+use crate::params::{Params, PredictorSignal, PredictorState, PredictorTarget, StartPosture, TimeoutRule};
 use crate::records::Record;
 use crate::simd::Isa;
+use crate::snapshot::{Encoder, save_replication};
 use crate::spawn::{ReplicationInit, Role, spawn_replication};
 use crate::state_digest::replication_digest;
 use crate::{Condition, build_burst_schedule, build_reference_schedule};
@@ -35,16 +37,19 @@ fn world(model: &Model, n: u32) -> World {
     w
 }
 
-/// Every replication's digest and records (drained), in id order.
-fn state(w: &mut World) -> Vec<(u32, u64, Vec<String>)> {
-    let mut rows: Vec<(u32, u64, Vec<String>)> = Vec::new();
+/// Every replication's digest, records (drained) and snapshot bytes (which
+/// hold the per-trial sums of the readings, outside the digest), in id order.
+fn state(w: &mut World) -> Vec<(u32, u64, Vec<String>, Vec<u8>)> {
+    let mut rows = Vec::new();
     let mut q = w.query::<(Entity, &ReplicaId)>();
     let mut ids: Vec<(u32, Entity)> = q.iter(w).map(|(e, id)| (id.0, e)).collect();
     ids.sort();
     for (id, e) in ids {
         let digest = replication_digest(w.entity(e));
         let records = w.get_mut::<Outbox>(e).unwrap().0.drain(..).map(|r: Record| format!("{r:?}")).collect();
-        rows.push((id, digest, records));
+        let mut bytes = Encoder::default();
+        save_replication(w.entity(e), &mut bytes);
+        rows.push((id, digest, records, bytes.into_bytes()));
     }
     rows
 }
@@ -87,4 +92,26 @@ fn lockstep_equals_the_reference_on_the_rare_branches() {
     p.arm.max_moves = 1;
     p.expert.timeout = TimeoutRule::Bootstrap;
     compare(&Model::new(&p), &[2, 9], 9);
+}
+
+#[test]
+fn lockstep_equals_the_reference_under_every_predictor_reading() {
+    use PredictorSignal::{First, Last, MeanError};
+    let readings = [
+        (PredictorState::Reached, PredictorTarget::Move, Last),
+        (PredictorState::Before, PredictorTarget::Trial, Last),
+        (PredictorState::Before, PredictorTarget::Move, MeanError),
+        (PredictorState::Before, PredictorTarget::Move, First),
+        (PredictorState::Reached, PredictorTarget::Trial, First),
+        (PredictorState::Reached, PredictorTarget::Move, MeanError),
+    ];
+    for (state, target, signal) in readings {
+        let mut p = Params::default();
+        (p.predictor.state, p.predictor.target, p.predictor.signal) = (state, target, signal);
+        p.validate().unwrap();
+        compare(&Model::new(&p), &[1, 7, 64, 3], 19);
+        // ρ < 1 (failed contacts) and 3-move trials (time-outs).
+        (p.environment.touch_probability, p.arm.max_moves, p.evaluation.every) = (0.6, 3, 5);
+        compare(&Model::new(&p), &[5, 1, 16], 13);
+    }
 }

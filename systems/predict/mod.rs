@@ -137,3 +137,101 @@ mod tests {
         assert!(xi[NF + 90] < 1e-30);
     }
 }
+
+#[cfg(test)]
+mod reading_tests {
+    //! The readings of docs/model.md §4 (`predictor.state`, `target`,
+    //! `signal`) on one entity, against hand-computed values.
+    use super::*;
+    use crate::components::{Model, SpPredictor, TrialPhase, TrialState};
+    use crate::model::MAX_TASKS;
+    use crate::model::rbf::NF;
+    use crate::params::{Params, PredictorSignal, PredictorState, PredictorTarget};
+    use bevy_ecs::system::RunSystemOnce;
+    use bevy_ecs::world::World;
+
+    fn world(f: impl FnOnce(&mut Params)) -> World {
+        let mut p = Params::default();
+        f(&mut p);
+        p.validate().unwrap();
+        let mut w = World::new();
+        w.insert_resource(Model::new(&p));
+        w
+    }
+
+    /// Move `moves` of a trial of task 1 with φ(s)[i] = 0.5 and φ(s′)[j] = 0.5.
+    fn moving(moves: u32, i: usize, j: usize, touched: bool) -> TrialState {
+        let mut t = TrialState { phase: TrialPhase::Moving, task: 1, moves, ..Default::default() };
+        t.phi[i] = 0.5;
+        t.phi_next[j] = 0.5;
+        (t.contact, t.touched, t.ended) = (touched, touched, touched);
+        t
+    }
+
+    fn sp(lr: f64, weights: &[(usize, f64)]) -> SpPredictor {
+        let mut p = SpPredictor { lr, w: [[0.0; NF]; MAX_TASKS] };
+        weights.iter().for_each(|&(i, x)| p.w[1][i] = x);
+        p
+    }
+
+    #[test]
+    fn sp_reads_the_state_the_move_reaches() {
+        let mut w = world(|p| p.predictor.state = PredictorState::Reached);
+        let e = w.spawn((moving(0, 0, 7, true), sp(0.1, &[(0, 0.8), (7, 0.2)]))).id();
+        w.run_system_once(sp::sp).unwrap();
+        // y = 0.2·0.5 (φ(s′)); c = 0.1·(1 − 0.1), on φ(s′) only.
+        assert_eq!(w.get::<TrialState>(e).unwrap().prediction, 0.2 * 0.5);
+        let p = w.get::<SpPredictor>(e).unwrap();
+        assert_eq!(p.w[1][7], 0.2 + 0.1 * (1.0 - 0.1) * 0.5);
+        assert_eq!(p.w[1][0], 0.8, "φ(s) is not the input");
+    }
+
+    #[test]
+    fn the_trial_target_learns_every_move_towards_the_trials_outcome() {
+        let mut w = world(|p| p.predictor.target = PredictorTarget::Trial);
+        let e = w.spawn((moving(0, 0, 0, false), sp(0.1, &[(0, 0.4), (3, 0.6)]))).id();
+        w.run_system_once(sp::sp).unwrap();
+        // Move 0 misses: y₀ = 0.2, learned towards 0 for now; trace = φ(s₀).
+        let w0 = 0.4 + 0.1 * (0.0 - 0.2) * 0.5;
+        assert_eq!(w.get::<SpPredictor>(e).unwrap().w[1][0], w0);
+        assert_eq!(w.get::<TrialState>(e).unwrap().trace[0], 0.5);
+        // Move 1 touches from another state: y₁ = 0.3; then the whole trial
+        // learns towards 1: w += 0.1·trace, so each input got 0.1·(1 − y).
+        *w.get_mut::<TrialState>(e).unwrap() = moving(1, 3, 3, true);
+        w.get_mut::<TrialState>(e).unwrap().trace[0] = 0.5;
+        w.run_system_once(sp::sp).unwrap();
+        let t = w.get::<TrialState>(e).unwrap();
+        assert_eq!((t.trace[0], t.trace[3], t.prediction), (0.5, 0.5, 0.3));
+        let p = w.get::<SpPredictor>(e).unwrap();
+        assert_eq!(p.w[1][0], w0 + 0.1 * 0.5);
+        assert_eq!(p.w[1][3], 0.6 + 0.1 * (0.0 - 0.3) * 0.5 + 0.1 * 0.5);
+        assert!((p.w[1][0] - (0.4 + 0.1 * (1.0 - 0.2) * 0.5)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn mean_error_sums_the_moves_errors_and_first_keeps_the_first_prediction() {
+        for signal in [PredictorSignal::MeanError, PredictorSignal::First] {
+            let mut w = world(|p| p.predictor.signal = signal);
+            let mut first = moving(0, 0, 0, false);
+            first.error = 7.0;
+            let e = w.spawn((first, sp(0.0, &[(0, 0.4), (3, 0.6)]))).id();
+            w.run_system_once(sp::sp).unwrap();
+            *w.get_mut::<TrialState>(e).unwrap() =
+                TrialState { error: 0.2, prediction: 0.2, ..moving(1, 3, 3, true) };
+            w.run_system_once(sp::sp).unwrap();
+            let t = w.get::<TrialState>(e).unwrap();
+            match signal {
+                // |0 − 0.2| (the stale 7 is dropped at the first move), then |1 − 0.3|.
+                PredictorSignal::MeanError => assert_eq!((t.error, t.prediction), (0.2 + 0.7, 0.3)),
+                _ => assert_eq!((t.error, t.prediction), (0.2, 0.2)),
+            }
+            if signal == PredictorSignal::MeanError {
+                let mut w2 = world(|p| p.predictor.signal = signal);
+                let e2 = w2.spawn((moving(0, 0, 0, false), sp(0.0, &[(0, 0.4)]))).id();
+                w2.get_mut::<TrialState>(e2).unwrap().error = 7.0;
+                w2.run_system_once(sp::sp).unwrap();
+                assert_eq!(w2.get::<TrialState>(e2).unwrap().error, 0.2);
+            }
+        }
+    }
+}

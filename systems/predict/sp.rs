@@ -1,22 +1,35 @@
-//! `sp`: the State Predictor. y = u_e·φ(s) before the move; after it,
-//! u_e += η_p (touch − y) φ(s).
+//! `sp`: the State Predictor. y = u_e·x with x = φ(s) (the state before the
+//! move; φ(s′) with `predictor.state = "reached"`); after the move,
+//! u_e += η_p (touch − y) x, or with `predictor.target = "trial"` towards
+//! the trial's outcome (docs/model.md §4).
 
-use super::common::outcome;
-use crate::components::{Fault, SpPredictor, TrialPhase, TrialState};
+use super::common::{add_error, begin_error, outcome, report, trial_trace};
+use crate::components::{Fault, Model, SpPredictor, TrialPhase, TrialState};
 use crate::model::lanes::{all_finite, axpy, dot};
+use crate::model::rbf::NF;
 use bevy_ecs::prelude::*;
 
 /// Predicts and learns one move.
-pub fn sp(mut q: Query<(&mut TrialState, &mut SpPredictor)>) {
+pub fn sp(model: Res<Model>, mut q: Query<(&mut TrialState, &mut SpPredictor)>) {
+    let model = &*model;
     q.iter_mut().for_each(|(mut trial, mut pred)| {
         if trial.phase != TrialPhase::Moving {
             return;
         }
+        let trial = &mut *trial;
+        begin_error(model, trial);
         let lr = pred.lr;
         let w = &mut pred.w[trial.task as usize];
-        let y = dot(w, &trial.phi);
-        axpy(w, lr * (outcome(trial.touched) - y), &trial.phi);
-        trial.prediction = y;
+        let x = if model.sp_reached { &trial.phi_next } else { &trial.phi };
+        let y = dot(w, x);
+        let d = if model.trial_target { 0.0 } else { outcome(trial.touched) } - y;
+        axpy(w, lr * d, x);
+        if model.trial_target {
+            let trace: &mut [f64; NF] = (&mut trial.trace[..NF]).try_into().expect("NXI > NF");
+            trial_trace(trace, trial.moves == 0, trial.touched, w, lr, x);
+        }
+        add_error(model, trial, d);
+        report(model, trial, y);
         if trial.ended && !all_finite(&pred.w[trial.task as usize]) {
             trial.fault = Some(Fault::Predictor(trial.task));
         }
