@@ -86,7 +86,7 @@ fn csv_at_threads(condition: &str, threads: u32, group_size: usize, set: &str) -
     #[rustfmt::skip]
     let out = imsim(&[
         "run", "--condition", condition, "--replications", &reps, "--trials", "200",
-        "--set", "evaluation.every=100", "--set", &r, "--threads", &t, "--group-size", &w,
+        "--set", "evaluation.every=100", "--set", r, "--threads", &t, "--group-size", &w,
         "--out", dir.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
