@@ -27,7 +27,8 @@ const MAGIC: &[u8; 8] = b"IMSIMCKP";
 /// in the header, the message counts of finished logs in the payload; 4:
 /// each open log's messages since its last ended chunk, as the file shows
 /// only ended chunks; 5: a replication's evaluation key in place of its
-/// evaluation stream, issue 22).
+/// evaluation stream, issue 22, and a trial's per-trial sums of the
+/// predictor readings, docs/model.md §4).
 pub const FORMAT_VERSION: u32 = 5;
 
 /// Bytes before the payload: magic, version, job hash, length, checksum.
