@@ -133,6 +133,46 @@ pub struct RunArgs {
     /// Checkpoint options.
     #[command(flatten)]
     pub checkpoints: CheckpointArgs,
+    /// Live view options.
+    #[command(flatten)]
+    pub live: LiveArgs,
+}
+
+/// The live view of `run` and `experiment` (docs/logs.md, "Watching a run live").
+#[derive(Debug, Args)]
+pub struct LiveArgs {
+    /// Serve a live view over the Foxglove WebSocket protocol (Lichtblick,
+    /// Foxglove) at ADDR = HOST:PORT (default 127.0.0.1:8765; port 0 picks a
+    /// free port and prints it). It only reads: results and logs are the same.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = crate::live::DEFAULT_ADDRESS)]
+    pub live: Option<crate::live::Address>,
+    /// The replication the live view shows move by move: its index (run), or
+    /// its position in the experiment's list of replications (cells in file order).
+    #[arg(long, value_name = "N", default_value_t = 0, requires = "live")]
+    pub live_replication: u64,
+    /// Pace the shown replication at FACTOR × real time (1: 20 moves a
+    /// second) for a person watching; only its group waits (default 1).
+    #[arg(long, value_name = "FACTOR", num_args = 0..=1, default_missing_value = "1", requires = "live", value_parser = pace)]
+    pub live_pace: Option<f64>,
+}
+
+impl LiveArgs {
+    /// The live view asked for, if any.
+    pub fn options(&self) -> Option<crate::live::Options> {
+        self.live.clone().map(|address| crate::live::Options {
+            address,
+            replication: self.live_replication,
+            pace: self.live_pace,
+        })
+    }
+}
+
+/// Parses a pace: a finite number > 0 (at most 10⁶).
+fn pace(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x > 0.0 && x <= 1e6 => Ok(x),
+        _ => Err(format!("expected a number > 0 and at most 1000000 (1: real time), got '{s}'")),
+    }
 }
 
 /// `imsim experiment`.
@@ -173,6 +213,9 @@ pub struct ExperimentArgs {
     /// Checkpoint options.
     #[command(flatten)]
     pub checkpoints: CheckpointArgs,
+    /// Live view options.
+    #[command(flatten)]
+    pub live: LiveArgs,
 }
 
 /// `imsim merge`.
@@ -318,6 +361,34 @@ mod tests {
         let Command::Experiment(e) = cli.command else { panic!("not experiment") };
         assert_eq!(e.file.as_deref(), Some(std::path::Path::new("small.toml")));
         assert_eq!((e.group_size, e.trials, e.sets.len(), e.force), (3, Some(2000), 1, true));
+    }
+
+    #[test]
+    fn parses_the_live_options() {
+        let live = |args: &[&str]| {
+            let cli = Cli::try_parse_from([&["imsim", "run"], args].concat()).unwrap();
+            let Command::Run(run) = cli.command else { panic!("not run") };
+            run.live.options()
+        };
+        assert_eq!(live(&[]), None);
+        let default = live(&["--live"]).unwrap();
+        assert_eq!(
+            (default.address.to_string(), default.replication, default.pace),
+            ("127.0.0.1:8765".into(), 0, None)
+        );
+        let o = live(&["--live", "127.0.0.1:0", "--live-replication", "3", "--live-pace"]).unwrap();
+        assert_eq!((o.address.port, o.replication, o.pace), (0, 3, Some(1.0)));
+        assert_eq!(live(&["--live-pace", "2.5", "--live=localhost:9000"]).unwrap().pace, Some(2.5));
+        let cli = Cli::try_parse_from(["imsim", "experiment", "e.toml", "--live", "[::1]:1"]).unwrap();
+        let Command::Experiment(e) = cli.command else { panic!("not experiment") };
+        assert_eq!(e.live.options().unwrap().address.host, "[::1]");
+        let err = |args: &[&str]| Cli::try_parse_from([&["imsim", "run"], args].concat()).unwrap_err();
+        assert_eq!(err(&["--live", "8765"]).kind(), ErrorKind::ValueValidation);
+        assert!(one_line(&err(&["--live", "nohost"])).contains("expected HOST:PORT"));
+        assert_eq!(err(&["--live-replication", "1"]).kind(), ErrorKind::MissingRequiredArgument);
+        for bad in ["0", "inf", "NaN", "x"] {
+            assert_eq!(err(&["--live", "--live-pace", bad]).kind(), ErrorKind::ValueValidation, "{bad}");
+        }
     }
 
     #[test]

@@ -1,7 +1,8 @@
 //! imsim: the application around the ECS model of `imsim-systems`: the
 //! configuration, batches (chunks of replications and the stepping loop),
 //! the runner (groups of replications on threads, checkpoints), the jobs
-//! (`run`, `experiment`) and their results, MCAP logs and the command line.
+//! (`run`, `experiment`) and their results, MCAP logs, the live view and
+//! the command line.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
@@ -12,6 +13,7 @@ pub mod console;
 pub mod error;
 pub mod experiment;
 pub mod job;
+pub mod live;
 pub mod log;
 pub mod outdir;
 pub mod report;

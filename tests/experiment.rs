@@ -122,7 +122,7 @@ fn rows_and_evaluations_do_not_depend_on_the_grouping_into_groups() {
     let e = parse(SMALL, "small", "small", &Overriding { trials: Some(1500), ..Default::default() }).unwrap();
     let run = |group_size: usize, threads: usize| {
         let last = Mutex::new(experiment::Progress::default());
-        let done = experiment::run(&e, 0..8, group_size, threads, None, None, &|p| {
+        let done = experiment::run(&e, 0..8, group_size, threads, Default::default(), &|p| {
             let mut l = last.lock().unwrap();
             l.trials = l.trials.max(p.trials);
             l.replications = l.replications.max(p.replications);
@@ -147,7 +147,10 @@ fn rows_and_evaluations_do_not_depend_on_the_grouping_into_groups() {
 fn fig45_draws_one_replication_from_its_evaluations() {
     let e =
         parse(SMALL, "small", "small", &Overriding { replications: Some(1), ..Default::default() }).unwrap();
-    let done = experiment::run(&e, 0..4, 8, 1, None, None, &|_| {}).unwrap().done().expect("not interrupted");
+    let done = experiment::run(&e, 0..4, 8, 1, Default::default(), &|_| {})
+        .unwrap()
+        .done()
+        .expect("not interrupted");
     let dir = scratch("experiment-fig45");
     let path = dir.join("fig.png");
     fig45(&path, &done.evals[0], &learnable_tasks(&e.params), "tp", FIG45_TRIALS).unwrap();

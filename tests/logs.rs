@@ -22,8 +22,11 @@ use std::path::{Path, PathBuf};
 /// (Changed by issue 13 from 0xba4c307448b6ee17: the `/eval/trial` messages;
 /// by issue 25 from 0x69c1c083c33225ca: `/arm/scene` rings and labels the
 /// selected object, the arm is dark blue, unselected discs fainter, and a
-/// scene at the run's start, at every level.)
-const GOLDEN_LOG_DIGEST: u64 = 0x449604e28e21cc50;
+/// scene at the run's start, at every level; then from 0x449604e28e21cc50:
+/// a scene at the run's end too, at every level, with the arm's final
+/// posture and nothing selected, stamped at the last evaluation, just
+/// before the run-end event.)
+const GOLDEN_LOG_DIGEST: u64 = 0x988b39b3aea7a468;
 
 /// Sends every record to two sinks.
 struct Tee<'a>(&'a mut dyn RecordSink, &'a mut dyn RecordSink);
@@ -40,6 +43,10 @@ impl RecordSink for Tee<'_> {
     fn movement(&mut self, index: usize, record: &MoveRecord) {
         self.0.movement(index, record);
         self.1.movement(index, record);
+    }
+    fn end(&mut self, index: usize, posture: &MoveRecord) {
+        self.0.end(index, posture);
+        self.1.end(index, posture);
     }
 }
 
@@ -198,6 +205,18 @@ fn reading_back_gives_exactly_the_records_the_run_produced() {
         let (t0, start) = scenes.remove(0);
         assert_eq!(t0, sim_time(0));
         assert!(start.entities[1].cylinders.iter().all(|c| c.color.unwrap().a < 1.0), "none selected");
+        // Last the run-end scene, at the last evaluation: the arm's final
+        // posture (run lengths of 600 trials: the last trial is sampled),
+        // none selected.
+        let (t1, end) = scenes.pop().unwrap();
+        let last = moves.last().unwrap();
+        assert_eq!((t1, last.trial), (sim_time(log.evals.last().unwrap().moves), 600));
+        let p = &end.entities[0].lines[0].points;
+        assert_eq!(
+            [p[1].x, p[1].y, p[2].x, p[2].y],
+            [last.elbow[0], last.elbow[1], last.hand[0], last.hand[1]]
+        );
+        assert!(end.entities[1].cylinders.iter().all(|c| c.color.unwrap().a < 1.0), "none selected");
         assert_eq!((joints.len(), scenes.len()), (moves.len(), moves.len()));
         for ((m, (tj, j)), (ts, s)) in moves.iter().zip(&joints).zip(&scenes) {
             assert_eq!((*tj, *ts), (sim_time(m.moves_total), sim_time(m.moves_total)));
@@ -215,7 +234,7 @@ fn reading_back_gives_exactly_the_records_the_run_produced() {
 }
 
 #[test]
-fn summary_logs_hold_evaluations_events_and_the_run_start_scene() {
+fn summary_logs_hold_evaluations_events_and_the_run_start_and_end_scenes() {
     let dir = scratch("logs-summary");
     let params = params_every(100);
     let inits = [init(0, Condition::Sp, 0.05, 0, 300)];
@@ -223,9 +242,14 @@ fn summary_logs_hold_evaluations_events_and_the_run_start_scene() {
     let log = read_log(&paths[0]).unwrap();
     let topics: Vec<&str> = log.channels.iter().map(|c| c.topic.as_str()).collect();
     assert_eq!(topics, ["/eval", "/eval/trial", "/events", "/arm/scene"]);
-    // One scene, at the run's start (issue 25: the 3D panel is never empty).
+    // Two scenes, at the run's start and at its end (issue 25: the 3D panel
+    // is never empty), the end one with the arm's final posture.
     let scene = log.channels.iter().find(|c| c.topic == "/arm/scene").unwrap();
-    assert_eq!((scene.messages, scene.first_time), (1, Some(imsim::log::EPOCH_NS)));
+    let end = imsim::log::sim_time(history.evals[0].last().unwrap().moves);
+    assert_eq!(
+        (scene.messages, scene.first_time, scene.last_time),
+        (2, Some(imsim::log::EPOCH_NS), Some(end))
+    );
     assert_eq!(log.evals, history.evals[0]);
     assert!(log.trials.is_empty() && history.trials[0].is_empty());
     assert_eq!(paths[0], log_path(&dir, &log.identity));

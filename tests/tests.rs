@@ -13,6 +13,7 @@ mod issue_23_idempotent_shard;
 mod issue_23_log_bytes;
 mod issue_23_reliability;
 mod issue_24_evaluations;
+mod issue_25_live;
 mod logs;
 mod reliability;
 mod resume;

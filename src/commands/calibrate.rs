@@ -89,7 +89,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
     let plan = Plan { group_size: args.model.group_size, threads, recording: Default::default() };
     let bar = progress::trials_bar(args.max_trials.saturating_mul(inits.len() as u64), "calibrate");
     let sink = |r: std::ops::Range<usize>, _: Option<&mut Decoder>| Ok(History::new(r.len()));
-    let ran = runner::run(&model, &inits, plan, None, sink, &|d| bar.inc(d))?;
+    let ran = runner::run(&model, &inits, plan, None, sink, &|d| bar.inc(d), None)?;
     let Some(runner::RunOutput { outcomes, .. }) = ran.done() else {
         unreachable!("a run without checkpoints is never interrupted");
     };

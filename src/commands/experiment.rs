@@ -26,5 +26,5 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
         group_size: args.group_size,
         checkpoint_every: args.checkpoints.checkpoint_every,
     });
-    job.start(&out, args.force, args.threads, args.checkpoints.halt_after)
+    job.start(&out, args.force, args.threads, args.checkpoints.halt_after, args.live.options().as_ref())
 }

@@ -36,5 +36,5 @@ pub fn run(args: &RunArgs) -> Result<()> {
         group_size: args.model.group_size,
         checkpoint_every: args.checkpoints.checkpoint_every,
     });
-    job.start(&out, args.force, args.model.threads, args.checkpoints.halt_after)
+    job.start(&out, args.force, args.model.threads, args.checkpoints.halt_after, args.live.options().as_ref())
 }

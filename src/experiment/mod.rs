@@ -18,6 +18,7 @@ use crate::report::results::ReplicationResult;
 use crate::runner::batch::{RecordSink, Recording};
 use crate::runner::checkpoint::Checkpointing;
 use crate::runner::inits::Inits;
+use crate::runner::watch::Watch;
 use crate::runner::{self, GroupSink, Plan, Ran};
 use imsim_systems::components::Model;
 use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
@@ -181,24 +182,35 @@ pub struct ExperimentOutput {
     pub evals: Vec<Vec<EvalRecord>>,
 }
 
+/// What an experiment's [`run`] feeds besides its rows, each optional.
+#[derive(Clone, Copy, Default)]
+pub struct Hooks<'a> {
+    /// The logs (one sink per group).
+    pub logs: Option<&'a OpenLogs>,
+    /// The checkpoints.
+    pub checkpoints: Option<&'a Checkpointing>,
+    /// The live view, which only reads (`crate::runner::watch`).
+    pub watch: Option<&'a dyn Watch>,
+}
+
 /// Runs the replications `replications` of `experiment` (indices into
 /// [`Experiment::inits`]; all of them for `0..total_replications()`, a
 /// `--shard`'s share otherwise) through the runner: groups of at most
 /// `group_size` consecutive replications (cells share groups) on `threads`
 /// workers. Keeps each replication's evaluations at trials ≤
-/// [`FIG45_TRIALS`] (what Figures 4–5 show), feeds `logs` (one sink per
-/// group), checkpoints as `checkpoints` says and reports `progress`
-/// (totals) from the workers. Neither the grouping, the thread count nor an
+/// [`FIG45_TRIALS`] (what Figures 4–5 show), feeds the [`Hooks`] (logs,
+/// checkpoints, the live view) and reports `progress` (totals) from the
+/// workers. Neither the grouping, the thread count, the live view nor an
 /// interruption and resume changes a result.
 pub fn run(
     experiment: &Experiment,
     replications: Range<usize>,
     group_size: usize,
     threads: usize,
-    logs: Option<&OpenLogs>,
-    checkpoints: Option<&Checkpointing>,
+    hooks: Hooks<'_>,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Ran<ExperimentOutput>> {
+    let Hooks { logs, checkpoints, watch } = hooks;
     let inits = experiment.inits_within(replications)?;
     let trials_done = AtomicU64::new(0);
     let finished = AtomicUsize::new(0);
@@ -239,7 +251,7 @@ pub fn run(
         progress(Progress { trials, replications: finished.load(AtomicOrdering::Relaxed) });
     };
     let model = Model::new(&experiment.params);
-    let (outcomes, sinks) = match runner::run(&model, &inits, plan, checkpoints, make_sink, &report)? {
+    let (outcomes, sinks) = match runner::run(&model, &inits, plan, checkpoints, make_sink, &report, watch)? {
         Ran::Done(done) => (done.outcomes, done.sinks),
         Ran::Interrupted(signal) => return Ok(Ran::Interrupted(signal)),
     };
@@ -297,6 +309,12 @@ impl RecordSink for ExperimentSink<'_> {
     fn movement(&mut self, index: usize, record: &MoveRecord) {
         if let Some(l) = self.logs.as_mut() {
             l.movement(index, record);
+        }
+    }
+
+    fn end(&mut self, index: usize, posture: &MoveRecord) {
+        if let Some(l) = self.logs.as_mut() {
+            l.end(index, posture);
         }
     }
 }

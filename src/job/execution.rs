@@ -3,9 +3,11 @@
 //! result.
 
 use crate::error::{Error, Result};
+use crate::live;
 use crate::runner::checkpoint::{self, Checkpointing};
 use crate::runner::{Ran, interrupt, threads};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// How this process executes a job. Nothing in it changes a result.
 #[derive(Clone, Debug)]
@@ -20,6 +22,8 @@ pub struct Execution {
     pub halt_after: Option<u64>,
     /// The job's [`checkpoint::job_hash`], which every group file carries.
     pub job_hash: u64,
+    /// The live view (`--live`), serving while the job runs.
+    pub live: Option<Arc<live::Server>>,
 }
 
 impl Execution {
@@ -31,8 +35,9 @@ impl Execution {
         threads: Option<u32>,
         resume: bool,
         halt_after: Option<u64>,
+        live: Option<Arc<live::Server>>,
     ) -> Self {
-        Self { out: out.to_path_buf(), threads: threads::init(threads), resume, halt_after, job_hash }
+        Self { out: out.to_path_buf(), threads: threads::init(threads), resume, halt_after, job_hash, live }
     }
 
     /// How the replications written into `dir` checkpoint (`dir` is the

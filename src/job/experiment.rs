@@ -9,12 +9,16 @@ use super::shard::{self, ShardManifest, Share};
 use crate::console::progress;
 use crate::error::{Error, Result};
 use crate::experiment::cells::{read_cells, table};
-use crate::experiment::{self, Experiment, ExperimentOutput, Progress, RepKey, open_logs};
+use crate::experiment::{self, Experiment, ExperimentOutput, Hooks, Progress, RepKey, open_logs};
 use crate::job::shard::Shard;
+use crate::live::cells::{Board, BoardCell};
+use crate::live::{Live, Server, Subject};
+use crate::log::{LogIdentity, LogLevel};
 use crate::outdir::layout::{CELLS_CSV, REPLICATIONS_CSV, VARIANTS_CSV};
 use crate::report::results::{ReplicationResult, fault_error, write_csv};
 use crate::runner::checkpoint;
 use crate::runner::inits::Inits;
+use crate::runner::watch::Watch;
 use crate::table::write_job_table;
 use crate::{outdir, report};
 use serde::{Deserialize, Serialize};
@@ -235,13 +239,18 @@ impl ExperimentJob {
         let start = Instant::now();
         let logs = open_logs(dir, experiment, share.replications.clone())?;
         let checkpoints = exec.checkpoints(dir, self.checkpoint_every);
+        let live = exec.live.as_deref().map(|server| live_view(server, share));
+        let hooks = Hooks {
+            logs: Some(&*logs),
+            checkpoints: Some(&checkpoints),
+            watch: live.as_ref().map(|l| l as &dyn Watch),
+        };
         let ran = experiment::run(
             experiment,
             share.replications.clone(),
             self.group_size,
             exec.threads,
-            Some(&*logs),
-            Some(&checkpoints),
+            hooks,
             &|p: Progress| {
                 bar.set_position(p.trials);
                 bar.set_message(format!("{}/{total} replications", p.replications));
@@ -255,4 +264,40 @@ impl ExperimentJob {
         let what = format!("{total} replications in {} cells", inits.cells().len());
         Ok((finished, exec.throughput(&what, moves, wall)))
     }
+}
+
+/// The live view of one variant's share: the shown replication if the
+/// share holds it (its position in the experiment's list, `--live-replication`),
+/// and the board of the share's cells.
+fn live_view<'a>(server: &'a Server, share: &Share) -> Live<'a> {
+    let experiment = &share.run;
+    let inits = share.inits();
+    let n = usize::try_from(server.options().replication).unwrap_or(usize::MAX);
+    let subject = share.replications.contains(&n).then(|| {
+        let position = n - share.replications.start;
+        let (c, init) = inits.cell_of(position);
+        let cell = &experiment.cells[c];
+        Subject {
+            position,
+            identity: LogIdentity::of(cell.condition, cell.predictor_lr, &init),
+            trials: cell.trials,
+            level: LogLevel::Summary,
+        }
+    });
+    let mut cells: Vec<BoardCell> = Vec::new();
+    for (position, (c, _)) in inits.iter().enumerate() {
+        let cell = &experiment.cells[c];
+        match cells.last_mut() {
+            Some(last) if last.condition == cell.condition && last.predictor_lr == cell.predictor_lr => {
+                last.positions.end = position + 1;
+            }
+            _ => cells.push(BoardCell {
+                condition: cell.condition,
+                predictor_lr: cell.predictor_lr,
+                positions: position..position + 1,
+                trials: cell.trials,
+            }),
+        }
+    }
+    Live::new(server, &experiment.params, subject, Some(Board::new(share.variant.clone(), cells)))
 }

@@ -22,12 +22,14 @@ pub use run::RunJob;
 
 use crate::error::{Error, Result};
 use crate::experiment::FIG45_TRIALS;
+use crate::live;
 use crate::outdir;
 use crate::runner::checkpoint;
 use crate::runner::{interrupt, memory};
 use imsim_systems::records::EvalRecord;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use std::sync::Arc;
 
 /// A resolved job: everything its results depend on, as the checkpoint
 /// manifest stores it for `imsim resume`.
@@ -53,13 +55,19 @@ impl Job {
     /// (the same experiment hash, K/N and imsim), and refuses anything else
     /// in `out` (another experiment's shard, another K/N) unless `force`
     /// (`ExperimentJob::rerun`).
+    ///
+    /// With `live`, the live view starts first, before anything is
+    /// written: a replication the job does not run, an address that cannot
+    /// be served, are one line of error with the directory untouched.
     pub fn start(
         &self,
         out: &Path,
         force: bool,
         threads: Option<u32>,
         halt_after: Option<u64>,
+        live: Option<&live::Options>,
     ) -> Result<()> {
+        let live = self.start_live(live)?;
         if let Job::Experiment(job) = self
             && let Some(shard) = job.shard
             && !force
@@ -83,7 +91,7 @@ impl Job {
                 }
                 Rerun::Resume => {
                     crate::outln!("{}: shard {shard} was interrupted: resuming it", out.display());
-                    return Job::resume_locked(out, threads, halt_after);
+                    return Job::resume_locked(out, threads, halt_after, live);
                 }
                 // `claim` below takes the lock again and refuses, as for
                 // any job, what is not a shard.
@@ -96,7 +104,48 @@ impl Job {
             outdir::clear(out)?;
         }
         checkpoint::write_manifest(&checkpoint::dir_of(out), self)?;
-        self.execute(&Execution::new(checkpoint::job_hash(self), out, threads, false, halt_after))
+        self.execute(&Execution::new(checkpoint::job_hash(self), out, threads, false, halt_after, live))
+    }
+
+    /// Checks that the job runs the replication `options` shows, then
+    /// starts the live view's server.
+    fn start_live(&self, options: Option<&live::Options>) -> Result<Option<Arc<live::Server>>> {
+        let Some(o) = options else { return Ok(None) };
+        let n = o.replication;
+        let runs = match self {
+            Job::Run(run) => {
+                let range = run.shard.map_or(0..run.replications, |s| s.range(run.replications));
+                let what = match run.shard {
+                    Some(s) => format!("shard {s} runs replications {}..{}", range.start, range.end),
+                    None => format!("the run has replications 0..{}", range.end),
+                };
+                u32::try_from(n).is_ok_and(|n| range.contains(&n)).then_some(()).ok_or(what)
+            }
+            Job::Experiment(e) => {
+                let per = e.experiment.total_replications();
+                let global = match e.shard {
+                    Some(s) => shard::range(&e.experiment, s)?,
+                    None => 0..shard::total(&e.experiment),
+                };
+                let shares = shard::shares(&e.experiment, global);
+                let here =
+                    usize::try_from(n).is_ok_and(|n| shares.iter().any(|s| s.replications.contains(&n)));
+                let what = match e.shard {
+                    Some(s) => format!(
+                        "shard {s} runs {}",
+                        shares
+                            .iter()
+                            .map(|s| format!("replications {}..{}", s.replications.start, s.replications.end))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                    None => format!("the experiment lists replications 0..{per} (cells in file order)"),
+                };
+                here.then_some(()).ok_or(what)
+            }
+        };
+        runs.map_err(|what| Error::Input(format!("--live-replication {n}: out of range: {what}")))?;
+        live::Server::start(o, matches!(self, Job::Experiment(_))).map(|s| Some(Arc::new(s)))
     }
 
     /// Continues the job whose checkpoints are in `out`, from where each of
@@ -105,16 +154,22 @@ impl Job {
     /// and refuses one that cannot fit this machine's memory.
     pub fn resume(out: &Path, threads: Option<u32>, halt_after: Option<u64>) -> Result<()> {
         let _lock = if out.is_dir() { Some(outdir::lock::OutputLock::acquire(out)?) } else { None };
-        Job::resume_locked(out, threads, halt_after)
+        Job::resume_locked(out, threads, halt_after, None)
     }
 
-    /// [`Job::resume`] once the caller holds `out`'s lock.
-    fn resume_locked(out: &Path, threads: Option<u32>, halt_after: Option<u64>) -> Result<()> {
+    /// [`Job::resume`] once the caller holds `out`'s lock (with the live
+    /// view of a shard started again).
+    fn resume_locked(
+        out: &Path,
+        threads: Option<u32>,
+        halt_after: Option<u64>,
+        live: Option<Arc<live::Server>>,
+    ) -> Result<()> {
         let job = Job::from_manifest(out)?;
         let hash = checkpoint::job_hash(&job);
         checkpoint::check_job_files(out, hash)?;
         job.check_memory(threads)?;
-        job.execute(&Execution::new(hash, out, threads, true, halt_after))
+        job.execute(&Execution::new(hash, out, threads, true, halt_after, live))
     }
 
     /// Reads the manifest of `out`'s checkpoints and checks its job as its

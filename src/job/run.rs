@@ -6,11 +6,13 @@ use super::execution::Execution;
 use crate::console::progress;
 use crate::error::{Error, Result};
 use crate::job::shard::Shard;
+use crate::live::{Live, Subject};
 use crate::log::{self, LogIdentity, LogLevel};
 use crate::outdir::layout::RESULTS_JSON;
 use crate::outdir::write_atomic;
 use crate::report::results::{ReplicationResult, fault_error, table, write_csv};
 use crate::runner::inits::{CellInits, Inits};
+use crate::runner::watch::Watch;
 use crate::runner::{self, Plan};
 use imsim_systems::components::Model;
 use imsim_systems::{Condition, Params};
@@ -80,9 +82,23 @@ impl RunJob {
             recording: log::recording(self.log, self.log_every),
         };
         let checkpoints = exec.checkpoints(out, self.checkpoint_every);
+        // The live view's replication (`Job::start` checked it is in `inits`).
+        let live = exec.live.as_deref().map(|server| {
+            let n = server.options().replication as u32;
+            let position = (n - inits.indices.start) as usize;
+            let subject = Subject {
+                position,
+                identity: LogIdentity::of(condition, lr, &inits.init(position)),
+                trials: self.trials,
+                level: self.log,
+            };
+            Live::new(server, params, Some(subject), None)
+        });
+        let watch = live.as_ref().map(|l| l as &dyn Watch);
         let bar = progress::trials_bar(self.trials.saturating_mul(inits.count() as u64), condition.name());
         let start = Instant::now();
-        let ran = runner::run(&Model::new(params), &inits, plan, Some(&checkpoints), open, &|d| bar.inc(d));
+        let ran =
+            runner::run(&Model::new(params), &inits, plan, Some(&checkpoints), open, &|d| bar.inc(d), watch);
         bar.finish_and_clear();
         let outcomes = exec.completed(ran, &exec.out)?.outcomes;
         let wall = start.elapsed().as_secs_f64();

@@ -2,7 +2,7 @@
 //! protobuf types: the arm's joints and scene for sampled trials, and run
 //! events for the Log panel.
 
-use super::sim_time;
+use super::{LogIdentity, LogLevel, sim_time};
 use ::foxglove::messages::{
     Color, CylinderPrimitive, JointState, JointStates, KeyValuePair, LinePrimitive, Log, Point3, Pose,
     Quaternion, SceneEntity, SceneUpdate, TextPrimitive, Timestamp, Vector3, line_primitive, log,
@@ -10,7 +10,7 @@ use ::foxglove::messages::{
 use imsim_systems::Params;
 use imsim_systems::components::Model;
 use imsim_systems::params::TaskClass;
-use imsim_systems::records::MoveRecord;
+use imsim_systems::records::{EvalRecord, MoveRecord};
 
 /// The `/arm/joints` topic.
 pub const JOINTS_TOPIC: &str = "/arm/joints";
@@ -162,6 +162,35 @@ pub fn scene(params: &Params, m: &MoveRecord, selected: Option<usize>) -> SceneU
         ..entity("objects")
     };
     SceneUpdate { deletions: vec![], entities: vec![arm, objects] }
+}
+
+/// The run-start event of the replication `id` (of a configuration with
+/// `tasks` objects) logged at `level`.
+pub fn run_start_text(id: &LogIdentity, tasks: usize, level: LogLevel) -> String {
+    format!(
+        "run start: condition {}, η_p {}, replication {}, seed {}, {tasks} tasks, log level {level}",
+        id.condition, id.predictor_lr, id.replication, id.seed
+    )
+}
+
+/// The event of evaluation `r`, the first to meet the criterion.
+pub fn criterion_text(r: &EvalRecord) -> String {
+    let perf: Vec<String> = r.performance[..usize::from(r.n_tasks)].iter().map(|p| format!("{p}")).collect();
+    format!("criterion reached at trial {}: performance [{}]", r.trial, perf.join(", "))
+}
+
+/// The run-end event after the evaluation `last` (none: the run made no
+/// evaluation), the criterion first met at trial `criterion`, if it was.
+pub fn run_end_text(last: Option<&EvalRecord>, criterion: Option<u64>) -> String {
+    match last {
+        Some(e) => format!(
+            "run end: {} training trials, {} training moves, trials to criterion {}",
+            e.trial,
+            e.moves,
+            criterion.map_or("not reached".to_string(), |t| t.to_string())
+        ),
+        None => "run end: no evaluation".to_string(),
+    }
 }
 
 /// An info-level `/events` entry at simulated time `ns`.

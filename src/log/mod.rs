@@ -1,6 +1,8 @@
 //! MCAP logs (docs/model.md §8): one file per replication, written while the batch
 //! runs and readable without the run that made them.
 //!
+//! - [`channels`]: every channel's definition (topic, schema, encoding),
+//!   shared by the files and the live view;
 //! - [`messages`]: imsim's own channels (`/eval`, `/trial`) as serde types,
 //!   with their JSON schemas from `schemas/`;
 //! - [`foxglove`]: the Foxglove well-known messages (`/arm/joints`,
@@ -16,6 +18,7 @@
 //!
 //! Time in a log is simulated time: [`EPOCH_NS`] plus 50 ms per training move.
 
+pub mod channels;
 pub mod chunks;
 pub mod foxglove;
 pub mod messages;

@@ -11,17 +11,16 @@
 //! depends on it. What a checkpoint keeps of a log, and a log rebuilt
 //! from it on resume, are in [`super::resume`].
 
-use super::foxglove::{EVENTS_TOPIC, JOINTS_TOPIC, SCENE_TOPIC, event, joints, scene, start_scene};
-use super::messages::{
-    EVAL_TOPIC, EVAL_TRIAL_TOPIC, EVALUATION_SCHEMA, EVALUATION_SCHEMA_NAME, EVALUATION_TRIAL_SCHEMA,
-    EVALUATION_TRIAL_SCHEMA_NAME, Evaluation, EvaluationTrial, TRIAL_SCHEMA, TRIAL_SCHEMA_NAME, TRIAL_TOPIC,
-    Trial,
+use super::channels::{self, ChannelDef};
+use super::foxglove::{
+    EVENTS_TOPIC, JOINTS_TOPIC, SCENE_TOPIC, criterion_text, event, joints, run_end_text, run_start_text,
+    scene, start_scene,
 };
+use super::messages::{EVAL_TOPIC, EVAL_TRIAL_TOPIC, Evaluation, EvaluationTrial, TRIAL_TOPIC, Trial};
 use super::{LogIdentity, LogLevel, METADATA_NAME, log_path, meets_criterion, sim_time};
 use crate::error::{Error, Result};
 use crate::runner::batch::RecordSink;
 use ::foxglove::Encode;
-use ::foxglove::messages::{JointStates, Log, SceneUpdate};
 use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
 use imsim_systems::{Condition, Params};
 use mcap::records::{MessageHeader, Metadata};
@@ -92,6 +91,8 @@ pub(super) struct ReplicationLog {
     pub(super) last_time: u64,
     pub(super) last_eval: Option<EvalRecord>,
     pub(super) criterion: Option<u64>,
+    /// The arm's final posture, once the run has ended (for its end scene).
+    end: Option<MoveRecord>,
     buf: Vec<u8>,
 }
 
@@ -122,23 +123,11 @@ pub(super) fn disk(e: mcap::McapError) -> String {
     }
 }
 
-fn add_channel(
-    w: &mut Writer<BufWriter<File>>,
-    topic: &str,
-    schema: (&str, &str, &[u8]),
-    msg_enc: &str,
-) -> mcap::McapResult<Channel> {
-    let sid = w.add_schema(schema.0, schema.1, schema.2)?;
-    let id = w.add_channel(sid, topic, msg_enc, &BTreeMap::new())?;
+fn add_channel(w: &mut Writer<BufWriter<File>>, def: &ChannelDef) -> mcap::McapResult<Channel> {
+    let s = &def.schema;
+    let sid = w.add_schema(&s.name, &s.encoding, &s.data)?;
+    let id = w.add_channel(sid, def.topic, &def.message_encoding, &BTreeMap::new())?;
     Ok(Channel { id, sequence: 1 })
-}
-
-fn add_foxglove_channel<T: Encode>(
-    w: &mut Writer<BufWriter<File>>,
-    topic: &str,
-) -> mcap::McapResult<Channel> {
-    let s = T::get_schema().expect("foxglove's well-known types carry their schema");
-    add_channel(w, topic, (&s.name, &s.encoding, &s.data), &T::get_message_encoding())
 }
 
 /// A log's channels (id and next sequence number), by topic; a level
@@ -180,16 +169,7 @@ impl ReplicationLog {
     ) -> Result<Self> {
         let path = log_path(dir, &identity);
         let mut log = Self::open(path.clone(), &path, level, log_every, identity, config_json)?;
-        let id = identity;
-        let start = format!(
-            "run start: condition {}, η_p {}, replication {}, seed {}, {} tasks, log level {level}",
-            id.condition,
-            id.predictor_lr,
-            id.replication,
-            id.seed,
-            params.objects.len()
-        );
-        log.write_event(sim_time(0), start)?;
+        log.write_event(sim_time(0), run_start_text(&identity, params.objects.len(), level))?;
         if let Some(s) = log.channels.scene {
             let rest = start_scene(params);
             log.channels.scene = Some(log.write_proto(s, sim_time(0), &rest)?);
@@ -280,36 +260,16 @@ impl ReplicationLog {
             ("config".to_string(), config_json.to_string()),
         ]);
         writer.write_metadata(&Metadata { name: METADATA_NAME.to_string(), metadata }).map_err(fail)?;
-        let json = |name: &'static str, schema: &'static str| (name, "jsonschema", schema.as_bytes());
-        let eval =
-            add_channel(&mut writer, EVAL_TOPIC, json(EVALUATION_SCHEMA_NAME, EVALUATION_SCHEMA), "json")
-                .map_err(fail)?;
-        let eval_trial = add_channel(
-            &mut writer,
-            EVAL_TRIAL_TOPIC,
-            json(EVALUATION_TRIAL_SCHEMA_NAME, EVALUATION_TRIAL_SCHEMA),
-            "json",
-        )
-        .map_err(fail)?
-        .id;
-        let events = add_foxglove_channel::<Log>(&mut writer, EVENTS_TOPIC).map_err(fail)?;
-        let trial = if level >= LogLevel::Trials {
-            Some(
-                add_channel(&mut writer, TRIAL_TOPIC, json(TRIAL_SCHEMA_NAME, TRIAL_SCHEMA), "json")
-                    .map_err(fail)?,
-            )
-        } else {
-            None
-        };
+        let mut add = |def: ChannelDef| add_channel(&mut writer, &def).map_err(fail);
+        let eval = add(channels::eval())?;
+        let eval_trial = add(channels::eval_trial())?.id;
+        let events = add(channels::events())?;
+        let trial = if level >= LogLevel::Trials { Some(add(channels::trial())?) } else { None };
         // The scene at every level (its run-start message draws the objects
         // and the start posture, so the 3D panel is never empty); the joints
         // of sampled trials at `steps` only.
-        let joints = if level >= LogLevel::Steps {
-            Some(add_foxglove_channel::<JointStates>(&mut writer, JOINTS_TOPIC).map_err(fail)?)
-        } else {
-            None
-        };
-        let scene = Some(add_foxglove_channel::<SceneUpdate>(&mut writer, SCENE_TOPIC).map_err(fail)?);
+        let joints = if level >= LogLevel::Steps { Some(add(channels::joints())?) } else { None };
+        let scene = Some(add(channels::scene())?);
         Ok(Self {
             path,
             identity,
@@ -323,6 +283,7 @@ impl ReplicationLog {
             last_time: sim_time(0),
             last_eval: None,
             criterion: None,
+            end: None,
             buf: Vec::new(),
         })
     }
@@ -375,12 +336,7 @@ impl ReplicationLog {
         self.last_eval = Some(*r);
         if self.criterion.is_none() && meets_criterion(params, r) {
             self.criterion = Some(r.trial);
-            let perf: Vec<String> =
-                r.performance[..usize::from(r.n_tasks)].iter().map(|p| format!("{p}")).collect();
-            self.write_event(
-                t,
-                format!("criterion reached at trial {}: performance [{}]", r.trial, perf.join(", ")),
-            )?;
+            self.write_event(t, criterion_text(r))?;
         }
         Ok(())
     }
@@ -404,22 +360,23 @@ impl ReplicationLog {
         Ok(())
     }
 
-    /// Writes the run-end event (or, when `interrupted` says why, an
+    /// Writes the run-end scene (the objects, none selected, and the arm's
+    /// final posture) and event (or, when `interrupted` says why, an
     /// interruption event), the summary and the footer, and syncs the file.
     /// Returns the messages the file holds.
-    fn finish(mut self, interrupted: Option<&str>) -> Result<u64> {
-        let end = match self.last_eval {
-            _ if interrupted.is_some() => format!("run interrupted: {}", interrupted.unwrap_or_default()),
-            Some(e) => format!(
-                "run end: {} training trials, {} training moves, trials to criterion {}",
-                e.trial,
-                e.moves,
-                self.criterion.map_or("not reached".to_string(), |t| t.to_string())
-            ),
-            None => "run end: no evaluation".to_string(),
-        };
+    fn finish(mut self, params: &Params, interrupted: Option<&str>) -> Result<u64> {
         let t = self.last_time;
-        let written = self.write_event(t, end);
+        let end = match interrupted {
+            Some(why) => Ok(format!("run interrupted: {why}")),
+            None => match (self.end, self.channels.scene) {
+                (Some(posture), Some(s)) => self.write_proto(s, t, &scene(params, &posture, None)).map(|s| {
+                    self.channels.scene = Some(s);
+                    run_end_text(self.last_eval.as_ref(), self.criterion)
+                }),
+                _ => Ok(run_end_text(self.last_eval.as_ref(), self.criterion)),
+            },
+        };
+        let written = end.and_then(|end| self.write_event(t, end));
         let messages = self.messages;
         written.and(self.close_file()).map(|()| messages)
     }
@@ -470,7 +427,7 @@ impl LogSink {
         self.closed = true;
         for log in std::mem::take(&mut self.logs) {
             let identity = log.identity;
-            match log.finish(interrupted) {
+            match log.finish(&self.params, interrupted) {
                 Ok(messages) => self.finished.push((identity, messages)),
                 Err(e) => first = first.or(Some(e)),
             }
@@ -537,6 +494,12 @@ impl RecordSink for LogSink {
         if let Some(log) = self.logs.get_mut(index) {
             let r = log.movement(&self.params, record);
             self.keep(r);
+        }
+    }
+
+    fn end(&mut self, index: usize, posture: &MoveRecord) {
+        if let Some(log) = self.logs.get_mut(index) {
+            log.end = Some(*posture);
         }
     }
 }

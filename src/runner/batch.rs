@@ -6,7 +6,7 @@
 use bevy_ecs::entity::Entity;
 use bevy_ecs::schedule::Schedule;
 use bevy_ecs::world::World;
-use imsim_systems::components::{Competence, Model, Outbox, Signals, TrialPhase, TrialState};
+use imsim_systems::components::{Arm, Competence, Model, Outbox, Signals, TrialPhase, TrialState};
 use imsim_systems::model::MAX_TASKS;
 use imsim_systems::records::{EvalRecord, MoveRecord, Record, TrialRecord};
 use imsim_systems::snapshot::{
@@ -27,6 +27,11 @@ pub trait RecordSink {
     fn movement(&mut self, index: usize, record: &MoveRecord) {
         let _ = (index, record);
     }
+    /// The end of replication `index`'s run, once every record of it is
+    /// in: the arm's final posture, after its last training move.
+    fn end(&mut self, index: usize, posture: &MoveRecord) {
+        let _ = (index, posture);
+    }
 }
 
 /// Which records beyond the evaluations a batch collects.
@@ -36,6 +41,27 @@ pub struct Recording {
     pub trials: bool,
     /// The moves of one training trial in this many (0: none).
     pub moves_every: u64,
+}
+
+impl Recording {
+    /// Whether the moves of 1-based trial `trial` are collected: the rule
+    /// of the model's `Signals::records_moves_of`, so a sink can tell the
+    /// records a wider recording adds from those this one asks for.
+    pub fn moves_of(&self, trial: u64) -> bool {
+        self.moves_every > 0 && trial.is_multiple_of(self.moves_every)
+    }
+
+    /// The smallest recording holding every record of `self` and of
+    /// `other`: trials if either has them, and the moves of every trial in
+    /// the greatest common divisor of the two samplings (a multiple of
+    /// either is a multiple of it).
+    pub fn union(self, other: Recording) -> Recording {
+        let (mut a, mut b) = (self.moves_every, other.moves_every);
+        while b > 0 {
+            (a, b) = (b, a % b);
+        }
+        Recording { trials: self.trials || other.trials, moves_every: a }
+    }
 }
 
 /// Keeps every drained record in memory, per replication.
@@ -227,6 +253,18 @@ impl Batch {
         }
     }
 
+    /// Sets which records the chunk holding replication `index` collects
+    /// from the next move on (the others keep theirs). Records are what a
+    /// replication reports, never its state: no bit of any replication
+    /// depends on them.
+    pub fn set_recording(&mut self, index: usize, recording: Recording) {
+        if let Some(chunk) = self.chunks.get_mut(index / CHUNK) {
+            let mut signals = chunk.world.resource_mut::<Signals>();
+            signals.record_trials = recording.trials;
+            signals.record_moves_every = recording.moves_every;
+        }
+    }
+
     /// Number of replications.
     pub fn len(&self) -> usize {
         self.len
@@ -287,7 +325,8 @@ impl Batch {
     }
 
     /// Steps until every replication has finished, draining records after
-    /// every burst of moves and reporting the batch's trials done now and then.
+    /// every burst of moves and reporting the batch's trials done now and
+    /// then; at the end, [`Batch::end`].
     pub fn run(&mut self, sink: &mut dyn RecordSink, progress: &mut dyn FnMut(u64)) {
         let mut moves = 0u64;
         while !self.is_finished() {
@@ -299,6 +338,16 @@ impl Batch {
             }
         }
         progress(self.trials_done());
+        self.end(sink);
+    }
+
+    /// Hands `sink` every replication's final [`Batch::posture`]
+    /// ([`RecordSink::end`]), in batch order: call it once, when the batch
+    /// has finished and its records are drained.
+    pub fn end(&self, sink: &mut dyn RecordSink) {
+        for i in 0..self.len {
+            sink.end(i, &self.posture(i));
+        }
     }
 
     /// The final state of replication `index`.
@@ -320,6 +369,26 @@ impl Batch {
         }
     }
 
+    /// The arm of replication `index` after its last move so far (its last
+    /// training move once it has finished: evaluations leave the arm
+    /// alone), at its training trials and moves done.
+    pub fn posture(&self, index: usize) -> MoveRecord {
+        let chunk = &self.chunks[index / CHUNK];
+        let (world, entity) = (&chunk.world, chunk.entities[index % CHUNK]);
+        let c = competence(world, entity);
+        let arm = world.get::<Arm>(entity).expect("replications have an arm");
+        let task = world.get::<TrialState>(entity).map_or(0, |t| t.task);
+        MoveRecord {
+            trial: c.trials_done,
+            moves_total: c.moves_done,
+            move_in_trial: 0,
+            task,
+            angles: arm.angles,
+            elbow: arm.elbow,
+            hand: arm.hand,
+        }
+    }
+
     /// The world of each chunk, in batch order (for tests and inspection).
     pub fn worlds(&self) -> impl Iterator<Item = &World> {
         self.chunks.iter().map(|c| &c.world)
@@ -328,4 +397,27 @@ impl Batch {
 
 fn competence(world: &World, entity: Entity) -> &Competence {
     world.get::<Competence>(entity).expect("replications have a competence record")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_union_of_recordings_holds_every_record_of_both() {
+        let log = Recording { trials: false, moves_every: 1000 };
+        let live = Recording { trials: true, moves_every: 16 };
+        let both = log.union(live);
+        assert_eq!(both, Recording { trials: true, moves_every: 8 });
+        for trial in 1..5000 {
+            if log.moves_of(trial) || live.moves_of(trial) {
+                assert!(both.moves_of(trial), "trial {trial}");
+            }
+        }
+        let none = Recording::default();
+        assert_eq!(none.union(live), live);
+        assert_eq!(log.union(none), log);
+        assert_eq!(none.union(none), none);
+        assert!(!none.moves_of(0) && !none.moves_of(7));
+    }
 }

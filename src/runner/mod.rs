@@ -12,6 +12,7 @@ pub mod interrupt;
 pub mod isa;
 pub mod memory;
 pub mod threads;
+pub mod watch;
 
 use crate::error::{Error, Result};
 use crate::runner::batch::{BURST, Batch, History, Outcome, RecordSink, Recording};
@@ -24,6 +25,7 @@ use std::ops::Range;
 use std::path::Path;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use watch::{Tee, Watch, WatchSink};
 
 /// How many moves of a group pass between two progress reports.
 const PROGRESS_EVERY: u64 = 256;
@@ -115,7 +117,8 @@ enum GroupEnd<S> {
 /// each group writes its state as [`Checkpointing`] says and stops at the
 /// next move boundary after SIGINT/SIGTERM (see [`crate::runner::interrupt`]).
 /// `progress(delta)` is called from the workers with the training trials
-/// done since their previous call. The first error of any group (a sink
+/// done since their previous call. A `watch` (the live view) sees copies of
+/// the records as [`watch`] says, and changes no file. The first error of any group (a sink
 /// that cannot write, a checkpoint that cannot be read or written) stops the
 /// other groups at their next move, with a checkpoint, and is returned.
 pub fn run<S, F, I>(
@@ -125,6 +128,7 @@ pub fn run<S, F, I>(
     checkpoints: Option<&Checkpointing>,
     make_sink: F,
     progress: &(dyn Fn(u64) + Sync),
+    watch: Option<&dyn Watch>,
 ) -> Result<Ran<RunOutput<S>>>
 where
     S: GroupSink,
@@ -154,7 +158,8 @@ where
                     let Some(range) = groups.get(group) else { break };
                     // A group's inits are made when it starts, never all at once.
                     let inits = inits.range(range.clone());
-                    let group = Group { index: group, range: range.clone(), model, inits: &inits, plan };
+                    let group =
+                        Group { index: group, range: range.clone(), model, inits: &inits, plan, watch };
                     let end = group.run(checkpoints, &make_sink, progress, &failed);
                     if end.is_err() {
                         failed.store(true, Ordering::Relaxed);
@@ -196,6 +201,7 @@ struct Group<'a> {
     model: &'a Model,
     inits: &'a [ReplicationInit],
     plan: Plan,
+    watch: Option<&'a dyn Watch>,
 }
 
 impl Group<'_> {
@@ -249,6 +255,13 @@ impl Group<'_> {
         let next_after =
             |trials: u64| trials.checked_div(every).map_or(u64::MAX, |k| (k + 1).saturating_mul(every));
         let mut next_checkpoint = next_after(batch.trials_done() / len);
+        // The watched replication's index in the group and its sink, if here.
+        let watch = self.watch;
+        let mut watched = watch.and_then(|w| {
+            let p = w.watched().filter(|p| self.range.contains(p))?;
+            Some((p - self.range.start, w.sink()))
+        });
+        let mut recording = self.plan.recording;
         let mut reported = 0;
         let mut report = |trials: u64| {
             progress(trials - reported);
@@ -278,8 +291,24 @@ impl Group<'_> {
             }
             // A burst of moves, cut short to stop exactly at `halt_after`.
             let burst = halt_after.map_or(BURST, |h| h.saturating_sub(moves).clamp(1, BURST));
+            if let Some((i, w)) = &watched {
+                let wanted = self.plan.recording.union(w.recording());
+                if wanted != recording {
+                    batch.set_recording(*i, wanted);
+                    recording = wanted;
+                }
+            }
             batch.advance(burst);
-            batch.drain(&mut sink);
+            match watch {
+                None => batch.drain(&mut sink),
+                Some(watch) => batch.drain(&mut Tee {
+                    sink: &mut sink,
+                    plan: self.plan.recording,
+                    base: self.range.start,
+                    watch,
+                    watched: watched.as_mut().map(|(i, w)| (*i, &mut **w as &mut dyn WatchSink)),
+                }),
+            }
             moves += burst;
             since_report += burst;
             if since_report >= PROGRESS_EVERY {
@@ -294,6 +323,7 @@ impl Group<'_> {
             }
         }
         report(batch.trials_done());
+        batch.end(&mut sink);
         sink.close(None)?;
         if let Some(c) = checkpoints
             && !was_finished

@@ -1,0 +1,223 @@
+//! The live view of `imsim run --live` and `imsim experiment --live`: a
+//! Foxglove WebSocket server (the `foxglove` crate's) that Lichtblick and
+//! Foxglove connect to while the batch runs (docs/logs.md, "Watching a run
+//! live").
+//!
+//! - [`Server`]: the server and its channels, the log's own definitions
+//!   ([`crate::log::channels`]) plus, for an experiment, the batch-wide
+//!   `/experiment/cells` ([`cells`]);
+//! - [`watch`]: [`Live`], the runner's [`Watch`](crate::runner::watch::Watch):
+//!   one replication's records at a bounded rate, optionally paced to real
+//!   time, and every replication's evaluations for the cells.
+//!
+//! It only reads: it gets copies of records, never touches a replication,
+//! and encodes nothing while no client subscribes, so every file a run
+//! writes is byte for byte the same with `--live` or without.
+
+pub mod cells;
+pub mod watch;
+
+pub use watch::{Live, Subject};
+
+use crate::error::{Error, Result};
+use crate::log::channels::{self, ChannelDef};
+use ::foxglove::{Context, RawChannel, WebSocketServer, WebSocketServerHandle};
+use std::io::Write;
+use std::sync::Arc;
+
+/// The address `--live` serves on when it names none.
+pub const DEFAULT_ADDRESS: &str = "127.0.0.1:8765";
+
+/// Where the live view listens: `HOST:PORT` (port 0: a free port, printed).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Address {
+    /// The host name or IP address (an IPv6 address in brackets).
+    pub host: String,
+    /// The port (0: the system picks a free one).
+    pub port: u16,
+}
+
+impl std::str::FromStr for Address {
+    type Err = String;
+
+    /// Parses `HOST:PORT`, e.g. `127.0.0.1:8765`, `localhost:0`, `[::1]:9000`.
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        let bad = |why: &str| {
+            format!("expected HOST:PORT (e.g. {DEFAULT_ADDRESS}; port 0 picks a free one), got '{s}': {why}")
+        };
+        let (host, port) = s.rsplit_once(':').ok_or_else(|| bad("no port"))?;
+        let port = port.parse::<u16>().map_err(|_| bad("the port is not a number from 0 to 65535"))?;
+        let bracketed = host.starts_with('[') && host.ends_with(']');
+        if host.is_empty() || (host.contains(':') && !bracketed) || host.chars().any(char::is_whitespace) {
+            return Err(bad("no host (an IPv6 address goes in brackets: [::1]:8765)"));
+        }
+        Ok(Address { host: host.to_string(), port })
+    }
+}
+
+impl std::fmt::Display for Address {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}:{}", self.host, self.port)
+    }
+}
+
+/// What `--live`, `--live-replication` and `--live-pace` ask for.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Options {
+    /// Where to listen.
+    pub address: Address,
+    /// The replication shown move by move: its index in the run (`run`) or
+    /// in the experiment's replication list (`experiment`: cells in file
+    /// order, then replications; the same in every variant).
+    pub replication: u64,
+    /// Simulated time per second of wall time for the shown replication,
+    /// as a multiple of real time (1: 20 moves a second); none: full speed.
+    pub pace: Option<f64>,
+}
+
+/// The channels the live view serves, each one of the log's definitions.
+pub(crate) struct Channels {
+    pub(crate) eval: Arc<RawChannel>,
+    pub(crate) eval_trial: Arc<RawChannel>,
+    pub(crate) events: Arc<RawChannel>,
+    pub(crate) trial: Arc<RawChannel>,
+    pub(crate) joints: Arc<RawChannel>,
+    pub(crate) scene: Arc<RawChannel>,
+    /// `/experiment/cells` (experiments only).
+    pub(crate) cells: Option<Arc<RawChannel>>,
+}
+
+/// A running live view: a Foxglove WebSocket server on its own context
+/// (the SDK's runtime threads; the batch's threads only hand it messages,
+/// which a slow client loses, oldest first, past 1,024 queued). Dropping
+/// it stops the server and closes every connection.
+pub struct Server {
+    options: Options,
+    /// The bound port (the chosen one, for port 0).
+    port: u16,
+    channels: Channels,
+    handle: Option<WebSocketServerHandle>,
+    /// Kept for the channels' life.
+    _context: Arc<Context>,
+}
+
+impl std::fmt::Debug for Server {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Server").field("options", &self.options).field("port", &self.port).finish()
+    }
+}
+
+fn channel(context: &Arc<Context>, def: ChannelDef) -> Result<Arc<RawChannel>> {
+    context
+        .channel_builder(def.topic)
+        .schema(def.schema)
+        .message_encoding(def.message_encoding)
+        .build_raw()
+        .map_err(|e| Error::Output(format!("cannot open the live channel {}: {e}", def.topic)))
+}
+
+impl Server {
+    /// Starts the server `options` asks for, with the log's channels and,
+    /// for an experiment (`experiment`), `/experiment/cells`; prints its
+    /// address as one line on stderr (`imsim: live view on ws://HOST:PORT …`).
+    /// An address that cannot be served (in use, unknown host) is one line
+    /// of error.
+    pub fn start(options: &Options, experiment: bool) -> Result<Server> {
+        let context = Context::new();
+        let all =
+            channels::all().into_iter().map(|def| channel(&context, def)).collect::<Result<Vec<_>>>()?;
+        let [eval, eval_trial, events, trial, joints, scene]: [Arc<RawChannel>; 6] =
+            all.try_into().map_err(|_| Error::Output("the log's channels changed".into()))?;
+        let cells = experiment.then(|| channel(&context, cells::channel())).transpose()?;
+        let address = &options.address;
+        let handle = WebSocketServer::new()
+            .context(&context)
+            .name(format!("imsim {}", env!("CARGO_PKG_VERSION")))
+            .bind(address.host.clone(), address.port)
+            .start_blocking()
+            .map_err(|e| {
+                Error::Input(format!(
+                    "--live {address}: cannot serve the live view there: {e} (choose another port, or port 0 for a free one)"
+                ))
+            })?;
+        let port = handle.port();
+        let url = format!("ws://{}:{port}", address.host);
+        let encoded: String = url
+            .chars()
+            .map(|c| match c {
+                ':' => "%3A".to_string(),
+                '/' => "%2F".to_string(),
+                '[' => "%5B".to_string(),
+                ']' => "%5D".to_string(),
+                c => c.to_string(),
+            })
+            .collect();
+        let _ = writeln!(
+            std::io::stderr(),
+            "imsim: live view on {url} (replication {}{}): open <Lichtblick or https://app.foxglove.dev>/?ds=foxglove-websocket&ds.url={encoded} with schemas/foxglove-live-layout.json",
+            options.replication,
+            options.pace.map_or(String::new(), |p| format!(", paced at {p}x real time")),
+        );
+        let channels = Channels { eval, eval_trial, events, trial, joints, scene, cells };
+        Ok(Server { options: options.clone(), port, channels, handle: Some(handle), _context: context })
+    }
+
+    /// The bound port.
+    pub fn port(&self) -> u16 {
+        self.port
+    }
+
+    /// What the live view was asked for.
+    pub fn options(&self) -> &Options {
+        &self.options
+    }
+
+    pub(crate) fn channels(&self) -> &Channels {
+        &self.channels
+    }
+}
+
+impl Drop for Server {
+    /// Stops the server: closes every connection and waits for the
+    /// server's tasks to end.
+    fn drop(&mut self) {
+        if let Some(handle) = self.handle.take() {
+            handle.stop().wait_blocking();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn addresses_are_host_and_port() {
+        let a: Address = "127.0.0.1:8765".parse().unwrap();
+        assert_eq!(a, Address { host: "127.0.0.1".into(), port: 8765 });
+        assert_eq!(a.to_string(), "127.0.0.1:8765");
+        assert_eq!("localhost:0".parse::<Address>().unwrap().port, 0);
+        assert_eq!("[::1]:9000".parse::<Address>().unwrap().host, "[::1]");
+        for bad in ["8765", "127.0.0.1", ":8765", "127.0.0.1:", "127.0.0.1:65536", "::1:80", "a b:1", "h:-1"]
+        {
+            let e = bad.parse::<Address>().unwrap_err();
+            assert!(e.contains("expected HOST:PORT") && !e.contains('\n'), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_port_in_use_is_one_line_of_error() {
+        let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+        let port = taken.local_addr().unwrap().port();
+        let options =
+            Options { address: Address { host: "127.0.0.1".into(), port }, replication: 0, pace: None };
+        let e = Server::start(&options, false).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        let text = e.to_string();
+        assert!(text.contains(&format!("--live 127.0.0.1:{port}")) && !text.contains('\n'), "{text}");
+        let server =
+            Server::start(&Options { address: "127.0.0.1:0".parse().unwrap(), ..options }, true).unwrap();
+        assert!(server.port() != 0 && server.port() != port);
+        assert!(server.channels().cells.is_some());
+    }
+}

@@ -1,0 +1,276 @@
+//! The live view (issue 25): `run --live` and `experiment --live` serve the
+//! log's channels over the Foxglove WebSocket protocol while the batch
+//! runs, and change no file. A small client of the protocol (the handshake
+//! Lichtblick makes, subprotocol `foxglove.sdk.v1`) subscribes to every
+//! channel, which makes the shown replication's chunk collect move and
+//! trial records its log does not ask for; every file of the run is then
+//! compared, byte for byte, with the same run without `--live`.
+
+use crate::common::{files_under, imsim, imsim_command, scratch, stderr};
+use std::collections::BTreeMap;
+use std::io::{BufRead, BufReader};
+use std::net::TcpStream;
+use std::path::{Path, PathBuf};
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+use tungstenite::client::IntoClientRequest;
+use tungstenite::{Message, WebSocket};
+
+/// Every file of a finished run but its lock (which holds the pid), by
+/// path relative to `dir`, with its bytes.
+fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    files_under(dir)
+        .into_iter()
+        .filter(|p| p.file_name().is_some_and(|n| n != "imsim.lock"))
+        .map(|p| (p.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&p).unwrap()))
+        .collect()
+}
+
+fn assert_same_files(reference: &Path, got: &Path) {
+    let (want, got) = (files(reference), files(got));
+    let names = |l: &[(PathBuf, Vec<u8>)]| l.iter().map(|(p, _)| p.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&got), names(&want));
+    assert!(want.iter().any(|(p, _)| p.extension().is_some_and(|e| e == "mcap")), "logs compared");
+    for ((path, bytes), (_, reference)) in got.iter().zip(&want) {
+        assert!(
+            bytes == reference,
+            "{} differs with --live ({} bytes, without {})",
+            path.display(),
+            bytes.len(),
+            reference.len()
+        );
+    }
+}
+
+/// What a client of the live view received, by topic.
+#[derive(Debug, Default)]
+struct Received {
+    /// Messages per topic.
+    count: BTreeMap<String, usize>,
+    /// The payloads of `/eval` and `/experiment/cells`, in order.
+    json: BTreeMap<String, Vec<serde_json::Value>>,
+    /// When each `/arm/scene` message came, since the subscription.
+    scenes: Vec<Duration>,
+    /// The schema names advertised, by topic.
+    schemas: BTreeMap<String, String>,
+}
+
+/// Connects to the live view on `port` as Lichtblick does, subscribes to
+/// every channel and reads until the server closes the connection.
+fn watch(port: u16) -> Received {
+    let stream = TcpStream::connect(("127.0.0.1", port)).expect("connect to the live view");
+    stream.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
+    let mut request = format!("ws://127.0.0.1:{port}").into_client_request().unwrap();
+    request.headers_mut().insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().unwrap());
+    let (mut socket, response): (WebSocket<TcpStream>, _) =
+        tungstenite::client(request, stream).expect("the handshake Lichtblick makes");
+    assert_eq!(response.headers()["Sec-WebSocket-Protocol"], "foxglove.sdk.v1");
+    let mut topics = BTreeMap::new();
+    let mut got = Received::default();
+    let start = Instant::now();
+    loop {
+        let message = match socket.read() {
+            Ok(m) => m,
+            // The run ended: the server closed every connection.
+            Err(_) => break,
+        };
+        match message {
+            Message::Text(text) => {
+                let op: serde_json::Value = serde_json::from_str(&text).unwrap();
+                if op["op"] == "advertise" {
+                    let mut subscriptions = Vec::new();
+                    for c in op["channels"].as_array().unwrap() {
+                        let (id, topic) =
+                            (c["id"].as_u64().unwrap(), c["topic"].as_str().unwrap().to_string());
+                        got.schemas.insert(topic.clone(), c["schemaName"].as_str().unwrap().to_string());
+                        topics.insert(id, topic);
+                        subscriptions.push(serde_json::json!({ "id": id, "channelId": id }));
+                    }
+                    let subscribe = serde_json::json!({ "op": "subscribe", "subscriptions": subscriptions });
+                    socket.send(Message::Text(subscribe.to_string().into())).unwrap();
+                }
+            }
+            Message::Binary(data) => {
+                // Opcode 1 (message data), subscription id, log time, payload.
+                assert_eq!(data[0], 1, "a message-data frame");
+                let id = u32::from_le_bytes(data[1..5].try_into().unwrap());
+                let topic = topics[&u64::from(id)].clone();
+                let payload = &data[13..];
+                if topic == "/eval" || topic == "/experiment/cells" {
+                    got.json.entry(topic.clone()).or_default().push(serde_json::from_slice(payload).unwrap());
+                }
+                if topic == "/arm/scene" {
+                    got.scenes.push(start.elapsed());
+                }
+                *got.count.entry(topic).or_default() += 1;
+            }
+            Message::Close(_) => break,
+            _ => {}
+        }
+    }
+    got
+}
+
+/// Runs `imsim args` (which hold `--live 127.0.0.1:0`), watches it with
+/// [`watch`] from the line that names its port, and returns what came.
+fn run_watched(args: &[&str]) -> Received {
+    let mut child = imsim_command().args(args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    let line = lines.next().expect("a line naming the port").unwrap();
+    let port: u16 = line
+        .split("ws://127.0.0.1:")
+        .nth(1)
+        .and_then(|rest| rest.split(|c: char| !c.is_ascii_digit()).next())
+        .and_then(|p| p.parse().ok())
+        .unwrap_or_else(|| panic!("no port in {line:?}"));
+    let got = watch(port);
+    let rest: Vec<String> = lines.map_while(Result::ok).collect();
+    let status = child.wait().unwrap();
+    assert!(status.success(), "{args:?}: {status}: {}", rest.join("\n"));
+    got
+}
+
+#[test]
+fn issue_25_a_watched_run_writes_the_files_of_an_unwatched_one() {
+    let dir = scratch("issue-25-live-run");
+    let (plain, live) = (dir.join("plain"), dir.join("live"));
+    let args = |out: &Path| {
+        let mut a = vec!["run", "--condition", "tp", "--replications", "4", "--trials", "3000"];
+        a.extend(["--group-size", "2", "--threads", "2", "--log", "steps", "--log-every", "100"]);
+        a.extend(["--force", "--out"]);
+        a.push(Box::leak(out.to_str().unwrap().to_string().into_boxed_str()));
+        a
+    };
+    let out = imsim(&args(&plain));
+    assert!(out.status.success(), "{}", stderr(&out));
+    // Replication 1, paced at 800 × real time (16,000 moves a second): its
+    // group runs for a few seconds, the other one at full speed.
+    let mut watched = args(&live);
+    watched.extend(["--live", "127.0.0.1:0", "--live-replication", "1", "--live-pace", "800"]);
+    let got = run_watched(&watched);
+    assert_same_files(&plain, &live);
+    let schemas = got.schemas.iter().map(|(t, s)| format!("{t} {s}")).collect::<Vec<_>>();
+    assert_eq!(
+        schemas,
+        [
+            "/arm/joints foxglove.JointStates",
+            "/arm/scene foxglove.SceneUpdate",
+            "/eval imsim.Evaluation",
+            "/eval/trial imsim.EvaluationTrial",
+            "/events foxglove.Log",
+            "/trial imsim.Trial",
+        ],
+        "the log's channels, no /experiment/cells for a run"
+    );
+    for topic in ["/arm/joints", "/arm/scene", "/eval", "/eval/trial", "/trial", "/events"] {
+        assert!(got.count.get(topic).is_some_and(|&n| n > 0), "{topic}: {:?}", got.count);
+    }
+    // /eval: the shown replication's evaluations, rising, up to its end.
+    let trials: Vec<u64> = got.json["/eval"].iter().map(|e| e["trial"].as_u64().unwrap()).collect();
+    assert!(trials.windows(2).all(|w| w[0] < w[1]) && trials.last() == Some(&3000), "{trials:?}");
+    // The arm at a bounded rate: at most 30 scenes in any second (a margin of 2).
+    let most = got
+        .scenes
+        .iter()
+        .map(|t| got.scenes.iter().filter(|u| **u >= *t && **u < *t + Duration::from_secs(1)).count())
+        .max();
+    assert!(most.is_some_and(|n| n <= 32), "{most:?} scenes in one second");
+}
+
+/// 2 cells × 2 replications of 3,000 trials.
+const EXPERIMENT: &str = "seed = 5\ntrials = 3000\nreplications = 2\n\
+    [[cells]]\ncondition = \"tp\"\npredictor_lrs = [0.05]\n\
+    [[cells]]\ncondition = \"sap-td\"\npredictor_lrs = [0.05]\n";
+
+#[test]
+fn issue_25_a_watched_experiment_writes_the_files_of_an_unwatched_one() {
+    let dir = scratch("issue-25-live-experiment");
+    let file = dir.join("e.toml");
+    std::fs::write(&file, EXPERIMENT).unwrap();
+    let (plain, live) = (dir.join("plain"), dir.join("live"));
+    let args = |out: &Path| {
+        let mut a =
+            vec!["experiment", file.to_str().unwrap(), "--group-size", "1", "--threads", "2", "--force"];
+        a.extend(["--out", out.to_str().unwrap()]);
+        a.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    let out = imsim(&args(&plain).iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(out.status.success(), "{}", stderr(&out));
+    let mut watched = args(&live);
+    // The second replication of the second cell (sap-td), paced.
+    watched
+        .extend(["--live", "127.0.0.1:0", "--live-replication", "3", "--live-pace", "800"].map(String::from));
+    let got = run_watched(&watched.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_same_files(&plain, &live);
+    assert_eq!(got.schemas["/experiment/cells"], "imsim.ExperimentCells");
+    let cells = &got.json["/experiment/cells"];
+    let last = cells.last().expect("cells messages");
+    assert_eq!((last["replications"].as_u64(), last["done"].as_u64()), (Some(4), Some(4)), "{last}");
+    let conditions: Vec<&str> =
+        last["cells"].as_array().unwrap().iter().map(|c| c["condition"].as_str().unwrap()).collect();
+    assert_eq!(conditions, ["tp", "sap-td"]);
+    for c in last["cells"].as_array().unwrap() {
+        assert_eq!(c["done"], 2, "{c}");
+        assert!((0.0..=1.0).contains(&c["learnable_mean"].as_f64().unwrap()) && c["trials"] == 3000.0, "{c}");
+    }
+    // The rows agree with what the cells said at the end.
+    let rows = std::fs::read_to_string(live.join("replications.csv")).unwrap();
+    let header: Vec<&str> = rows.lines().next().unwrap().split(',').collect();
+    let ttc = header.iter().position(|h| *h == "trials_to_criterion").unwrap();
+    let reached = |cell: usize| {
+        rows.lines().skip(1 + 2 * cell).take(2).filter(|l| !l.split(',').nth(ttc).unwrap().is_empty()).count()
+    };
+    for (i, c) in last["cells"].as_array().unwrap().iter().enumerate() {
+        assert_eq!(c["reached"].as_u64(), Some(reached(i) as u64), "{c}");
+    }
+    // /eval holds the shown replication's (sap-td #1) evaluations.
+    assert!(got.json["/eval"].iter().any(|e| e["trial"] == 3000));
+}
+
+#[test]
+fn issue_25_bad_live_options_are_one_line_and_touch_nothing() {
+    let dir = scratch("issue-25-live-bad");
+    let out = dir.join("out");
+    let o = out.to_str().unwrap();
+    let run = |extra: &[&str]| {
+        let mut a = vec!["run", "--replications", "2", "--trials", "100", "--out", o];
+        a.extend(extra);
+        imsim(&a)
+    };
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let busy = format!("127.0.0.1:{}", taken.local_addr().unwrap().port());
+    for (extra, says) in [
+        (
+            &["--live", "127.0.0.1:0", "--live-replication", "2"][..],
+            "--live-replication 2: out of range: the run has replications 0..2",
+        ),
+        (&["--live", busy.as_str()], "cannot serve the live view there"),
+        (&["--live", "127.0.0.1"], "expected HOST:PORT"),
+        (&["--live-pace", "2"], "--live"),
+    ] {
+        let got = run(extra);
+        let err = stderr(&got);
+        assert_eq!(got.status.code(), Some(2), "{extra:?}: {err}");
+        assert!(err.lines().count() == 1 && err.contains(says), "{extra:?}: {err}");
+        assert!(!out.exists(), "{extra:?}: nothing written");
+    }
+    let file = dir.join("e.toml");
+    std::fs::write(&file, EXPERIMENT).unwrap();
+    let got = imsim(&[
+        "experiment",
+        file.to_str().unwrap(),
+        "--out",
+        o,
+        "--live",
+        "127.0.0.1:0",
+        "--live-replication",
+        "4",
+    ]);
+    let err = stderr(&got);
+    assert_eq!(got.status.code(), Some(2), "{err}");
+    assert!(err.contains("out of range: the experiment lists replications 0..4"), "{err}");
+    let got =
+        imsim(&["experiment", file.to_str().unwrap(), "--out", o, "--shard", "2/2", "--live", "127.0.0.1:0"]);
+    assert!(stderr(&got).contains("out of range: shard 2/2 runs replications 2..4"), "{}", stderr(&got));
+    assert!(!out.exists());
+}
