@@ -1,0 +1,184 @@
+// The live viewer test of issue 25: a running `imsim run --live` opened
+// with schemas/foxglove-live-layout.json in the Lichtblick web build, in a
+// real headless Chromium, checked on page text and on playwright's count of
+// WebSocket frames (screenshots are artifacts only). Run it through
+// tests/viewer/live.sh, which sets:
+//
+//   IMSIM_LIVE_PORT   the port imsim's live view serves on (127.0.0.1)
+//   IMSIM_VIEWER_DIR  the Lichtblick web build (index.html and its assets)
+//   IMSIM_VIEWER_OUT  where the screenshots go
+//   IMSIM_VIEWER_TIMEOUT_S  how long the page may take to show data (default 90)
+//
+// Exit code 0 when every check passed, 1 when one failed (each failure is a
+// line starting with "FAIL").
+
+import { mkdirSync, mkdtempSync, rmSync, writeFileSync } from "node:fs";
+import os from "node:os";
+import path from "node:path";
+import { fileURLToPath } from "node:url";
+
+import { chromium } from "playwright-core";
+
+import { CHROMIUM_ARGS, countColors, readAlerts } from "./page.mjs";
+import { serve } from "./server.mjs";
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const repo = path.resolve(here, "../..");
+const env = (name, fallback) => {
+  const v = process.env[name] ?? fallback;
+  if (v === undefined) {
+    throw new Error(`${name} is not set (run tests/viewer/live.sh)`);
+  }
+  return v;
+};
+const port = env("IMSIM_LIVE_PORT");
+const viewerDir = env("IMSIM_VIEWER_DIR");
+const shots = env("IMSIM_VIEWER_OUT");
+const timeoutMs = Number(env("IMSIM_VIEWER_TIMEOUT_S", "90")) * 1000;
+const layoutFile = path.join(repo, "schemas", "foxglove-live-layout.json");
+const wsUrl = `ws://127.0.0.1:${port}`;
+
+const failures = [];
+const fail = (what) => {
+  failures.push(what);
+  console.log(`FAIL ${what}`);
+};
+const ok = (what) => console.log(`ok   ${what}`);
+const check = (cond, what, detail = "") => (cond ? ok(what) : fail(detail ? `${what}: ${detail}` : what));
+
+const server = await serve({ "/": viewerDir, "/layout/foxglove-live-layout.json": layoutFile });
+const base = `http://127.0.0.1:${server.address().port}`;
+const q = new URLSearchParams({
+  ds: "foxglove-websocket",
+  "ds.url": wsUrl,
+  layoutUrl: `${base}/layout/foxglove-live-layout.json`,
+});
+const url = `${base}/?${q}`;
+
+mkdirSync(shots, { recursive: true });
+const launched = Date.now();
+const profile = mkdtempSync(path.join(os.tmpdir(), "imsim-chromium-"));
+const context = await chromium.launchPersistentContext(profile, {
+  executablePath: process.env.IMSIM_CHROMIUM ?? "/usr/bin/chromium",
+  headless: true,
+  args: CHROMIUM_ARGS,
+  viewport: { width: 1600, height: 1000 },
+  timezoneId: "UTC",
+  locale: "en-US",
+});
+const errors = [];
+// Frames received on the live view's sockets (the page's and its workers').
+const frames = { sockets: 0, received: 0 };
+try {
+  const page = context.pages()[0] ?? (await context.newPage());
+  page.on("pageerror", (e) => errors.push(`page error: ${e.message}`));
+  page.on("console", (m) => {
+    if (m.type() === "error") {
+      errors.push(`console: ${m.text().slice(0, 300)}`);
+    }
+  });
+  context.on("page", (p) => watchSockets(p));
+  watchSockets(page);
+  console.log(`open ${url} (Chromium up after ${((Date.now() - launched) / 1000).toFixed(1)} s)`);
+  const t0 = Date.now();
+  await page.goto(url);
+
+  // 1. Connected, with data: the app bar names the server, the trial count shows.
+  let first;
+  for (;;) {
+    first = await readPage(page);
+    const t = ((Date.now() - t0) / 1000).toFixed(1);
+    console.log(`  ${t} s: connected ${first.connected}, trials ${first.trials}, arm pixels ${first.armPixels}, frames ${frames.received}`);
+    if ((first.connected && first.trials !== null && first.armPixels >= 40) || Date.now() - t0 > timeoutMs) {
+      break;
+    }
+    await page.waitForTimeout(1000);
+  }
+  console.log(`the page showed live data after ${((Date.now() - t0) / 1000).toFixed(1)} s`);
+  await page.screenshot({ path: path.join(shots, "live-1.png") });
+  check(first.connected, `the page is connected to ${wsUrl}`);
+  check(first.alerts.length === 0, "no alert", first.alerts.join(" | "));
+  check(first.trials !== null, "the trial count of the latest /eval shows", JSON.stringify(first.trialText));
+  check(first.armPixels >= 40, "the 3D panel draws the arm", `${first.armPixels} arm pixels`);
+  check(frames.received > 0, "WebSocket frames arrive", `${frames.received} frames on ${frames.sockets} sockets`);
+
+  // 2. Some seconds later: more evaluations, more frames, still no alert.
+  const before = { trials: first.trials, frames: frames.received };
+  let second;
+  const t1 = Date.now();
+  do {
+    await page.waitForTimeout(2000);
+    second = await readPage(page);
+  } while (!(second.trials > before.trials) && Date.now() - t1 < 20000);
+  await page.screenshot({ path: path.join(shots, "live-2.png") });
+  check(
+    second.trials !== null && before.trials !== null && second.trials > before.trials,
+    `the /eval trial count rises (${before.trials} then ${second.trials})`,
+  );
+  check(frames.received > before.frames, `the frame count rises (${before.frames} then ${frames.received})`);
+  check(second.alerts.length === 0, "still no alert", second.alerts.join(" | "));
+  check(second.armPixels >= 40, "the 3D panel still draws the arm", `${second.armPixels} arm pixels`);
+  for (const [id, box] of Object.entries(second.boxes)) {
+    if (box) {
+      await page.screenshot({ path: path.join(shots, `${id.replace("!", "-")}.png`), clip: box });
+    }
+  }
+  if (failures.length > 0) {
+    writeFileSync(path.join(shots, "page.txt"), `${first.text}\n\n${second.text}\n\n${errors.join("\n")}\n`);
+  }
+} finally {
+  await context.close();
+  server.close();
+  rmSync(profile, { recursive: true, force: true });
+}
+console.log(`screenshots in ${shots}`);
+if (failures.length > 0) {
+  console.log(`live viewer test: ${failures.length} check(s) failed; browser errors:`);
+  errors.slice(0, 20).forEach((e) => console.log(`  ${e}`));
+  process.exit(1);
+}
+console.log("live viewer test: the page checks passed");
+
+/// Counts the frames of every WebSocket to the live view that `page` opens.
+function watchSockets(page) {
+  page.on("websocket", (ws) => {
+    if (ws.url().startsWith(wsUrl)) {
+      frames.sockets += 1;
+      ws.on("framereceived", () => {
+        frames.received += 1;
+      });
+    }
+  });
+}
+
+/// Reads what a person would look at: the connection in the app bar, the
+/// alerts, the trial count of the Raw Messages panel, the 3D panel's arm.
+async function readPage(page) {
+  const text = await page.evaluate(() => document.body.innerText);
+  const panel = (id) => page.locator(`[data-testid~="${id}"]`).first();
+  const box = async (id) => ((await panel(id).count()) > 0 ? await panel(id).boundingBox() : null);
+  const alerts = await readAlerts(page, text);
+  const boxes = {};
+  for (const id of ["3D!arm", "RawMessages!trial", "Plot!performance", "Plot!probability", "RosOut!events", "Table!cells"]) {
+    boxes[id] = await box(id);
+  }
+  // The value of /eval.trial: the panel's one line that is a whole number.
+  const trialText = boxes["RawMessages!trial"] ? await panel("RawMessages!trial").innerText() : "";
+  const numbers = trialText
+    .split("\n")
+    .map((l) => l.trim())
+    .filter((l) => /^\d+$/.test(l))
+    .map(Number);
+  const trials = numbers.length > 0 ? numbers[numbers.length - 1] : null;
+  let armPixels = 0;
+  if (boxes["3D!arm"]) {
+    const canvas = panel("3D!arm").locator("canvas").first();
+    const png = (await canvas.count()) > 0 ? await canvas.screenshot({ timeout: 10000 }).catch(() => null) : null;
+    // The arm's line strip: rgb(0.10, 0.20, 0.55) (src/log/foxglove.rs).
+    armPixels = png ? (await countColors(page, png, ["#1a338c"]))[0] : 0;
+  }
+  // The app bar names the server (its address may wrap over two lines).
+  const bar = text.replace(/\n/g, "");
+  const connected = bar.includes(`127.0.0.1:${port} imsim`) && !text.includes("Connection failed");
+  return { text, connected, alerts, trials, trialText, armPixels, boxes };
+}

@@ -1,0 +1,68 @@
+// What the viewer tests (viewer.mjs: a log; live.mjs: a live run) share:
+// Chromium's flags, and reading what a page shows (its alerts, the colours
+// of a panel's pixels).
+
+/// Chromium's flags on a machine without a network (see
+/// /work/.library/env/machines/rust.md): headless, no sandbox as root, no
+/// background connections.
+export const CHROMIUM_ARGS = [
+  "--headless",
+  "--no-sandbox",
+  "--disable-gpu",
+  "--disable-quic",
+  "--no-first-run",
+  "--disable-background-networking",
+  "--disable-component-update",
+  "--disable-sync",
+];
+
+/// The alerts the page shows: known failure texts anywhere, and the Alerts
+/// tab's badge count.
+export async function readAlerts(page, text) {
+  const found = [];
+  for (const bad of ["Time range is too long", "Failed to initialize", "Error loading", "Failed to load", "Unable to"]) {
+    if (text.includes(bad)) {
+      found.push(text.split("\n").find((l) => l.includes(bad)) ?? bad);
+    }
+  }
+  const badge = page.locator('[data-testid^="alerts"] .MuiBadge-badge:not(.MuiBadge-invisible)');
+  const n = await badge.count();
+  for (let i = 0; i < n; i++) {
+    const count = (await badge.nth(i).innerText().catch(() => "")).trim();
+    if (count !== "" && count !== "0") {
+      found.push(`Alerts tab shows ${count} alert(s)`);
+    }
+  }
+  return found;
+}
+
+/// Pixels of `png` within a small distance of each of `colors` (#rrggbb),
+/// counted in the page (a 2D canvas decodes the PNG).
+export async function countColors(page, png, colors, tolerance = 6) {
+  const dataUrl = `data:image/png;base64,${png.toString("base64")}`;
+  return await page.evaluate(
+    async ({ dataUrl, colors, tolerance }) => {
+      const img = new Image();
+      img.src = dataUrl;
+      await img.decode();
+      const c = document.createElement("canvas");
+      c.width = img.width;
+      c.height = img.height;
+      const ctx = c.getContext("2d");
+      ctx.drawImage(img, 0, 0);
+      const d = ctx.getImageData(0, 0, c.width, c.height).data;
+      const rgb = colors.map((h) => [1, 3, 5].map((i) => parseInt(h.slice(i, i + 2), 16)));
+      const counts = colors.map(() => 0);
+      for (let p = 0; p < d.length; p += 4) {
+        for (let k = 0; k < rgb.length; k++) {
+          const [r, g, b] = rgb[k];
+          if (Math.abs(d[p] - r) <= tolerance && Math.abs(d[p + 1] - g) <= tolerance && Math.abs(d[p + 2] - b) <= tolerance) {
+            counts[k] += 1;
+          }
+        }
+      }
+      return counts;
+    },
+    { dataUrl, colors, tolerance },
+  );
+}
