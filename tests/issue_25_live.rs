@@ -169,16 +169,18 @@ fn issue_25_a_watched_run_writes_the_files_of_an_unwatched_one() {
     let trials: Vec<u64> = got.json["/eval"].iter().map(|e| e["trial"].as_u64().unwrap()).collect();
     assert!(trials.windows(2).all(|w| w[0] < w[1]) && trials.last() == Some(&3000), "{trials:?}");
     // The arm at a bounded rate: at most 30 scenes in any second (a margin of 2).
-    let most = got
-        .scenes
-        .iter()
-        .map(|t| got.scenes.iter().filter(|u| **u >= *t && **u < *t + Duration::from_secs(1)).count())
-        .max();
-    assert!(most.is_some_and(|n| n <= 32), "{most:?} scenes in one second");
+    assert!(most_in_a_second(&got.scenes) <= 32);
 }
 
-/// 2 cells × 2 replications of 3,000 trials.
-const EXPERIMENT: &str = "seed = 5\ntrials = 3000\nreplications = 2\n\
+/// The most of `times` within any one second.
+fn most_in_a_second(times: &[Duration]) -> usize {
+    let within =
+        |t: &Duration| times.iter().filter(|u| **u >= *t && **u < *t + Duration::from_secs(1)).count();
+    times.iter().map(within).max().unwrap_or(0)
+}
+
+/// 2 cells × 2 replications of 8,000 trials.
+const EXPERIMENT: &str = "seed = 5\ntrials = 8000\nreplications = 2\n\
     [[cells]]\ncondition = \"tp\"\npredictor_lrs = [0.05]\n\
     [[cells]]\ncondition = \"sap-td\"\npredictor_lrs = [0.05]\n";
 
@@ -197,9 +199,9 @@ fn issue_25_a_watched_experiment_writes_the_files_of_an_unwatched_one() {
     let out = imsim(&args(&plain).iter().map(String::as_str).collect::<Vec<_>>());
     assert!(out.status.success(), "{}", stderr(&out));
     let mut watched = args(&live);
-    // The second replication of the second cell (sap-td), paced.
-    watched
-        .extend(["--live", "127.0.0.1:0", "--live-replication", "3", "--live-pace", "800"].map(String::from));
+    // The second replication of the second cell (sap-td), at full speed: its
+    // group starts last, once the client is in.
+    watched.extend(["--live", "127.0.0.1:0", "--live-replication", "3"].map(String::from));
     let got = run_watched(&watched.iter().map(String::as_str).collect::<Vec<_>>());
     assert_same_files(&plain, &live);
     assert_eq!(got.schemas["/experiment/cells"], "imsim.ExperimentCells");
@@ -211,7 +213,7 @@ fn issue_25_a_watched_experiment_writes_the_files_of_an_unwatched_one() {
     assert_eq!(conditions, ["tp", "sap-td"]);
     for c in last["cells"].as_array().unwrap() {
         assert_eq!(c["done"], 2, "{c}");
-        assert!((0.0..=1.0).contains(&c["learnable_mean"].as_f64().unwrap()) && c["trials"] == 3000.0, "{c}");
+        assert!((0.0..=1.0).contains(&c["learnable_mean"].as_f64().unwrap()) && c["trials"] == 8000.0, "{c}");
     }
     // The rows agree with what the cells said at the end.
     let rows = std::fs::read_to_string(live.join("replications.csv")).unwrap();
@@ -223,8 +225,11 @@ fn issue_25_a_watched_experiment_writes_the_files_of_an_unwatched_one() {
     for (i, c) in last["cells"].as_array().unwrap().iter().enumerate() {
         assert_eq!(c["reached"].as_u64(), Some(reached(i) as u64), "{c}");
     }
-    // /eval holds the shown replication's (sap-td #1) evaluations.
-    assert!(got.json["/eval"].iter().any(|e| e["trial"] == 3000));
+    // /eval holds the shown replication's (sap-td #1) evaluations, and the
+    // arm came (sampled trials, at full speed) at the bounded rate.
+    assert!(got.json["/eval"].iter().any(|e| e["trial"] == 8000));
+    assert!(got.count.get("/arm/scene").is_some_and(|&n| n > 0), "{:?}", got.count);
+    assert!(most_in_a_second(&got.scenes) <= 32);
 }
 
 #[test]
@@ -273,4 +278,55 @@ fn issue_25_bad_live_options_are_one_line_and_touch_nothing() {
         imsim(&["experiment", file.to_str().unwrap(), "--out", o, "--shard", "2/2", "--live", "127.0.0.1:0"]);
     assert!(stderr(&got).contains("out of range: shard 2/2 runs replications 2..4"), "{}", stderr(&got));
     assert!(!out.exists());
+}
+
+#[test]
+fn issue_25_the_live_layout_shows_what_the_live_view_serves() {
+    let layout: serde_json::Value =
+        serde_json::from_str(include_str!("../schemas/foxglove-live-layout.json")).unwrap();
+    let field = |schema: &str, name: &str| {
+        let s: serde_json::Value = serde_json::from_str(schema).unwrap();
+        s["properties"].get(name).is_some()
+    };
+    let eval = imsim::log::messages::EVALUATION_SCHEMA;
+    let panels = layout["configById"].as_object().unwrap();
+    for (id, config) in panels {
+        let title = config["lichtblickPanelTitle"].as_str().unwrap_or_else(|| panic!("{id}: no title"));
+        assert_eq!(config["foxglovePanelTitle"], title, "{id}");
+        let kind = id.split('!').next().unwrap();
+        match kind {
+            // Live, the x axis may be on the series' own topic (it draws from a socket).
+            "Plot" => {
+                assert_eq!(
+                    (&config["xAxisVal"], &config["xAxisPath"]["value"]),
+                    (&"custom".into(), &"/eval.trial".into())
+                );
+                for p in config["paths"].as_array().unwrap() {
+                    let path = p["value"].as_str().unwrap().strip_prefix("/eval.").unwrap();
+                    assert!(field(eval, path.split('[').next().unwrap()), "{id}: {path}");
+                }
+            }
+            "RawMessages" => assert_eq!(config["topicPath"], "/eval.trial", "{id}: the count the test reads"),
+            "Table" => {
+                assert_eq!(config["topicPath"], format!("{}.cells", imsim::live::cells::CELLS_TOPIC));
+                assert!(field(imsim::live::cells::CELLS_SCHEMA, "cells"));
+            }
+            "3D" => {
+                assert_eq!(config["topics"]["/arm/scene"]["visible"], true);
+                assert_eq!(config["followTf"], imsim::log::foxglove::FRAME);
+            }
+            "RosOut" => assert_eq!(config["topicToRender"], "/events"),
+            other => panic!("{id}: a {other} panel the test does not know"),
+        }
+    }
+    fn leaves(v: &serde_json::Value, out: &mut Vec<String>) {
+        match v {
+            serde_json::Value::String(s) => out.push(s.clone()),
+            v => ["first", "second"].iter().for_each(|k| leaves(&v[k], out)),
+        }
+    }
+    let mut ids = Vec::new();
+    leaves(&layout["layout"], &mut ids);
+    ids.sort();
+    assert_eq!(ids, panels.keys().cloned().collect::<Vec<_>>(), "every panel placed once");
 }
