@@ -24,9 +24,9 @@ use std::path::{Path, PathBuf};
 /// selected object, the arm is dark blue, unselected discs fainter, and a
 /// scene at the run's start, at every level; then from 0x449604e28e21cc50:
 /// a scene at the run's end too, at every level, with the arm's final
-/// posture and nothing selected, stamped at the last evaluation, just
-/// before the run-end event.)
-const GOLDEN_LOG_DIGEST: u64 = 0x988b39b3aea7a468;
+/// posture and its last trial's object selected, stamped at the last
+/// evaluation, just before the run-end event.)
+const GOLDEN_LOG_DIGEST: u64 = 0x72cb07dbb281bca7;
 
 /// Sends every record to two sinks.
 struct Tee<'a>(&'a mut dyn RecordSink, &'a mut dyn RecordSink);
@@ -207,7 +207,7 @@ fn reading_back_gives_exactly_the_records_the_run_produced() {
         assert!(start.entities[1].cylinders.iter().all(|c| c.color.unwrap().a < 1.0), "none selected");
         // Last the run-end scene, at the last evaluation: the arm's final
         // posture (run lengths of 600 trials: the last trial is sampled),
-        // none selected.
+        // the last trial's object selected.
         let (t1, end) = scenes.pop().unwrap();
         let last = moves.last().unwrap();
         assert_eq!((t1, last.trial), (sim_time(log.evals.last().unwrap().moves), 600));
@@ -216,7 +216,8 @@ fn reading_back_gives_exactly_the_records_the_run_produced() {
             [p[1].x, p[1].y, p[2].x, p[2].y],
             [last.elbow[0], last.elbow[1], last.hand[0], last.hand[1]]
         );
-        assert!(end.entities[1].cylinders.iter().all(|c| c.color.unwrap().a < 1.0), "none selected");
+        assert_eq!(end.entities[1].cylinders[usize::from(last.task)].color.unwrap().a, 1.0);
+        assert_eq!(end.entities[1].texts[0].text, format!("T{} selected", last.task));
         assert_eq!((joints.len(), scenes.len()), (moves.len(), moves.len()));
         for ((m, (tj, j)), (ts, s)) in moves.iter().zip(&joints).zip(&scenes) {
             assert_eq!((*tj, *ts), (sim_time(m.moves_total), sim_time(m.moves_total)));

@@ -360,8 +360,8 @@ impl ReplicationLog {
         Ok(())
     }
 
-    /// Writes the run-end scene (the objects, none selected, and the arm's
-    /// final posture) and event (or, when `interrupted` says why, an
+    /// Writes the run-end scene (the arm's final posture, where its last
+    /// trial left it, that trial's object selected) and event (or, when `interrupted` says why, an
     /// interruption event), the summary and the footer, and syncs the file.
     /// Returns the messages the file holds.
     fn finish(mut self, params: &Params, interrupted: Option<&str>) -> Result<u64> {
@@ -369,10 +369,12 @@ impl ReplicationLog {
         let end = match interrupted {
             Some(why) => Ok(format!("run interrupted: {why}")),
             None => match (self.end, self.channels.scene) {
-                (Some(posture), Some(s)) => self.write_proto(s, t, &scene(params, &posture, None)).map(|s| {
-                    self.channels.scene = Some(s);
-                    run_end_text(self.last_eval.as_ref(), self.criterion)
-                }),
+                (Some(posture), Some(s)) => self
+                    .write_proto(s, t, &scene(params, &posture, Some(usize::from(posture.task))))
+                    .map(|s| {
+                        self.channels.scene = Some(s);
+                        run_end_text(self.last_eval.as_ref(), self.criterion)
+                    }),
                 _ => Ok(run_end_text(self.last_eval.as_ref(), self.criterion)),
             },
         };

@@ -371,7 +371,8 @@ impl Batch {
 
     /// The arm of replication `index` after its last move so far (its last
     /// training move once it has finished: evaluations leave the arm
-    /// alone), at its training trials and moves done.
+    /// alone), at its training trials and moves done, with its last trial's
+    /// task.
     pub fn posture(&self, index: usize) -> MoveRecord {
         let chunk = &self.chunks[index / CHUNK];
         let (world, entity) = (&chunk.world, chunk.entities[index % CHUNK]);
