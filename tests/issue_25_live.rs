@@ -319,14 +319,6 @@ fn issue_25_the_live_layout_shows_what_the_live_view_serves() {
             other => panic!("{id}: a {other} panel the test does not know"),
         }
     }
-    fn leaves(v: &serde_json::Value, out: &mut Vec<String>) {
-        match v {
-            serde_json::Value::String(s) => out.push(s.clone()),
-            v => ["first", "second"].iter().for_each(|k| leaves(&v[k], out)),
-        }
-    }
-    let mut ids = Vec::new();
-    leaves(&layout["layout"], &mut ids);
-    ids.sort();
+    let ids = crate::common::layout_panel_ids(&layout);
     assert_eq!(ids, panels.keys().cloned().collect::<Vec<_>>(), "every panel placed once");
 }

@@ -510,14 +510,6 @@ fn the_foxglove_layout_plots_fields_the_logs_have() {
     assert_eq!(panels["3D!arm"]["topics"]["/arm/scene"]["visible"], true);
     assert_eq!(panels["3D!arm"]["followTf"], imsim::log::foxglove::FRAME);
     // Every panel id in the layout tree has a config.
-    fn leaves(v: &serde_json::Value, out: &mut Vec<String>) {
-        match v {
-            serde_json::Value::String(s) => out.push(s.clone()),
-            v => ["first", "second"].iter().for_each(|k| leaves(&v[k], out)),
-        }
-    }
-    let mut ids = Vec::new();
-    leaves(&layout["layout"], &mut ids);
-    ids.sort();
+    let ids = crate::common::layout_panel_ids(&layout);
     assert_eq!(ids, panels.keys().cloned().collect::<Vec<_>>());
 }

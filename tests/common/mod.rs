@@ -121,3 +121,18 @@ pub fn log_digests(dir: &Path) -> Vec<(PathBuf, u64, u64)> {
 pub fn results(dir: &Path) -> (String, Vec<(PathBuf, u64, u64)>) {
     (std::fs::read_to_string(dir.join("replications.csv")).unwrap(), log_digests(dir))
 }
+
+/// The panel ids a Foxglove layout's tree places, sorted (the leaves of its
+/// `first`/`second` splits).
+pub fn layout_panel_ids(layout: &serde_json::Value) -> Vec<String> {
+    fn leaves(v: &serde_json::Value, out: &mut Vec<String>) {
+        match v {
+            serde_json::Value::String(s) => out.push(s.clone()),
+            v => ["first", "second"].iter().for_each(|k| leaves(&v[k], out)),
+        }
+    }
+    let mut ids = Vec::new();
+    leaves(&layout["layout"], &mut ids);
+    ids.sort();
+    ids
+}
