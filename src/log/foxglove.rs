@@ -45,8 +45,12 @@ pub fn joints(m: &MoveRecord) -> JointStates {
     }
 }
 
+/// A point of the plane; a NaN coordinate (an arm whose run faulted) is
+/// written as the one quiet NaN `f64::NAN`, since x86-64 and aarch64 make
+/// NaNs of different bits and a log's bytes must not depend on the CPU.
 fn point(x: f64, y: f64) -> Point3 {
-    Point3 { x, y, z: 0.0 }
+    let canonical = |v: f64| if v.is_nan() { f64::NAN } else { v };
+    Point3 { x: canonical(x), y: canonical(y), z: 0.0 }
 }
 
 fn pose_at(x: f64, y: f64) -> Pose {
@@ -208,6 +212,23 @@ pub fn event(ns: u64, message: String) -> Log {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A faulted arm's NaNs are written as `f64::NAN` whatever their bits
+    /// (x86-64 makes a negative quiet NaN where aarch64 makes a positive one).
+    #[test]
+    fn a_nan_posture_has_one_encoding() {
+        let params = Params::default();
+        let x86_nan = f64::from_bits(0xFFF8_0000_0000_0000);
+        let arm_points = |m: &MoveRecord| scene(&params, m, None).entities[0].lines[0].points.clone();
+        let mut m = record();
+        (m.elbow, m.hand) = ([x86_nan, 0.5], [f64::NAN, x86_nan]);
+        let points = arm_points(&m);
+        for p in &points[1..] {
+            assert_eq!(p.x.to_bits(), f64::NAN.to_bits());
+        }
+        assert_eq!(points[2].y.to_bits(), f64::NAN.to_bits());
+        assert_eq!(points[1].y, 0.5);
+    }
 
     fn record() -> MoveRecord {
         MoveRecord {
