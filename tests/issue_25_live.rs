@@ -12,7 +12,7 @@ use std::io::{BufRead, BufReader};
 use std::net::TcpStream;
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use tungstenite::client::IntoClientRequest;
 use tungstenite::{Message, WebSocket};
 
@@ -49,7 +49,7 @@ struct Received {
     count: BTreeMap<String, usize>,
     /// The payloads of `/eval` and `/experiment/cells`, in order.
     json: BTreeMap<String, Vec<serde_json::Value>>,
-    /// When each `/arm/scene` message came, since the subscription.
+    /// When each `/arm/scene` message was published (its frame's log time).
     scenes: Vec<Duration>,
     /// The schema names advertised, by topic.
     schemas: BTreeMap<String, String>,
@@ -67,7 +67,6 @@ fn watch(port: u16) -> Received {
     assert_eq!(response.headers()["Sec-WebSocket-Protocol"], "foxglove.sdk.v1");
     let mut topics = BTreeMap::new();
     let mut got = Received::default();
-    let start = Instant::now();
     loop {
         let message = match socket.read() {
             Ok(m) => m,
@@ -100,7 +99,11 @@ fn watch(port: u16) -> Received {
                     got.json.entry(topic.clone()).or_default().push(serde_json::from_slice(payload).unwrap());
                 }
                 if topic == "/arm/scene" {
-                    got.scenes.push(start.elapsed());
+                    // The frame's log time (the server's wall clock when it
+                    // published), not the arrival: under load a socket
+                    // delivers messages in bunches.
+                    got.scenes
+                        .push(Duration::from_nanos(u64::from_le_bytes(data[5..13].try_into().unwrap())));
                 }
                 *got.count.entry(topic).or_default() += 1;
             }
