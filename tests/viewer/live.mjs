@@ -12,14 +12,14 @@
 // Exit code 0 when every check passed, 1 when one failed (each failure is a
 // line starting with "FAIL").
 
-import { mkdirSync, mkdtempSync, rmSync, writeFileSync } from "node:fs";
+import { mkdirSync, mkdtempSync, rmSync } from "node:fs";
 import os from "node:os";
 import path from "node:path";
 import { fileURLToPath } from "node:url";
 
 import { chromium } from "playwright-core";
 
-import { CHROMIUM_ARGS, countColors, readAlerts } from "./page.mjs";
+import { CHROMIUM_ARGS, countColors, readAlerts, report, saveArtifacts } from "./page.mjs";
 import { serve } from "./server.mjs";
 
 const here = path.dirname(fileURLToPath(import.meta.url));
@@ -118,25 +118,13 @@ try {
   check(frames.received > before.frames, `the frame count rises (${before.frames} then ${frames.received})`);
   check(second.alerts.length === 0, "still no alert", second.alerts.join(" | "));
   check(second.armPixels >= 40, "the 3D panel still draws the arm", `${second.armPixels} arm pixels`);
-  for (const [id, box] of Object.entries(second.boxes)) {
-    if (box) {
-      await page.screenshot({ path: path.join(shots, `${id.replace("!", "-")}.png`), clip: box });
-    }
-  }
-  if (failures.length > 0) {
-    writeFileSync(path.join(shots, "page.txt"), `${first.text}\n\n${second.text}\n\n${errors.join("\n")}\n`);
-  }
+  await saveArtifacts(page, shots, second.boxes, [first.text, second.text], failures, errors);
 } finally {
   await context.close();
   server.close();
   rmSync(profile, { recursive: true, force: true });
 }
-console.log(`screenshots in ${shots}`);
-if (failures.length > 0) {
-  console.log(`live viewer test: ${failures.length} check(s) failed; browser errors:`);
-  errors.slice(0, 20).forEach((e) => console.log(`  ${e}`));
-  process.exit(1);
-}
+report("live viewer test", shots, failures, errors);
 console.log("live viewer test: the page checks passed");
 
 /// Counts the frames of every WebSocket to the live view that `page` opens.

@@ -1,6 +1,9 @@
 // What the viewer tests (viewer.mjs: a log; live.mjs: a live run) share:
 // Chromium's flags, and reading what a page shows (its alerts, the colours
-// of a panel's pixels).
+// of a panel's pixels), and saving and reporting what a test found.
+
+import { writeFileSync } from "node:fs";
+import path from "node:path";
 
 /// Chromium's flags on a machine without a network (see
 /// /work/.library/env/machines/rust.md): headless, no sandbox as root, no
@@ -65,4 +68,27 @@ export async function countColors(page, png, colors, tolerance = 6) {
     },
     { dataUrl, colors, tolerance },
   );
+}
+
+/** Saves a screenshot of every panel box of `boxes` into `shots`, and, when
+ * a check failed, the page texts and browser errors as page.txt. */
+export async function saveArtifacts(page, shots, boxes, texts, failures, errors) {
+  for (const [id, box] of Object.entries(boxes)) {
+    if (box) {
+      await page.screenshot({ path: path.join(shots, `${id.replace("!", "-")}.png`), clip: box });
+    }
+  }
+  if (failures.length > 0) {
+    writeFileSync(path.join(shots, "page.txt"), `${texts.join("\n\n")}\n\n${errors.join("\n")}\n`);
+  }
+}
+
+/** Prints where the screenshots are and exits 1 when a check failed. */
+export function report(name, shots, failures, errors) {
+  console.log(`screenshots in ${shots}`);
+  if (failures.length > 0) {
+    console.log(`${name}: ${failures.length} check(s) failed; browser errors:`);
+    errors.slice(0, 20).forEach((e) => console.log(`  ${e}`));
+    process.exit(1);
+  }
 }

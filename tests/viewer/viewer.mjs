@@ -20,7 +20,7 @@ import { fileURLToPath } from "node:url";
 
 import { chromium } from "playwright-core";
 
-import { CHROMIUM_ARGS, countColors, readAlerts } from "./page.mjs";
+import { CHROMIUM_ARGS, countColors, readAlerts, report, saveArtifacts } from "./page.mjs";
 import { serve } from "./server.mjs";
 
 const here = path.dirname(fileURLToPath(import.meta.url));
@@ -151,25 +151,13 @@ try {
     `${end.scene.selectedPixels} full-colour pixels, ${end.scene.fainterPixels} faint ones`,
   );
   check(end.log.includes("run end:"), "seeked to the end: the Log panel shows the run-end event");
-  for (const [id, box] of Object.entries(end.boxes)) {
-    if (box) {
-      await page.screenshot({ path: path.join(shots, `${id.replace("!", "-")}.png`), clip: box });
-    }
-  }
-  if (failures.length > 0) {
-    writeFileSync(path.join(shots, "page.txt"), `${start.text}\n\n${end.text}\n\n${errors.join("\n")}\n`);
-  }
+  await saveArtifacts(page, shots, end.boxes, [start.text, end.text], failures, errors);
 } finally {
   await context.close();
   server.close();
   rmSync(profile, { recursive: true, force: true });
 }
-console.log(`screenshots in ${shots}`);
-if (failures.length > 0) {
-  console.log(`viewer test: ${failures.length} check(s) failed; browser errors:`);
-  errors.slice(0, 20).forEach((e) => console.log(`  ${e}`));
-  process.exit(1);
-}
+report("viewer test", shots, failures, errors);
 console.log("viewer test: every check passed");
 
 /// Loads `url`, waits until `ready` holds for what the page shows (or the
