@@ -407,12 +407,11 @@ fn signal<V: Lane>(m: &Model, error: &mut F8, prediction: &mut F8, first: u8, y:
         let base = V::select(V::mask(first), V::splat(0.0), V::load(error));
         (base + d.abs()).store(error);
     }
-    let y = if m.signal == PredictorSignal::First {
-        V::select(V::mask(first), y, V::load(prediction))
+    if m.signal == PredictorSignal::First {
+        V::blend_store(V::mask(first), y, prediction);
     } else {
-        y
-    };
-    y.store(prediction);
+        y.store(prediction);
+    }
 }
 
 crate::simd::lanes_entry! {
