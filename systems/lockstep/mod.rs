@@ -160,9 +160,10 @@ fn end(world: &mut World) {
         for i in (0..L).filter(|&i| bit(active | resident, i)) {
             let mut r = replica(&mut q, p.entity[i]).expect("a packet's lane is a replication");
             if bit(active, i) {
-                p.store(i, &mut r, false);
+                // Inside a trial: no trial end, so no fault to find.
+                p.store(i, &mut r, false, true);
             } else {
-                p.write_back(i, &mut r.experts);
+                p.write_back(i, &mut r);
             }
         }
     }
@@ -218,7 +219,7 @@ fn start_trials(p: &mut Packet, model: &Model, signals: &Signals, q: &mut Query<
 fn start(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals: &Signals, isa: Isa) {
     if r.competence.eval_due {
         // The evaluation reads every expert from the components.
-        p.write_back(i, &mut r.experts);
+        p.write_back(i, r);
         let task_u = r.tp.as_ref().map(|t| &t.u).or(r.pi.as_ref().map(|t| &t.u));
         let (key, index) = (r.streams.eval_key, r.competence.evaluations);
         let performance = evaluation::performances(isa, model, key, index, &r.experts, &r.selector);
@@ -255,7 +256,7 @@ fn start(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals: 
     match r.trial.phase {
         TrialPhase::Moving => p.load(i, r, model, signals),
         _ => {
-            p.write_back(i, &mut r.experts);
+            p.write_back(i, r);
             p.done |= 1 << i;
         }
     }
@@ -293,7 +294,8 @@ fn end_trials(
         }
         if bit(p.ended, i) {
             let expert_finite = bit(finite, i);
-            p.store(i, &mut r, on);
+            let row_finite = p.row_finite(i);
+            p.store(i, &mut r, on, row_finite);
             close(
                 model,
                 signals,

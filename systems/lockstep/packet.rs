@@ -87,10 +87,11 @@ pub struct Packet {
     pub ended: u8,
     /// The predictor's latest y.
     pub prediction: F8,
-    /// Lanes between trials whose expert of `task` is still the working copy
-    /// here, newer than its component (kept for the next trial, which most
-    /// often selects the same task; written back when it does not, before an
-    /// evaluation, when the run ends and at the burst's end).
+    /// Lanes between trials whose expert and predictor row of `task` are
+    /// still the working copies here, newer than their components (kept for
+    /// the next trial, which most often selects the same task; written back
+    /// when it does not, before an evaluation, when the run ends and at the
+    /// burst's end).
     pub resident: u8,
     /// The selected expert's critic weights (a working copy for the trial).
     pub critic: [F8; NF],
@@ -100,7 +101,8 @@ pub struct Packet {
     pub bias: [F8; 2],
     /// η_p.
     pub lr: F8,
-    /// The selected task's predictor weights (the first NF for `sp`, `sp-td`).
+    /// The selected task's predictor weights (the first NF for `sp`, `sp-td`;
+    /// resident with the expert).
     pub w: [F8; NXI],
     /// `sap-td`: the input of the previous move.
     pub pending: [F8; NXI],
@@ -246,7 +248,7 @@ impl Packet {
         // A resident expert of the same task is the working copy already.
         let keep = bit(self.resident, i) && self.task[i] == task;
         if !keep {
-            self.write_back(i, &mut r.experts);
+            self.write_back(i, r);
         }
         self.resident &= !(1 << i);
         let t = &*r.trial;
@@ -291,22 +293,16 @@ impl Packet {
             put(&mut self.actor[1], i, &e.actor[1]);
             put(&mut self.bias, i, &e.bias);
         }
-        if let Some(p) = &r.sp {
-            self.lr.0[i] = p.lr;
-            put(&mut self.w, i, &p.w[task]);
-        }
-        if let Some(p) = &r.sap {
-            self.lr.0[i] = p.lr;
-            put(&mut self.w, i, &p.w[task]);
+        if let Some((lr, row)) = r.row(task) {
+            self.lr.0[i] = lr;
+            if !keep {
+                put(&mut self.w, i, row);
+            }
         }
         if let Some(p) = &r.sp_td {
-            self.lr.0[i] = p.lr;
-            put(&mut self.w, i, &p.w[task]);
             self.y.0[i] = p.y;
         }
         if let Some(p) = &r.sap_td {
-            self.lr.0[i] = p.lr;
-            put(&mut self.w, i, &p.w[task]);
             if p.has_pending {
                 put(&mut self.pending, i, &p.pending);
                 self.pending_y.0[i] = p.pending_y;
@@ -330,18 +326,38 @@ impl Packet {
         }
     }
 
-    /// Writes lane `i`'s working expert back to its component if it is
-    /// resident (newer than the component); no longer resident.
-    pub fn write_back(&mut self, i: usize, experts: &mut Experts) {
+    /// Writes lane `i`'s working expert and predictor row back to their
+    /// components if they are resident (newer than the components); no
+    /// longer resident.
+    pub fn write_back(&mut self, i: usize, r: &mut Replica<'_>) {
         if !bit(self.resident, i) {
             return;
         }
-        let e = &mut experts.0[self.task[i]];
+        let task = self.task[i];
+        let e = &mut r.experts.0[task];
         get(&self.critic, i, &mut e.critic);
         get(&self.actor[0], i, &mut e.actor[0]);
         get(&self.actor[1], i, &mut e.actor[1]);
         get(&self.bias, i, &mut e.bias);
+        if let Some(row) = r.row_mut(task) {
+            get(&self.w, i, row);
+        }
         self.resident &= !(1 << i);
+    }
+
+    /// Whether lane `i`'s predictor row (the first NF weights for `sp` and
+    /// `sp-td`, NXI for `sap` and `sap-td`) is all finite, as
+    /// `lanes::all_finite` of the row; true without a per-move predictor. A
+    /// scalar walk of the one lane: a vector pass over every lane's row at
+    /// every move a lane ends, as for the expert, made `sap-td` 15% slower
+    /// (0.65 → 0.55 M moves per CPU-second, three alternating rounds).
+    pub fn row_finite(&self, i: usize) -> bool {
+        let len = match self.kind {
+            MovePredictor::None => 0,
+            MovePredictor::Sp | MovePredictor::SpTd => NF,
+            MovePredictor::Sap | MovePredictor::SapTd => NXI,
+        };
+        self.w[..len].iter().all(|x| x.0[i].is_finite())
     }
 
     /// V(s) = `Expert::value(phi)` of lane `i`'s working expert: the same
@@ -356,10 +372,11 @@ impl Packet {
     /// per-replication systems would have left them after the same moves,
     /// except, when the burst goes `on` after this trial's end, φ(s) and
     /// φ(s′) (the next trial's start sets φ(s), its next copy back both, see
-    /// [`Packet::store_phi`]) and the working expert, which stays resident
-    /// (see [`Packet::resident`]). At a trial's end, a non-finite predictor
-    /// row is the trial's fault, as the predictor systems set it.
-    pub fn store(&mut self, i: usize, r: &mut Replica<'_>, on: bool) {
+    /// [`Packet::store_phi`]) and the working expert and predictor row, which
+    /// stay resident (see [`Packet::resident`]). At a trial's end, a
+    /// predictor row that is not `row_finite` is the trial's fault, as the
+    /// predictor systems set it.
+    pub fn store(&mut self, i: usize, r: &mut Replica<'_>, on: bool, row_finite: bool) {
         let task = self.task[i];
         if !on {
             self.store_phi(i, &mut r.trial);
@@ -385,34 +402,52 @@ impl Packet {
         }
         r.competence.moves_done = self.moves_done[i];
         r.streams.train = self.rng[i].clone();
-        self.resident |= 1 << i;
-        if !on {
-            self.write_back(i, &mut r.experts);
+        if t.ended && !row_finite {
+            t.fault = Some(Fault::Predictor(task as u8));
         }
-        let row = if let Some(p) = &mut r.sp {
-            get(&self.w, i, &mut p.w[task]);
-            Some(&p.w[task][..])
-        } else if let Some(p) = &mut r.sap {
-            get(&self.w, i, &mut p.w[task]);
-            Some(&p.w[task][..])
-        } else if let Some(p) = &mut r.sp_td {
-            get(&self.w, i, &mut p.w[task]);
+        if let Some(p) = &mut r.sp_td {
             p.y = self.y.0[i];
-            Some(&p.w[task][..])
-        } else if let Some(p) = &mut r.sap_td {
-            let p = &mut **p;
-            get(&self.w, i, &mut p.w[task]);
+        }
+        if let Some(p) = &mut r.sap_td {
             if bit(self.pending_written, i) {
                 get(&self.pending, i, &mut p.pending);
                 p.pending_y = self.pending_y.0[i];
             }
             p.has_pending = bit(self.has_pending, i);
-            Some(&p.w[task][..])
+        }
+        self.resident |= 1 << i;
+        if !on {
+            self.write_back(i, r);
+        }
+    }
+}
+
+impl Replica<'_> {
+    /// η_p and the weight row of `task` of the replication's per-move
+    /// predictor, if it has one (NF weights for `sp` and `sp-td`, NXI for
+    /// `sap` and `sap-td`).
+    fn row(&self, task: usize) -> Option<(f64, &[f64])> {
+        if let Some(p) = &self.sp {
+            Some((p.lr, &p.w[task][..]))
+        } else if let Some(p) = &self.sap {
+            Some((p.lr, &p.w[task][..]))
+        } else if let Some(p) = &self.sp_td {
+            Some((p.lr, &p.w[task][..]))
         } else {
-            None
-        };
-        if t.ended && row.is_some_and(|w| !crate::model::lanes::all_finite(w)) {
-            t.fault = Some(Fault::Predictor(task as u8));
+            self.sap_td.as_ref().map(|p| (p.lr, &p.w[task][..]))
+        }
+    }
+
+    /// The weight row of [`Replica::row`], to write.
+    fn row_mut(&mut self, task: usize) -> Option<&mut [f64]> {
+        if let Some(p) = &mut self.sp {
+            Some(&mut p.w[task][..])
+        } else if let Some(p) = &mut self.sap {
+            Some(&mut p.w[task][..])
+        } else if let Some(p) = &mut self.sp_td {
+            Some(&mut p.w[task][..])
+        } else {
+            self.sap_td.as_mut().map(|p| &mut p.w[task][..])
         }
     }
 }

@@ -17,15 +17,15 @@ use crate::state_digest::replication_digest;
 use crate::{Condition, build_burst_schedule, build_reference_schedule};
 use bevy_ecs::prelude::*;
 
-/// A world of `n` replications cycling through every role, with every
-/// record collected.
-fn world(model: &Model, n: u32) -> World {
+/// A world of `n` replications cycling through every role, the conditions'
+/// η_p from `lr` up, with every record collected.
+fn world(model: &Model, n: u32, lr: f64) -> World {
     let mut w = World::new();
     w.insert_resource(model.clone());
     w.insert_resource(Signals { record_trials: true, record_moves_every: 3, ..Default::default() });
     let roles: Vec<Role> = Condition::ALL
         .into_iter()
-        .map(|c| Role::Condition(c, 0.05 + 0.01 * c.name().len() as f64))
+        .map(|c| Role::Condition(c, lr + 0.01 * c.name().len() as f64))
         .chain([Role::LoneExpert(2)])
         .collect();
     for id in 0..n {
@@ -55,8 +55,13 @@ fn state(w: &mut World) -> Vec<(u32, u64, Vec<String>, Vec<u8>)> {
 }
 
 fn compare(model: &Model, bursts: &[u64], n: u32) {
+    compare_at(model, bursts, n, 0.05);
+}
+
+/// [`compare`] with the conditions' η_p from `lr` up.
+fn compare_at(model: &Model, bursts: &[u64], n: u32, lr: f64) {
     for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
-        let (mut a, mut b) = (world(model, n), world(model, n));
+        let (mut a, mut b) = (world(model, n, lr), world(model, n, lr));
         let (mut sa, mut sb) = (build_reference_schedule(), build_burst_schedule());
         for (k, &burst) in bursts.iter().cycle().take(40).enumerate() {
             for _ in 0..burst {
@@ -94,12 +99,40 @@ fn lockstep_equals_the_reference_on_the_rare_branches() {
     compare(&Model::new(&p), &[2, 9], 9);
 }
 
+/// Predictor rows that overflow (η_p = 1e308): a replication stops on the
+/// same trial with the same fault in both forms (its row resident in its
+/// lane until then), and every per-move predictor kind has such a fault.
+#[test]
+fn lockstep_finds_the_reference_predictor_faults() {
+    let mut p = Params::default();
+    p.evaluation.every = 5;
+    let model = Model::new(&p);
+    compare_at(&model, &[1, 7, 64, 3], 19, 1e308);
+    let mut w = world(&model, 19, 1e308);
+    let mut schedule = build_burst_schedule();
+    crate::lockstep::run_burst(&mut w, &mut schedule, 2000);
+    use crate::components::{Fault, SapPredictor, SapTdPredictor, SpPredictor, SpTdPredictor, TrialState};
+    let mut q = w
+        .query::<(&TrialState, Has<SpPredictor>, Has<SapPredictor>, Has<SpTdPredictor>, Has<SapTdPredictor>)>(
+        );
+    let mut faults = [0; 4];
+    for (t, kinds) in q.iter(&w).map(|(t, a, b, c, d)| (t, [a, b, c, d])) {
+        for (n, has) in faults.iter_mut().zip(kinds) {
+            *n += u32::from(has && matches!(t.fault, Some(Fault::Predictor(_))));
+        }
+    }
+    assert!(faults.iter().all(|&n| n > 0), "predictor faults of sp, sap, sp-td, sap-td: {faults:?}");
+}
+
 /// `kernel::finite` finds a NaN or an infinity in any weight of any lane's
-/// working expert, and only in that lane, under every instruction set.
+/// working expert, and only in that lane, under every instruction set; and
+/// `Packet::row_finite` in a lane's predictor row (the first NF weights for
+/// `sp`, all NXI for `sap`, none without a per-move predictor).
 #[test]
 fn the_finiteness_check_finds_each_bad_weight_in_its_lane() {
     use super::kernel::finite_on;
     use super::packet::{MovePredictor, Packet};
+    use crate::components::NXI;
     use crate::model::rbf::NF;
     let mut p = Packet::new(MovePredictor::None);
     for (f, x) in p.critic.iter_mut().chain(p.actor.as_flattened_mut()).chain(&mut p.bias).enumerate() {
@@ -122,6 +155,23 @@ fn the_finiteness_check_finds_each_bad_weight_in_its_lane() {
                     "{isa:?}: {bad} at weight {at} of lane {lane}"
                 );
                 set(&mut p, keep);
+            }
+        }
+    }
+    for (kind, len) in [(MovePredictor::None, 0), (MovePredictor::Sp, NF), (MovePredictor::Sap, NXI)] {
+        p.kind = kind;
+        for (f, x) in p.w.iter_mut().enumerate() {
+            x.0 = std::array::from_fn(|i| (f as f64 - 150.0) * (i as f64 + 0.5) * 1e300);
+        }
+        let lanes = |p: &Packet| (0..8).filter(|&i| p.row_finite(i)).fold(0u8, |b, i| b | 1 << i);
+        assert_eq!(lanes(&p), 0xFF, "{kind:?}: all finite");
+        for (lane, at) in [(0, 0), (4, NF - 1), (1, NF), (7, NXI - 1)] {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let keep = p.w[at].0[lane];
+                p.w[at].0[lane] = bad;
+                let row = if at < len { !(1u8 << lane) } else { 0xFF };
+                assert_eq!(lanes(&p), row, "{kind:?}: {bad} at {at} of lane {lane}");
+                p.w[at].0[lane] = keep;
             }
         }
     }
