@@ -28,4 +28,17 @@ rm -rf "$out"
 mkdir -p "$out"
 "$bin" experiment "$here/small.toml" --out "$out/experiment" > "$out/experiment.txt"
 "$venv/bin/python" "$here/curves.py" "$out/experiment" --out "$out/curves.png"
-echo "analysis example: passed (figure, experiment and its output in $out)"
+# The findings tables of RESULTS.md and docs/sensitivity.md (findings.py,
+# standard library only) on the same experiment: one row, whose `tp` cell
+# must say what cells.csv says.
+python3 "$here/findings.py" conditions "$out/experiment" > "$out/findings.md"
+python3 - "$out" <<'PY'
+import csv, sys
+out = sys.argv[1]
+rows = [l for l in open(f"{out}/findings.md") if l.startswith("| experiment |")]
+assert len(rows) == 1, rows
+tp = next(r for r in csv.DictReader(open(f"{out}/experiment/cells.csv")) if r["condition"] == "tp")
+cell = rows[0].split(" | ")[5]
+assert cell.startswith(f"{tp['reached']}/{tp['n']}, "), (cell, tp)
+PY
+echo "analysis example: passed (figure, findings, experiment and its output in $out)"
