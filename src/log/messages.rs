@@ -44,7 +44,26 @@ pub fn trial_precision(x: f64) -> f64 {
     (x * SCALE).round() / SCALE + 0.0
 }
 
-/// One `/eval` message: an [`EvalRecord`] with its arrays cut to `n_tasks`.
+/// JSON has no NaN or infinity: serde_json writes a non-finite `f64` as
+/// `null` (a replication that stopped on a fault logs its non-finite
+/// predictor or selector values so), and these read `null` back as NaN, so
+/// every log imsim wrote decodes.
+mod non_finite {
+    use serde::{Deserialize, Deserializer};
+
+    /// A number, or `null` as NaN.
+    pub fn one<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Option::<f64>::deserialize(d).map(|x| x.unwrap_or(f64::NAN))
+    }
+
+    /// An array of numbers, each `null` as NaN.
+    pub fn many<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        Vec::<Option<f64>>::deserialize(d).map(|v| v.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
+    }
+}
+
+/// One `/eval` message: an [`EvalRecord`] with its arrays cut to `n_tasks`
+/// (a non-finite value is `null`, read back as NaN).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Evaluation {
@@ -53,14 +72,19 @@ pub struct Evaluation {
     /// Training moves done when it was taken.
     pub moves: u64,
     /// Performance per task.
+    #[serde(deserialize_with = "non_finite::many")]
     pub performance: Vec<f64>,
     /// Selection probability per task.
+    #[serde(deserialize_with = "non_finite::many")]
     pub probability: Vec<f64>,
     /// Selector units K per task.
+    #[serde(deserialize_with = "non_finite::many")]
     pub k: Vec<f64>,
     /// Share of the last window's trials per task.
+    #[serde(deserialize_with = "non_finite::many")]
     pub share: Vec<f64>,
     /// Predictor state per task.
+    #[serde(deserialize_with = "non_finite::many")]
     pub predictor: Vec<f64>,
 }
 
@@ -142,9 +166,13 @@ pub struct Trial {
     pub touched: bool,
     /// Moves it took.
     pub moves: u32,
-    /// The prediction p used in R_s, to [`TRIAL_DECIMALS`] decimals.
+    /// The prediction p used in R_s, to [`TRIAL_DECIMALS`] decimals
+    /// (`null`, read as NaN, when not finite).
+    #[serde(deserialize_with = "non_finite::one")]
     pub prediction: f64,
-    /// The intrinsic reinforcement R_s, to [`TRIAL_DECIMALS`] decimals.
+    /// The intrinsic reinforcement R_s, to [`TRIAL_DECIMALS`] decimals
+    /// (`null`, read as NaN, when not finite).
+    #[serde(deserialize_with = "non_finite::one")]
     pub reinforcement: f64,
 }
 
@@ -176,6 +204,42 @@ impl Trial {
             prediction: t.prediction,
             reinforcement: t.reinforcement,
         }
+    }
+}
+
+#[cfg(test)]
+mod non_finite_tests {
+    use super::*;
+
+    /// A faulted replication's NaN and infinities are written as `null`
+    /// and read back as NaN, in both message types; numbers stay numbers.
+    #[test]
+    fn non_finite_values_round_trip_as_null_and_nan() {
+        let e = Evaluation {
+            trial: 5,
+            moves: 9,
+            performance: vec![0.5, 1.0],
+            probability: vec![0.5, 0.5],
+            k: vec![f64::INFINITY, -1.0],
+            share: vec![0.5, 0.5],
+            predictor: vec![f64::NAN, 0.25],
+        };
+        let json = serde_json::to_string(&e).unwrap();
+        assert!(json.contains(r#""k":[null,-1.0]"#) && json.contains(r#""predictor":[null,0.25]"#), "{json}");
+        let back: Evaluation = serde_json::from_str(&json).unwrap();
+        assert!(back.k[0].is_nan() && back.predictor[0].is_nan());
+        assert_eq!((back.k[1], back.predictor[1], &back.performance), (-1.0, 0.25, &e.performance));
+        let t =
+            Trial { trial: 1, task: 2, touched: true, moves: 3, prediction: f64::NAN, reinforcement: 0.5 };
+        let back: Trial = serde_json::from_str(&serde_json::to_string(&t).unwrap()).unwrap();
+        assert!(back.prediction.is_nan());
+        assert_eq!(back.reinforcement, 0.5);
+        assert!(
+            serde_json::from_str::<Trial>(
+                r#"{"trial":1,"task":2,"touched":true,"moves":3,"prediction":"x","reinforcement":0}"#
+            )
+            .is_err()
+        );
     }
 }
 
