@@ -160,8 +160,7 @@ fn end(world: &mut World) {
         for i in (0..L).filter(|&i| bit(active | resident, i)) {
             let mut r = replica(&mut q, p.entity[i]).expect("a packet's lane is a replication");
             if bit(active, i) {
-                // Inside a trial: no trial end, so no fault to find.
-                p.store(i, &mut r, false, true);
+                p.store(i, &mut r, false);
             } else {
                 p.write_back(i, &mut r);
             }
@@ -294,8 +293,7 @@ fn end_trials(
         }
         if bit(p.ended, i) {
             let expert_finite = bit(finite, i);
-            let row_finite = p.row_finite(i);
-            p.store(i, &mut r, on, row_finite);
+            p.store(i, &mut r, on);
             close(
                 model,
                 signals,

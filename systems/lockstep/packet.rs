@@ -374,9 +374,9 @@ impl Packet {
     /// φ(s′) (the next trial's start sets φ(s), its next copy back both, see
     /// [`Packet::store_phi`]) and the working expert and predictor row, which
     /// stay resident (see [`Packet::resident`]). At a trial's end, a
-    /// predictor row that is not `row_finite` is the trial's fault, as the
-    /// predictor systems set it.
-    pub fn store(&mut self, i: usize, r: &mut Replica<'_>, on: bool, row_finite: bool) {
+    /// predictor row that is not all finite ([`Packet::row_finite`]) is the
+    /// trial's fault, as the predictor systems set it.
+    pub fn store(&mut self, i: usize, r: &mut Replica<'_>, on: bool) {
         let task = self.task[i];
         if !on {
             self.store_phi(i, &mut r.trial);
@@ -402,7 +402,7 @@ impl Packet {
         }
         r.competence.moves_done = self.moves_done[i];
         r.streams.train = self.rng[i].clone();
-        if t.ended && !row_finite {
+        if t.ended && !self.row_finite(i) {
             t.fault = Some(Fault::Predictor(task as u8));
         }
         if let Some(p) = &mut r.sp_td {
