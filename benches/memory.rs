@@ -20,7 +20,7 @@ use imsim::runner::batch::Batch;
 use imsim_systems::Condition;
 use imsim_systems::components::{
     Arm, Competence, Experts, Outbox, ReplicaId, SapPredictor, SapTdPredictor, Selector, SpPredictor,
-    SpTdPredictor, Streams, TpPiPredictor, TpPredictor, TrialState,
+    SpTdPredictor, Streams, TpPiPredictor, TpPredictor, TrialState, TrialTrace,
 };
 use std::mem::size_of;
 use std::time::Instant;
@@ -85,6 +85,11 @@ fn main() {
             println!("  {name:<22} {size:>7}");
         }
     }
+    println!(
+        "  {:<22} {:>7}  (sp, sap with predictor.target = \"trial\" only)",
+        "TrialTrace",
+        size_of::<TrialTrace>()
+    );
     println!();
     println!(
         "{:<8} {:>12} {:>14} {:>16} {:>12} {:>10}",

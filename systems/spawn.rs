@@ -3,7 +3,7 @@
 use crate::components::Model;
 use crate::components::{
     Arm, Competence, Experts, NXI, Outbox, ReplicaId, SapPredictor, SapTdPredictor, SelectionRule, Selector,
-    SpPredictor, SpTdPredictor, Streams, TpPiPredictor, TpPredictor, TrialState,
+    SpPredictor, SpTdPredictor, Streams, TpPiPredictor, TpPredictor, TrialState, TrialTrace,
 };
 use crate::condition::Condition;
 use crate::model::MAX_TASKS;
@@ -72,7 +72,9 @@ pub fn initial_experts(half_width: f64, train: &mut Xoshiro256PlusPlus) -> Exper
 /// evaluation due.
 pub fn spawn_replication(world: &mut World, init: &ReplicationInit) -> Entity {
     let (mut train, eval_key) = streams(init.seed);
-    let half_width = world.get_resource::<Model>().map_or(0.0, |m| m.init_half_width);
+    let model = world.get_resource::<Model>();
+    let half_width = model.map_or(0.0, |m| m.init_half_width);
+    let trial_target = model.is_some_and(|m| m.trial_target);
     let experts = initial_experts(half_width, &mut train);
     let rule = match init.role {
         Role::Condition(Condition::Random, _) => SelectionRule::Uniform,
@@ -116,6 +118,9 @@ pub fn spawn_replication(world: &mut World, init: &ReplicationInit) -> Entity {
                 entity.insert(TpPiPredictor { lr, u: [0.0; MAX_TASKS], windows: Default::default() });
             }
             Condition::Random => {}
+        }
+        if trial_target && matches!(condition, Condition::Sp | Condition::Sap) {
+            entity.insert(TrialTrace::default());
         }
     }
     entity.id()

@@ -6,8 +6,8 @@
 //! `..`, so a field that is not described does not compile.
 
 use crate::components::{
-    Arm, Competence, Experts, Fault, SapPredictor, SapTdPredictor, Selector, SpPredictor, SpTdPredictor,
-    Streams, TpPiPredictor, TpPredictor, TrialPhase, TrialState,
+    Arm, Competence, Experts, Fault, NXI, SapPredictor, SapTdPredictor, Selector, SpPredictor, SpTdPredictor,
+    Streams, TpPiPredictor, TpPredictor, TrialPhase, TrialState, TrialTrace,
 };
 use crate::model::expert::{Action, Expert};
 use crate::model::improvement::ErrorWindow;
@@ -132,6 +132,8 @@ pub struct ReplicationState {
     pub predictor: Predictor,
     /// The trial in progress.
     pub trial: TrialState,
+    /// Its trace, if the replication has one ([`TrialTrace`]).
+    pub trace: Option<TrialTrace>,
     /// The competence record.
     pub competence: Competence,
     /// Both random streams.
@@ -162,14 +164,19 @@ impl ReplicationState {
             selector: *entity.get::<Selector>().expect("replications have a selector"),
             predictor,
             trial: entity.get::<TrialState>().expect("replications have a trial state").clone(),
+            trace: entity.get::<TrialTrace>().cloned(),
             competence: entity.get::<Competence>().expect("replications have a competence record").clone(),
             streams: entity.get::<Streams>().expect("replications have streams").clone(),
         }
     }
 
     /// Writes this state into the components of `entity` (a replication
-    /// spawned from the same init, so it carries the same predictor kind).
+    /// spawned from the same init, so it carries the same predictor kind and
+    /// a [`TrialTrace`] exactly if this state has one).
     pub fn apply(self, entity: &mut EntityWorldMut<'_>) {
+        if let Some(trace) = self.trace {
+            entity.insert(trace);
+        }
         match self.predictor {
             Predictor::None => {}
             Predictor::Tp(p) => {
@@ -199,7 +206,7 @@ impl ReplicationState {
 /// digests: arm, experts, selector, predictor, trial, competence, streams.
 pub fn describe<V: Visitor>(state: &mut ReplicationState, v: &mut V) {
     use Cover::{Digest as D, Snapshot as S};
-    let ReplicationState { arm, experts, selector, predictor, trial, competence, streams } = state;
+    let ReplicationState { arm, experts, selector, predictor, trial, trace, competence, streams } = state;
 
     let Arm { angles, elbow, hand } = arm;
     v.f64s(angles, D);
@@ -233,7 +240,6 @@ pub fn describe<V: Visitor>(state: &mut ReplicationState, v: &mut V) {
         ended,
         prediction,
         error,
-        trace,
         fault,
     } = trial;
     let mut code = match phase {
@@ -271,7 +277,18 @@ pub fn describe<V: Visitor>(state: &mut ReplicationState, v: &mut V) {
     // uses them, and consumed at the trial's end, where their effect is in
     // the weights and K the digest covers.
     v.f64s(std::slice::from_mut(error), S);
-    v.f64s(trace, S);
+    // A replication without a trace stores zeros in its place (one snapshot
+    // layout for every reading) and reads back nothing else.
+    match trace {
+        Some(trace) => v.f64s(&mut trace.0, S),
+        None => {
+            let mut zeros = [0.0; NXI];
+            v.f64s(&mut zeros, S);
+            if zeros.iter().any(|x| x.to_bits() != 0) {
+                v.invalid("trial trace of a replication that has none");
+            }
+        }
+    }
     describe_fault(fault, v);
 
     let Competence {
@@ -392,178 +409,4 @@ fn describe_fault<V: Visitor>(fault: &mut Option<Fault>, v: &mut V) {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::components::{Model, Outbox, Signals};
-    use crate::condition::Condition;
-    use crate::model::random::replication_seed;
-    use crate::params::Params;
-    use crate::snapshot::{Decoder, Encoder, restore_replication, save_replication};
-    use crate::spawn::{ReplicationInit, Role, spawn_replication};
-    use crate::state_digest::replication_digest;
-    use bevy_ecs::entity::Entity;
-    use bevy_ecs::world::World;
-
-    /// A world of one replication of `condition`, stepped `moves` moves
-    /// (mid-trial for most counts), its outbox drained.
-    fn stepped(condition: Condition, moves: u32) -> (World, Entity) {
-        let mut world = World::new();
-        world.insert_resource(Model::new(&Params::default()));
-        world.insert_resource(Signals::default());
-        let init = ReplicationInit {
-            id: 0,
-            seed: replication_seed(3, condition.name(), 0.05, 0),
-            role: Role::Condition(condition, condition.predictor_lr(0.05)),
-            trials: 100_000,
-            stop_at_criterion: false,
-        };
-        let entity = spawn_replication(&mut world, &init);
-        crate::lockstep::run_burst(&mut world, &mut crate::build_burst_schedule(), u64::from(moves));
-        world.get_mut::<Outbox>(entity).expect("an outbox").0.clear();
-        (world, entity)
-    }
-
-    fn snapshot(world: &World, entity: Entity) -> Vec<u8> {
-        let mut e = Encoder::default();
-        save_replication(world.entity(entity), &mut e);
-        e.into_bytes()
-    }
-
-    /// Changes the `target`-th field [`describe`] visits and remembers
-    /// whether the digest covers it.
-    struct Flip {
-        target: usize,
-        seen: usize,
-        cover: Option<Cover>,
-        /// The flip made the state invalid (a fault's kind without its trial).
-        invalid: bool,
-    }
-
-    impl Flip {
-        fn hit(&mut self, cover: Cover) -> bool {
-            let hit = self.seen == self.target;
-            self.seen += 1;
-            if hit {
-                self.cover = Some(cover);
-            }
-            hit
-        }
-    }
-
-    impl Visitor for Flip {
-        fn u8(&mut self, x: &mut u8, cover: Cover) {
-            if self.hit(cover) {
-                *x ^= 1;
-            }
-        }
-        fn u32(&mut self, x: &mut u32, cover: Cover) {
-            if self.hit(cover) {
-                *x ^= 1;
-            }
-        }
-        fn u64(&mut self, x: &mut u64, cover: Cover) {
-            if self.hit(cover) {
-                *x ^= 1;
-            }
-        }
-        fn bool(&mut self, x: &mut bool, cover: Cover) {
-            if self.hit(cover) {
-                *x = !*x;
-            }
-        }
-        fn f64s(&mut self, xs: &mut [f64], cover: Cover) {
-            if self.hit(cover) {
-                let last = xs.len() - 1;
-                xs[last] = f64::from_bits(xs[last].to_bits() ^ 1);
-            }
-        }
-        fn opt_u64(&mut self, x: &mut Option<u64>, cover: Cover) {
-            if self.hit(cover) {
-                *x = match *x {
-                    Some(_) => None,
-                    None => Some(7),
-                };
-            }
-        }
-        fn packed(&mut self, lo: &mut u32, hi: &mut u32, _: u32, cover: Cover) {
-            if self.hit(cover) {
-                *hi ^= 1;
-            }
-            let _ = lo;
-        }
-        fn stream(&mut self, rng: &mut Xoshiro256PlusPlus, cover: Cover) {
-            if self.hit(cover) {
-                rand_xoshiro::rand_core::Rng::next_u64(rng);
-            }
-        }
-        fn agree(&mut self, _: u64, _: Given) {}
-        fn invalid(&mut self, _: &str) {
-            self.invalid = true;
-        }
-    }
-
-    #[test]
-    fn every_field_is_in_the_snapshot_and_exactly_the_covered_ones_in_the_digest() {
-        for condition in Condition::ALL {
-            let (mut world, entity) = stepped(condition, 37);
-            let (bytes, digest) = (snapshot(&world, entity), replication_digest(world.entity(entity)));
-            let (mut fields, mut skipped) = (0, 0);
-            loop {
-                let mut state = ReplicationState::of(world.entity(entity));
-                let mut flip = Flip { target: fields, seen: 0, cover: None, invalid: false };
-                describe(&mut state, &mut flip);
-                let Some(cover) = flip.cover else { break };
-                if flip.invalid {
-                    // Half of a pair that must change together (a fault's trial and kind).
-                    (fields, skipped) = (fields + 1, skipped + 1);
-                    continue;
-                }
-                let original = ReplicationState::of(world.entity(entity));
-                state.apply(&mut world.entity_mut(entity));
-                let changed = (snapshot(&world, entity), replication_digest(world.entity(entity)));
-                assert!(changed.0 != bytes, "{condition}: field {fields} is not in the snapshot");
-                assert_eq!(
-                    changed.1 != digest,
-                    cover == Cover::Digest,
-                    "{condition}: field {fields} ({cover:?}) and the digest disagree"
-                );
-                original.apply(&mut world.entity_mut(entity));
-                fields += 1;
-            }
-            assert!(fields > 40, "{condition}: only {fields} fields described");
-            assert!(skipped <= 2, "{condition}: {skipped} fields could not be flipped alone");
-            assert!(snapshot(&world, entity) == bytes, "{condition}: the state is back as it was");
-        }
-    }
-
-    #[test]
-    fn a_restored_replication_has_the_same_snapshot_and_digest() {
-        for condition in Condition::ALL {
-            for moves in [0, 1, 5, 203] {
-                let (world, entity) = stepped(condition, moves);
-                let bytes = snapshot(&world, entity);
-                let (mut fresh, other) = stepped(condition, 0);
-                let mut d = Decoder::new(&bytes);
-                restore_replication(&mut fresh, other, &mut d).expect("a snapshot reads back");
-                d.finish().expect("every byte read");
-                assert!(snapshot(&fresh, other) == bytes, "{condition} after {moves} moves");
-                assert_eq!(
-                    replication_digest(fresh.entity(other)),
-                    replication_digest(world.entity(entity)),
-                    "{condition} after {moves} moves"
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn a_snapshot_of_another_predictor_or_run_length_is_refused_unchanged() {
-        let (world, entity) = stepped(Condition::Sap, 50);
-        let bytes = snapshot(&world, entity);
-        let (mut other, target) = stepped(Condition::Sp, 3);
-        let before = snapshot(&other, target);
-        let err = restore_replication(&mut other, target, &mut Decoder::new(&bytes)).unwrap_err();
-        assert!(err.0.contains("predictor sap in the snapshot, predictor sp in the run"), "{err}");
-        assert_eq!(snapshot(&other, target), before, "a refused snapshot changes nothing");
-    }
-}
+mod tests;

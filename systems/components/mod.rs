@@ -23,4 +23,4 @@ pub use predictors::{
 pub use resources::{Model, Signals, StartState};
 pub use selector::{SelectionRule, Selector};
 pub use streams::Streams;
-pub use trial::{Fault, TrialPhase, TrialState};
+pub use trial::{Fault, TrialPhase, TrialState, TrialTrace};

@@ -8,7 +8,7 @@ use crate::params::{
 };
 use bevy_ecs::resource::Resource;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use std::sync::atomic::{AtomicBool, AtomicU32};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64};
 
 /// The model's constants, compiled from validated [`Params`] into the form the
 /// systems use (degrees, precomputed RBFs, fixed-size object arrays).
@@ -40,7 +40,9 @@ pub struct Model {
     /// Whether each task counts for the criterion.
     pub learnable: [bool; MAX_TASKS],
     /// Whether no posture can touch each task's object
-    /// ([`Geometry::out_of_reach`]): its evaluations score 0 without a move.
+    /// ([`Geometry::out_of_reach`]): its evaluations score 0 without a move,
+    /// and its training trials are frozen while its expert is zero (the
+    /// lockstep form's `frozen.rs`).
     pub unreachable: [bool; MAX_TASKS],
     /// State RBF φ over (α, β).
     pub state_rbf: Rbf2,
@@ -210,6 +212,9 @@ pub struct Signals {
     pub record_trials: bool,
     /// Collect move records for one training trial in this many (0: none).
     pub record_moves_every: u64,
+    /// Training moves made as frozen trials, without the lane kernel
+    /// (docs/model.md §7; a measure of the shortcut, not part of any result).
+    pub frozen_moves: AtomicU64,
 }
 
 impl Signals {

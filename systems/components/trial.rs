@@ -46,10 +46,21 @@ pub struct TrialState {
     pub prediction: f64,
     /// `predictor.signal = "mean-error"`: Σ |target − y| over the trial's moves so far.
     pub error: f64,
-    /// `predictor.target = "trial"`: the inputs of the trial's moves so far, summed.
-    pub trace: [f64; NXI],
     /// A quantity found non-finite at the end of this trial.
     pub fault: Option<Fault>,
+}
+
+/// `predictor.target = "trial"` (`sp`, `sap`; docs/model.md §4): the inputs
+/// of the trial's moves so far, summed (`sp` uses the first NF). A component
+/// of its own, spawned only for the replications that read it, so the
+/// others do not carry its 1.6 KB.
+#[derive(Component, Clone, Debug, PartialEq)]
+pub struct TrialTrace(pub [f64; NXI]);
+
+impl Default for TrialTrace {
+    fn default() -> Self {
+        Self([0.0; NXI])
+    }
 }
 
 /// A learned quantity that became non-finite (NaN or ±∞), which stops the
@@ -90,7 +101,6 @@ impl Default for TrialState {
             ended: false,
             prediction: 0.0,
             error: 0.0,
-            trace: [0.0; NXI],
             fault: None,
         }
     }

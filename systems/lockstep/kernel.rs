@@ -24,28 +24,36 @@ pub(super) struct Grid<'a> {
     pub(super) y: &'a [F8; GRID],
 }
 
-/// Adds a[f] · g[f] for every element f of the grid, in order, to the
-/// partial sums of `lanes::dot` over a vector whose element `B + f` it is:
-/// into sum (B + f) mod 8 below `E` (the end of the dot's 8-wide body), into
-/// the tail from there.
+/// Adds a[f] · g[f], in order, for every element f of the grid whose
+/// partial sum of `lanes::dot` over a vector whose element `B + f` it is,
+/// (B + f) mod 8, is one of `K`..`K + N`, into that sum; an element at or
+/// past `E` (the end of the dot's 8-wide body) goes into the tail instead,
+/// in the pass with `K` = 0. A pass keeps `N` sums live ([`Lane::SUMS`]):
+/// every element is in exactly one pass, so the passes together make the
+/// dot's operations, each sum's in its order.
 #[inline(always)]
-fn grid_terms<V: Lane, const B: usize, const E: usize>(acc: &mut [V; 8], tail: &mut V, a: &[F8], g: Grid) {
+fn grid_pass<V: Lane, const B: usize, const E: usize, const K: usize, const N: usize>(
+    acc: &mut [V; 8],
+    tail: &mut V,
+    a: &[F8],
+    g: Grid,
+) {
     for i in 0..GRID {
         let x = V::load(&g.x[i]);
         let row = &a[i * GRID..][..GRID];
         // (B + 10 i) mod 8 = (B + 2 i) mod 8, the sum of the row's first element.
         match (B + 2 * i) % 8 {
-            0 => row_terms::<V, 0, B, E>(acc, tail, row, x, g.y, i),
-            2 => row_terms::<V, 2, B, E>(acc, tail, row, x, g.y, i),
-            4 => row_terms::<V, 4, B, E>(acc, tail, row, x, g.y, i),
-            _ => row_terms::<V, 6, B, E>(acc, tail, row, x, g.y, i),
+            0 => row_pass::<V, 0, B, E, K, N>(acc, tail, row, x, g.y, i),
+            2 => row_pass::<V, 2, B, E, K, N>(acc, tail, row, x, g.y, i),
+            4 => row_pass::<V, 4, B, E, K, N>(acc, tail, row, x, g.y, i),
+            _ => row_pass::<V, 6, B, E, K, N>(acc, tail, row, x, g.y, i),
         }
     }
 }
 
-/// Row `i` of [`grid_terms`], whose first element goes into partial sum `S`.
+/// Row `i` of [`grid_pass`], whose first element goes into partial sum `S`.
 #[inline(always)]
-fn row_terms<V: Lane, const S: usize, const B: usize, const E: usize>(
+fn row_pass<V: Lane, const S: usize, const B: usize, const E: usize, const K: usize, const N: usize>(
     acc: &mut [V; 8],
     tail: &mut V,
     row: &[F8],
@@ -54,36 +62,75 @@ fn row_terms<V: Lane, const S: usize, const B: usize, const E: usize>(
     i: usize,
 ) {
     for j in 0..GRID {
-        let t = V::load(&row[j]) * (x * V::load(&y[j]));
+        let s = (S + j) % 8;
         if B + i * GRID + j < E {
-            acc[(S + j) % 8] = acc[(S + j) % 8] + t;
-        } else {
-            *tail = *tail + t;
+            if (K..K + N).contains(&s) {
+                acc[s] = acc[s] + V::load(&row[j]) * (x * V::load(&y[j]));
+            }
+        } else if K == 0 {
+            *tail = *tail + V::load(&row[j]) * (x * V::load(&y[j]));
         }
     }
 }
 
-/// The 8 partial sums of `lanes::dot` combined pairwise, the tail last.
+/// The partial sums `K`..`K + N` of `lanes::dot(a, ξ)` (and the tail when
+/// `K` = 0) for ξ = φ, or [φ; ψ] when `psi` is given, both by factors.
 #[inline(always)]
-fn combine<V: Lane>(acc: [V; 8], tail: V) -> V {
+fn pass<V: Lane, const E: usize, const K: usize, const N: usize>(
+    acc: &mut [V; 8],
+    tail: &mut V,
+    a: &[F8],
+    phi: Grid,
+    psi: Option<Grid>,
+) {
+    grid_pass::<V, 0, E, K, N>(acc, tail, &a[..NF], phi);
+    if let Some(psi) = psi {
+        grid_pass::<V, NF, E, K, N>(acc, tail, &a[NF..NXI], psi);
+    }
+}
+
+/// `lanes::dot(a, ξ)` in every lane, ξ = φ or [φ; ψ] (`psi` given), in
+/// passes of [`Lane::SUMS`] partial sums each; the sums combined pairwise,
+/// the tail last, as `lanes::dot` does.
+#[inline(always)]
+fn dot_of<V: Lane, const E: usize>(a: &[F8], phi: Grid, psi: Option<Grid>) -> V {
+    let (mut acc, mut tail) = ([V::splat(0.0); 8], V::splat(0.0));
+    match V::SUMS {
+        8 => pass::<V, E, 0, 8>(&mut acc, &mut tail, a, phi, psi),
+        4 => {
+            pass::<V, E, 0, 4>(&mut acc, &mut tail, a, phi, psi);
+            pass::<V, E, 4, 4>(&mut acc, &mut tail, a, phi, psi);
+        }
+        2 => {
+            pass::<V, E, 0, 2>(&mut acc, &mut tail, a, phi, psi);
+            pass::<V, E, 2, 2>(&mut acc, &mut tail, a, phi, psi);
+            pass::<V, E, 4, 2>(&mut acc, &mut tail, a, phi, psi);
+            pass::<V, E, 6, 2>(&mut acc, &mut tail, a, phi, psi);
+        }
+        _ => {
+            pass::<V, E, 0, 1>(&mut acc, &mut tail, a, phi, psi);
+            pass::<V, E, 1, 1>(&mut acc, &mut tail, a, phi, psi);
+            pass::<V, E, 2, 1>(&mut acc, &mut tail, a, phi, psi);
+            pass::<V, E, 3, 1>(&mut acc, &mut tail, a, phi, psi);
+            pass::<V, E, 4, 1>(&mut acc, &mut tail, a, phi, psi);
+            pass::<V, E, 5, 1>(&mut acc, &mut tail, a, phi, psi);
+            pass::<V, E, 6, 1>(&mut acc, &mut tail, a, phi, psi);
+            pass::<V, E, 7, 1>(&mut acc, &mut tail, a, phi, psi);
+        }
+    }
     (((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))) + tail
 }
 
 /// `lanes::dot(a, φ)` in every lane, φ given by its factors.
 #[inline(always)]
 pub(super) fn dot<V: Lane>(a: &[F8], phi: Grid) -> V {
-    let (mut acc, mut tail) = ([V::splat(0.0); 8], V::splat(0.0));
-    grid_terms::<V, 0, { NF / 8 * 8 }>(&mut acc, &mut tail, &a[..NF], phi);
-    combine(acc, tail)
+    dot_of::<V, { NF / 8 * 8 }>(a, phi, None)
 }
 
 /// `lanes::dot(a, ξ)` in every lane for ξ = [φ; ψ], both given by factors.
 #[inline(always)]
 fn dot_xi<V: Lane>(a: &[F8], phi: Grid, psi: Grid) -> V {
-    let (mut acc, mut tail) = ([V::splat(0.0); 8], V::splat(0.0));
-    grid_terms::<V, 0, { NXI / 8 * 8 }>(&mut acc, &mut tail, &a[..NF], phi);
-    grid_terms::<V, NF, { NXI / 8 * 8 }>(&mut acc, &mut tail, &a[NF..NXI], psi);
-    combine(acc, tail)
+    dot_of::<V, { NXI / 8 * 8 }>(a, phi, Some(psi))
 }
 
 /// `lanes::axpy` in every lane, y += c · g, in the lanes of `m` only (the

@@ -1,20 +1,24 @@
 //! The lockstep form (issue 16): a chunk runs a burst of moves with its
-//! replications in packets of [`L`] lanes of one predictor kind, and one
-//! fused pass per packet makes the move of all of them (`kernel.rs`), on the
-//! instruction set chosen at start ([`Isa::current`]).
+//! replications in lanes of a packet of [`L`] lanes, one packet per
+//! predictor kind, and one fused pass per packet makes the move of all of
+//! them (`kernel.rs`), on the instruction set chosen at start
+//! ([`Isa::current`]).
 //!
 //! The packets are a resource of the chunk's world, [`Packets`], present
-//! only during a burst: `begin` lays the replications out in packets, the
+//! only during a burst: `begin` queues the replications by kind, the
 //! `burst` system (one schedule run) makes every packet's moves, packet by
 //! packet, copying a replication into its lane when its trial starts (or, at
-//! the burst's first move, when it is inside one) and back when it ends, and
-//! `end` copies every lane still inside a trial back before removing the
+//! the burst's first move, when it is inside one) and back when it ends; a
+//! lane whose replication has made the burst's moves takes the next one from
+//! the queue (and stops, copied back, when the queue is empty), and a
+//! frozen trial (`frozen.rs`) is made without a lane; `end` removes the
 //! resource. Between bursts the components are the whole state, exactly as
 //! the per-replication systems leave it, so snapshots, digests, outcomes and
 //! checkpoints see today's state; during a burst the packet is the state of
 //! a trial under way.
 
 mod evaluation;
+mod frozen;
 mod kernel;
 mod packet;
 #[cfg(test)]
@@ -22,7 +26,7 @@ mod tests;
 
 use crate::components::{
     Arm, Competence, Experts, Model, Outbox, SapPredictor, SapTdPredictor, Selector, Signals, SpPredictor,
-    SpTdPredictor, Streams, TpPiPredictor, TpPredictor, TrialPhase, TrialState,
+    SpTdPredictor, Streams, TpPiPredictor, TpPredictor, TrialPhase, TrialState, TrialTrace,
 };
 use crate::evaluate::evaluate_one;
 use crate::records::MoveRecord;
@@ -33,13 +37,47 @@ use bevy_ecs::prelude::*;
 use packet::{MovePredictor, Packet, Replica, bit};
 use std::cell::RefCell;
 
-/// The packets of a chunk during a burst and the burst's length.
+/// The packets of a chunk during a burst: one per predictor kind, whose
+/// lanes take the kind's replications in turn from its queue.
 #[derive(Resource)]
 pub struct Packets {
     packets: Vec<Box<Packet>>,
+    /// The replications in burst order, each packet's a contiguous range.
+    queue: Vec<Entity>,
+    /// Each packet's range of `queue`.
+    ranges: Vec<std::ops::Range<usize>>,
     /// Moves every replication makes in the burst (fewer once its run is over).
     moves: u64,
     isa: Isa,
+}
+
+/// The replications of one packet not yet in a lane.
+struct Queue<'a> {
+    entities: &'a [Entity],
+    moves: u64,
+}
+
+impl Queue<'_> {
+    /// Puts the next replications into lane `i` (free) and starts each until
+    /// one is inside a trial in the lane or none is left.
+    fn fill(
+        &mut self,
+        p: &mut Packet,
+        i: usize,
+        q: &mut Query<ReplicaData>,
+        model: &Model,
+        signals: &Signals,
+        isa: Isa,
+    ) {
+        while !bit(p.active, i) && self.moves > 0 {
+            let Some((&e, rest)) = self.entities.split_first() else { return };
+            self.entities = rest;
+            p.assign(i, e, self.moves);
+            if let Some(mut r) = replica(q, e) {
+                start(p, i, &mut r, model, signals, isa);
+            }
+        }
+    }
 }
 
 thread_local! {
@@ -64,10 +102,11 @@ type ReplicaData = (
     Option<&'static mut SapTdPredictor>,
     Option<&'static mut TpPredictor>,
     Option<&'static mut TpPiPredictor>,
+    Option<&'static mut TrialTrace>,
 );
 
 fn replica<'a>(q: &'a mut Query<'_, '_, ReplicaData>, e: Entity) -> Option<Replica<'a>> {
-    let (trial, arm, experts, streams, competence, outbox, selector, sp, sap, sp_td, sap_td, tp, pi) =
+    let (trial, arm, experts, streams, competence, outbox, selector, sp, sap, sp_td, sap_td, tp, pi, trace) =
         q.get_mut(e).ok()?;
     Some(Replica {
         trial,
@@ -83,13 +122,14 @@ fn replica<'a>(q: &'a mut Query<'_, '_, ReplicaData>, e: Entity) -> Option<Repli
         selector,
         tp,
         pi,
+        trace,
     })
 }
 
 /// One burst of `moves` moves of every replication of `world` (fewer for
-/// those whose run ends): the replications laid out in packets (`begin`),
-/// one run of `schedule` (a [`crate::build_burst_schedule`]), every lane
-/// written back (`end`). Outside a burst the components are the whole state.
+/// those whose run ends): the replications queued by kind (`begin`), one
+/// run of `schedule` (a [`crate::build_burst_schedule`]), the packets put
+/// away (`end`). Outside a burst the components are the whole state.
 pub fn run_burst(world: &mut World, schedule: &mut Schedule, moves: u64) {
     begin(world, moves);
     schedule.run(world);
@@ -124,48 +164,36 @@ fn begin(world: &mut World, moves: u64) {
     rows.sort_unstable();
     let mut packets = SPARE.with(|s| s.borrow_mut().take()).unwrap_or_else(|| Packets {
         packets: Vec::new(),
+        queue: Vec::new(),
+        ranges: Vec::new(),
         moves,
         isa: Isa::current(),
     });
     packets.isa = Isa::current();
     packets.moves = moves;
-    let mut used = 0;
+    packets.queue.clear();
+    packets.ranges.clear();
     for group in rows.chunk_by(|a, b| a.0 == b.0) {
-        for lanes in group.chunks(L) {
-            if used == packets.packets.len() {
-                packets.packets.push(Packet::new(lanes[0].0));
-            }
-            let p = &mut packets.packets[used];
-            p.reset(lanes[0].0);
-            for (i, &(_, _, e)) in lanes.iter().enumerate() {
-                p.assign(i, e);
-            }
-            used += 1;
+        let used = packets.ranges.len();
+        if used == packets.packets.len() {
+            packets.packets.push(Packet::new(group[0].0));
         }
+        packets.packets[used].reset(group[0].0);
+        let start = packets.queue.len();
+        packets.queue.extend(group.iter().map(|&(_, _, e)| e));
+        packets.ranges.push(start..packets.queue.len());
     }
-    packets.packets.truncate(used);
+    packets.packets.truncate(packets.ranges.len());
     world.insert_resource(packets);
 }
 
-/// Copies every lane inside a trial back to its components and removes the
-/// [`Packets`] resource.
+/// Removes the [`Packets`] resource, every lane already copied back (a lane
+/// stops, copied back, when its replication has made the burst's moves).
 fn end(world: &mut World) {
-    let Some(mut packets) = world.remove_resource::<Packets>() else {
+    let Some(packets) = world.remove_resource::<Packets>() else {
         return;
     };
-    let mut state = bevy_ecs::system::SystemState::<Query<ReplicaData>>::new(world);
-    let mut q = state.get_mut(world).expect("the replication components are never borrowed here");
-    for p in &mut packets.packets {
-        let (active, resident) = (p.active, p.resident);
-        for i in (0..L).filter(|&i| bit(active | resident, i)) {
-            let mut r = replica(&mut q, p.entity[i]).expect("a packet's lane is a replication");
-            if bit(active, i) {
-                p.store(i, &mut r, false);
-            } else {
-                p.write_back(i, &mut r);
-            }
-        }
-    }
+    debug_assert!(packets.packets.iter().all(|p| p.active | p.resident == 0), "a lane was left in a packet");
     SPARE.with(|s| *s.borrow_mut() = Some(packets));
 }
 
@@ -187,35 +215,64 @@ pub(crate) fn burst(
     mut q: Query<ReplicaData>,
 ) {
     let Some(mut packets) = packets else { return };
-    let Packets { packets, moves, isa } = &mut *packets;
-    for p in packets.iter_mut() {
-        start_trials(p, &model, &signals, &mut q, *isa);
-        for m in 1..=*moves {
-            if p.active == 0 {
-                break;
-            }
-            kernel::advance_on(*isa, p, &model);
-            end_trials(p, &model, &signals, &mut q, m < *moves, *isa);
+    let Packets { packets, queue, ranges, moves, isa } = &mut *packets;
+    for (p, range) in packets.iter_mut().zip(ranges.iter()) {
+        let mut queue = Queue { entities: &queue[range.clone()], moves: *moves };
+        for i in 0..L {
+            queue.fill(p, i, &mut q, &model, &signals, *isa);
         }
-    }
-}
-
-/// At a burst's first move: every lane not done starts (see [`start`]).
-fn start_trials(p: &mut Packet, model: &Model, signals: &Signals, q: &mut Query<ReplicaData>, isa: Isa) {
-    let idle = !(p.active | p.done);
-    for i in (0..L).filter(|&i| bit(idle, i)) {
-        match replica(q, p.entity[i]) {
-            Some(mut r) => start(p, i, &mut r, model, signals, isa),
-            None => p.done |= 1 << i,
+        while p.active != 0 {
+            kernel::advance_on(*isa, p, &model);
+            for i in (0..L).filter(|&i| bit(p.active, i)) {
+                p.left[i] -= 1;
+            }
+            end_trials(p, &model, &signals, &mut q, &mut queue, *isa);
         }
     }
 }
 
 /// The start of a move for lane `i`, not inside a trial in the packet: the
 /// evaluation that is due, the next trial's start when the replication is
-/// between trials, and the copy of its trial into the lane; a finished run
-/// makes the lane done.
-fn start(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals: &Signals, isa: Isa) {
+/// between trials, and the copy of its trial into the lane (a finished run
+/// leaves the lane free, its expert written back). A frozen trial (`frozen.rs`) is made on the
+/// components instead, as far as the lane's moves left allow, and the next
+/// one started; returns whether one was (the components' φ is then newer
+/// than the lane's).
+fn start(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals: &Signals, isa: Isa) -> bool {
+    let mut forwarded = false;
+    loop {
+        between(p, i, r, model, signals, isa);
+        if r.trial.phase != TrialPhase::Moving {
+            p.write_back(i, r);
+            return forwarded;
+        }
+        if model.unreachable[r.trial.task as usize] {
+            // The test reads the expert and predictor row from the components.
+            p.write_back(i, r);
+            if frozen::frozen(model, signals, r) {
+                let made = frozen::fast_forward(model, r, p.left[i]);
+                p.left[i] -= made;
+                signals.frozen_moves.fetch_add(made, std::sync::atomic::Ordering::Relaxed);
+                forwarded = true;
+                if r.trial.ended {
+                    let (tp, pi) = (r.tp.as_deref_mut(), r.pi.as_deref_mut());
+                    let (trial, selector) = (&mut *r.trial, &mut *r.selector);
+                    close(model, signals, trial, selector, &mut r.competence, &mut r.outbox, true, tp, pi);
+                }
+                if p.left[i] == 0 {
+                    return forwarded;
+                }
+                continue;
+            }
+        }
+        p.load(i, r, model, signals);
+        return forwarded;
+    }
+}
+
+/// The part of [`start`] before a trial moves: the evaluation that is due
+/// and, between trials, the next trial's start.
+fn between(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals: &Signals, isa: Isa) {
     if r.competence.eval_due {
         // The evaluation reads every expert from the components.
         p.write_back(i, r);
@@ -252,67 +309,77 @@ fn start(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals: 
             r.experts.0[task].value(&r.trial.phi)
         };
     }
-    match r.trial.phase {
-        TrialPhase::Moving => p.load(i, r, model, signals),
-        _ => {
-            p.write_back(i, r);
-            p.done |= 1 << i;
-        }
-    }
 }
 
 /// After a move: the move records of the lanes whose trial is sampled, and,
 /// for each lane whose trial ended, the copy back, the trial's end and, when
-/// the burst goes `on`, the start of the next move (what the next move
-/// would do first; at the burst's end the replication stays between trials,
-/// as after the same schedule runs of the reference).
+/// the lane has moves left in the burst, the start of the next move (what
+/// the next move would do first; at the burst's end the replication stays
+/// between trials, as after the same schedule runs of the reference); a
+/// lane inside a trial with no moves left is copied back and stops.
 fn end_trials(
     p: &mut Packet,
     model: &Model,
     signals: &Signals,
     q: &mut Query<ReplicaData>,
-    on: bool,
+    queue: &mut Queue<'_>,
     isa: Isa,
 ) {
-    let due = p.active & (p.record | p.ended);
+    let due = p.active & (p.record | p.ended | !p.moves_left());
     // Every ended lane's expert as the move left it, checked in one pass.
     let finite = if p.active & p.ended != 0 { kernel::finite_on(isa, p) } else { 0 };
     for i in (0..L).filter(|&i| bit(due, i)) {
-        let Some(mut r) = replica(q, p.entity[i]) else { continue };
-        if bit(p.record, i) {
-            let record = MoveRecord {
-                trial: p.trial[i],
-                moves_total: p.moves_done[i],
-                move_in_trial: p.moves[i],
-                task: p.task[i] as u8,
-                angles: [p.angles[0].0[i], p.angles[1].0[i]],
-                elbow: [p.elbow[0].0[i], p.elbow[1].0[i]],
-                hand: [p.hand[0].0[i], p.hand[1].0[i]],
-            };
-            signals.record_move(&mut r.outbox, record);
+        end_lane(p, i, q, model, signals, bit(finite, i), isa);
+        if !bit(p.active, i) {
+            queue.fill(p, i, q, model, signals, isa);
         }
-        if bit(p.ended, i) {
-            let expert_finite = bit(finite, i);
-            p.store(i, &mut r, on);
-            close(
-                model,
-                signals,
-                &mut r.trial,
-                &mut r.selector,
-                &mut r.competence,
-                &mut r.outbox,
-                expert_finite,
-                r.tp.as_deref_mut(),
-                r.pi.as_deref_mut(),
-            );
-            p.active &= !(1 << i);
-            if on {
-                start(p, i, &mut r, model, signals, isa);
-                if bit(p.done, i) {
-                    // The run is over: its last φ is part of its final state.
-                    p.store_phi(i, &mut r.trial);
-                }
-            }
+    }
+}
+
+/// [`end_trials`] for lane `i`, `expert_finite` whether its expert is.
+fn end_lane(
+    p: &mut Packet,
+    i: usize,
+    q: &mut Query<ReplicaData>,
+    model: &Model,
+    signals: &Signals,
+    expert_finite: bool,
+    isa: Isa,
+) {
+    let Some(mut r) = replica(q, p.entity[i]) else { return };
+    if bit(p.record, i) {
+        let record = MoveRecord {
+            trial: p.trial[i],
+            moves_total: p.moves_done[i],
+            move_in_trial: p.moves[i],
+            task: p.task[i] as u8,
+            angles: [p.angles[0].0[i], p.angles[1].0[i]],
+            elbow: [p.elbow[0].0[i], p.elbow[1].0[i]],
+            hand: [p.hand[0].0[i], p.hand[1].0[i]],
+        };
+        signals.record_move(&mut r.outbox, record);
+    }
+    let on = p.left[i] > 0;
+    if bit(p.ended, i) {
+        p.store(i, &mut r, on);
+        close(
+            model,
+            signals,
+            &mut r.trial,
+            &mut r.selector,
+            &mut r.competence,
+            &mut r.outbox,
+            expert_finite,
+            r.tp.as_deref_mut(),
+            r.pi.as_deref_mut(),
+        );
+        p.active &= !(1 << i);
+        if on && !start(p, i, &mut r, model, signals, isa) && r.trial.phase == TrialPhase::Finished {
+            // The run is over: its last φ is part of its final state.
+            p.store_phi(i, &mut r.trial);
         }
+    } else if !on {
+        p.store(i, &mut r, false);
+        p.active &= !(1 << i);
     }
 }

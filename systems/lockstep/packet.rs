@@ -5,7 +5,7 @@
 
 use crate::components::{
     Arm, Competence, Experts, Fault, Model, NXI, Outbox, SapPredictor, SapTdPredictor, Selector, Signals,
-    SpPredictor, SpTdPredictor, Streams, TpPiPredictor, TpPredictor, TrialState,
+    SpPredictor, SpTdPredictor, Streams, TpPiPredictor, TpPredictor, TrialState, TrialTrace,
 };
 use crate::model::rbf::{GRID, NF};
 use crate::simd::{F8, L};
@@ -38,8 +38,10 @@ pub struct Packet {
     pub entity: [Entity; L],
     /// Lanes inside a trial: their state here is the current one.
     pub active: u8,
-    /// Lanes that will never move again (padding, finished runs).
-    pub done: u8,
+    /// Moves each lane's replication has still to make in this burst (its
+    /// own count: a frozen trial's moves are made without the lanes,
+    /// `frozen.rs`).
+    pub left: [u64; L],
     /// Lanes whose trial's moves are recorded.
     pub record: u8,
     /// Selected task.
@@ -119,10 +121,9 @@ pub struct Packet {
     /// `predictor.signal = "mean-error"`: the trial's error sum so far.
     pub error: F8,
     /// `predictor.target = "trial"`: the trial's inputs summed so far (the
-    /// first NF for `sp`); copied in and out only under that reading.
+    /// first NF for `sp`); copied in and out only for a replication with a
+    /// [`TrialTrace`].
     pub trace: [F8; NXI],
-    /// Whether `trace` is in use (`predictor.target = "trial"`).
-    pub traced: bool,
 }
 
 impl Packet {
@@ -133,7 +134,7 @@ impl Packet {
             kind,
             entity: [Entity::PLACEHOLDER; L],
             active: 0,
-            done: u8::MAX,
+            left: [0; L],
             record: 0,
             task: [0; L],
             moves: [0; L],
@@ -169,7 +170,6 @@ impl Packet {
             y: zero,
             error: zero,
             trace: [zero; NXI],
-            traced: false,
         })
     }
 
@@ -178,14 +178,20 @@ impl Packet {
         self.kind = kind;
         self.entity = [Entity::PLACEHOLDER; L];
         self.active = 0;
-        self.done = u8::MAX;
         self.resident = 0;
+        self.left = [0; L];
     }
 
-    /// Puts replication `entity` in lane `i`, waiting to be loaded.
-    pub fn assign(&mut self, i: usize, entity: Entity) {
+    /// The lanes with moves left in the burst.
+    pub fn moves_left(&self) -> u8 {
+        (0..L).fold(0, |b, i| b | (u8::from(self.left[i] > 0) << i))
+    }
+
+    /// Puts replication `entity` in lane `i`, waiting to be loaded, with
+    /// `moves` moves to make.
+    pub fn assign(&mut self, i: usize, entity: Entity, moves: u64) {
         self.entity[i] = entity;
-        self.done &= !(1 << i);
+        self.left[i] = moves;
     }
 }
 
@@ -217,6 +223,8 @@ pub struct Replica<'a> {
     pub tp: Option<Mut<'a, TpPredictor>>,
     /// `tp-pi`'s Task Predictor.
     pub pi: Option<Mut<'a, TpPiPredictor>>,
+    /// `sp`'s or `sap`'s trial trace (`predictor.target = "trial"`).
+    pub trace: Option<Mut<'a, TrialTrace>>,
 }
 
 /// Writes `x` into lane `i` of each element of `to`.
@@ -282,9 +290,8 @@ impl Packet {
         self.value.0[i] = t.value;
         self.prediction.0[i] = t.prediction;
         self.error.0[i] = t.error;
-        self.traced = model.trial_target;
-        if self.traced {
-            put(&mut self.trace, i, &t.trace);
+        if let Some(trace) = &r.trace {
+            put(&mut self.trace, i, &trace.0);
         }
         if !keep {
             let e = &r.experts.0[task];
@@ -397,8 +404,8 @@ impl Packet {
         t.ended = bit(self.ended, i);
         t.prediction = self.prediction.0[i];
         t.error = self.error.0[i];
-        if self.traced {
-            get(&self.trace, i, &mut t.trace);
+        if let Some(trace) = &mut r.trace {
+            get(&self.trace, i, &mut trace.0);
         }
         r.competence.moves_done = self.moves_done[i];
         r.streams.train = self.rng[i].clone();
@@ -426,7 +433,7 @@ impl Replica<'_> {
     /// η_p and the weight row of `task` of the replication's per-move
     /// predictor, if it has one (NF weights for `sp` and `sp-td`, NXI for
     /// `sap` and `sap-td`).
-    fn row(&self, task: usize) -> Option<(f64, &[f64])> {
+    pub(super) fn row(&self, task: usize) -> Option<(f64, &[f64])> {
         if let Some(p) = &self.sp {
             Some((p.lr, &p.w[task][..]))
         } else if let Some(p) = &self.sap {

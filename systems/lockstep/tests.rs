@@ -99,6 +99,22 @@ fn lockstep_equals_the_reference_on_the_rare_branches() {
     compare(&Model::new(&p), &[2, 9], 9);
 }
 
+/// The worlds of [`compare`] make frozen trials (`frozen.rs`) without the
+/// lanes, so the comparisons cover them; random initial weights make none.
+#[test]
+fn frozen_trials_are_made_without_the_lanes_and_only_with_zero_experts() {
+    let frozen = |p: &Params| {
+        let mut w = world(&Model::new(p), 19, 0.05);
+        crate::lockstep::run_burst(&mut w, &mut build_burst_schedule(), 400);
+        w.resource::<Signals>().frozen_moves.load(std::sync::atomic::Ordering::Relaxed)
+    };
+    let mut p = Params::default();
+    let made = frozen(&p);
+    assert!(made > 500 && made < 19 * 400, "{made} of {} moves frozen", 19 * 400);
+    p.expert.init_half_width = 0.3;
+    assert_eq!(frozen(&p), 0);
+}
+
 /// Predictor rows that overflow (η_p = 1e308): a replication stops on the
 /// same trial with the same fault in both forms (its row resident in its
 /// lane until then), and every per-move predictor kind has such a fault.

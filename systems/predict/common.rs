@@ -9,7 +9,7 @@ use crate::params::PredictorSignal;
 
 /// The state-action input [φ(s); ψ(Δ)] for features `phi` and move `step`.
 #[inline]
-pub(super) fn state_action(model: &crate::components::Model, phi: &[f64; NF], step: [f64; 2]) -> [f64; NXI] {
+pub(crate) fn state_action(model: &crate::components::Model, phi: &[f64; NF], step: [f64; 2]) -> [f64; NXI] {
     let mut xi = [0.0; NXI];
     let (state, action) = xi.split_at_mut(NF);
     state.copy_from_slice(phi);

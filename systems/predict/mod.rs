@@ -9,6 +9,8 @@ mod sap_td;
 mod sp;
 mod sp_td;
 
+pub(crate) use common::state_action;
+
 use bevy_ecs::schedule::{IntoScheduleConfigs, ScheduleConfigs};
 use bevy_ecs::system::ScheduleSystem;
 
@@ -21,7 +23,6 @@ pub(crate) fn systems() -> ScheduleConfigs<ScheduleSystem> {
 #[cfg(test)]
 mod tests {
     //! Each predictor system alone on one entity, against hand-computed updates.
-    use super::common::state_action;
     use super::*;
     use crate::components::NXI;
     use crate::components::{
@@ -143,7 +144,7 @@ mod reading_tests {
     //! The readings of docs/model.md §4 (`predictor.state`, `target`,
     //! `signal`) on one entity, against hand-computed values.
     use super::*;
-    use crate::components::{Model, SpPredictor, TrialPhase, TrialState};
+    use crate::components::{Model, SpPredictor, TrialPhase, TrialState, TrialTrace};
     use crate::model::MAX_TASKS;
     use crate::model::rbf::NF;
     use crate::params::{Params, PredictorSignal, PredictorState, PredictorTarget};
@@ -189,19 +190,19 @@ mod reading_tests {
     #[test]
     fn the_trial_target_learns_every_move_towards_the_trials_outcome() {
         let mut w = world(|p| p.predictor.target = PredictorTarget::Trial);
-        let e = w.spawn((moving(0, 0, 0, false), sp(0.1, &[(0, 0.4), (3, 0.6)]))).id();
+        let e = w.spawn((moving(0, 0, 0, false), sp(0.1, &[(0, 0.4), (3, 0.6)]), TrialTrace::default())).id();
         w.run_system_once(sp::sp).unwrap();
         // Move 0 misses: y₀ = 0.2, learned towards 0 for now; trace = φ(s₀).
         let w0 = 0.4 + 0.1 * (0.0 - 0.2) * 0.5;
         assert_eq!(w.get::<SpPredictor>(e).unwrap().w[1][0], w0);
-        assert_eq!(w.get::<TrialState>(e).unwrap().trace[0], 0.5);
+        assert_eq!(w.get::<TrialTrace>(e).unwrap().0[0], 0.5);
         // Move 1 touches from another state: y₁ = 0.3; then the whole trial
         // learns towards 1: w += 0.1·trace, so each input got 0.1·(1 − y).
         *w.get_mut::<TrialState>(e).unwrap() = moving(1, 3, 3, true);
-        w.get_mut::<TrialState>(e).unwrap().trace[0] = 0.5;
         w.run_system_once(sp::sp).unwrap();
-        let t = w.get::<TrialState>(e).unwrap();
-        assert_eq!((t.trace[0], t.trace[3], t.prediction), (0.5, 0.5, 0.3));
+        let trace = &w.get::<TrialTrace>(e).unwrap().0;
+        assert_eq!((trace[0], trace[3]), (0.5, 0.5));
+        assert_eq!(w.get::<TrialState>(e).unwrap().prediction, 0.3);
         let p = w.get::<SpPredictor>(e).unwrap();
         assert_eq!(p.w[1][0], w0 + 0.1 * 0.5);
         assert_eq!(p.w[1][3], 0.6 + 0.1 * (0.0 - 0.3) * 0.5 + 0.1 * 0.5);

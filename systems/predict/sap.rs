@@ -3,14 +3,14 @@
 //! `predictor.target = "trial"` towards the trial's outcome (docs/model.md §4).
 
 use super::common::{add_error, begin_error, outcome, report, state_action, trial_trace};
-use crate::components::{Fault, Model, SapPredictor, TrialPhase, TrialState};
+use crate::components::{Fault, Model, SapPredictor, TrialPhase, TrialState, TrialTrace};
 use crate::model::lanes::{all_finite, axpy, dot};
 use bevy_ecs::prelude::*;
 
 /// Predicts and learns one move.
-pub fn sap(model: Res<Model>, mut q: Query<(&mut TrialState, &mut SapPredictor)>) {
+pub fn sap(model: Res<Model>, mut q: Query<(&mut TrialState, &mut SapPredictor, Option<&mut TrialTrace>)>) {
     let model = &*model;
-    q.iter_mut().for_each(|(mut trial, mut pred)| {
+    q.iter_mut().for_each(|(mut trial, mut pred, trace)| {
         if trial.phase != TrialPhase::Moving {
             return;
         }
@@ -22,8 +22,9 @@ pub fn sap(model: Res<Model>, mut q: Query<(&mut TrialState, &mut SapPredictor)>
         let y = dot(w, &xi);
         let d = if model.trial_target { 0.0 } else { outcome(trial.touched) } - y;
         axpy(w, lr * d, &xi);
-        if model.trial_target {
-            trial_trace(&mut trial.trace, trial.moves == 0, trial.touched, w, lr, &xi);
+        // Present exactly with `predictor.target = "trial"` (spawn).
+        if let Some(mut trace) = trace {
+            trial_trace(&mut trace.0, trial.moves == 0, trial.touched, w, lr, &xi);
         }
         add_error(model, trial, d);
         report(model, trial, y);

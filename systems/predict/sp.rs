@@ -4,15 +4,15 @@
 //! the trial's outcome (docs/model.md §4).
 
 use super::common::{add_error, begin_error, outcome, report, trial_trace};
-use crate::components::{Fault, Model, SpPredictor, TrialPhase, TrialState};
+use crate::components::{Fault, Model, SpPredictor, TrialPhase, TrialState, TrialTrace};
 use crate::model::lanes::{all_finite, axpy, dot};
 use crate::model::rbf::NF;
 use bevy_ecs::prelude::*;
 
 /// Predicts and learns one move.
-pub fn sp(model: Res<Model>, mut q: Query<(&mut TrialState, &mut SpPredictor)>) {
+pub fn sp(model: Res<Model>, mut q: Query<(&mut TrialState, &mut SpPredictor, Option<&mut TrialTrace>)>) {
     let model = &*model;
-    q.iter_mut().for_each(|(mut trial, mut pred)| {
+    q.iter_mut().for_each(|(mut trial, mut pred, trace)| {
         if trial.phase != TrialPhase::Moving {
             return;
         }
@@ -24,8 +24,9 @@ pub fn sp(model: Res<Model>, mut q: Query<(&mut TrialState, &mut SpPredictor)>) 
         let y = dot(w, x);
         let d = if model.trial_target { 0.0 } else { outcome(trial.touched) } - y;
         axpy(w, lr * d, x);
-        if model.trial_target {
-            let trace: &mut [f64; NF] = (&mut trial.trace[..NF]).try_into().expect("NXI > NF");
+        // Present exactly with `predictor.target = "trial"` (spawn).
+        if let Some(mut trace) = trace {
+            let trace: &mut [f64; NF] = (&mut trace.0[..NF]).try_into().expect("NXI > NF");
             trial_trace(trace, trial.moves == 0, trial.touched, w, lr, x);
         }
         add_error(model, trial, d);

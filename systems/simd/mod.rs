@@ -74,6 +74,12 @@ pub trait Lane:
     /// A lane mask (true lanes selected).
     type Mask: Copy + BitAnd<Output = Self::Mask> + BitOr<Output = Self::Mask> + Not<Output = Self::Mask>;
 
+    /// How many of `lanes::dot`'s 8 partial sums a kernel keeps in registers
+    /// at once (1, 2, 4 or 8): as many as fill half the vector registers,
+    /// the other half holding the operands. All 8 of a type wider than one
+    /// register (AVX2's two, SSE2's four) do not fit and spill to the stack.
+    const SUMS: usize;
+
     /// `x` in every lane.
     fn splat(x: f64) -> Self;
     /// Loads eight lanes.

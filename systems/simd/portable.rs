@@ -88,6 +88,8 @@ impl Neg for Portable {
 
 impl Lane for Portable {
     type Mask = Bits;
+    // 4 × 4 of aarch64's 32 128-bit registers.
+    const SUMS: usize = 4;
 
     #[inline(always)]
     fn splat(x: f64) -> Self {

@@ -98,6 +98,8 @@ impl Neg for Avx512 {
 
 impl Lane for Avx512 {
     type Mask = u8;
+    // 8 of 32 zmm registers.
+    const SUMS: usize = 8;
 
     #[inline(always)]
     fn splat(x: f64) -> Self {
@@ -208,6 +210,8 @@ impl Neg for Avx2 {
 
 impl Lane for Avx2 {
     type Mask = Mask256;
+    // 4 × 2 of 16 ymm registers.
+    const SUMS: usize = 4;
 
     #[inline(always)]
     fn splat(x: f64) -> Self {
@@ -321,6 +325,8 @@ impl Neg for Sse2 {
 
 impl Lane for Sse2 {
     type Mask = Mask128;
+    // 2 × 4 of 16 xmm registers.
+    const SUMS: usize = 2;
 
     #[inline(always)]
     fn splat(x: f64) -> Self {
