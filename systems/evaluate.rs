@@ -247,15 +247,88 @@ mod tests {
         assert!(simulated_moves >= 60 * 8 * 20);
     }
 
+    /// Random arms, joint ranges narrower than a turn and objects within
+    /// L1 + L2 + r, each centred on the hand of a posture outside the
+    /// range: those proven out of the joints' reach (most are) are touched
+    /// by no evaluation trial simulated in full (random experts and starts)
+    /// and by no posture of a 301 × 301 grid of the joint square, its edges
+    /// and corners included.
+    #[test]
+    fn an_object_beyond_the_joints_reach_is_never_touched() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(23);
+        let (mut proven, mut tried) = (0, 0);
+        for case in 0..40 {
+            let mut params = Params::default();
+            params.arm.upper_length = uniform_in(&mut rng, 0.05, 2.0);
+            params.arm.fore_length = uniform_in(&mut rng, 0.05, 2.0);
+            let lo = uniform_in(&mut rng, -200.0, 90.0);
+            let (lo, hi) = (lo, lo + uniform_in(&mut rng, 30.0, 300.0));
+            params.arm.joint_range_deg = [lo, hi];
+            params.arm.start_deg = [(lo + hi) / 2.0; 2];
+            params.evaluation.start = EvalStart::Random;
+            let geometry = crate::model::kinematics::Geometry {
+                upper: params.arm.upper_length,
+                fore: params.arm.fore_length,
+                joint_min: lo,
+                joint_max: hi,
+            };
+            for o in &mut params.objects {
+                // A posture with one joint past the range by 5°–60°.
+                let out = |rng: &mut Xoshiro256PlusPlus| {
+                    let past = uniform_in(rng, 5.0, 60.0);
+                    if uniform_in(rng, 0.0, 1.0) < 0.5 { lo - past } else { hi + past }
+                };
+                let inner = uniform_in(&mut rng, lo, hi);
+                let posture = if uniform_in(&mut rng, 0.0, 1.0) < 0.5 {
+                    [out(&mut rng), inner]
+                } else {
+                    [inner, out(&mut rng)]
+                };
+                let hand = geometry.forward(posture).1;
+                o.r = uniform_in(&mut rng, 0.001, 0.05) * (params.arm.upper_length + params.arm.fore_length);
+                (o.x, o.y) = (hand[0], hand[1]);
+            }
+            let model = Model::new(&params);
+            let mut expert = Expert::default();
+            for w in expert.actor.as_flattened_mut().iter_mut().chain(expert.bias.iter_mut()) {
+                *w = uniform_in(&mut rng, -30.0, 30.0);
+            }
+            for (t, o) in params.objects.iter().enumerate() {
+                tried += 1;
+                if !model.unreachable[t] {
+                    continue;
+                }
+                assert!(
+                    !geometry.out_of_reach([o.x, o.y], o.r),
+                    "case {case}: task {t} is within L1 + L2 + r"
+                );
+                proven += 1;
+                assert_eq!(performance_of(&model, &expert, t, case, 3), 0.0, "case {case}, task {t}");
+                for i in 0..=300 {
+                    for j in 0..=300 {
+                        let at = |k: i32| if k == 300 { hi } else { lo + (hi - lo) * f64::from(k) / 300.0 };
+                        let hand = geometry.forward([at(i), at(j)]).1;
+                        assert!(!inside(hand, [o.x, o.y], o.r), "case {case}: task {t} touched at {i}, {j}");
+                    }
+                }
+            }
+        }
+        assert!(proven * 2 > tried, "only {proven} of {tried} objects proven out of reach");
+    }
+
     /// The bound is tight: an object a little inside it is touched by the
     /// stretched arm aimed at it, and is simulated; in the default layout
-    /// the two objects beyond L1 + L2 + r (tasks 4 and 5) are the only ones
-    /// the shortcut skips (6 and 7 are out of the joints' range, not of the
-    /// arm's length, and are simulated).
+    /// the shortcut skips the four impossible tasks: 4 and 5 are beyond
+    /// L1 + L2 + r, 6 and 7 out of the joints' range.
     #[test]
-    fn the_bound_is_tight_and_the_default_skips_tasks_4_and_5() {
+    fn the_bound_is_tight_and_the_default_skips_the_impossible_tasks() {
         let model = Model::new(&Params::default());
-        assert_eq!(model.unreachable, [false, false, false, false, true, true, false, false]);
+        assert_eq!(model.unreachable, [false, false, false, false, true, true, true, true]);
+        let lengths_only = |t: usize| model.geometry.out_of_reach(model.centres[t], model.radii[t]);
+        assert_eq!(
+            (0..8).map(lengths_only).collect::<Vec<_>>(),
+            [false, false, false, false, true, true, false, false]
+        );
         let mut params = Params::default();
         for (k, o) in params.objects.iter_mut().enumerate() {
             let angle = (10.0 + 20.0 * k as f64) * crate::model::kinematics::DEG;

@@ -40,7 +40,7 @@ pub struct Model {
     /// Whether each task counts for the criterion.
     pub learnable: [bool; MAX_TASKS],
     /// Whether no posture can touch each task's object
-    /// ([`Geometry::out_of_reach`]): its evaluations score 0 without a move,
+    /// ([`Geometry::out_of_reach`], [`Geometry::out_of_joint_reach`]): its evaluations score 0 without a move,
     /// and its training trials are frozen while its expert is zero (the
     /// lockstep form's `frozen.rs`).
     pub unreachable: [bool; MAX_TASKS],
@@ -97,7 +97,8 @@ impl Model {
             Geometry { upper: p.arm.upper_length, fore: p.arm.fore_length, joint_min: lo, joint_max: hi };
         let mut unreachable = [false; MAX_TASKS];
         for t in 0..n_tasks {
-            unreachable[t] = geometry.out_of_reach(centres[t], radii[t]);
+            unreachable[t] = geometry.out_of_reach(centres[t], radii[t])
+                || geometry.out_of_joint_reach(centres[t], radii[t]);
         }
         let state_rbf = Rbf2::square(lo, hi, p.expert.rbf_sigma_deg);
         let (elbow, hand) = geometry.forward(p.arm.start_deg);

@@ -9,6 +9,7 @@ pub mod kinematics;
 pub mod lanes;
 pub mod random;
 pub mod rbf;
+pub mod reach;
 pub mod softmax;
 
 /// Number of tasks (and experts, and selector units) a replication holds at
