@@ -262,16 +262,12 @@ mod tests {
             params.arm.upper_length = uniform_in(&mut rng, 0.05, 2.0);
             params.arm.fore_length = uniform_in(&mut rng, 0.05, 2.0);
             let lo = uniform_in(&mut rng, -200.0, 90.0);
-            let (lo, hi) = (lo, lo + uniform_in(&mut rng, 30.0, 300.0));
+            let hi = lo + uniform_in(&mut rng, 30.0, 300.0);
             params.arm.joint_range_deg = [lo, hi];
             params.arm.start_deg = [(lo + hi) / 2.0; 2];
             params.evaluation.start = EvalStart::Random;
-            let geometry = crate::model::kinematics::Geometry {
-                upper: params.arm.upper_length,
-                fore: params.arm.fore_length,
-                joint_min: lo,
-                joint_max: hi,
-            };
+            // The arm alone (the objects are placed below).
+            let geometry = Model::new(&params).geometry;
             for o in &mut params.objects {
                 // A posture with one joint past the range by 5°–60°.
                 let out = |rng: &mut Xoshiro256PlusPlus| {

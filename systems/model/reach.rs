@@ -8,8 +8,8 @@
 //! lie between their values at the ends, or reach ±1 where the interval
 //! holds a multiple of 90°. Each bound is widened by `SLACK` (10⁻⁹), far
 //! more than the rounding of the computed angles, `sincos` and the sums (the
-//! proof is in docs/model.md), so the box of hands bounds every hand the model computes
-//! in the posture box. A posture box whose hand box keeps the object's disc
+//! proof is in docs/model.md), so the box of hands bounds every hand the
+//! model computes in the posture box. A posture box whose hand box keeps the object's disc
 //! (radius widened by [`REACH_MARGIN`]) away is cleared; the others are
 //! split in four, until every box is cleared (unreachable), a box's middle
 //! posture touches the object or the work runs out (either: not proven, and
