@@ -1,10 +1,13 @@
 //! Snapshots of replications: every field of a replication's state as
 //! bytes, in the one order of [`crate::state::describe`], so a run can stop
 //! at a move boundary and go on bit-identically (checkpoint and resume,
-//! docs/model.md §7). Floats are stored as their bits; nothing is rounded,
-//! NaN payloads included.
+//! docs/model.md §7). Floats are stored as their bits; nothing is rounded.
+//! Every NaN is stored as one NaN (a faulted replication's state holds NaNs
+//! whose bits depend on the CPU), so a snapshot is the same bytes wherever
+//! it was made.
 
 use crate::components::Outbox;
+use crate::digest::CANONICAL_NAN;
 use crate::records::EvalRecord;
 use crate::state::{Cover, Given, ReplicationState, Visitor, describe};
 use bevy_ecs::entity::Entity;
@@ -49,9 +52,12 @@ impl Encoder {
         self.u8(u8::from(x));
     }
 
-    /// The bits of a float.
+    /// The bits of a float; every NaN as [`CANONICAL_NAN`], as the digest
+    /// reads it (a NaN's sign and payload differ between instruction sets
+    /// and between the lockstep and per-replication forms of the same
+    /// operations, and nothing imsim computes depends on them).
     pub fn f64(&mut self, x: f64) {
-        self.u64(x.to_bits());
+        self.u64(if x.is_nan() { CANONICAL_NAN } else { x.to_bits() });
     }
 
     /// The bits of every float of `xs`, in order (the length is not stored).
@@ -395,5 +401,23 @@ mod tests {
         short.f64s(&mut back).unwrap();
         short.opt_u64().unwrap();
         assert!(short.opt_u64().unwrap_err().0.contains("ends early"));
+    }
+
+    /// x86's `inf - inf` (sign bit set), aarch64's (clear), a payload and a
+    /// signalling NaN are the same bytes: one NaN, read back as a NaN.
+    #[test]
+    fn every_nan_is_stored_as_one() {
+        let nans =
+            [0xfff8_0000_0000_0000, 0x7ff8_0000_0000_0000, 0x7ff8_dead_beef_0000, 0x7ff0_0000_0000_0001];
+        let bytes = |bits: u64| {
+            let mut e = Encoder::default();
+            e.f64(f64::from_bits(bits));
+            e.into_bytes()
+        };
+        for bits in nans {
+            assert_eq!(bytes(bits), CANONICAL_NAN.to_le_bytes(), "{bits:#x}");
+        }
+        assert!(Decoder::new(&bytes(nans[0])).f64().unwrap().is_nan());
+        assert_eq!(bytes((-0.0f64).to_bits()), (-0.0f64).to_bits().to_le_bytes());
     }
 }

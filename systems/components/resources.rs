@@ -166,7 +166,13 @@ impl Model {
         phi: &[f64; crate::model::rbf::NF],
         rng: &mut Xoshiro256PlusPlus,
     ) -> (Action, [f64; 2]) {
-        let out = expert.output(phi);
+        self.perturb(expert.output(phi), rng)
+    }
+
+    /// The noisy action around noise-free outputs `out` (q₁ then q₂ drawn
+    /// from `rng`) and the move it commands, as [`Model::explore`].
+    #[inline]
+    pub fn perturb(&self, out: [f64; 2], rng: &mut Xoshiro256PlusPlus) -> (Action, [f64; 2]) {
         let q0 = uniform_in(rng, -self.noise, self.noise);
         let q1 = uniform_in(rng, -self.noise, self.noise);
         let noisy = [(out[0] + q0).clamp(0.0, 1.0), (out[1] + q1).clamp(0.0, 1.0)];

@@ -24,7 +24,9 @@ use crate::params::PredictorSignal;
 /// need their postures).
 pub(super) fn frozen(model: &Model, signals: &Signals, r: &Replica<'_>) -> bool {
     let task = r.trial.task as usize;
-    let zero = |xs: &[f64]| xs.iter().all(|x| x.to_bits() == 0);
+    // An OR of all the bits (no early exit: it runs in vectors), 0 exactly
+    // when every value is +0.0.
+    let zero = |xs: &[f64]| xs.iter().fold(0, |bits, x| bits | x.to_bits()) == 0;
     let e = &r.experts.0[task];
     model.unreachable[task]
         && r.trace.is_none()
@@ -49,10 +51,12 @@ pub(super) fn fast_forward(model: &Model, r: &mut Replica<'_>, moves: u64) -> u6
     // The posture before the trial's latest move that did not end it, and
     // that move: sap-td's pending input.
     let mut waited = None;
+    // The expert's weights are +0.0, so its dot products with φ(s) are +0.0
+    // for any φ (those with zero features are the same bits), and nothing
+    // here changes them: its outputs are the same at every move.
+    let out = expert.output(&[0.0; NF]);
     for _ in 0..n {
-        // The expert's weights are +0.0, so its dot products with φ(s) are
-        // +0.0 for any φ: those with zero features are the same bits.
-        let (action, step) = model.explore(expert, &[0.0; NF], &mut r.streams.train);
+        let (action, step) = model.perturb(out, &mut r.streams.train);
         let before = angles;
         model.geometry.apply_move(&mut angles, step);
         let ended = t.moves + 1 >= model.max_moves;

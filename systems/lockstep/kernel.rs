@@ -137,10 +137,13 @@ fn dot_xi<V: Lane>(a: &[F8], phi: Grid, psi: Grid) -> V {
 /// others keep their bits; `None`: every lane). The others add −0.0, which
 /// leaves every value's bits as they are (x + −0.0 = x, −0.0 included), so
 /// every lane is stored in full: no masked store (AVX2's `vmaskmovpd` is
-/// microcoded on AMD Zen 2/3).
+/// microcoded on AMD Zen 2/3). Returns the sum of the values stored, in any
+/// order: finite only if every one is (see [`Packet::expert_sum`]; the adds
+/// are idle pipes in a loop bound by its stores, and dead code where unused).
 #[inline(always)]
-fn axpy<V: Lane>(y: &mut [F8], c: V, g: Grid, m: Option<V::Mask>) {
+fn axpy<V: Lane>(y: &mut [F8], c: V, g: Grid, m: Option<V::Mask>) -> V {
     let none = V::splat(-0.0);
+    let mut sum = V::splat(0.0);
     for i in 0..GRID {
         let x = V::load(&g.x[i]);
         for j in 0..GRID {
@@ -150,35 +153,53 @@ fn axpy<V: Lane>(y: &mut [F8], c: V, g: Grid, m: Option<V::Mask>) {
                 Some(m) => V::select(m, step, none),
                 None => step,
             };
-            (V::load(yi) + step).store(yi);
+            let v = V::load(yi) + step;
+            v.store(yi);
+            sum = sum + v;
         }
     }
+    sum
 }
 
 /// The TD update of the selected expert, in every lane: critic += c_v · φ,
-/// actor_j += c_j · φ (three `lanes::axpy`, one walk over φ).
+/// actor_j += c_j · φ (three `lanes::axpy`, one walk over φ). Returns the
+/// sum of the weights it stores, as [`axpy`].
 #[inline(always)]
-fn td_update<V: Lane>(critic: &mut [F8; NF], actor: &mut [[F8; NF]; 2], cv: V, ca: [V; 2], phi: Grid) {
+fn td_update<V: Lane>(critic: &mut [F8; NF], actor: &mut [[F8; NF]; 2], cv: V, ca: [V; 2], phi: Grid) -> V {
+    let mut sums = [V::splat(0.0); 3];
     for i in 0..GRID {
         let x = V::load(&phi.x[i]);
         for j in 0..GRID {
             let f = i * GRID + j;
             let g = x * V::load(&phi.y[j]);
-            (V::load(&critic[f]) + cv * g).store(&mut critic[f]);
-            (V::load(&actor[0][f]) + ca[0] * g).store(&mut actor[0][f]);
-            (V::load(&actor[1][f]) + ca[1] * g).store(&mut actor[1][f]);
+            let v = [
+                V::load(&critic[f]) + cv * g,
+                V::load(&actor[0][f]) + ca[0] * g,
+                V::load(&actor[1][f]) + ca[1] * g,
+            ];
+            v[0].store(&mut critic[f]);
+            v[1].store(&mut actor[0][f]);
+            v[2].store(&mut actor[1][f]);
+            for k in 0..3 {
+                sums[k] = sums[k] + v[k];
+            }
         }
     }
+    (sums[0] + sums[1]) + sums[2]
 }
 
-/// y += c · x in the lanes of `m` only, x stored; the others add −0.0 (see
-/// [`axpy`]).
+/// y += c · x in the lanes of `m` only, x stored; the others add −0.0.
+/// Returns the sum of the values stored (see [`axpy`]).
 #[inline(always)]
-fn axpy_masked<V: Lane>(y: &mut [F8], c: V, x: &[F8], m: V::Mask) {
+fn axpy_masked<V: Lane>(y: &mut [F8], c: V, x: &[F8], m: V::Mask) -> V {
     let none = V::splat(-0.0);
+    let mut sum = V::splat(0.0);
     for (yi, xi) in y.iter_mut().zip(x) {
-        (V::load(yi) + V::select(m, c * V::load(xi), none)).store(yi);
+        let v = V::load(yi) + V::select(m, c * V::load(xi), none);
+        v.store(yi);
+        sum = sum + v;
     }
+    sum
 }
 
 /// The factors of an RBF grid's features at (x, y), into `gx` and `gy`.
@@ -295,13 +316,15 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
     let next_value = V::select(V::mask(terminal), zero, dot::<V>(&p.critic, phi_next));
     let reward = V::select(V::mask(touched), one, zero);
     let delta = reward + V::splat(m.rates.gamma) * next_value - V::load(&p.value);
-    let mut ca = [zero; 2];
+    let (mut ca, mut bias) = ([zero; 2], [zero; 2]);
     for j in 0..2 {
         let o = out[j];
         ca[j] = V::splat(m.rates.actor) * delta * (noisy[j] - o) * o * (one - o);
-        (V::load(&p.bias[j]) + ca[j]).store(&mut p.bias[j]);
+        bias[j] = V::load(&p.bias[j]) + ca[j];
+        bias[j].store(&mut p.bias[j]);
     }
-    td_update(&mut p.critic, &mut p.actor, V::splat(m.rates.critic) * delta, ca, phi);
+    let sum = td_update(&mut p.critic, &mut p.actor, V::splat(m.rates.critic) * delta, ca, phi);
+    (sum + (bias[0] + bias[1])).store(&mut p.expert_sum);
     next_value.store(&mut p.value);
 
     // The condition's predictor (and the readings of docs/model.md §4).
@@ -314,11 +337,12 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
             let y = dot::<V>(&p.w, x);
             let d = if m.trial_target { zero } else { outcome } - y;
             let lr = V::load(&p.lr);
-            axpy(&mut p.w[..NF], lr * d, x, None);
+            let mut sum = axpy(&mut p.w[..NF], lr * d, x, None);
             if m.trial_target {
                 trace_add::<V>(&mut p.trace[..NF], x, first);
-                axpy_masked(&mut p.w[..NF], lr, &p.trace[..NF], V::mask(touched));
+                sum = axpy_masked(&mut p.w[..NF], lr, &p.trace[..NF], V::mask(touched));
             }
+            sum.store(&mut p.row_sum);
             signal(m, &mut p.error, &mut p.prediction, first, y, Some(d));
         }
         MovePredictor::SpTd => {
@@ -329,7 +353,7 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
             let target = V::select(c, outcome, V::splat(m.predictor_gamma) * y_next);
             V::blend_store(!c, y_next, &mut p.y);
             let d = target - y;
-            axpy(&mut p.w[..NF], V::load(&p.lr) * d, phi, None);
+            axpy(&mut p.w[..NF], V::load(&p.lr) * d, phi, None).store(&mut p.row_sum);
             signal(m, &mut p.error, &mut p.prediction, first, y, Some(d));
         }
         MovePredictor::Sap => {
@@ -339,14 +363,14 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
             let d = if m.trial_target { zero } else { outcome } - y;
             let lr = V::load(&p.lr);
             let (w_phi, w_psi) = p.w.split_at_mut(NF);
-            axpy(w_phi, lr * d, phi, None);
-            axpy(w_psi, lr * d, psi, None);
+            let mut sum = axpy(w_phi, lr * d, phi, None) + axpy(w_psi, lr * d, psi, None);
             if m.trial_target {
                 let (t_phi, t_psi) = p.trace.split_at_mut(NF);
                 trace_add::<V>(t_phi, phi, first);
                 trace_add::<V>(t_psi, psi, first);
-                axpy_masked(&mut p.w, lr, &p.trace, V::mask(touched));
+                sum = axpy_masked(&mut p.w, lr, &p.trace, V::mask(touched));
             }
+            sum.store(&mut p.row_sum);
             signal(m, &mut p.error, &mut p.prediction, first, y, Some(d));
         }
         MovePredictor::SapTd => sap_td(p, m, step, outcome, contact, ended),
@@ -398,10 +422,10 @@ fn sap_td<V: Lane>(p: &mut Packet, m: &Model, step: [V; 2], outcome: V, contact:
     let c = lr * d;
     let learn = contact | ended;
     if learn != 0 {
+        // Every ended lane learns here, the row's last write of the move.
         let mask = Some(V::mask(learn));
         let (w_phi, w_psi) = p.w.split_at_mut(NF);
-        axpy(w_phi, c, phi, mask);
-        axpy(w_psi, c, psi, mask);
+        (axpy(w_phi, c, phi, mask) + axpy(w_psi, c, psi, mask)).store(&mut p.row_sum);
     }
     // The lanes that wait keep ξ for the next move's update.
     let wait = p.active & !learn;

@@ -8,7 +8,7 @@ use crate::components::{
     SpPredictor, SpTdPredictor, Streams, TpPiPredictor, TpPredictor, TrialState, TrialTrace,
 };
 use crate::model::rbf::{GRID, NF};
-use crate::simd::{F8, L};
+use crate::simd::{F8, Isa, L};
 use bevy_ecs::entity::Entity;
 use bevy_ecs::world::Mut;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -106,6 +106,16 @@ pub struct Packet {
     /// The selected task's predictor weights (the first NF for `sp`, `sp-td`;
     /// resident with the expert).
     pub w: [F8; NXI],
+    /// The sum of the working expert's weights as the latest move stored
+    /// them, in no particular order: a witness of their finiteness (a sum
+    /// with a NaN or an infinity in it is not finite, and once not finite
+    /// no finite term brings it back, so a finite sum proves every weight
+    /// finite; only an overflow of finite weights makes a false alarm, which
+    /// the exact pass settles, [`Packet::expert_finite`]).
+    pub expert_sum: F8,
+    /// The same witness of the predictor row, written by the latest move
+    /// that wrote the row (every move of a lane whose trial ends with it).
+    pub row_sum: F8,
     /// `sap-td`: the input of the previous move.
     pub pending: [F8; NXI],
     /// `sap-td`: y of the previous move.
@@ -163,6 +173,8 @@ impl Packet {
             bias: [zero; 2],
             lr: zero,
             w: [zero; NXI],
+            expert_sum: zero,
+            row_sum: zero,
             pending: [zero; NXI],
             pending_y: zero,
             has_pending: 0,
@@ -352,12 +364,27 @@ impl Packet {
         self.resident &= !(1 << i);
     }
 
+    /// The lanes of `lanes` whose working expert is all finite, as
+    /// `Expert::is_finite`, after the latest move: those whose
+    /// [`Packet::expert_sum`] is finite, or, if any lane's is not, the exact
+    /// pass over every weight (`kernel::finite_on`).
+    pub fn expert_finite(&self, isa: Isa, lanes: u8) -> u8 {
+        let proven = (0..L).fold(0u8, |b, i| b | u8::from(self.expert_sum.0[i].is_finite()) << i);
+        if lanes & !proven == 0 { proven } else { super::kernel::finite_on(isa, self) }
+    }
+
+    /// Whether lane `i`'s predictor row (the first NF weights for `sp` and
+    /// `sp-td`, NXI for `sap` and `sap-td`) is all finite after a move that
+    /// ended its trial: its [`Packet::row_sum`] is finite, or else
+    /// [`Packet::row_finite`] says so.
+    pub fn row_finite_after_end(&self, i: usize) -> bool {
+        self.row_sum.0[i].is_finite() || self.row_finite(i)
+    }
+
     /// Whether lane `i`'s predictor row (the first NF weights for `sp` and
     /// `sp-td`, NXI for `sap` and `sap-td`) is all finite, as
     /// `lanes::all_finite` of the row; true without a per-move predictor. A
-    /// scalar walk of the one lane: a vector pass over every lane's row at
-    /// every move a lane ends, as for the expert, made `sap-td` 15% slower
-    /// (0.65 → 0.55 M moves per CPU-second, three alternating rounds).
+    /// scalar walk of the one lane.
     pub fn row_finite(&self, i: usize) -> bool {
         let len = match self.kind {
             MovePredictor::None => 0,
@@ -409,7 +436,7 @@ impl Packet {
         }
         r.competence.moves_done = self.moves_done[i];
         r.streams.train = self.rng[i].clone();
-        if t.ended && !self.row_finite(i) {
+        if t.ended && !self.row_finite_after_end(i) {
             t.fault = Some(Fault::Predictor(task as u8));
         }
         if let Some(p) = &mut r.sp_td {

@@ -140,6 +140,50 @@ fn lockstep_finds_the_reference_predictor_faults() {
     assert!(faults.iter().all(|&n| n > 0), "predictor faults of sp, sap, sp-td, sap-td: {faults:?}");
 }
 
+/// Experts that overflow (η_c = 1e300): a replication stops on the same
+/// trial with the same fault in both forms, found through the witness sums
+/// of the kernel (`Packet::expert_sum`, `Packet::row_sum`); random initial
+/// weights, so every replication faults in its first trial, some by their
+/// expert.
+#[test]
+fn lockstep_finds_the_reference_expert_faults() {
+    use crate::components::{Competence, Fault};
+    let mut p = Params::default();
+    p.expert.critic_lr = 1e300;
+    p.expert.init_half_width = 0.3;
+    p.evaluation.every = 5;
+    let model = Model::new(&p);
+    compare(&model, &[1, 7, 64, 3], 19);
+    let mut w = world(&model, 19, 0.05);
+    crate::lockstep::run_burst(&mut w, &mut build_burst_schedule(), 2000);
+    let faults: Vec<_> = w.query::<&Competence>().iter(&w).map(|c| c.fault.map(|(_, f)| f)).collect();
+    let experts = faults.iter().filter(|f| matches!(f, Some(Fault::Expert(_)))).count();
+    assert!(faults.iter().all(Option::is_some) && experts > 0, "{faults:?}");
+}
+
+/// The witness sums decide only what they prove: a finite sum proves a
+/// lane finite; a lane whose sum is not finite (an overflow of finite
+/// weights, or a NaN) gets the exact pass's answer, under every
+/// instruction set.
+#[test]
+fn a_witness_sum_that_overflows_falls_back_to_the_exact_pass() {
+    use super::packet::{MovePredictor, Packet};
+    let mut p = Packet::new(MovePredictor::Sap);
+    for x in p.critic.iter_mut().chain(p.actor.as_flattened_mut()).chain(&mut p.w) {
+        x.0 = [f64::MAX; 8];
+    }
+    p.expert_sum.0 = [f64::INFINITY, 1.0, f64::NAN, 1.0, 1.0, f64::INFINITY, 1.0, 1.0];
+    p.row_sum.0 = p.expert_sum.0;
+    p.critic[7].0[2] = f64::NAN;
+    p.w[150].0[5] = f64::NEG_INFINITY;
+    for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
+        assert_eq!(p.expert_finite(isa, 0xFF), !(1u8 << 2), "{isa:?}");
+        assert_eq!(p.expert_finite(isa, 0b1101_1010), 0b1101_1010, "{isa:?}: only proven lanes asked");
+    }
+    let rows = (0..8).filter(|&i| p.row_finite_after_end(i)).fold(0u8, |b, i| b | 1 << i);
+    assert_eq!(rows, !(1u8 << 5));
+}
+
 /// `kernel::finite` finds a NaN or an infinity in any weight of any lane's
 /// working expert, and only in that lane, under every instruction set; and
 /// `Packet::row_finite` in a lane's predictor row (the first NF weights for
