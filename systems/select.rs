@@ -40,6 +40,7 @@ pub fn select(
                     &mut outbox,
                     selector,
                     &mut streams,
+                    true,
                 );
                 let task = trial.task as usize;
                 trial.value = experts.0[task].value(&trial.phi);
@@ -49,8 +50,10 @@ pub fn select(
 }
 
 /// Starts the next trial of one replication between trials: task, start
-/// posture, φ(s₀); the caller sets V(s₀) from the selected expert (the
-/// component's, or in the lockstep form the lane's when it is newer).
+/// posture, φ(s₀) (a fixed start's only with `fixed_phi`: the lockstep form
+/// reads the model's and writes the component's when it copies a lane back);
+/// the caller sets V(s₀) from the selected expert (the component's, or in
+/// the lockstep form the lane's when it is newer).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn select_one(
     model: &Model,
@@ -61,6 +64,7 @@ pub(crate) fn select_one(
     outbox: &mut Outbox,
     selector: &Selector,
     streams: &mut Streams,
+    fixed_phi: bool,
 ) {
     let n = model.n_tasks;
     let task = match selector.rule {
@@ -76,7 +80,9 @@ pub(crate) fn select_one(
     if model.start == StartPosture::Fixed {
         let s = &model.start_state;
         *arm = Arm { angles, elbow: s.elbow, hand: s.hand };
-        trial.phi = s.phi;
+        if fixed_phi {
+            trial.phi = s.phi;
+        }
     } else {
         let (elbow, hand) = model.geometry.forward(angles);
         *arm = Arm { angles, elbow, hand };

@@ -29,6 +29,7 @@ use crate::components::{
     SpTdPredictor, Streams, TpPiPredictor, TpPredictor, TrialPhase, TrialState, TrialTrace,
 };
 use crate::evaluate::evaluate_one;
+use crate::params::StartPosture;
 use crate::records::MoveRecord;
 use crate::select::select_one;
 use crate::simd::{Isa, L};
@@ -300,13 +301,18 @@ fn between(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals
             &mut r.outbox,
             &r.selector,
             &mut r.streams,
+            false,
         );
+        // A fixed start's φ(s₀) is the model's; the component's is written
+        // when the lane is copied back (`Packet::store_phi`) or by a frozen
+        // trial's end.
+        let phi = if model.start == StartPosture::Fixed { &model.start_state.phi } else { &r.trial.phi };
         let task = r.trial.task as usize;
         r.trial.value = if bit(p.resident, i) && p.task[i] == task {
             // The resident expert, newer than its component.
-            p.value_of(i, &r.trial.phi)
+            p.value_of(i, phi)
         } else {
-            r.experts.0[task].value(&r.trial.phi)
+            r.experts.0[task].value(phi)
         };
     }
 }
