@@ -9,7 +9,7 @@
 //! Not a criterion bench: it prints one table. The world holds
 //! `IMSIM_BENCH_REPLICATIONS` replications (default 100,000) of each
 //! condition in `IMSIM_BENCH_CONDITIONS` (comma-separated, default all),
-//! built one after the other, then advanced 2 bursts of 64 moves (training moves only,
+//! built one after the other, then advanced 2 bursts of 256 moves (training moves only,
 //! `common::training_model`); run it under `/usr/bin/time -v` with one
 //! condition for the peak RSS of that world.
 

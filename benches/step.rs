@@ -1,4 +1,4 @@
-//! Arm-moves per second of one burst (`Batch::advance(BURST)`: 64 moves of
+//! Arm-moves per second of one burst (`Batch::advance(BURST)`: 256 moves of
 //! every replication of one warm world, chunk by chunk), per condition and
 //! world size, and the per-move cost against the world size (the cache curve).
 //!

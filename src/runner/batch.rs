@@ -125,8 +125,13 @@ pub struct Outcome {
 pub const CHUNK: usize = 64;
 
 /// Moves a chunk makes in a row before the next chunk's turn in
-/// [`Batch::advance`] (its working set stays in cache across them).
-pub const BURST: u64 = 64;
+/// [`Batch::advance`] (its working set stays in cache across them). The
+/// copies of each replication into and out of the lanes at a burst's edges,
+/// and the lanes left idle as a packet's queue runs dry, come once a burst:
+/// 256 moves took 6% less CPU than 64 in the experiment (issue 22,
+/// docs/performance.md). Records wait in the outboxes for a burst's end, so
+/// a recording replication holds up to a burst's trials' records.
+pub const BURST: u64 = 256;
 
 /// Many replications stepped in lockstep. They live in chunks of
 /// [`CHUNK`] replications, one bevy world each, so that the working set of

@@ -9,7 +9,7 @@ use crate::model::kinematics::DEG;
 use crate::model::random::{uniform, uniform_in};
 use crate::model::rbf::{GRID, NF, Rbf2};
 use crate::params::PredictorSignal;
-use crate::simd::{F8, L, Lane, exp, sincos};
+use crate::simd::{F8, Isa, L, Lane, exp, sincos};
 
 /// The features of a 10×10 RBF grid from its two 1-D Gaussians: element
 /// f = i·GRID + j is x_i · y_j, the one multiplication of
@@ -515,4 +515,13 @@ fn finite<V: Lane>(p: &Packet) -> u8 {
 crate::simd::lanes_entry! {
     /// See [`finite`], on the instruction set `isa`.
     pub(super) fn finite_on(p: &Packet) -> u8 = finite;
+}
+
+/// The lanes of `lanes` whose working expert is all finite, as
+/// `Expert::is_finite`, after the latest move: those whose
+/// [`Packet::expert_sum`] is finite, or, if any lane's is not, the exact
+/// pass over every weight ([`finite_on`]).
+pub(super) fn expert_finite(isa: Isa, p: &Packet, lanes: u8) -> u8 {
+    let proven = (0..L).fold(0u8, |b, i| b | u8::from(p.expert_sum.0[i].is_finite()) << i);
+    if lanes & !proven == 0 { proven } else { finite_on(isa, p) }
 }

@@ -334,7 +334,7 @@ fn end_trials(
     let due = p.active & (p.record | p.ended | !p.moves_left());
     // Every ended lane's expert as the move left it.
     let ended = p.active & p.ended;
-    let finite = if ended != 0 { p.expert_finite(isa, ended) } else { 0 };
+    let finite = if ended != 0 { kernel::expert_finite(isa, p, ended) } else { 0 };
     for i in (0..L).filter(|&i| bit(due, i)) {
         end_lane(p, i, q, model, signals, bit(finite, i), isa);
         if !bit(p.active, i) {

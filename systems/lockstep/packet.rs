@@ -8,7 +8,7 @@ use crate::components::{
     SpPredictor, SpTdPredictor, Streams, TpPiPredictor, TpPredictor, TrialState, TrialTrace,
 };
 use crate::model::rbf::{GRID, NF};
-use crate::simd::{F8, Isa, L};
+use crate::simd::{F8, L};
 use bevy_ecs::entity::Entity;
 use bevy_ecs::world::Mut;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -111,7 +111,7 @@ pub struct Packet {
     /// with a NaN or an infinity in it is not finite, and once not finite
     /// no finite term brings it back, so a finite sum proves every weight
     /// finite; only an overflow of finite weights makes a false alarm, which
-    /// the exact pass settles, [`Packet::expert_finite`]).
+    /// the exact pass settles, `kernel::expert_finite`).
     pub expert_sum: F8,
     /// The same witness of the predictor row, written by the latest move
     /// that wrote the row (every move of a lane whose trial ends with it).
@@ -362,15 +362,6 @@ impl Packet {
             get(&self.w, i, row);
         }
         self.resident &= !(1 << i);
-    }
-
-    /// The lanes of `lanes` whose working expert is all finite, as
-    /// `Expert::is_finite`, after the latest move: those whose
-    /// [`Packet::expert_sum`] is finite, or, if any lane's is not, the exact
-    /// pass over every weight (`kernel::finite_on`).
-    pub fn expert_finite(&self, isa: Isa, lanes: u8) -> u8 {
-        let proven = (0..L).fold(0u8, |b, i| b | u8::from(self.expert_sum.0[i].is_finite()) << i);
-        if lanes & !proven == 0 { proven } else { super::kernel::finite_on(isa, self) }
     }
 
     /// Whether lane `i`'s predictor row (the first NF weights for `sp` and

@@ -177,8 +177,12 @@ fn a_witness_sum_that_overflows_falls_back_to_the_exact_pass() {
     p.critic[7].0[2] = f64::NAN;
     p.w[150].0[5] = f64::NEG_INFINITY;
     for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
-        assert_eq!(p.expert_finite(isa, 0xFF), !(1u8 << 2), "{isa:?}");
-        assert_eq!(p.expert_finite(isa, 0b1101_1010), 0b1101_1010, "{isa:?}: only proven lanes asked");
+        assert_eq!(super::kernel::expert_finite(isa, &p, 0xFF), !(1u8 << 2), "{isa:?}");
+        assert_eq!(
+            super::kernel::expert_finite(isa, &p, 0b1101_1010),
+            0b1101_1010,
+            "{isa:?}: only proven lanes asked"
+        );
     }
     let rows = (0..8).filter(|&i| p.row_finite_after_end(i)).fold(0u8, |b, i| b | 1 << i);
     assert_eq!(rows, !(1u8 << 5));
