@@ -121,16 +121,46 @@ fn dot_of<V: Lane, const E: usize>(a: &[F8], phi: Grid, psi: Option<Grid>) -> V 
     (((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))) + tail
 }
 
-/// `lanes::dot(a, φ)` in every lane, φ given by its factors.
+/// `lanes::dot(a, φ)` in every lane, φ given by its factors: a call of
+/// [`dot_on`], so the unrolled passes are one copy in the instruction
+/// cache however many dots a move makes (inlined, the path of one `tp`
+/// move was ≈ 24 KB of code).
 #[inline(always)]
 pub(super) fn dot<V: Lane>(a: &[F8], phi: Grid) -> V {
-    dot_of::<V, { NF / 8 * 8 }>(a, phi, None)
+    V::load(&dot_on(V::ISA, a, phi))
 }
 
-/// `lanes::dot(a, ξ)` in every lane for ξ = [φ; ψ], both given by factors.
+/// `lanes::dot(a, ξ)` in every lane for ξ = [φ; ψ], both given by factors,
+/// a call of [`dot_xi_on`] as [`dot`] is.
 #[inline(always)]
 fn dot_xi<V: Lane>(a: &[F8], phi: Grid, psi: Grid) -> V {
-    dot_of::<V, { NXI / 8 * 8 }>(a, phi, Some(psi))
+    V::load(&dot_xi_on(V::ISA, a, phi, psi))
+}
+
+/// [`dot`]'s passes.
+#[inline(always)]
+fn dot_phi<V: Lane>(a: &[F8], phi: Grid) -> F8 {
+    let mut out = F8::default();
+    dot_of::<V, { NF / 8 * 8 }>(a, phi, None).store(&mut out);
+    out
+}
+
+/// [`dot_xi`]'s passes.
+#[inline(always)]
+fn dot_phi_psi<V: Lane>(a: &[F8], phi: Grid, psi: Grid) -> F8 {
+    let mut out = F8::default();
+    dot_of::<V, { NXI / 8 * 8 }>(a, phi, Some(psi)).store(&mut out);
+    out
+}
+
+crate::simd::lanes_entry! {
+    /// `lanes::dot(a, φ)` in every lane on the instruction set `isa`.
+    fn dot_on(a: &[F8], phi: Grid) -> F8 = dot_phi;
+}
+
+crate::simd::lanes_entry! {
+    /// `lanes::dot(a, [φ; ψ])` in every lane on the instruction set `isa`.
+    fn dot_xi_on(a: &[F8], phi: Grid, psi: Grid) -> F8 = dot_phi_psi;
 }
 
 /// `lanes::axpy` in every lane, y += c · g, in the lanes of `m` only (the
@@ -205,11 +235,8 @@ fn axpy_masked<V: Lane>(y: &mut [F8], c: V, x: &[F8], m: V::Mask) -> V {
 /// The factors of an RBF grid's features at (x, y), into `gx` and `gy`.
 #[inline(always)]
 pub(super) fn factors<V: Lane>(rbf: &Rbf2, x: V, y: V, gx: &mut [F8; GRID], gy: &mut [F8; GRID]) {
-    let (a, b) = (rbf.first.eval_lanes(x), rbf.second.eval_lanes(y));
-    for i in 0..GRID {
-        a[i].store(&mut gx[i]);
-        b[i].store(&mut gy[i]);
-    }
+    rbf.first.eval_lanes_into(x, gx);
+    rbf.second.eval_lanes_into(y, gy);
 }
 
 /// The logistic 1 / (1 + e⁻ˣ).

@@ -12,7 +12,7 @@
 //! multiplication in a fixed order, so the result is as portable as libm's;
 //! it agrees with ten direct exponentials to a few ulps (tested below).
 
-use crate::simd::{Lane, exp};
+use crate::simd::{F8, Lane, exp};
 
 /// Centres per input dimension.
 pub const GRID: usize = 10;
@@ -77,11 +77,15 @@ impl Rbf1 {
 }
 
 impl Rbf1 {
-    /// [`Rbf1::eval`] in every lane: the same IEEE operations per lane. The
-    /// nearest centre k differs per lane, so both recurrences run the whole
-    /// grid from g_k, and each output picks its term by a select on k.
+    /// [`Rbf1::eval`] in every lane, into `out`: the same IEEE operations
+    /// per lane. The nearest centre k differs per lane, so both recurrences
+    /// run the whole grid from g_k, into a window w[9 + t] = g_{k+t},
+    /// t = −9..9; output i is w[9 + i − k], the window shifted down by k in
+    /// each lane: one stage of selects per bit of k (8, 4, 2, 1), 45 selects
+    /// (picking each output by a select per candidate k took 90). Selects
+    /// only move bits, so this is exact.
     #[inline(always)]
-    pub(crate) fn eval_lanes<V: Lane>(&self, x: V) -> [V; GRID] {
+    pub(crate) fn eval_lanes_into<V: Lane>(&self, x: V, out: &mut [F8; GRID]) {
         let top = V::splat((GRID - 1) as f64);
         let y = ((x - V::splat(self.lo)) / V::splat(self.step)).clamp(V::splat(0.0), top);
         // y ≤ 9, so ⌊y + ½⌋ ≤ 9: the scalar code's `min` never binds.
@@ -91,30 +95,31 @@ impl Rbf1 {
         let gk = exp(-(d * d) * V::splat(self.inv_two_var));
         let up = exp(d * V::splat(self.ratio_rate));
         let down = V::splat(1.0) / up;
-        let (mut above, mut below) = ([gk; GRID], [gk; GRID]);
+        let mut w = [gk; 2 * GRID - 1];
         let (mut acc_up, mut acc_down) = (gk, gk);
         for m in 1..GRID {
             acc_up = acc_up * up;
-            above[m] = acc_up * V::splat(self.falloff[m]);
+            w[GRID - 1 + m] = acc_up * V::splat(self.falloff[m]);
             acc_down = acc_down * down;
-            below[m] = acc_down * V::splat(self.falloff[m]);
+            w[GRID - 1 - m] = acc_down * V::splat(self.falloff[m]);
         }
-        // Plain loops, no closures: a closure would not inherit the target
-        // features of the caller, and every lane operation in it would be a call.
-        let mut at = [k.eq(V::splat(0.0)); GRID];
-        for (c, m) in at.iter_mut().enumerate().skip(1) {
-            *m = k.eq(V::splat(c as f64));
-        }
-        let mut g = [gk; GRID];
-        for (i, gi) in g.iter_mut().enumerate() {
-            let mut v = above[i];
-            for c in 1..GRID {
-                let term = if i >= c { above[i - c] } else { below[c - i] };
-                v = V::select(at[c], term, v);
+        // Stage s moves w[j − s] to w[j] in the lanes whose k has bit s, for
+        // the j read later: 10 − s..18, the outputs' 9..18 less the shifts
+        // still to come (at most s − 1). A lane with bit s set reads j ≥ s
+        // only: no k ≤ 9 reads before the window. A NaN input's k has no bit
+        // set (`le` is false), so it reads as centre 0, as the scalar code's
+        // truncating cast of NaN does.
+        let mut rest = k;
+        for s in [8, 4, 2, 1] {
+            let bit = V::splat(s as f64).le(rest);
+            rest = V::select(bit, rest - V::splat(s as f64), rest);
+            for j in (s.max(GRID - s)..2 * GRID - 1).rev() {
+                w[j] = V::select(bit, w[j - s], w[j]);
             }
-            *gi = v;
         }
-        g
+        for (i, o) in out.iter_mut().enumerate() {
+            w[GRID - 1 + i].store(o);
+        }
     }
 }
 
@@ -150,6 +155,49 @@ impl Rbf2 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::simd::{Isa, L};
+
+    #[inline(always)]
+    fn eval_f8<V: Lane>(r: &Rbf1, x: &F8) -> [F8; GRID] {
+        let mut out = [F8::default(); GRID];
+        r.eval_lanes_into(V::load(x), &mut out);
+        out
+    }
+
+    crate::simd::lanes_entry! {
+        /// `Rbf1::eval_lanes_into` on `isa`.
+        fn eval_on(r: &Rbf1, x: &F8) -> [F8; GRID] = eval_f8;
+    }
+
+    /// Every lane of the lane form is the scalar `eval`'s bits (a NaN
+    /// input: NaN outputs), under every instruction set, for inputs at and
+    /// between every centre, beyond both ends, infinite and NaN: each lane
+    /// of a call its own nearest centre.
+    #[test]
+    fn the_lane_form_is_the_scalar_one_in_every_lane() {
+        let r = Rbf1::new(0.0, 180.0, 7.0);
+        let mut xs: Vec<f64> = (-40..=440).map(|s| s as f64 * 0.5 - 5.0).collect();
+        xs.extend(r.centres);
+        xs.extend([f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1e300, 1e300, 89.99999999999999]);
+        for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
+            for (c, chunk) in xs.chunks(L).enumerate() {
+                // Lanes in a different order each call.
+                let x = F8(core::array::from_fn(|l| chunk[(l * 3 + c) % chunk.len()]));
+                let lanes = eval_on(isa, &r, &x);
+                for l in 0..L {
+                    let scalar = r.eval(x.0[l]);
+                    for i in 0..GRID {
+                        let (a, b) = (lanes[i].0[l], scalar[i]);
+                        assert!(
+                            a.to_bits() == b.to_bits() || a.is_nan() && b.is_nan(),
+                            "{isa:?} x = {} g{i}: {a} vs {b}",
+                            x.0[l]
+                        );
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn centres_span_the_range() {

@@ -80,6 +80,10 @@ pub trait Lane:
     /// register (AVX2's two, SSE2's four) do not fit and spill to the stack.
     const SUMS: usize;
 
+    /// The instruction set this type's operations are: a kernel generic
+    /// over the lane type calls another entry point on it.
+    const ISA: Isa;
+
     /// `x` in every lane.
     fn splat(x: f64) -> Self;
     /// Loads eight lanes.
@@ -150,11 +154,13 @@ macro_rules! lanes_entry {
         $vis fn $name(isa: $crate::simd::Isa, $($a: $t),*) $(-> $r)? {
             #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx512f")]
+            #[inline(never)]
             fn avx512($($a: $t),*) $(-> $r)? {
                 $generic::<$crate::simd::Avx512>($($a),*)
             }
             #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx2")]
+            #[inline(never)]
             fn avx2($($a: $t),*) $(-> $r)? {
                 $generic::<$crate::simd::Avx2>($($a),*)
             }

@@ -1,7 +1,7 @@
 //! The portable lane type: eight f64 in an array, every operation a loop of
 //! scalar IEEE operations (for targets without a hand-written instruction set).
 
-use super::{F8, L, Lane};
+use super::{F8, Isa, L, Lane};
 use core::ops::{Add, Div, Mul, Neg, Sub};
 
 /// Eight lanes as a plain array.
@@ -90,6 +90,7 @@ impl Lane for Portable {
     type Mask = Bits;
     // 4 × 4 of aarch64's 32 128-bit registers.
     const SUMS: usize = 4;
+    const ISA: Isa = Isa::Portable;
 
     #[inline(always)]
     fn splat(x: f64) -> Self {

@@ -14,7 +14,7 @@
 //! every lane operation would become a call. `each!` spells the registers
 //! out instead.
 
-use super::{F8, Lane};
+use super::{F8, Isa, Lane};
 use core::arch::x86_64::*;
 use core::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
@@ -100,6 +100,7 @@ impl Lane for Avx512 {
     type Mask = u8;
     // 8 of 32 zmm registers.
     const SUMS: usize = 8;
+    const ISA: Isa = Isa::Avx512;
 
     #[inline(always)]
     fn splat(x: f64) -> Self {
@@ -212,6 +213,7 @@ impl Lane for Avx2 {
     type Mask = Mask256;
     // 4 × 2 of 16 ymm registers.
     const SUMS: usize = 4;
+    const ISA: Isa = Isa::Avx2;
 
     #[inline(always)]
     fn splat(x: f64) -> Self {
@@ -327,6 +329,7 @@ impl Lane for Sse2 {
     type Mask = Mask128;
     // 2 × 4 of 16 xmm registers.
     const SUMS: usize = 2;
+    const ISA: Isa = Isa::Sse2;
 
     #[inline(always)]
     fn splat(x: f64) -> Self {
