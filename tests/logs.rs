@@ -86,11 +86,12 @@ fn steps_run(name: &str) -> (Params, Vec<ReplicationInit>, History, Vec<PathBuf>
     (params, inits, history, paths)
 }
 
-#[test]
-fn every_message_validates_against_its_channels_schema() {
-    let (_, _, _, paths) = steps_run("logs-schemas");
+/// Validates every message of the logs at `paths` against its channel's
+/// schema (JSON schema, or protobuf descriptor and exact re-encoding);
+/// returns the messages per topic.
+fn validate_logs(paths: &[PathBuf]) -> BTreeMap<String, usize> {
     let mut checked: BTreeMap<String, usize> = BTreeMap::new();
-    for path in &paths {
+    for path in paths {
         let bytes = std::fs::read(path).unwrap();
         let mut validators = BTreeMap::new();
         for m in mcap::MessageStream::new(&bytes).unwrap() {
@@ -135,6 +136,13 @@ fn every_message_validates_against_its_channels_schema() {
             *checked.entry(m.channel.topic.clone()).or_default() += 1;
         }
     }
+    checked
+}
+
+#[test]
+fn every_message_validates_against_its_channels_schema() {
+    let (_, _, _, paths) = steps_run("logs-schemas");
+    let checked = validate_logs(&paths);
     let topics: Vec<&str> = checked.keys().map(String::as_str).collect();
     assert_eq!(topics, ["/arm/joints", "/arm/scene", "/eval", "/eval/trial", "/events", "/trial"]);
     assert_eq!(checked["/eval/trial"], checked["/eval"], "one /eval/trial message per evaluation");
@@ -143,6 +151,38 @@ fn every_message_validates_against_its_channels_schema() {
     let schema: serde_json::Value = serde_json::from_str(imsim::log::messages::TRIAL_SCHEMA).unwrap();
     let bad = serde_json::json!({"trial": 1, "task": 0, "touched": true, "moves": 3, "prediction": 0.5});
     assert!(!jsonschema::is_valid(&schema, &bad));
+}
+
+/// A replication that faults on purpose (a critic rate so large that a
+/// weight overflows and `inf - inf` makes a NaN, as `tests/golden.rs`'s
+/// fault) logs non-finite values as the schemas say (`null`, in `/eval` and
+/// `/trial`), and its NaN joint angles as the one NaN `f64::NAN`, whatever
+/// bits the CPU or the lockstep form gave them.
+#[test]
+fn a_faulting_runs_logs_validate_and_write_one_nan() {
+    let dir = scratch("logs-faulting");
+    let mut params = params_every(50);
+    params.expert.critic_lr = 1e300;
+    let inits = vec![init(0, Condition::Tp, 0.05, 0, 3000)];
+    let (_, paths) = run_logged(&dir, &params, &inits, &[0], LogLevel::Steps, 1);
+    let checked = validate_logs(&paths);
+    assert!(checked["/arm/joints"] > 0);
+    let mut nan_joints = 0;
+    for path in &paths {
+        let bytes = std::fs::read(path).unwrap();
+        for m in mcap::MessageStream::new(&bytes).unwrap().map(Result::unwrap) {
+            if m.channel.topic == "/arm/joints" {
+                for j in JointStates::decode(&m.data[..]).unwrap().joints {
+                    let x = j.position.unwrap();
+                    if x.is_nan() {
+                        assert_eq!(x.to_bits(), f64::NAN.to_bits(), "{}", j.name);
+                        nan_joints += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(nan_joints > 0, "a faulting arm's angles are NaN in the log");
 }
 
 fn reencode<T: foxglove::Encode>(msg: T) -> Vec<u8> {

@@ -38,18 +38,23 @@ pub fn joints(m: &MoveRecord) -> JointStates {
             .zip(m.angles)
             .map(|(name, deg)| JointState {
                 name: (*name).to_string(),
-                position: Some(deg.to_radians()),
+                position: Some(canonical(deg.to_radians())),
                 ..Default::default()
             })
             .collect(),
     }
 }
 
-/// A point of the plane; a NaN coordinate (an arm whose run faulted) is
-/// written as the one quiet NaN `f64::NAN`, since x86-64 and aarch64 make
-/// NaNs of different bits and a log's bytes must not depend on the CPU.
+/// `v`, or the one quiet NaN `f64::NAN` for any NaN (an arm whose run
+/// faulted): x86-64 and aarch64 make NaNs of different bits, and the
+/// lockstep and per-replication forms NaNs of different signs, and a log's
+/// bytes must depend on neither.
+fn canonical(v: f64) -> f64 {
+    if v.is_nan() { f64::NAN } else { v }
+}
+
+/// A point of the plane, a NaN coordinate written as [`canonical`].
 fn point(x: f64, y: f64) -> Point3 {
-    let canonical = |v: f64| if v.is_nan() { f64::NAN } else { v };
     Point3 { x: canonical(x), y: canonical(y), z: 0.0 }
 }
 
@@ -213,8 +218,9 @@ pub fn event(ns: u64, message: String) -> Log {
 mod tests {
     use super::*;
 
-    /// A faulted arm's NaNs are written as `f64::NAN` whatever their bits
-    /// (x86-64 makes a negative quiet NaN where aarch64 makes a positive one).
+    /// A faulted arm's NaNs, in the scene and the joints, are written as
+    /// `f64::NAN` whatever their bits (x86-64 makes a negative quiet NaN
+    /// where aarch64 makes a positive one).
     #[test]
     fn a_nan_posture_has_one_encoding() {
         let params = Params::default();
@@ -228,6 +234,10 @@ mod tests {
         }
         assert_eq!(points[2].y.to_bits(), f64::NAN.to_bits());
         assert_eq!(points[1].y, 0.5);
+        m.angles = [x86_nan, -f64::NAN];
+        for j in joints(&m).joints {
+            assert_eq!(j.position.map(f64::to_bits), Some(f64::NAN.to_bits()), "{}", j.name);
+        }
     }
 
     fn record() -> MoveRecord {

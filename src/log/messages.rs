@@ -231,7 +231,16 @@ mod non_finite_tests {
         assert_eq!((back.k[1], back.predictor[1], &back.performance), (-1.0, 0.25, &e.performance));
         let t =
             Trial { trial: 1, task: 2, touched: true, moves: 3, prediction: f64::NAN, reinforcement: 0.5 };
-        let back: Trial = serde_json::from_str(&serde_json::to_string(&t).unwrap()).unwrap();
+        // The schemas say so: a `null` where a value is not finite is valid.
+        let valid = |schema: &str, json: &str| {
+            let schema: serde_json::Value = serde_json::from_str(schema).unwrap();
+            jsonschema::is_valid(&schema, &serde_json::from_str(json).unwrap())
+        };
+        assert!(valid(EVALUATION_SCHEMA, &json), "{json}");
+        let t_json = serde_json::to_string(&t).unwrap();
+        assert!(t_json.contains(r#""prediction":null"#) && valid(TRIAL_SCHEMA, &t_json), "{t_json}");
+        assert!(!valid(TRIAL_SCHEMA, &t_json.replace(r#""prediction":null"#, r#""prediction":"x""#)));
+        let back: Trial = serde_json::from_str(&t_json).unwrap();
         assert!(back.prediction.is_nan());
         assert_eq!(back.reinforcement, 0.5);
         assert!(
