@@ -65,6 +65,9 @@ pub struct ResumeArgs {
     /// Testing: behave as if SIGINT arrived once a group has made N moves.
     #[arg(long, value_name = "N", hide = true)]
     pub halt_after: Option<u64>,
+    /// Live view options, as the interrupted command's.
+    #[command(flatten)]
+    pub live: LiveArgs,
 }
 
 /// Options every simulating command shares.
@@ -138,7 +141,7 @@ pub struct RunArgs {
     pub live: LiveArgs,
 }
 
-/// The live view of `run` and `experiment` (docs/logs.md, "Watching a run live").
+/// The live view of `run`, `experiment` and `resume` (docs/logs.md, "Watching a run live").
 #[derive(Debug, Args)]
 pub struct LiveArgs {
     /// Serve a live view over the Foxglove WebSocket protocol (Lichtblick,

@@ -175,6 +175,39 @@ fn issue_25_a_watched_run_writes_the_files_of_an_unwatched_one() {
     assert!(most_in_a_second(&got.scenes) <= 32);
 }
 
+/// `imsim resume --live`: a run interrupted at 5,000 moves a group and
+/// resumed with the live view serves the shown replication from where it
+/// stopped to its end, and writes the files of the same run made in one
+/// go without the view.
+#[test]
+fn issue_25_a_run_resumed_live_writes_the_files_of_an_unwatched_one() {
+    let dir = scratch("issue-25-live-resume");
+    let (plain, live) = (dir.join("plain"), dir.join("live"));
+    let args = |out: &Path, extra: &[&'static str]| -> Vec<&'static str> {
+        let mut a = vec!["run", "--condition", "tp", "--replications", "2", "--trials", "3000"];
+        a.extend(["--group-size", "1", "--threads", "2", "--log", "trials", "--force", "--out"]);
+        a.push(Box::leak(out.to_str().unwrap().to_string().into_boxed_str()));
+        a.extend(extra);
+        a
+    };
+    let out = imsim(&args(&plain, &[]));
+    assert!(out.status.success(), "{}", stderr(&out));
+    let stopped = imsim(&args(&live, &["--halt-after", "5000"]));
+    assert_eq!(stopped.status.code(), Some(130), "{}", stderr(&stopped));
+    let got =
+        run_watched(&["resume", live.to_str().unwrap(), "--live", "127.0.0.1:0", "--live-replication", "1"]);
+    assert_same_files(&plain, &live);
+    // /eval: the shown replication's evaluations after the interruption only,
+    // rising, up to its end.
+    let trials: Vec<u64> = got.json["/eval"].iter().map(|e| e["trial"].as_u64().unwrap()).collect();
+    assert!(trials.first().is_some_and(|&t| t > 0), "{trials:?}");
+    assert!(trials.windows(2).all(|w| w[0] < w[1]) && trials.last() == Some(&3000), "{trials:?}");
+    assert!(got.count.get("/trial").is_some_and(|&n| n > 0), "{:?}", got.count);
+    // A bad option is one line, before anything runs.
+    let bad = imsim(&["resume", live.to_str().unwrap(), "--live", "127.0.0.1:0", "--live-replication", "7"]);
+    assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
+}
+
 /// The most of `times` within any one second.
 fn most_in_a_second(times: &[Duration]) -> usize {
     let within =

@@ -5,7 +5,8 @@ use crate::cli::ResumeArgs;
 use crate::error::Result;
 use crate::job::Job;
 
-/// Continues the job in `args.dir` where its groups stopped.
+/// Continues the job in `args.dir` where its groups stopped, with the live
+/// view if asked for.
 pub fn resume(args: &ResumeArgs) -> Result<()> {
-    Job::resume(&args.dir, args.threads, args.halt_after)
+    Job::resume(&args.dir, args.threads, args.halt_after, args.live.options().as_ref())
 }

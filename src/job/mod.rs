@@ -151,10 +151,20 @@ impl Job {
     /// Continues the job whose checkpoints are in `out`, from where each of
     /// its groups stopped: locks `out` before reading anything, validates
     /// the manifest's job as its command would have (`Job::from_manifest`),
-    /// and refuses one that cannot fit this machine's memory.
-    pub fn resume(out: &Path, threads: Option<u32>, halt_after: Option<u64>) -> Result<()> {
+    /// and refuses one that cannot fit this machine's memory; with `live`,
+    /// serves the live view of the job's replication it names.
+    pub fn resume(
+        out: &Path,
+        threads: Option<u32>,
+        halt_after: Option<u64>,
+        live: Option<&live::Options>,
+    ) -> Result<()> {
         let _lock = if out.is_dir() { Some(outdir::lock::OutputLock::acquire(out)?) } else { None };
-        Job::resume_locked(out, threads, halt_after, None)
+        let live = match live {
+            Some(o) => Job::from_manifest(out)?.start_live(Some(o))?,
+            None => None,
+        };
+        Job::resume_locked(out, threads, halt_after, live)
     }
 
     /// [`Job::resume`] once the caller holds `out`'s lock (with the live
