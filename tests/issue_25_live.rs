@@ -117,6 +117,11 @@ fn watch(port: u16) -> Received {
 /// Runs `imsim args` (which hold `--live 127.0.0.1:0`), watches it with
 /// [`watch`] from the line that names its port, and returns what came.
 fn run_watched(args: &[&str]) -> Received {
+    run_watched_after(args, Duration::ZERO)
+}
+
+/// [`run_watched`], the client connecting `late` after the port is named.
+fn run_watched_after(args: &[&str], late: Duration) -> Received {
     let mut child = imsim_command().args(args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
     let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
     let line = lines.next().expect("a line naming the port").unwrap();
@@ -126,6 +131,7 @@ fn run_watched(args: &[&str]) -> Received {
         .and_then(|rest| rest.split(|c: char| !c.is_ascii_digit()).next())
         .and_then(|p| p.parse().ok())
         .unwrap_or_else(|| panic!("no port in {line:?}"));
+    std::thread::sleep(late);
     let got = watch(port);
     let rest: Vec<String> = lines.map_while(Result::ok).collect();
     let status = child.wait().unwrap();
@@ -173,6 +179,28 @@ fn issue_25_a_watched_run_writes_the_files_of_an_unwatched_one() {
     assert!(trials.windows(2).all(|w| w[0] < w[1]) && trials.last() == Some(&3000), "{trials:?}");
     // The arm at a bounded rate: at most 30 scenes in any second (a margin of 2).
     assert!(most_in_a_second(&got.scenes) <= 32);
+}
+
+/// A client that connects late (2 s into a paced run of ≈ 5 s, dozens of
+/// evaluations in) gets the shown replication's `/eval`, `/eval/trial`
+/// and `/events` from the run's start first, each message once and in
+/// order, then the rest as they come.
+#[test]
+fn issue_25_a_late_client_gets_the_evaluations_and_events_so_far() {
+    let dir = scratch("issue-25-live-late");
+    let out = dir.join("late");
+    let mut args: Vec<&str> =
+        "run --condition tp --replications 1 --trials 12000 --set evaluation.every=100 --force"
+            .split(' ')
+            .collect();
+    args.extend(["--out", out.to_str().unwrap(), "--live", "127.0.0.1:0", "--live-pace", "800"]);
+    let got = run_watched_after(&args, Duration::from_secs(2));
+    let trials: Vec<u64> = got.json["/eval"].iter().map(|e| e["trial"].as_u64().unwrap()).collect();
+    let every: Vec<u64> = (0..=120).map(|k| k * 100).collect();
+    assert_eq!(trials, every, "every evaluation once, in order, from the run's start");
+    assert_eq!(got.count["/eval/trial"], every.len());
+    // The run start (published before the client came), and the run end.
+    assert!(got.count["/events"] >= 2, "{:?}", got.count);
 }
 
 /// `imsim resume --live`: a run interrupted at 5,000 moves a group and

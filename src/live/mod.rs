@@ -15,6 +15,7 @@
 //! writes is byte for byte the same with `--live` or without.
 
 pub mod cells;
+mod replay;
 pub mod watch;
 
 pub use watch::{Live, Subject};
@@ -96,6 +97,8 @@ pub struct Server {
     /// The bound port (the chosen one, for port 0).
     port: u16,
     channels: Channels,
+    /// `/eval`, `/eval/trial` and `/events` so far, for clients that come late.
+    kept: Arc<replay::Kept>,
     handle: Option<WebSocketServerHandle>,
     /// Kept for the channels' life.
     _context: Arc<Context>,
@@ -129,9 +132,11 @@ impl Server {
         let [eval, eval_trial, events, trial, joints, scene]: [Arc<RawChannel>; 6] =
             all.try_into().map_err(|_| Error::Output("the log's channels changed".into()))?;
         let cells = experiment.then(|| channel(&context, cells::channel())).transpose()?;
+        let kept = replay::Kept::new(&[&eval, &eval_trial, &events]);
         let address = &options.address;
         let handle = WebSocketServer::new()
             .context(&context)
+            .listener(Arc::new(replay::CatchUp(kept.clone())))
             .name(format!("imsim {}", env!("CARGO_PKG_VERSION")))
             .bind(address.host.clone(), address.port)
             .start_blocking()
@@ -159,7 +164,7 @@ impl Server {
             options.pace.map_or(String::new(), |p| format!(", paced at {p}x real time")),
         );
         let channels = Channels { eval, eval_trial, events, trial, joints, scene, cells };
-        Ok(Server { options: options.clone(), port, channels, handle: Some(handle), _context: context })
+        Ok(Server { options: options.clone(), port, channels, kept, handle: Some(handle), _context: context })
     }
 
     /// The bound port.
@@ -174,6 +179,12 @@ impl Server {
 
     pub(crate) fn channels(&self) -> &Channels {
         &self.channels
+    }
+
+    /// Sends `msg` on `channel`, one of `/eval`, `/eval/trial` and
+    /// `/events`, and keeps it for the clients that subscribe later.
+    pub(crate) fn publish_kept(&self, channel: &RawChannel, msg: &[u8]) {
+        self.kept.publish(channel, msg);
     }
 }
 

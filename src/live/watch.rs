@@ -5,7 +5,9 @@
 //!
 //! Costs and bounds:
 //! - nothing is encoded for a channel no client subscribes to
-//!   (`RawChannel::has_sinks`, an atomic load);
+//!   (`RawChannel::has_sinks`, an atomic load), but for the shown
+//!   replication's `/eval`, `/eval/trial` and `/events`, which are kept
+//!   (the latest 500 of each) for clients that connect later;
 //! - the shown replication's chunk collects move records only while a
 //!   client subscribes to `/arm/scene` or `/arm/joints` (one sampled trial
 //!   in [`MOVES_EVERY`], on top of its log's), and trial records only
@@ -194,9 +196,20 @@ impl Replication<'_> {
         }
     }
 
+    /// `/eval` and `/eval/trial`: encoded whether or not a client
+    /// subscribes, and kept for the ones that come later.
+    fn publish_kept_json<T: serde::Serialize>(&mut self, channel: &RawChannel, msg: &T) {
+        self.buf.clear();
+        if serde_json::to_writer(&mut self.buf, msg).is_ok() {
+            self.live.server.publish_kept(channel, &self.buf);
+        }
+    }
+
+    /// An `/events` message, kept as `/eval` is.
     fn publish_event(&mut self, channel: &RawChannel, moves: u64, text: String) {
-        if channel.has_sinks() {
-            self.publish_proto(channel, &event(crate::log::sim_time(moves), text));
+        self.buf.clear();
+        if event(crate::log::sim_time(moves), text).encode(&mut self.buf).is_ok() {
+            self.live.server.publish_kept(channel, &self.buf);
         }
     }
 
@@ -227,12 +240,8 @@ impl WatchSink for Replication<'_> {
     fn eval(&mut self, r: &EvalRecord) {
         self.wait(r.moves);
         let c = self.live.server.channels();
-        if c.eval.has_sinks() {
-            self.publish_json(&c.eval, &Evaluation::from(r));
-        }
-        if c.eval_trial.has_sinks() {
-            self.publish_json(&c.eval_trial, &EvaluationTrial { trial: r.trial });
-        }
+        self.publish_kept_json(&c.eval, &Evaluation::from(r));
+        self.publish_kept_json(&c.eval_trial, &EvaluationTrial { trial: r.trial });
         self.last_eval = Some(*r);
         if self.criterion.is_none() && meets_criterion(&self.live.params, r) {
             self.criterion = Some(r.trial);
