@@ -211,6 +211,32 @@ impl Trial {
 mod non_finite_tests {
     use super::*;
 
+    /// Every `type` in imsim's schemas is one type name: Lichtblick 1.28
+    /// refuses a channel whose JSON schema has a type union (it alerts
+    /// "Unsupported type [\"number\",\"null\"]" and plots nothing), so a
+    /// non-finite value's `null` stays outside the schemas (see their
+    /// descriptions) rather than in them.
+    #[test]
+    fn schema_types_are_single_names_as_lichtblick_parses() {
+        fn check(v: &serde_json::Value, schema: &str) {
+            match v {
+                serde_json::Value::Object(m) => {
+                    if let Some(t) = m.get("type") {
+                        assert!(t.is_string(), "{schema}: type {t} is not one name");
+                    }
+                    m.values().for_each(|x| check(x, schema));
+                }
+                serde_json::Value::Array(a) => a.iter().for_each(|x| check(x, schema)),
+                _ => {}
+            }
+        }
+        for schema in
+            [EVALUATION_SCHEMA, EVALUATION_TRIAL_SCHEMA, TRIAL_SCHEMA, crate::live::cells::CELLS_SCHEMA]
+        {
+            check(&serde_json::from_str(schema).unwrap(), schema);
+        }
+    }
+
     /// A faulted replication's NaN and infinities are written as `null`
     /// and read back as NaN, in both message types; numbers stay numbers.
     #[test]
@@ -231,15 +257,8 @@ mod non_finite_tests {
         assert_eq!((back.k[1], back.predictor[1], &back.performance), (-1.0, 0.25, &e.performance));
         let t =
             Trial { trial: 1, task: 2, touched: true, moves: 3, prediction: f64::NAN, reinforcement: 0.5 };
-        // The schemas say so: a `null` where a value is not finite is valid.
-        let valid = |schema: &str, json: &str| {
-            let schema: serde_json::Value = serde_json::from_str(schema).unwrap();
-            jsonschema::is_valid(&schema, &serde_json::from_str(json).unwrap())
-        };
-        assert!(valid(EVALUATION_SCHEMA, &json), "{json}");
         let t_json = serde_json::to_string(&t).unwrap();
-        assert!(t_json.contains(r#""prediction":null"#) && valid(TRIAL_SCHEMA, &t_json), "{t_json}");
-        assert!(!valid(TRIAL_SCHEMA, &t_json.replace(r#""prediction":null"#, r#""prediction":"x""#)));
+        assert!(t_json.contains(r#""prediction":null"#), "{t_json}");
         let back: Trial = serde_json::from_str(&t_json).unwrap();
         assert!(back.prediction.is_nan());
         assert_eq!(back.reinforcement, 0.5);
