@@ -91,7 +91,7 @@ impl Job {
                 }
                 Rerun::Resume => {
                     crate::outln!("{}: shard {shard} was interrupted: resuming it", out.display());
-                    return Job::resume_locked(out, threads, halt_after, live);
+                    return Job::resume_locked(out, threads, halt_after, |_| Ok(live));
                 }
                 // `claim` below takes the lock again and refuses, as for
                 // any job, what is not a shard.
@@ -160,25 +160,22 @@ impl Job {
         live: Option<&live::Options>,
     ) -> Result<()> {
         let _lock = if out.is_dir() { Some(outdir::lock::OutputLock::acquire(out)?) } else { None };
-        let live = match live {
-            Some(o) => Job::from_manifest(out)?.start_live(Some(o))?,
-            None => None,
-        };
-        Job::resume_locked(out, threads, halt_after, live)
+        Job::resume_locked(out, threads, halt_after, |job| job.start_live(live))
     }
 
-    /// [`Job::resume`] once the caller holds `out`'s lock (with the live
-    /// view of a shard started again).
+    /// [`Job::resume`] once the caller holds `out`'s lock; `live` starts the
+    /// live view for the manifest's job (a shard's passes the one it started).
     fn resume_locked(
         out: &Path,
         threads: Option<u32>,
         halt_after: Option<u64>,
-        live: Option<Arc<live::Server>>,
+        live: impl FnOnce(&Job) -> Result<Option<Arc<live::Server>>>,
     ) -> Result<()> {
         let job = Job::from_manifest(out)?;
         let hash = checkpoint::job_hash(&job);
         checkpoint::check_job_files(out, hash)?;
         job.check_memory(threads)?;
+        let live = live(&job)?;
         job.execute(&Execution::new(hash, out, threads, true, halt_after, live))
     }
 
