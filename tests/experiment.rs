@@ -2,11 +2,12 @@
 //! to `imsim run`'s bit for bit, grouping-independence, figures.
 
 use crate::common::{imsim, scratch, stderr};
+use imsim::console::progress::Feed;
 use imsim::experiment::file::{Overriding, parse};
 use imsim::experiment::{self, FIG45_TRIALS, learnable_tasks};
-use imsim::report::plot::{FIG45_SIZE, fig3_size, fig45};
+use imsim::report::fig45::{FIG45_SIZE, fig45};
+use imsim::report::plot::fig3_size;
 use std::path::Path;
-use std::sync::Mutex;
 
 /// 2 conditions × 2 η_p × 2 replications × 2,000 trials.
 const SMALL: &str = "seed = 3\ntrials = 2000\nreplications = 2\npredictor_lrs = [0.02, 0.05]\n\
@@ -121,14 +122,11 @@ fn a_small_experiment_runs_end_to_end_and_its_rows_equal_imsim_run() {
 fn rows_and_evaluations_do_not_depend_on_the_grouping_into_groups() {
     let e = parse(SMALL, "small", "small", &Overriding { trials: Some(1500), ..Default::default() }).unwrap();
     let run = |group_size: usize, threads: usize| {
-        let last = Mutex::new(experiment::Progress::default());
-        let done = experiment::run(&e, 0..8, group_size, threads, Default::default(), &|p| {
-            let mut l = last.lock().unwrap();
-            l.trials = l.trials.max(p.trials);
-            l.replications = l.replications.max(p.replications);
-        });
+        let feed = Feed::quiet();
+        let done = experiment::run(&e, 0..8, group_size, threads, Default::default(), &feed);
         let done = done.unwrap().done().expect("not interrupted");
-        assert_eq!(*last.lock().unwrap(), experiment::Progress { trials: 8 * 1500, replications: 8 });
+        let fed = feed.status();
+        assert_eq!((fed.trials, fed.replications), (8 * 1500, 8), "every trial and replication fed");
         done
     };
     let all = run(usize::MAX, 1);
@@ -147,15 +145,17 @@ fn rows_and_evaluations_do_not_depend_on_the_grouping_into_groups() {
 fn fig45_draws_one_replication_from_its_evaluations() {
     let e =
         parse(SMALL, "small", "small", &Overriding { replications: Some(1), ..Default::default() }).unwrap();
-    let done = experiment::run(&e, 0..4, 8, 1, Default::default(), &|_| {})
+    let done = experiment::run(&e, 0..4, 8, 1, Default::default(), &Feed::quiet())
         .unwrap()
         .done()
         .expect("not interrupted");
     let dir = scratch("experiment-fig45");
     let path = dir.join("fig.png");
-    fig45(&path, &done.evals[0], &learnable_tasks(&e.params), "tp", FIG45_TRIALS).unwrap();
+    let classes: Vec<_> = e.params.objects.iter().map(|o| o.class).collect();
+    fig45(&path, &done.evals[0], &learnable_tasks(&e.params), &classes, "tp", None, FIG45_TRIALS).unwrap();
     assert_eq!(png_size(&path), FIG45_SIZE);
-    let bad = fig45(&dir.join("missing/fig.png"), &done.evals[0], &[], "x", 10).unwrap_err().to_string();
+    let bad =
+        fig45(&dir.join("missing/fig.png"), &done.evals[0], &[], &[], "x", None, 10).unwrap_err().to_string();
     assert!(bad.starts_with("cannot draw ") && !bad.contains('\n'), "{bad}");
 }
 

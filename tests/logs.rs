@@ -543,9 +543,12 @@ fn the_foxglove_layout_plots_fields_the_logs_have() {
         .iter()
         .map(|p| p["lineSize"].as_f64().unwrap())
         .collect();
-    // Lichtblick draws the first series on top: the later ones widen under it.
-    assert!(widths[2..].windows(2).all(|w| w[0] < w[1]), "tasks 2-7 thin to thick: {widths:?}");
-    assert!(widths[0] < widths[1], "the easy tasks thin to thick: {widths:?}");
+    // Lichtblick draws the first series on top: within a class the later
+    // ones widen under it; the impossible tasks stay thin (issue 37: they
+    // drew a heavy band), each class in its own hue (`report::plot::CLASS_SHADES`).
+    assert!(widths[0] < widths[1] && widths[2] < widths[3], "easy, difficult thin to thick: {widths:?}");
+    assert!(widths[4..].windows(2).all(|w| w[0] < w[1]), "tasks 4-7 thin to thick: {widths:?}");
+    assert!(widths[4..].iter().all(|&w| w <= 2.5), "the impossible tasks thin: {widths:?}");
     assert_ne!(panels["3D!arm"]["layers"]["grid"]["color"], "#248eff", "not the default blue");
     assert_eq!(panels["3D!arm"]["topics"]["/arm/scene"]["visible"], true);
     assert_eq!(panels["3D!arm"]["followTf"], imsim::log::foxglove::FRAME);

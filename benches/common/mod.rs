@@ -89,7 +89,9 @@ pub fn run_worlds<S: imsim::runner::GroupSink>(
     make_sink: impl Fn(std::ops::Range<usize>) -> S + Sync,
 ) -> (Vec<imsim::runner::batch::Outcome>, Vec<S>) {
     let sink = |r: std::ops::Range<usize>, _: Option<&mut imsim_systems::snapshot::Decoder>| Ok(make_sink(r));
-    match imsim::runner::run(model, inits, plan, None, sink, &|_| {}, None).expect("the bench's run writes") {
+    match imsim::runner::run(model, inits, plan, None, sink, &imsim::console::progress::Feed::quiet(), None)
+        .expect("the bench's run writes")
+    {
         imsim::runner::Ran::Done(done) => (done.outcomes, done.sinks.into_iter().map(|(_, s)| s).collect()),
         imsim::runner::Ran::Interrupted(_) => unreachable!("a run without checkpoints is never interrupted"),
     }

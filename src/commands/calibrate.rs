@@ -5,7 +5,7 @@
 
 use crate::cli::CalibrateArgs;
 use crate::config;
-use crate::console::progress;
+use crate::console::progress::{self, Feed};
 use crate::error::{Error, Result};
 use crate::runner::batch::History;
 use crate::runner::threads;
@@ -87,13 +87,14 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
         }
     }
     let plan = Plan { group_size: args.model.group_size, threads, recording: Default::default() };
-    let bar = progress::trials_bar(args.max_trials.saturating_mul(inits.len() as u64), "calibrate");
+    let total = args.max_trials.saturating_mul(inits.len() as u64);
+    let feed = Feed::new(inits.len() as u64, total, progress::stderr("calibrate")?);
     let sink = |r: std::ops::Range<usize>, _: Option<&mut Decoder>| Ok(History::new(r.len()));
-    let ran = runner::run(&model, &inits, plan, None, sink, &|d| bar.inc(d), None)?;
-    let Some(runner::RunOutput { outcomes, .. }) = ran.done() else {
+    let ran = runner::run(&model, &inits, plan, None, sink, &feed, None);
+    feed.finish();
+    let Some(runner::RunOutput { outcomes, .. }) = ran?.done() else {
         unreachable!("a run without checkpoints is never interrupted");
     };
-    bar.finish_and_clear();
 
     let mut tasks: Vec<TaskCalibration> = (0..n)
         .map(|t| TaskCalibration {

@@ -1,28 +1,30 @@
 //! `imsim plot`: redraws an experiment's figures from the files in its
-//! directory, or Figures 4–5 of one replication from its MCAP log.
+//! directory, a run's `curves.png` from its logs, or Figures 4–5 of one
+//! replication from its MCAP log.
 
 use crate::cli::PlotArgs;
 use crate::error::{Error, Result};
 use crate::experiment::cells::read_cells;
-use crate::experiment::{FIG45_TRIALS, learnable_tasks, read_rep_keys, representatives};
+use crate::experiment::{read_rep_keys, representatives};
+use crate::log::LogIdentity;
 use crate::log::replication_log_path;
-use crate::outdir::layout::{CELLS_CSV, EXPERIMENT_JSON, REPLICATIONS_CSV, variant_dirs};
-use crate::report::plot;
+use crate::outdir::layout::{
+    CELLS_CSV, CURVES_PNG, EXPERIMENT_JSON, REPLICATIONS_CSV, RESULTS_JSON, variant_dirs,
+};
+use crate::report::{fig45, plot};
 use imsim_systems::Params;
-use imsim_systems::records::EvalRecord;
 use serde::Deserialize;
 use std::path::Path;
 
-/// Redraws the figures of `args.path` (an experiment directory or a `.mcap` log).
+/// Redraws the figures of `args.path` (an experiment's or a run's directory, or a `.mcap` log).
 pub fn plot(args: &PlotArgs) -> Result<()> {
     let path = &args.path;
     if path.is_dir() {
         plot_dir(path)
     } else if path.extension().is_some_and(|e| e == "mcap") {
-        let (evals, params) = read_replication_log(path)?;
+        let log = crate::log::read_log(path)?;
         let png = path.with_extension("png");
-        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("replication");
-        plot::fig45(&png, &evals, &learnable_tasks(&params), stem, FIG45_TRIALS)?;
+        fig45::replication_figure(&png, &log.params, &log.identity, &log.evals)?;
         crate::outln!("wrote {}", png.display());
         Ok(())
     } else {
@@ -52,21 +54,37 @@ fn plot_dir(dir: &Path) -> Result<()> {
         crate::outln!("wrote {}", dir.join("fig-variants.png").display());
         return Ok(());
     }
+    if dir.join(RESULTS_JSON).exists() && !dir.join(CELLS_CSV).exists() {
+        return plot_run(dir);
+    }
     let cells = read_cells(&dir.join(CELLS_CSV))?;
     let fig3 = dir.join("fig3.png");
     plot::fig3(&fig3, &cells)?;
     crate::outln!("wrote {}", fig3.display());
     let params = read_params(&dir.join(EXPERIMENT_JSON))?;
-    let tasks = learnable_tasks(&params);
     let keys = read_rep_keys(&dir.join(REPLICATIONS_CSV))?;
     for i in representatives(&keys) {
         let k = &keys[i];
-        let log = replication_log_path(dir, k.condition, k.predictor_lr, k.replication);
-        let (evals, _) = read_replication_log(&log)?;
-        let png = dir.join(plot::fig45_name(k));
-        plot::fig45(&png, &evals, &tasks, &plot::fig45_title(k), FIG45_TRIALS)?;
+        let log =
+            crate::log::read_log(&replication_log_path(dir, k.condition, k.predictor_lr, k.replication))?;
+        let png = dir.join(fig45::fig45_name(k));
+        fig45::replication_figure(&png, &params, &log.identity, &log.evals)?;
         crate::outln!("wrote {}", png.display());
     }
+    Ok(())
+}
+
+/// A run's `curves.png`, from its `results.json` (the model) and its
+/// replications' logs.
+fn plot_run(dir: &Path) -> Result<()> {
+    let results = dir.join(RESULTS_JSON);
+    let json = read_json(&results)?;
+    let params = Params::deserialize(&json["params"])
+        .map_err(|e| Error::Input(format!("{}: params: {e}", results.display())))?;
+    let ids = Vec::<LogIdentity>::deserialize(&json["replications"])
+        .map_err(|e| Error::Input(format!("{}: replications: {e}", results.display())))?;
+    crate::report::curves::write_run(dir, &params, &ids)?;
+    crate::outln!("wrote {}", dir.join(CURVES_PNG).display());
     Ok(())
 }
 
@@ -81,10 +99,4 @@ fn read_params(path: &Path) -> Result<Params> {
     let name = path.display();
     let json = read_json(path)?;
     Params::deserialize(&json["params"]).map_err(|e| Error::Input(format!("{name}: params: {e}")))
-}
-
-/// One replication's evaluations and model configuration, from its MCAP log.
-fn read_replication_log(path: &Path) -> Result<(Vec<EvalRecord>, Params)> {
-    let log = crate::log::read_log(path)?;
-    Ok((log.evals, log.params))
 }

@@ -12,6 +12,7 @@ pub mod inits;
 
 pub use cell::Cell;
 
+use crate::console::progress::Feed;
 use crate::error::{Error, Result};
 use crate::log::{self, LogIdentity, LogLevel};
 use crate::report::results::ReplicationResult;
@@ -29,7 +30,6 @@ use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
 use std::ops::Range;
 use std::path::Path;
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering as AtomicOrdering};
 
 /// Figures 4–5 show the first this many trials.
 pub const FIG45_TRIALS: u64 = 150_000;
@@ -163,15 +163,6 @@ pub fn check_variant_name(name: &str) -> std::result::Result<(), String> {
     Ok(())
 }
 
-/// How far an experiment has come, summed over its groups.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Progress {
-    /// Training trials done.
-    pub trials: u64,
-    /// Replications finished.
-    pub replications: usize,
-}
-
 /// What an experiment's run returns: one row per replication it ran and
 /// each one's evaluations up to [`FIG45_TRIALS`], both in [`Experiment::inits`] order.
 #[derive(Debug)]
@@ -199,8 +190,7 @@ pub struct Hooks<'a> {
 /// `group_size` consecutive replications (cells share groups) on `threads`
 /// workers. Keeps each replication's evaluations at trials ≤
 /// [`FIG45_TRIALS`] (what Figures 4–5 show), feeds the [`Hooks`] (logs,
-/// checkpoints, the live view) and reports `progress` (totals) from the
-/// workers. Neither the grouping, the thread count, the live view nor an
+/// checkpoints, the live view) and feeds `progress` from the workers. Neither the grouping, the thread count, the live view nor an
 /// interruption and resume changes a result.
 pub fn run(
     experiment: &Experiment,
@@ -208,12 +198,10 @@ pub fn run(
     group_size: usize,
     threads: usize,
     hooks: Hooks<'_>,
-    progress: &(dyn Fn(Progress) + Sync),
+    progress: &Feed,
 ) -> Result<Ran<ExperimentOutput>> {
     let Hooks { logs, checkpoints, watch } = hooks;
     let inits = experiment.inits_within(replications)?;
-    let trials_done = AtomicU64::new(0);
-    let finished = AtomicUsize::new(0);
     let plan = Plan { group_size: group_size.max(1), threads, recording: Recording::default() };
     let make_sink = |range: Range<usize>, saved: Option<&mut Decoder>| {
         let mut sink = ExperimentSink {
@@ -221,7 +209,6 @@ pub fn run(
             keeper: EvalKeeper::new(range.len(), FIG45_TRIALS),
             logs: None,
             done: 0,
-            finished: &finished,
         };
         match saved {
             None => sink.logs = logs.map(|open| open(range.clone(), None)).transpose()?,
@@ -230,7 +217,6 @@ pub fn run(
                     Error::Input(format!("cannot resume the experiment: bad checkpoint ({e})"))
                 };
                 sink.done = d.u64().map_err(bad)?;
-                finished.fetch_add(sink.done as usize, AtomicOrdering::Relaxed);
                 for evals in &mut sink.keeper.evals {
                     for _ in 0..d.u64().map_err(bad)? {
                         evals.push(load_eval(d).map_err(bad)?);
@@ -246,12 +232,9 @@ pub fn run(
         }
         Ok(sink)
     };
-    let report = |delta: u64| {
-        let trials = trials_done.fetch_add(delta, AtomicOrdering::Relaxed) + delta;
-        progress(Progress { trials, replications: finished.load(AtomicOrdering::Relaxed) });
-    };
     let model = Model::new(&experiment.params);
-    let (outcomes, sinks) = match runner::run(&model, &inits, plan, checkpoints, make_sink, &report, watch)? {
+    let (outcomes, sinks) = match runner::run(&model, &inits, plan, checkpoints, make_sink, progress, watch)?
+    {
         Ran::Done(done) => (done.outcomes, done.sinks),
         Ran::Interrupted(signal) => return Ok(Ran::Interrupted(signal)),
     };
@@ -279,16 +262,15 @@ pub fn run(
 
 /// One group's sink: its evaluations kept in memory, its logs, and the count
 /// of replications finished (a replication's last evaluation is at its run length).
-struct ExperimentSink<'a> {
+struct ExperimentSink {
     run_length: Vec<u64>,
     keeper: EvalKeeper,
     logs: Option<Box<dyn GroupSink>>,
     /// Replications of this group finished so far.
     done: u64,
-    finished: &'a AtomicUsize,
 }
 
-impl RecordSink for ExperimentSink<'_> {
+impl RecordSink for ExperimentSink {
     fn eval(&mut self, index: usize, record: &EvalRecord) {
         self.keeper.eval(index, record);
         if let Some(l) = self.logs.as_mut() {
@@ -296,7 +278,6 @@ impl RecordSink for ExperimentSink<'_> {
         }
         if record.trial >= self.run_length[index] {
             self.done += 1;
-            self.finished.fetch_add(1, AtomicOrdering::Relaxed);
         }
     }
 
@@ -319,7 +300,7 @@ impl RecordSink for ExperimentSink<'_> {
     }
 }
 
-impl GroupSink for ExperimentSink<'_> {
+impl GroupSink for ExperimentSink {
     fn save(&mut self, e: &mut Encoder) -> Result<()> {
         e.u64(self.done);
         for evals in &self.keeper.evals {

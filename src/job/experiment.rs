@@ -6,10 +6,10 @@
 
 use super::execution::Execution;
 use super::shard::{self, ShardManifest, Share};
-use crate::console::progress;
+use crate::console::progress::{self, Feed};
 use crate::error::{Error, Result};
 use crate::experiment::cells::{read_cells, table};
-use crate::experiment::{self, Experiment, ExperimentOutput, Hooks, Progress, RepKey, open_logs};
+use crate::experiment::{self, Experiment, ExperimentOutput, Hooks, RepKey, open_logs};
 use crate::job::shard::Shard;
 use crate::live::cells::{Board, BoardCell};
 use crate::live::{Live, Server, Subject};
@@ -159,7 +159,7 @@ impl ExperimentJob {
                 write_job_table(out)?;
             }
             let keys: Vec<RepKey> = finished.rows.iter().map(RepKey::from).collect();
-            let cells = report::write(&dir, &share.run, &keys, |i| Ok(finished.evals[i].clone()))?;
+            let cells = report::write(&dir, &share.run, &keys)?;
             crate::out!("{}", table(&cells));
             crate::outln!("{ran}");
             crate::outln!("results written to {}", dir.display());
@@ -234,8 +234,8 @@ impl ExperimentJob {
         }
         let inits = share.inits();
         let total = inits.count();
-        let bar = progress::trials_bar(inits.iter().map(|(_, i)| i.trials).sum(), "experiment");
-        bar.set_message(format!("0/{total} replications"));
+        let trials = inits.iter().map(|(_, i)| i.trials).sum();
+        let feed = Feed::new(total as u64, trials, progress::stderr("experiment")?);
         let start = Instant::now();
         let logs = open_logs(dir, experiment, share.replications.clone())?;
         let checkpoints = exec.checkpoints(dir, self.checkpoint_every);
@@ -251,12 +251,9 @@ impl ExperimentJob {
             self.group_size,
             exec.threads,
             hooks,
-            &|p: Progress| {
-                bar.set_position(p.trials);
-                bar.set_message(format!("{}/{total} replications", p.replications));
-            },
+            &feed,
         );
-        bar.finish_and_clear();
+        feed.finish();
         let finished = exec.completed(ran, dir)?;
         let wall = start.elapsed().as_secs_f64();
         write_csv(dir, &finished.rows, experiment.params.objects.len())?;

@@ -11,8 +11,8 @@
 use super::shard::{self, ShardManifest, Share, experiment_hash};
 use crate::error::{Error, Result};
 use crate::experiment::cells::table;
-use crate::experiment::{Experiment, FIG45_TRIALS, read_rep_keys};
-use crate::log::{LogIdentity, read_checked, read_log, replication_log_path};
+use crate::experiment::{Experiment, read_rep_keys};
+use crate::log::{LogIdentity, read_checked, replication_log_path};
 use crate::outdir::layout::{EXPERIMENT_JSON, REPLICATIONS_CSV, SHARD_JSON, VARIANTS_CSV, finished_by};
 use crate::outdir::{self, write_atomic};
 use crate::report;
@@ -314,11 +314,7 @@ fn write(
         let keys = read_rep_keys(&dir.join(REPLICATIONS_CSV))?;
         let dir_shown = whole.dir(shown)?;
         faults.extend(csv.lines().skip(1).filter_map(|l| fault_of(l, &dir_shown)));
-        let cells = report::write(&dir, &whole.run, &keys, |i| {
-            let k = &keys[i];
-            let log = read_log(&replication_log_path(&dir, k.condition, k.predictor_lr, k.replication))?;
-            Ok(log.evals.into_iter().filter(|e| e.trial <= FIG45_TRIALS).collect())
-        })?;
+        let cells = report::write(&dir, &whole.run, &keys)?;
         crate::out!("{}", table(&cells));
         crate::outln!("results written to {}", dir_shown.display());
         if let Some(name) = whole.variant {

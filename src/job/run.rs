@@ -3,7 +3,7 @@
 //! and `results.json`.
 
 use super::execution::Execution;
-use crate::console::progress;
+use crate::console::progress::{self, Feed};
 use crate::error::{Error, Result};
 use crate::job::shard::Shard;
 use crate::live::{Live, Subject};
@@ -95,11 +95,11 @@ impl RunJob {
             Live::new(server, params, Some(subject), None)
         });
         let watch = live.as_ref().map(|l| l as &dyn Watch);
-        let bar = progress::trials_bar(self.trials.saturating_mul(inits.count() as u64), condition.name());
+        let total = self.trials.saturating_mul(inits.count() as u64);
+        let feed = Feed::new(inits.count() as u64, total, progress::stderr(condition.name())?);
         let start = Instant::now();
-        let ran =
-            runner::run(&Model::new(params), &inits, plan, Some(&checkpoints), open, &|d| bar.inc(d), watch);
-        bar.finish_and_clear();
+        let ran = runner::run(&Model::new(params), &inits, plan, Some(&checkpoints), open, &feed, watch);
+        feed.finish();
         let outcomes = exec.completed(ran, &exec.out)?.outcomes;
         let wall = start.elapsed().as_secs_f64();
 
@@ -125,6 +125,9 @@ impl RunJob {
             .map_err(|e| Error::Output(format!("cannot encode results: {e}")))?;
         write_csv(out, &rows, params.objects.len())?;
         crate::table::write_job_table(out)?;
+        let ids: Vec<LogIdentity> =
+            (0..inits.count()).map(|i| LogIdentity::of(condition, lr, &inits.init(i))).collect();
+        crate::report::curves::write_run(out, params, &ids)?;
         write_atomic(&out.join(RESULTS_JSON), &json)?;
 
         crate::out!("{}", table(&rows));

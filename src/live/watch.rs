@@ -16,8 +16,10 @@
 //!   times a second of wall time each, however fast the batch runs and
 //!   whatever `--log` says; `/eval` and `/events` go out whole;
 //! - publishing never waits: each client's queue drops its oldest message
-//!   when full. Only `--live-pace` waits, in the shown replication's group
-//!   alone (its thread sleeps so that its simulated time runs at the pace).
+//!   when full. Only `--live-pace` waits: the shown replication then runs
+//!   in a group of its own on a thread of its own (`crate::runner::layout`),
+//!   which sleeps so that its simulated time runs at the pace, while every
+//!   other replication runs at full speed.
 
 use super::Server;
 use super::cells::Board;
@@ -79,6 +81,10 @@ impl<'a> Live<'a> {
 impl Watch for Live<'_> {
     fn watched(&self) -> Option<usize> {
         self.subject.as_ref().map(|s| s.position)
+    }
+
+    fn paced(&self) -> bool {
+        self.server.options().pace.is_some()
     }
 
     fn eval(&self, position: usize, record: &EvalRecord) {

@@ -24,6 +24,9 @@ pub const REPLICATIONS_CSV: &str = "replications.csv";
 /// The resolved experiment (and each variant's).
 pub const EXPERIMENT_JSON: &str = "experiment.json";
 
+/// A run's learning curves (`crate::report::curves`).
+pub const CURVES_PNG: &str = "curves.png";
+
 /// A job's MCAP logs, one per replication.
 pub const LOGS: &str = "logs";
 
@@ -46,7 +49,7 @@ pub fn is_written(name: &str) -> bool {
     let name = name.strip_suffix(".tmp").unwrap_or(name);
     [RESULTS_JSON, REPLICATIONS_CSV, CELLS_CSV, VARIANTS_CSV, EXPERIMENT_JSON, SHARD_JSON, LOGS, CHECKPOINT]
         .contains(&name)
-        || ["fig3.png", "fig-variants.png", "evaluations.parquet"].contains(&name)
+        || ["fig3.png", "fig-variants.png", CURVES_PNG, "evaluations.parquet"].contains(&name)
         || name.starts_with("fig4-5-") && name.ends_with(".png")
 }
 

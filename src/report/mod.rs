@@ -5,16 +5,18 @@
 //! directory finished); for an experiment with variants, `variants.csv` and
 //! `fig-variants.png` over the variants' cells.
 
+pub mod curves;
+pub mod fig45;
 pub mod plot;
 pub mod results;
 pub mod stats;
 
 use crate::error::{Error, Result};
 use crate::experiment::cells::{CellSummary, cells_csv, summarize, write_cells};
-use crate::experiment::{Experiment, FIG45_TRIALS, RepKey, learnable_tasks, representatives};
+use crate::experiment::{Experiment, RepKey, representatives};
+use crate::log::{read_log, replication_log_path};
 use crate::outdir::layout::{EXPERIMENT_JSON, VARIANTS_CSV};
 use crate::outdir::write_atomic;
-use imsim_systems::records::EvalRecord;
 use serde::Serialize;
 use std::path::Path;
 
@@ -36,23 +38,22 @@ pub fn write_experiment_json(dir: &Path, experiment: &Experiment) -> Result<()> 
 }
 
 /// Writes the report of one experiment without variants into `dir`, whose
-/// `replications.csv` is written: the figures, then `cells.csv`. `rows` are
-/// the keys of its replications in [`Experiment::inits`] order; `evals(i)`
-/// gives replication `i`'s evaluations up to [`FIG45_TRIALS`] and is asked
-/// for the representatives only (from memory after a run, from the MCAP
-/// logs for `imsim merge`). Returns the cells.
-pub fn write(
-    dir: &Path,
-    experiment: &Experiment,
-    rows: &[RepKey],
-    mut evals: impl FnMut(usize) -> Result<Vec<EvalRecord>>,
-) -> Result<Vec<CellSummary>> {
+/// `replications.csv` and logs are written: the figures, then `cells.csv`.
+/// `rows` are the keys of its replications in [`Experiment::inits`] order;
+/// each representative's Figures 4–5 are drawn from its MCAP log. Returns
+/// the cells.
+pub fn write(dir: &Path, experiment: &Experiment, rows: &[RepKey]) -> Result<Vec<CellSummary>> {
     let cells = summarize(experiment, rows);
     plot::fig3(&dir.join("fig3.png"), &cells)?;
-    let tasks = learnable_tasks(&experiment.params);
     for i in representatives(rows) {
-        let path = dir.join(plot::fig45_name(&rows[i]));
-        plot::fig45(&path, &evals(i)?, &tasks, &plot::fig45_title(&rows[i]), FIG45_TRIALS)?;
+        let k = &rows[i];
+        let log = read_log(&replication_log_path(dir, k.condition, k.predictor_lr, k.replication))?;
+        fig45::replication_figure(
+            &dir.join(fig45::fig45_name(k)),
+            &experiment.params,
+            &log.identity,
+            &log.evals,
+        )?;
     }
     write_cells(dir, &cells)?;
     Ok(cells)
@@ -97,5 +98,5 @@ pub fn draw_variants(dir: &Path, summaries: &[(String, Vec<CellSummary>)]) -> Re
     order.sort_by_key(|&i| (first_of(i), i));
     let cells: Vec<CellSummary> = order.iter().map(|&i| cells[i].clone()).collect();
     let labels: Vec<String> = order.iter().map(|&i| labels[i].clone()).collect();
-    plot::bar_panels(&dir.join("fig-variants.png"), &cells, &labels, "variant", None)
+    plot::bar_panels(&dir.join("fig-variants.png"), &cells, &labels, "variant", None).map(drop)
 }

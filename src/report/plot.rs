@@ -1,16 +1,16 @@
 //! The experiment's figures as PNGs, drawn with `plotters` and the vendored
 //! DejaVu Sans (`assets/`), so no build or run depends on system fonts:
-//! Figure 3 (trials to criterion per condition and η_p) and Figures 4–5
-//! (one replication's learnable-task performance and selection probabilities).
+//! Figure 3 (trials to criterion per condition and η_p, and the bars of
+//! `fig-variants.png`) and the colours of the task classes every figure
+//! shares ([`CLASS_SHADES`]); Figures 4–5 are [`super::fig45`]'s.
 
 use crate::error::{Error, Result};
-use crate::experiment::RepKey;
 use crate::experiment::cells::CellSummary;
 use imsim_systems::Condition;
 use imsim_systems::params::TaskClass;
-use imsim_systems::records::EvalRecord;
 use plotters::coord::ranged1d::SegmentValue;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{FontStyle, register_font};
 use std::path::Path;
 use std::sync::OnceLock;
@@ -20,71 +20,121 @@ static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 /// Size of `fig3.png` per panel, in pixels.
 pub const FIG3_PANEL: (u32, u32) = (640, 480);
 
-/// Size of a `fig4-5-<condition>.png`, in pixels.
-pub const FIG45_SIZE: (u32, u32) = (1200, 900);
+/// Height of the key under Figure 3's panels, in pixels.
+pub const FIG3_KEY: u32 = 130;
 
-const TASK_COLOURS: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(127, 127, 127),
-];
+/// The bars of trials to criterion.
+const BAR_BLUE: RGBColor = RGBColor(70, 110, 170);
+/// The bars of cells where no replication reached the criterion.
+const BAR_GREY: RGBColor = RGBColor(200, 200, 200);
+/// The dashed reference line of the `random` condition.
+const REFERENCE_RED: RGBColor = RGBColor(200, 60, 60);
 
 /// Registers the embedded font once; every figure draws in it.
-fn font() -> Result<()> {
+pub(crate) fn font() -> Result<()> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| register_font("sans-serif", FontStyle::Normal, FONT).is_ok());
     if ok { Ok(()) } else { Err(Error::Output("the embedded DejaVu Sans font does not load".into())) }
 }
 
-fn draw_err<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> Error + '_ {
+pub(crate) fn draw_err<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> Error + '_ {
     move |e| Error::Output(format!("cannot draw {}: {e}", path.display()))
 }
 
-/// The size of `fig3.png` for `conditions` panels (three to a row).
+/// A rectangle of a figure in pixels: `x0..x1` × `y0..y1` (y down).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Bounds {
+    /// Left edge.
+    pub x0: i32,
+    /// Top edge.
+    pub y0: i32,
+    /// Right edge.
+    pub x1: i32,
+    /// Bottom edge.
+    pub y1: i32,
+}
+
+impl Bounds {
+    /// The smallest rectangle holding both corners.
+    fn around((ax, ay): (i32, i32), (bx, by): (i32, i32)) -> Self {
+        Self { x0: ax.min(bx), y0: ay.min(by), x1: ax.max(bx), y1: ay.max(by) }
+    }
+
+    /// Whether the two rectangles share any pixel area.
+    pub fn intersects(&self, other: &Bounds) -> bool {
+        self.x0 < other.x1 && other.x0 < self.x1 && self.y0 < other.y1 && other.y0 < self.y1
+    }
+}
+
+/// Where [`bar_panels`] drew the marks a label must leave clear (bars and
+/// whiskers) and the value labels, in pixels of the whole figure.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Drawn {
+    /// Each bar and each whisker (with its caps).
+    pub marks: Vec<Bounds>,
+    /// Each value label (its two lines, with their background).
+    pub labels: Vec<Bounds>,
+    /// The plotting area of each panel.
+    pub panels: Vec<Bounds>,
+}
+
+/// The size of `fig3.png` for `conditions` panels (three to a row), with
+/// its key.
 pub fn fig3_size(conditions: usize) -> (u32, u32) {
     let cols = conditions.clamp(1, 3) as u32;
     let rows = conditions.max(1).div_ceil(3) as u32;
-    (FIG3_PANEL.0 * cols, FIG3_PANEL.1 * rows)
+    (FIG3_PANEL.0 * cols, FIG3_PANEL.1 * rows + FIG3_KEY)
 }
 
 /// Draws Figure 3 to `path`: one panel per condition (in order of first
 /// appearance), x = η_p, bars = mean trials to criterion over the
 /// replications that reached it, whiskers = its 95% bootstrap interval.
 /// Where not every replication reached the criterion, the mean final
-/// learnable performance is written above the bar (with reached/n); where
-/// none did, a hatched-grey bar stands at the run length.
-/// A `random` cell that reached the criterion is drawn instead as a dashed
-/// reference line (its mean trials to criterion) across the other panels.
-pub fn fig3(path: &Path, cells: &[CellSummary]) -> Result<()> {
+/// learnable performance and reached/n stand above the bar; where none
+/// did, a grey bar stands at the run length. A `random` cell that reached
+/// the criterion is drawn instead as a dashed reference line (its mean
+/// trials to criterion) across the other panels. A key under the panels
+/// says all this. Returns where the bars and labels went.
+pub fn fig3(path: &Path, cells: &[CellSummary]) -> Result<Drawn> {
     let random = cells.iter().find(|c| c.condition == Condition::Random);
     let reference = random.and_then(|c| c.trials_to_criterion.map(|t| (t, c.reached, c.n)));
-    let label = reference.map(|(t, reached, n)| format!("random: {:.0}k ({reached}/{n})", t.mean / 1000.0));
+    let label = reference.map(|(t, reached, n)| {
+        format!("random: {:.0}k trials to 95% ({reached}/{n} reached)", t.mean / 1000.0)
+    });
     let shown: Vec<CellSummary> =
         cells.iter().filter(|c| reference.is_none() || c.condition != Condition::Random).cloned().collect();
     let labels: Vec<String> = shown
         .iter()
-        .map(|c| if c.condition.has_predictor() { c.predictor_lr.to_string() } else { "no predictor".into() })
+        .map(|c| if c.condition.has_predictor() { c.predictor_lr.to_string() } else { "random".into() })
         .collect();
     let line = reference.zip(label.as_deref()).map(|((t, _, _), l)| (t.mean / 1000.0, l));
-    bar_panels(path, &shown, &labels, "predictor learning rate η", line)
+    bar_panels(path, &shown, &labels, "predictor learning rate η_p", line)
 }
+
+/// A value label: mean final learnable performance, then reached/n.
+fn value_label(c: &CellSummary) -> [String; 2] {
+    let perf = c.final_learnable.map_or("-".to_string(), |p| format!("{:.2}", p.mean));
+    [perf, format!("{}/{}", c.reached, c.n)]
+}
+
+/// Pixels between a bar's (or whisker's) top and its label, and around a label's text.
+const LABEL_GAP: i32 = 6;
 
 /// Draws bar panels like Figure 3 to `path`, one panel per condition (in order
 /// of first appearance), bar i labelled `labels[i]` on the x axis (described
 /// by `x_desc`), with an optional dashed reference line (thousands of trials,
-/// label) across every panel of another condition than the reference's.
+/// label: it goes into the key) across every panel of another condition
+/// than the reference's, and the key. A value label stands in its bar's
+/// column above the bar and its whisker, in a font small enough for the
+/// column, and the y axis is tall enough for the highest label: no label
+/// covers a bar, a whisker or another label ([`Drawn`] says where each went).
 pub fn bar_panels(
     path: &Path,
     cells: &[CellSummary],
     labels: &[String],
     x_desc: &str,
     reference: Option<(f64, &str)>,
-) -> Result<()> {
+) -> Result<Drawn> {
     font()?;
     let err = draw_err(path);
     let mut conditions: Vec<Condition> = Vec::new();
@@ -96,25 +146,70 @@ pub fn bar_panels(
     let size = fig3_size(conditions.len());
     let root = BitMapBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE).map_err(&err)?;
-    let ymax = cells.iter().map(|c| c.trials).max().unwrap_or(1) as f64 / 1000.0 * 1.18;
+    let (plots, key) = root.split_vertically(size.1 - FIG3_KEY);
     let cols = conditions.len().clamp(1, 3);
     let rows = conditions.len().max(1).div_ceil(3);
-    let panels = root.split_evenly((rows, cols));
+    let panels = plots.split_evenly((rows, cols));
+    let most = conditions
+        .iter()
+        .map(|&c| cells.iter().filter(|x| x.condition == c).count())
+        .max()
+        .unwrap_or(1)
+        .max(1);
+    // Every panel's plotting area has the same size: its margins and label
+    // areas (`ChartBuilder` below) taken off a titled panel.
+    let (plot_w, plot_h) = match panels.first() {
+        Some(area) => {
+            let (w, h) = area.titled("x", ("sans-serif", 34)).map_err(&err)?.dim_in_pixel();
+            ((w as i32 - 2 * 16 - 80).max(1), (h as i32 - 2 * 16 - 60).max(1))
+        }
+        None => (1, 1),
+    };
+    // The value labels' font: two lines that fit a bar's column.
+    let column = plot_w / most as i32;
+    let mut label_px = 20;
+    while label_px > 10 {
+        let widest = cells
+            .iter()
+            .flat_map(value_label)
+            .map(|l| {
+                root.estimate_text_size(&l, &TextStyle::from(("sans-serif", label_px).into_font()))
+                    .map_or(0, |s| s.0)
+            })
+            .max()
+            .unwrap_or(0);
+        if (widest as i32) + 2 * LABEL_GAP <= column - 4 {
+            break;
+        }
+        label_px -= 1;
+    }
+    let label_h = 2 * (label_px + 2) + 2 * LABEL_GAP;
+    // The y axis: room above each bar's top for its label.
+    let room = |c: &CellSummary| if c.reached < c.n { label_h + LABEL_GAP } else { 0 } + 8;
+    let ymax = cells
+        .iter()
+        .map(|c| {
+            let top = bar_top(c);
+            top / (1.0 - f64::from(room(c)) / f64::from(plot_h)).max(0.2)
+        })
+        .fold(1.0, f64::max);
+    let mut drawn = Drawn::default();
     for (condition, area) in conditions.iter().zip(panels.iter()) {
         let (of, of_labels): (Vec<&CellSummary>, Vec<&String>) =
             cells.iter().zip(labels).filter(|(c, _)| c.condition == *condition).unzip();
         let m = of.len() as i32;
-        let mut chart = ChartBuilder::on(area)
-            .caption(condition.name(), ("sans-serif", 34))
+        let area = area.titled(condition.name(), ("sans-serif", 34)).map_err(&err)?;
+        let mut chart = ChartBuilder::on(&area)
             .margin(16)
             .x_label_area_size(60)
             .y_label_area_size(80)
             .build_cartesian_2d((0..m - 1).into_segmented(), 0.0..ymax)
             .map_err(&err)?;
+        let desc = if condition.has_predictor() { x_desc } else { "no predictor" };
         chart
             .configure_mesh()
             .disable_x_mesh()
-            .x_desc(if condition.has_predictor() { x_desc } else { "" })
+            .x_desc(desc)
             .y_desc("trials to 95% (thousands)")
             .y_label_formatter(&|y| format!("{y:.0}"))
             .x_label_formatter(&|v| match v {
@@ -127,18 +222,27 @@ pub fn bar_panels(
             .axis_desc_style(("sans-serif", 24))
             .draw()
             .map_err(&err)?;
+        let (xs, ys) = chart.plotting_area().get_pixel_range();
+        drawn.panels.push(Bounds { x0: xs.start, y0: ys.start, x1: xs.end, y1: ys.end });
+        let plotting = chart.plotting_area().clone();
+        let at = |x: SegmentValue<i32>, y: f64| plotting.map_coordinate(&(x, y));
+        if let Some((y, _)) = reference.filter(|_| *condition != Condition::Random) {
+            let (first, last) = (SegmentValue::Exact(0), SegmentValue::Last);
+            let dashes = DashedLineSeries::new([(first, y), (last, y)], 12, 8, REFERENCE_RED.stroke_width(3));
+            chart.draw_series(dashes).map_err(&err)?;
+        }
         for (i, c) in of.iter().enumerate() {
             let i = i as i32;
-            let (height, fill) = match c.trials_to_criterion {
-                Some(t) => (t.mean / 1000.0, RGBColor(70, 110, 170).filled()),
-                None => (c.trials as f64 / 1000.0, RGBColor(200, 200, 200).filled()),
-            };
+            let fill = if c.trials_to_criterion.is_some() { BAR_BLUE } else { BAR_GREY };
+            let height = bar_height(c);
             let left = SegmentValue::Exact(i);
             let right = if i + 1 == m { SegmentValue::Last } else { SegmentValue::Exact(i + 1) };
-            let mut bar = Rectangle::new([(left, 0.0), (right, height)], fill);
+            let (l, r) = (at(left.clone(), 0.0), at(right.clone(), height));
+            let mut bar = Rectangle::new([(left, 0.0), (right, height)], fill.filled());
             bar.set_margin(0, 0, 14, 14);
             chart.draw_series(std::iter::once(bar)).map_err(&err)?;
-            let mut top = height;
+            drawn.marks.push(Bounds::around((l.0 + 14, l.1), (r.0 - 14, r.1)));
+            let centre = at(SegmentValue::CenterOf(i), 0.0).0;
             if let Some(t) = c.trials_to_criterion {
                 let (lo, hi) = (t.low / 1000.0, t.high / 1000.0);
                 let x = SegmentValue::CenterOf(i);
@@ -149,110 +253,225 @@ pub fn bar_panels(
                     cap.set_margin(0, 0, 22, 22);
                     chart.draw_series(std::iter::once(cap)).map_err(&err)?;
                 }
-                top = top.max(hi);
+                let (top, bottom) = (at(x.clone(), hi).1, at(x, lo).1);
+                drawn.marks.push(Bounds { x0: centre - 23, y0: top - 1, x1: centre + 23, y1: bottom + 1 });
             }
             if c.reached < c.n {
-                let perf = c.final_learnable.map_or("-".to_string(), |p| format!("{:.2}", p.mean));
-                let style = ("sans-serif", 20).into_font().color(&BLACK).pos(text_anchor_bottom());
-                let label = format!("{perf} ({}/{})", c.reached, c.n);
-                let text = Text::new(label, (SegmentValue::CenterOf(i), top + ymax * 0.02), style);
-                chart.draw_series(std::iter::once(text)).map_err(&err)?;
+                let top = at(SegmentValue::CenterOf(i), bar_top(c)).1 - 1;
+                let lines = value_label(c);
+                let font = ("sans-serif", label_px).into_font();
+                let width = lines
+                    .iter()
+                    .map(|l| root.estimate_text_size(l, &TextStyle::from(font.clone())).map_or(0, |s| s.0))
+                    .max();
+                let half = width.unwrap_or(0) as i32 / 2 + LABEL_GAP;
+                let b = Bounds {
+                    x0: centre - half,
+                    y0: top - LABEL_GAP - label_h,
+                    x1: centre + half,
+                    y1: top - LABEL_GAP,
+                };
+                let backdrop = Rectangle::new([(b.x0, b.y0), (b.x1, b.y1)], WHITE.mix(0.85).filled());
+                root.draw(&backdrop).map_err(&err)?;
+                let style = font.color(&BLACK).pos(Pos::new(HPos::Center, VPos::Top));
+                for (k, line) in lines.iter().enumerate() {
+                    let y = b.y0 + LABEL_GAP + k as i32 * (label_px + 2);
+                    root.draw(&Text::new(line.clone(), (centre, y), style.clone())).map_err(&err)?;
+                }
+                drawn.labels.push(b);
             }
         }
-        if let Some((y, name)) = reference.filter(|_| *condition != Condition::Random) {
-            let grey = RGBColor(200, 60, 60);
-            let (first, last) = (SegmentValue::Exact(0), SegmentValue::Last);
-            let dashes = DashedLineSeries::new([(first.clone(), y), (last, y)], 12, 8, grey.stroke_width(3));
-            let first = SegmentValue::Exact(0);
-            chart.draw_series(dashes).map_err(&err)?;
-            let left_bottom = plotters::style::text_anchor::Pos::new(
-                plotters::style::text_anchor::HPos::Left,
-                plotters::style::text_anchor::VPos::Bottom,
-            );
-            let style = ("sans-serif", 20).into_font().color(&grey).pos(left_bottom);
-            let text = Text::new(format!(" {name}"), (first, y + ymax * 0.01), style);
-            chart.draw_series(std::iter::once(text)).map_err(&err)?;
-        }
     }
+    draw_bar_key(&key, reference.map(|(_, l)| l), &err)?;
     root.present().map_err(&err)?;
-    Ok(())
+    Ok(drawn)
 }
 
-fn text_anchor_bottom() -> plotters::style::text_anchor::Pos {
-    use plotters::style::text_anchor::{HPos, Pos, VPos};
-    Pos::new(HPos::Center, VPos::Bottom)
+/// The top of a cell's bar in thousands of trials: the mean trials to
+/// criterion, or the run length where none reached it.
+fn bar_height(c: &CellSummary) -> f64 {
+    c.trials_to_criterion.map_or(c.trials as f64, |t| t.mean) / 1000.0
 }
 
-/// Draws Figures 4–5 for one replication to `path`: the performance of each
-/// of `tasks` (index, class) over the evaluations up to `horizon` trials
-/// (top) and the selection probability of their experts (bottom).
-pub fn fig45(
-    path: &Path,
-    evals: &[EvalRecord],
-    tasks: &[(usize, TaskClass)],
-    title: &str,
-    horizon: u64,
+/// The top of a cell's bar and whisker, in thousands of trials.
+fn bar_top(c: &CellSummary) -> f64 {
+    bar_height(c).max(c.trials_to_criterion.map_or(0.0, |t| t.high / 1000.0))
+}
+
+/// Figure 3's key: what a blue bar, its whisker, a grey bar and a label
+/// mean, and the reference line's label.
+fn draw_bar_key<DB: DrawingBackend>(
+    key: &DrawingArea<DB, plotters::coord::Shift>,
+    reference: Option<&str>,
+    err: &impl Fn(DrawingAreaErrorKind<DB::ErrorType>) -> Error,
 ) -> Result<()> {
-    font()?;
-    let err = draw_err(path);
-    let root = BitMapBackend::new(path, FIG45_SIZE).into_drawing_area();
-    root.fill(&WHITE).map_err(&err)?;
-    let root = root.titled(title, ("sans-serif", 32)).map_err(&err)?;
-    let (top, bottom) = root.split_vertically(FIG45_SIZE.1 / 2 - 20);
-    let last = evals.iter().map(|e| e.trial).max().unwrap_or(horizon);
-    let xmax = last.min(horizon).max(1) as f64 / 1000.0;
-    let shown: Vec<&EvalRecord> = evals.iter().filter(|e| e.trial <= horizon).collect();
-    for (area, what, value) in [
-        (&top, "performance", (|e: &EvalRecord, t: usize| e.performance[t]) as fn(&EvalRecord, usize) -> f64),
-        (&bottom, "selection probability", |e: &EvalRecord, t: usize| e.probability[t]),
-    ] {
-        let mut chart = ChartBuilder::on(area)
-            .margin(16)
-            .x_label_area_size(55)
-            .y_label_area_size(80)
-            .build_cartesian_2d(0.0..xmax, 0.0..1.05)
-            .map_err(&err)?;
-        chart
-            .configure_mesh()
-            .x_desc("training trials (thousands)")
-            .x_label_formatter(&|x| if xmax < 20.0 { format!("{x:.1}") } else { format!("{x:.0}") })
-            .y_desc(what)
-            .label_style(("sans-serif", 22))
-            .axis_desc_style(("sans-serif", 24))
-            .draw()
-            .map_err(&err)?;
-        for &(t, class) in tasks {
-            let colour = TASK_COLOURS[t % TASK_COLOURS.len()];
-            let points = shown.iter().map(|e| (e.trial as f64 / 1000.0, value(e, t)));
-            chart
-                .draw_series(LineSeries::new(points, colour.stroke_width(3)))
-                .map_err(&err)?
-                .label(format!("task {t} ({})", class.name()))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3)));
-        }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font(("sans-serif", 20))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(&err)?;
+    let mut items: Vec<(Option<RGBColor>, String)> = vec![
+        (Some(BAR_BLUE), "mean trials to 95% of the replications that reached it; whisker: its 95% interval".into()),
+        (Some(BAR_GREY), "no replication reached 95%: the bar stands at the run length".into()),
+        (None, "0.89 over 11/20 above a bar: mean final learnable performance, reached/n (no label: all reached)".into()),
+    ];
+    if let Some(r) = reference {
+        items.push((Some(REFERENCE_RED), format!("dashed line: {r}")));
     }
-    root.present().map_err(&err)?;
+    let (w, _) = key.dim_in_pixel();
+    let line = (FIG3_KEY as i32 - 10) / 4;
+    let mut px = 20;
+    let widest = |px: u32| {
+        items
+            .iter()
+            .map(|(_, t)| {
+                key.estimate_text_size(t, &TextStyle::from(("sans-serif", px).into_font())).map_or(0, |s| s.0)
+            })
+            .max()
+    };
+    while px > 10 && widest(px).unwrap_or(0) as i32 + 70 > w as i32 {
+        px -= 1;
+    }
+    for (k, (colour, text)) in items.iter().enumerate() {
+        let y = 6 + k as i32 * line;
+        match colour {
+            Some(c) if *c == REFERENCE_RED => {
+                let mid = y + line / 2;
+                key.draw(&PathElement::new(vec![(20, mid), (34, mid)], c.stroke_width(3))).map_err(err)?;
+                key.draw(&PathElement::new(vec![(42, mid), (56, mid)], c.stroke_width(3))).map_err(err)?;
+            }
+            Some(c) => {
+                key.draw(&Rectangle::new([(20, y + 3), (56, y + line - 3)], c.filled())).map_err(err)?
+            }
+            None => {}
+        }
+        let style = ("sans-serif", px).into_font().color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center));
+        key.draw(&Text::new(text.clone(), (66, y + line / 2), style)).map_err(err)?;
+    }
     Ok(())
 }
 
-/// The file name of a representative replication's Figures 4–5.
-pub fn fig45_name(key: &RepKey) -> String {
-    format!("fig4-5-{}.png", key.condition.name())
+/// Shades of each task class, darkest first: green for easy, orange for
+/// difficult, grey for impossible. The figures and both Lichtblick
+/// layouts (`schemas/foxglove-layout.json`, `schemas/foxglove-live-layout.json`)
+/// draw the `k`-th task of a class in `CLASS_SHADES[class][k % 4]`.
+pub const CLASS_SHADES: [[&str; 4]; 3] = [
+    ["#2ca02c", "#98df8a", "#1b6e1b", "#c7ebc0"],
+    ["#ff7f0e", "#ffbb78", "#b35600", "#ffdcb8"],
+    ["#9e9e9e", "#b4b4b4", "#c8c8c8", "#dadada"],
+];
+
+/// The colour of task `t` of `classes` (every task's class, in order): its
+/// class's shade for its rank among the tasks of that class.
+pub fn task_colour(classes: &[TaskClass], t: usize) -> &'static str {
+    let class = classes.get(t).copied().unwrap_or(TaskClass::Impossible);
+    let rank = classes[..t.min(classes.len())].iter().filter(|&&c| c == class).count();
+    let row = match class {
+        TaskClass::Easy => 0,
+        TaskClass::Difficult => 1,
+        TaskClass::Impossible => 2,
+    };
+    CLASS_SHADES[row][rank % 4]
 }
 
-/// The title of a representative replication's Figures 4–5.
-pub fn fig45_title(key: &RepKey) -> String {
-    let outcome = key.trials_to_criterion.map_or_else(
-        || format!("95% not reached (final {:.2})", key.final_learnable_mean),
-        |t| format!("95% at {t} trials"),
-    );
-    format!("{}, η = {}, replication {}: {outcome}", key.condition.name(), key.predictor_lr, key.replication)
+/// `#rrggbb` as a colour (black if malformed: the shades are constants).
+pub(crate) fn rgb(hex: &str) -> RGBColor {
+    let byte = |i: usize| hex.get(i..i + 2).and_then(|h| u8::from_str_radix(h, 16).ok()).unwrap_or(0);
+    RGBColor(byte(1), byte(3), byte(5))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::stats::MeanCi;
+
+    fn cell(
+        condition: Condition,
+        lr: f64,
+        reached: usize,
+        ttc: Option<(f64, f64, f64)>,
+        trials: u64,
+    ) -> CellSummary {
+        CellSummary {
+            condition,
+            predictor_lr: lr,
+            n: 20,
+            reached,
+            trials,
+            trials_to_criterion: ttc.map(|(mean, low, high)| MeanCi { mean, low, high }),
+            final_learnable: Some(MeanCi { mean: 0.885, low: 0.8, high: 0.95 }),
+        }
+    }
+
+    /// Asserts the layout rule: no label box meets another, a bar or a
+    /// whisker, and each stays inside a panel's plotting area.
+    fn assert_clear(drawn: &Drawn, labels: usize) {
+        assert_eq!(drawn.labels.len(), labels);
+        for (i, a) in drawn.labels.iter().enumerate() {
+            for b in &drawn.labels[i + 1..] {
+                assert!(!a.intersects(b), "labels {a:?} and {b:?} meet");
+            }
+            for m in &drawn.marks {
+                assert!(!a.intersects(m), "label {a:?} covers the bar or whisker {m:?}");
+            }
+            assert!(
+                drawn.panels.iter().any(|p| p.x0 <= a.x0 && a.x1 <= p.x1 && p.y0 <= a.y0 && a.y1 <= p.y1),
+                "label {a:?} leaves its panel"
+            );
+        }
+    }
+
+    #[test]
+    fn no_label_covers_a_bar_a_whisker_or_another_label() {
+        let dir = std::env::temp_dir().join(format!("imsim-fig3-unit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let lrs = [0.005, 0.01, 0.02, 0.05, 0.1];
+        // The paper's case: neighbours of nearly equal height with long
+        // whiskers, a reference line under them, labels on most bars.
+        let mut cells = vec![cell(Condition::Random, 0.0, 20, Some((140e3, 130e3, 150e3)), 400_000)];
+        for (k, &lr) in lrs.iter().enumerate() {
+            let mean = 220e3 + 20e3 * (k % 2) as f64;
+            cells.push(cell(Condition::SpTd, lr, 10 + k, Some((mean, mean - 45e3, mean + 70e3)), 400_000));
+            cells.push(cell(Condition::Sap, lr, 0, None, 400_000));
+            cells.push(cell(Condition::Tp, lr, 20, Some((90e3, 75e3, 110e3)), 400_000));
+            // A whisker reaching the run length.
+            cells.push(cell(Condition::SapTd, lr, 19, Some((300e3, 200e3, 400e3)), 400_000));
+        }
+        let drawn = fig3(&dir.join("fig3.png"), &cells).unwrap();
+        assert_clear(&drawn, 15);
+        assert_eq!(drawn.panels.len(), 4, "random is the reference line, not a panel");
+        // The quick look: every bar grey at the cap, random a panel of its own.
+        let quick: Vec<CellSummary> = std::iter::once(cell(Condition::Random, 0.0, 0, None, 20_000))
+            .chain(lrs.iter().map(|&lr| cell(Condition::Tp, lr, 0, None, 20_000)))
+            .collect();
+        let drawn = fig3(&dir.join("quick.png"), &quick).unwrap();
+        assert_clear(&drawn, 6);
+        // Many narrow bars: the labels' font shrinks to their columns.
+        let many: Vec<CellSummary> = (0..12)
+            .map(|k| cell(Condition::Sp, 0.001 * f64::from(k + 1), 3, Some((50e3, 40e3, 60e3)), 100_000))
+            .collect();
+        let labels: Vec<String> = many.iter().map(|c| c.predictor_lr.to_string()).collect();
+        let drawn = bar_panels(&dir.join("many.png"), &many, &labels, "η_p", None).unwrap();
+        assert_clear(&drawn, 12);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn every_task_class_has_one_hue_in_the_figures_and_both_layouts() {
+        let classes = imsim_systems::Params::default().objects.iter().map(|o| o.class).collect::<Vec<_>>();
+        for layout in ["foxglove-layout.json", "foxglove-live-layout.json"] {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("schemas").join(layout);
+            let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+            for panel in ["Plot!performance", "Plot!probability"] {
+                let paths = json["configById"][panel]["paths"].as_array().unwrap();
+                for p in paths {
+                    let value = p["value"].as_str().unwrap();
+                    let t: usize = value.rsplit('[').next().unwrap().trim_end_matches(']').parse().unwrap();
+                    let colour = p["color"].as_str().unwrap();
+                    assert_eq!(colour, task_colour(&classes, t), "{layout} {panel} {value}");
+                    let class = classes[t].name();
+                    assert!(p["label"].as_str().unwrap().ends_with(class), "{layout} {panel} {value}");
+                }
+            }
+        }
+        // The k-th task of a class takes the class's k-th shade.
+        assert_eq!(task_colour(&classes, 0), CLASS_SHADES[0][0]);
+        assert_eq!(task_colour(&classes, 3), CLASS_SHADES[1][1]);
+        assert_eq!(task_colour(&classes, 7), CLASS_SHADES[2][3]);
+    }
 }

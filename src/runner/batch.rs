@@ -324,6 +324,14 @@ impl Batch {
         }
     }
 
+    /// Replications that have finished their run.
+    pub fn finished(&self) -> usize {
+        self.chunks
+            .iter()
+            .map(|c| c.world.resource::<Signals>().finished.load(Ordering::Relaxed) as usize)
+            .sum()
+    }
+
     /// Training trials done, summed over the batch.
     pub fn trials_done(&self) -> u64 {
         self.chunks.iter().flat_map(|c| c.entities.iter().map(|&e| competence(&c.world, e).trials_done)).sum()

@@ -65,6 +65,52 @@ pub fn group_file(dir: &Path, group: usize) -> PathBuf {
     dir.join(format!("group-{group:05}.ckpt"))
 }
 
+/// The file naming the replication that runs in a group of its own
+/// (`crate::runner::layout`), when one does.
+pub fn alone_file(dir: &Path) -> PathBuf {
+    dir.join("alone")
+}
+
+/// The replication that runs alone in its group (its position among the
+/// run's inits), so that the group files always meet the layout they were
+/// written in: a resume keeps the one [`alone_file`] names, or none if
+/// group files exist without it (`wanted`, a paced replication, then
+/// shares its group); otherwise `wanted`, recorded for a later resume.
+pub fn alone(c: &Checkpointing, wanted: Option<usize>) -> Result<Option<usize>> {
+    let file = alone_file(&c.dir);
+    if c.resume {
+        match std::fs::read_to_string(&file) {
+            Ok(text) => {
+                return text.trim().parse().map(Some).map_err(|_| {
+                    Error::Input(format!(
+                        "checkpoint {}: not a replication's position: restore it, or start over with --force",
+                        file.display()
+                    ))
+                });
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(Error::unreadable("checkpoint", &file, e)),
+        }
+        let groups =
+            std::fs::read_dir(&c.dir).into_iter().flatten().flatten().any(|e| {
+                e.file_name().to_str().is_some_and(|n| n.starts_with("group-") && n.ends_with(".ckpt"))
+            });
+        if groups {
+            if wanted.is_some() {
+                eprintln!(
+                    "imsim: warning: the shown replication shares its group with others (the run was checkpointed without --live-pace): they run at its pace"
+                );
+            }
+            return Ok(None);
+        }
+    }
+    if let Some(p) = wanted {
+        std::fs::create_dir_all(&c.dir).map_err(|e| Error::io("create checkpoint directory", &c.dir, e))?;
+        write_atomic(&file, format!("{p}\n").as_bytes())?;
+    }
+    Ok(wanted)
+}
+
 /// The manifest of a checkpoint directory.
 pub fn manifest_file(dir: &Path) -> PathBuf {
     dir.join("manifest.json")
@@ -254,6 +300,26 @@ pub fn remove(dir: &Path) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_resume_keeps_the_layout_its_group_files_were_written_in() {
+        let dir = std::env::temp_dir().join(format!("imsim-ckpt-alone-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let c = |resume| Checkpointing { dir: dir.clone(), every: 0, resume, halt_after: None, job: 1 };
+        assert_eq!(alone(&c(false), None).unwrap(), None);
+        assert!(!alone_file(&dir).exists(), "nothing to record");
+        assert_eq!(alone(&c(false), Some(3)).unwrap(), Some(3), "a fresh run takes the paced replication");
+        assert_eq!(alone(&c(true), None).unwrap(), Some(3), "and its resume keeps it alone");
+        assert_eq!(alone(&c(true), Some(5)).unwrap(), Some(3), "whichever it shows");
+        std::fs::remove_file(alone_file(&dir)).unwrap();
+        assert_eq!(alone(&c(true), Some(5)).unwrap(), Some(5), "no group file yet: any layout");
+        std::fs::remove_file(alone_file(&dir)).unwrap();
+        write_group(&group_file(&dir, 0), 1, b"state").unwrap();
+        assert_eq!(alone(&c(true), Some(5)).unwrap(), None, "group files of the plain layout");
+        std::fs::write(alone_file(&dir), "five").unwrap();
+        assert!(alone(&c(true), None).unwrap_err().to_string().contains("not a replication's position"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn a_group_file_reads_back_and_damage_is_an_error() {

@@ -14,6 +14,7 @@ pub mod memory;
 pub mod threads;
 pub mod watch;
 
+use crate::console::progress::Feed;
 use crate::error::{Error, Result};
 use crate::runner::batch::{BURST, Batch, History, Outcome, RecordSink, Recording};
 use crate::runner::inits::Inits;
@@ -110,14 +111,17 @@ enum GroupEnd<S> {
     Interrupted(i32),
 }
 
-/// Runs `inits` as `plan` says. `make_sink(range, saved)` creates the record
+/// Runs `inits` as `plan` says, in the groups of [`layout`]: a watched
+/// replication that is paced ([`Watch::paced`]) runs alone in its group,
+/// on a thread of its own beside the `plan.threads` workers (a resume
+/// keeps the layout its checkpoints were written in: [`checkpoint::alone`]). `make_sink(range, saved)` creates the record
 /// sink of the group holding `inits[range]`; it receives indices local to
 /// that group (0..range.len()) and, when the group resumes from a
 /// checkpoint, the state its [`GroupSink::save`] wrote. With `checkpoints`,
 /// each group writes its state as [`Checkpointing`] says and stops at the
 /// next move boundary after SIGINT/SIGTERM (see [`crate::runner::interrupt`]).
-/// `progress(delta)` is called from the workers with the training trials
-/// done since their previous call. A `watch` (the live view) sees copies of
+/// The workers feed `progress` the training trials done and the
+/// replications finished (a resumed group first what its checkpoint had). A `watch` (the live view) sees copies of
 /// the records as [`watch`] says, and changes no file. The first error of any group (a sink
 /// that cannot write, a checkpoint that cannot be read or written) stops the
 /// other groups at their next move, with a checkpoint, and is returned.
@@ -127,7 +131,7 @@ pub fn run<S, F, I>(
     plan: Plan,
     checkpoints: Option<&Checkpointing>,
     make_sink: F,
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &Feed,
     watch: Option<&dyn Watch>,
 ) -> Result<Ran<RunOutput<S>>>
 where
@@ -135,17 +139,39 @@ where
     F: Fn(Range<usize>, Option<&mut Decoder>) -> Result<S> + Sync,
     I: Inits + ?Sized,
 {
-    let size = plan.group_size.max(1);
-    let groups: Vec<Range<usize>> =
-        (0..inits.count()).step_by(size).map(|start| start..(start + size).min(inits.count())).collect();
+    // A paced replication waits for the wall clock: alone in its group, on
+    // a thread of its own, it holds up no other replication.
+    let paced = watch.filter(|w| w.paced()).and_then(|w| w.watched()).filter(|&p| p < inits.count());
+    let alone = match checkpoints {
+        Some(c) => checkpoint::alone(c, paced)?,
+        None => paced,
+    };
+    let groups = layout(inits.count(), plan.group_size.max(1), alone);
     if let Some(c) = checkpoints.filter(|c| c.resume) {
         checkpoint::check_groups(&c.dir, groups.len())?;
     }
+    let alone = alone.and_then(|p| groups.iter().position(|g| *g == (p..p + 1)));
+    let shared: Vec<usize> = (0..groups.len()).filter(|&g| Some(g) != alone).collect();
     let next = AtomicUsize::new(0);
     let failed = AtomicBool::new(false);
     let ends: Mutex<Vec<Result<GroupEnd<S>>>> = Mutex::new(Vec::with_capacity(groups.len()));
-    let workers = plan.threads.clamp(1, groups.len().max(1));
+    let run_group = |index: usize| {
+        let range = groups[index].clone();
+        // A group's inits are made when it starts, never all at once.
+        let inits = inits.range(range.clone());
+        let group = Group { index, range, model, inits: &inits, plan, watch };
+        let end = group.run(checkpoints, &make_sink, progress, &failed);
+        if end.is_err() {
+            failed.store(true, Ordering::Relaxed);
+        }
+        ends.lock().expect("a worker panicked").push(end);
+    };
+    let run_group = &run_group;
+    let workers = plan.threads.clamp(1, shared.len().max(1));
     std::thread::scope(|scope| {
+        if let Some(index) = alone {
+            scope.spawn(move || run_group(index));
+        }
         for _ in 0..workers {
             scope.spawn(|| {
                 loop {
@@ -154,17 +180,8 @@ where
                     {
                         break;
                     }
-                    let group = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(range) = groups.get(group) else { break };
-                    // A group's inits are made when it starts, never all at once.
-                    let inits = inits.range(range.clone());
-                    let group =
-                        Group { index: group, range: range.clone(), model, inits: &inits, plan, watch };
-                    let end = group.run(checkpoints, &make_sink, progress, &failed);
-                    if end.is_err() {
-                        failed.store(true, Ordering::Relaxed);
-                    }
-                    ends.lock().expect("a worker panicked").push(end);
+                    let Some(&index) = shared.get(next.fetch_add(1, Ordering::Relaxed)) else { break };
+                    run_group(index);
                 }
             });
         }
@@ -194,6 +211,23 @@ where
     Ok(Ran::Done(RunOutput { outcomes, sinks }))
 }
 
+/// The groups of `count` replications: runs of `size` consecutive ones,
+/// except that replication `alone` is a group of its own (the group that
+/// would hold it is split around it). Replications are independent, so the
+/// layout changes no bit of any result.
+pub fn layout(count: usize, size: usize, alone: Option<usize>) -> Vec<Range<usize>> {
+    let mut groups = Vec::new();
+    for start in (0..count).step_by(size.max(1)) {
+        let group = start..(start + size.max(1)).min(count);
+        match alone.filter(|p| group.contains(p)) {
+            None => groups.push(group),
+            Some(p) => groups
+                .extend([group.start..p, p..p + 1, p + 1..group.end].into_iter().filter(|g| !g.is_empty())),
+        }
+    }
+    groups
+}
+
 /// One group of a run: which replications it holds and under what.
 struct Group<'a> {
     index: usize,
@@ -211,7 +245,7 @@ impl Group<'_> {
         &self,
         checkpoints: Option<&Checkpointing>,
         make_sink: &F,
-        progress: &(dyn Fn(u64) + Sync),
+        progress: &Feed,
         failed: &AtomicBool,
     ) -> Result<GroupEnd<S>>
     where
@@ -262,12 +296,13 @@ impl Group<'_> {
             Some((p - self.range.start, w.sink()))
         });
         let mut recording = self.plan.recording;
-        let mut reported = 0;
-        let mut report = |trials: u64| {
-            progress(trials - reported);
-            reported = trials;
+        let mut reported = (batch.trials_done(), batch.finished());
+        progress.resumed(reported.0, reported.1 as u64);
+        let mut report = |batch: &Batch| {
+            let now = (batch.trials_done(), batch.finished());
+            progress.add(now.0 - reported.0, (now.1 - reported.1) as u64);
+            reported = now;
         };
-        report(batch.trials_done());
         let (mut moves, mut since_report) = (0u64, 0u64);
         while !batch.is_finished() {
             if let Some(c) = checkpoints {
@@ -313,7 +348,7 @@ impl Group<'_> {
             since_report += burst;
             if since_report >= PROGRESS_EVERY {
                 since_report = 0;
-                report(batch.trials_done());
+                report(&batch);
             }
             if batch.trials_done() / len >= next_checkpoint
                 && let Some(c) = checkpoints
@@ -322,7 +357,7 @@ impl Group<'_> {
                 next_checkpoint = next_after(batch.trials_done() / len);
             }
         }
-        report(batch.trials_done());
+        report(&batch);
         batch.end(&mut sink);
         sink.close(None)?;
         if let Some(c) = checkpoints
@@ -344,5 +379,100 @@ impl Group<'_> {
         e.bytes(&replications.into_bytes());
         e.bytes(&state.into_bytes());
         checkpoint::write_group(&checkpoint::group_file(&c.dir, self.index), c.job, &e.into_bytes())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::runner::batch::History;
+    use crate::runner::inits::CellInits;
+    use crate::runner::watch::WatchSink;
+    use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
+    use imsim_systems::{Condition, Params};
+    use std::time::{Duration, Instant};
+
+    #[test]
+    fn the_alone_replication_is_a_group_of_its_own() {
+        assert_eq!(layout(10, 4, None), [0..4, 4..8, 8..10]);
+        assert_eq!(layout(10, 4, Some(5)), [0..4, 4..5, 5..6, 6..8, 8..10]);
+        assert_eq!(layout(10, 4, Some(0)), [0..1, 1..4, 4..8, 8..10]);
+        assert_eq!(layout(10, usize::MAX, Some(9)), [0..9, 9..10]);
+        assert_eq!((layout(1, 4, Some(0)).len(), layout(1, 4, Some(0)).first()), (1, Some(&(0..1))));
+        assert_eq!(layout(3, 1, Some(1)), [0..1, 1..2, 2..3]);
+    }
+
+    /// A paced watch of replication 2 whose sink holds, at the
+    /// replication's first evaluation, until the feed says every other
+    /// replication has finished (at most a minute).
+    struct Held<'a> {
+        feed: &'a Feed,
+        others: u64,
+        saw_them_finish: AtomicBool,
+    }
+
+    impl Watch for Held<'_> {
+        fn watched(&self) -> Option<usize> {
+            Some(2)
+        }
+        fn paced(&self) -> bool {
+            true
+        }
+        fn eval(&self, _: usize, _: &EvalRecord) {}
+        fn sink(&self) -> Box<dyn WatchSink + '_> {
+            Box::new(Holding { held: self, waited: false })
+        }
+    }
+
+    struct Holding<'a> {
+        held: &'a Held<'a>,
+        waited: bool,
+    }
+
+    impl WatchSink for Holding<'_> {
+        fn recording(&self) -> Recording {
+            Recording::default()
+        }
+        fn eval(&mut self, _: &EvalRecord) {
+            if std::mem::replace(&mut self.waited, true) {
+                return;
+            }
+            let until = Instant::now() + Duration::from_secs(60);
+            while Instant::now() < until {
+                if self.held.feed.status().replications >= self.held.others {
+                    self.held.saw_them_finish.store(true, Ordering::Relaxed);
+                    return;
+                }
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        }
+        fn trial(&mut self, _: &TrialRecord) {}
+        fn movement(&mut self, _: &MoveRecord) {}
+    }
+
+    #[test]
+    fn a_paced_replication_holds_up_no_other_replication_even_on_one_thread() {
+        let params = Params::default();
+        let inits =
+            CellInits { condition: Condition::Tp, predictor_lr: 0.05, trials: 300, master: 7, indices: 0..5 };
+        let model = Model::new(&params);
+        let plan = Plan { group_size: 64, threads: 1, recording: Recording::default() };
+        let sink = |r: Range<usize>, _: Option<&mut Decoder>| Ok(History::new(r.len()));
+        let digests = |ran: Ran<RunOutput<History>>| {
+            let done = ran.done().expect("no checkpoints, no interruption");
+            (done.outcomes.iter().map(|o| o.digest).collect::<Vec<_>>(), done.sinks.len())
+        };
+        let feed = Feed::quiet();
+        let held = Held { feed: &feed, others: 4, saw_them_finish: AtomicBool::new(false) };
+        let watched = run(&model, &inits, plan, None, sink, &feed, Some(&held)).unwrap();
+        assert!(
+            held.saw_them_finish.load(Ordering::Relaxed),
+            "the 4 other replications (one group of 64, one thread) finished while the paced one waited"
+        );
+        let (watched, groups) = digests(watched);
+        assert_eq!(groups, 3, "0..2, 2..3 alone, 3..5");
+        let (plain, groups) = digests(run(&model, &inits, plan, None, sink, &Feed::quiet(), None).unwrap());
+        assert_eq!(groups, 1);
+        assert_eq!(watched, plain, "the same bits in any layout");
     }
 }

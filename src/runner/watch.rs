@@ -17,6 +17,10 @@ pub trait Watch: Sync {
     /// The watched replication, if the run holds it: its position among
     /// the run's inits.
     fn watched(&self) -> Option<usize>;
+    /// Whether the watched replication's sink waits for the wall clock
+    /// (`--live-pace`): the runner then gives it a group and a thread of
+    /// its own, so that no other replication waits with it.
+    fn paced(&self) -> bool;
     /// An evaluation of the replication at `position` among the run's
     /// inits, from the thread of its group.
     fn eval(&self, position: usize, record: &EvalRecord);
@@ -108,6 +112,9 @@ mod tests {
     impl Watch for Seen {
         fn watched(&self) -> Option<usize> {
             Some(5)
+        }
+        fn paced(&self) -> bool {
+            false
         }
         fn eval(&self, position: usize, record: &EvalRecord) {
             self.evals.lock().unwrap().push((position, record.trial));
