@@ -124,3 +124,37 @@ fn a_non_finite_weight_stops_that_replication_and_the_run_says_which() {
     let csv = std::fs::read_to_string(dir.join("replications.csv")).unwrap();
     assert_eq!(csv.lines().filter(|l| l.contains("became non-finite at trial")).count(), 2, "{csv}");
 }
+
+/// The tour's numbers (README, "A five-minute tour") are what its own
+/// command gives (issue 37: the README said 82k where the run gave 79k):
+/// the command is read from the README and run, and the README's sentence
+/// on it rebuilt from the run's `replications.csv` and looked for.
+#[test]
+fn issue_37_the_readme_tour_quotes_what_its_run_gives() {
+    let readme = include_str!("../README.md");
+    let command = readme
+        .lines()
+        .find(|l| l.starts_with("imsim run ") && l.ends_with("--out out/tour"))
+        .expect("the tour's run in the README");
+    let dir = scratch("readme-tour");
+    let mut args: Vec<&str> = command.split_whitespace().skip(1).collect();
+    let n = args.len();
+    args[n - 1] = dir.to_str().unwrap();
+    args.push("--force");
+    let out = imsim(&args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let csv = std::fs::read_to_string(dir.join("replications.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let ttc = header.iter().position(|h| *h == "trials_to_criterion").unwrap();
+    let rows: Vec<Option<u64>> =
+        csv.lines().skip(1).map(|l| l.split(',').nth(ttc).unwrap().parse().ok()).collect();
+    let reached: Vec<u64> = rows.iter().flatten().copied().collect();
+    let mean_k = (reached.iter().sum::<u64>() as f64 / reached.len() as f64 / 1000.0).round();
+    let sentence = format!(
+        "Here {} of {} replications reach the criterion (mean {mean_k}k trials among those;",
+        reached.len(),
+        rows.len()
+    );
+    let prose = readme.split_whitespace().collect::<Vec<_>>().join(" ");
+    assert!(prose.contains(&sentence), "the README should say: {sentence}");
+}

@@ -220,6 +220,16 @@ fn variants_run_every_cell_under_each_configuration() {
         lines[1..].iter().map(|l| l.split(',').take(2).collect::<Vec<_>>().join(",")).collect();
     assert_eq!(cells, ["rho-1.0,tp", "rho-1.0,tp-pi", "rho-0.5,tp", "rho-0.5,tp-pi"]);
     assert_eq!(png_size(&out.join("fig-variants.png")), fig3_size(2));
+    // `variants.csv` alone (as docs/results/ keeps it) redraws the same figure.
+    let kept = dir.join("kept");
+    std::fs::create_dir_all(&kept).unwrap();
+    std::fs::copy(out.join("variants.csv"), kept.join("variants.csv")).unwrap();
+    let plot = imsim(&["plot", kept.to_str().unwrap()]);
+    assert!(plot.status.success(), "{}", stderr(&plot));
+    assert_eq!(
+        std::fs::read(kept.join("fig-variants.png")).unwrap(),
+        std::fs::read(out.join("fig-variants.png")).unwrap()
+    );
     // ρ = 1.0 is the default: its rows are `imsim run`'s with no option at all.
     let rows = |path: &Path| {
         std::fs::read_to_string(path).unwrap().lines().skip(1).map(String::from).collect::<Vec<_>>()
@@ -238,4 +248,22 @@ fn variants_run_every_cell_under_each_configuration() {
     // A finished directory is refused without --force.
     let again = imsim(&["experiment", file.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert_eq!(again.status.code(), Some(2));
+}
+
+/// A run draws `curves.png` (issue 37), and `imsim plot RUN_DIR` redraws it
+/// from the logs, the same bytes.
+#[test]
+fn a_run_draws_its_learning_curves_and_plot_redraws_them() {
+    let dir = scratch("run-curves");
+    let d = dir.to_str().unwrap();
+    let run = imsim(&["run", "--condition", "tp", "--replications", "3", "--trials", "2000", "--out", d]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let curves = dir.join("curves.png");
+    assert_eq!(png_size(&curves), imsim::report::curves::CURVES_SIZE);
+    let drawn = std::fs::read(&curves).unwrap();
+    std::fs::remove_file(&curves).unwrap();
+    let plot = imsim(&["plot", d]);
+    assert!(plot.status.success(), "{}", stderr(&plot));
+    assert!(String::from_utf8_lossy(&plot.stdout).contains("curves.png"));
+    assert_eq!(std::fs::read(&curves).unwrap(), drawn);
 }

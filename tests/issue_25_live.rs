@@ -167,10 +167,14 @@ fn issue_25_a_watched_run_writes_the_files_of_an_unwatched_one() {
             "/eval imsim.Evaluation",
             "/eval/trial imsim.EvaluationTrial",
             "/events foxglove.Log",
+            "/experiment/cells imsim.ExperimentCells",
             "/trial imsim.Trial",
         ],
-        "the log's channels, no /experiment/cells for a run"
+        "the log's channels, and the table of the run's one cell (issue 37: the layout's Table panel waited red)"
     );
+    let last = got.json["/experiment/cells"].last().expect("a run's cells messages");
+    let cell = &last["cells"][0];
+    assert_eq!((cell["condition"].as_str(), cell["done"].as_u64()), (Some("tp"), Some(4)), "{last}");
     for topic in ["/arm/joints", "/arm/scene", "/eval", "/eval/trial", "/trial", "/events"] {
         assert!(got.count.get(topic).is_some_and(|&n| n > 0), "{topic}: {:?}", got.count);
     }

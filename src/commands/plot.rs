@@ -4,12 +4,12 @@
 
 use crate::cli::PlotArgs;
 use crate::error::{Error, Result};
-use crate::experiment::cells::read_cells;
+use crate::experiment::cells::{read_cells, read_variants};
 use crate::experiment::{read_rep_keys, representatives};
 use crate::log::LogIdentity;
 use crate::log::replication_log_path;
 use crate::outdir::layout::{
-    CELLS_CSV, CURVES_PNG, EXPERIMENT_JSON, REPLICATIONS_CSV, RESULTS_JSON, variant_dirs,
+    CELLS_CSV, CURVES_PNG, REPLICATIONS_CSV, RESULTS_JSON, VARIANTS_CSV, variant_dirs,
 };
 use crate::report::{fig45, plot};
 use imsim_systems::Params;
@@ -37,7 +37,9 @@ pub fn plot(args: &PlotArgs) -> Result<()> {
 
 /// fig3 from `cells.csv`, then each condition's fig4-5 from its
 /// representative replication's MCAP log; for an experiment with variants,
-/// each variant's figures, then `fig-variants.png`.
+/// each variant's figures, then `fig-variants.png` (from `variants.csv`
+/// alone when the variants' directories are not there); for a run,
+/// `curves.png`.
 fn plot_dir(dir: &Path) -> Result<()> {
     let variants = match dir.join(CELLS_CSV).exists() {
         true => Vec::new(),
@@ -57,18 +59,23 @@ fn plot_dir(dir: &Path) -> Result<()> {
     if dir.join(RESULTS_JSON).exists() && !dir.join(CELLS_CSV).exists() {
         return plot_run(dir);
     }
+    if dir.join(VARIANTS_CSV).exists() && !dir.join(CELLS_CSV).exists() {
+        // The variants' summary alone (as docs/results/ keeps it).
+        crate::report::draw_variants(dir, &read_variants(&dir.join(VARIANTS_CSV))?)?;
+        crate::outln!("wrote {}", dir.join("fig-variants.png").display());
+        return Ok(());
+    }
     let cells = read_cells(&dir.join(CELLS_CSV))?;
     let fig3 = dir.join("fig3.png");
     plot::fig3(&fig3, &cells)?;
     crate::outln!("wrote {}", fig3.display());
-    let params = read_params(&dir.join(EXPERIMENT_JSON))?;
     let keys = read_rep_keys(&dir.join(REPLICATIONS_CSV))?;
     for i in representatives(&keys) {
         let k = &keys[i];
         let log =
             crate::log::read_log(&replication_log_path(dir, k.condition, k.predictor_lr, k.replication))?;
         let png = dir.join(fig45::fig45_name(k));
-        fig45::replication_figure(&png, &params, &log.identity, &log.evals)?;
+        fig45::replication_figure(&png, &log.params, &log.identity, &log.evals)?;
         crate::outln!("wrote {}", png.display());
     }
     Ok(())
@@ -92,11 +99,4 @@ fn plot_run(dir: &Path) -> Result<()> {
 fn read_json(path: &Path) -> Result<serde_json::Value> {
     let bytes = std::fs::read(path).map_err(|e| Error::unreadable("", path, e))?;
     serde_json::from_slice(&bytes).map_err(|e| Error::Input(format!("{}: invalid JSON: {e}", path.display())))
-}
-
-/// The model configuration an experiment directory was run with.
-fn read_params(path: &Path) -> Result<Params> {
-    let name = path.display();
-    let json = read_json(path)?;
-    Params::deserialize(&json["params"]).map_err(|e| Error::Input(format!("{name}: params: {e}")))
 }

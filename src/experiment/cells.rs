@@ -126,6 +126,28 @@ pub fn read_cells(path: &Path) -> Result<Vec<CellSummary>> {
         .collect()
 }
 
+/// Reads a `variants.csv` (every variant's cells, a `variant` column
+/// first) as each variant's cells, variants in order of first appearance.
+pub fn read_variants(path: &Path) -> Result<Vec<(String, Vec<CellSummary>)>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::unreadable("", path, e))?;
+    let name = path.display();
+    let mut lines = text.lines();
+    if lines.next() != Some(format!("variant,{CELLS_HEADER}").as_str()) {
+        return Err(Error::Input(format!("{name}: not a variants.csv of this imsim (unexpected header)")));
+    }
+    let mut variants: Vec<(String, Vec<CellSummary>)> = Vec::new();
+    for (i, line) in lines.enumerate().filter(|(_, l)| !l.is_empty()) {
+        let bad = |e: String| Error::Input(format!("{name}: line {}: {e}", i + 2));
+        let (variant, cell) = line.split_once(',').ok_or_else(|| bad("no variant".into()))?;
+        let cell = parse_cell(cell).map_err(bad)?;
+        match variants.iter_mut().find(|(v, _)| v == variant) {
+            Some((_, cells)) => cells.push(cell),
+            None => variants.push((variant.to_string(), vec![cell])),
+        }
+    }
+    Ok(variants)
+}
+
 fn parse_cell(line: &str) -> std::result::Result<CellSummary, String> {
     let f: Vec<&str> = line.split(',').collect();
     if f.len() != 11 {

@@ -145,7 +145,7 @@ impl Job {
             }
         };
         runs.map_err(|what| Error::Input(format!("--live-replication {n}: out of range: {what}")))?;
-        live::Server::start(o, matches!(self, Job::Experiment(_))).map(|s| Some(Arc::new(s)))
+        live::Server::start(o).map(|s| Some(Arc::new(s)))
     }
 
     /// Continues the job whose checkpoints are in `out`, from where each of

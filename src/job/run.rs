@@ -6,6 +6,7 @@ use super::execution::Execution;
 use crate::console::progress::{self, Feed};
 use crate::error::{Error, Result};
 use crate::job::shard::Shard;
+use crate::live::cells::{Board, BoardCell};
 use crate::live::{Live, Subject};
 use crate::log::{self, LogIdentity, LogLevel};
 use crate::outdir::layout::RESULTS_JSON;
@@ -92,7 +93,10 @@ impl RunJob {
                 trials: self.trials,
                 level: self.log,
             };
-            Live::new(server, params, Some(subject), None)
+            // The table of cells: the run's one cell.
+            let cell =
+                BoardCell { condition, predictor_lr: lr, positions: 0..inits.count(), trials: self.trials };
+            Live::new(server, params, Some(subject), Some(Board::new(None, vec![cell])))
         });
         let watch = live.as_ref().map(|l| l as &dyn Watch);
         let total = self.trials.saturating_mul(inits.count() as u64);

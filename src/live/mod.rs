@@ -4,8 +4,8 @@
 //! live").
 //!
 //! - [`Server`]: the server and its channels, the log's own definitions
-//!   ([`crate::log::channels`]) plus, for an experiment, the batch-wide
-//!   `/experiment/cells` ([`cells`]);
+//!   ([`crate::log::channels`]) plus the batch-wide `/experiment/cells`
+//!   ([`cells`]; a run's is its one cell);
 //! - [`watch`]: [`Live`], the runner's [`Watch`](crate::runner::watch::Watch):
 //!   one replication's records at a bounded rate, optionally paced to real
 //!   time, and every replication's evaluations for the cells.
@@ -84,8 +84,8 @@ pub(crate) struct Channels {
     pub(crate) trial: Arc<RawChannel>,
     pub(crate) joints: Arc<RawChannel>,
     pub(crate) scene: Arc<RawChannel>,
-    /// `/experiment/cells` (experiments only).
-    pub(crate) cells: Option<Arc<RawChannel>>,
+    /// `/experiment/cells` (a run's: its one cell).
+    pub(crate) cells: Arc<RawChannel>,
 }
 
 /// A running live view: a Foxglove WebSocket server on its own context
@@ -120,18 +120,18 @@ fn channel(context: &Arc<Context>, def: ChannelDef) -> Result<Arc<RawChannel>> {
 }
 
 impl Server {
-    /// Starts the server `options` asks for, with the log's channels and,
-    /// for an experiment (`experiment`), `/experiment/cells`; prints its
+    /// Starts the server `options` asks for, with the log's channels and
+    /// `/experiment/cells`; prints its
     /// address as one line on stderr (`imsim: live view on ws://HOST:PORT …`).
     /// An address that cannot be served (in use, unknown host) is one line
     /// of error.
-    pub fn start(options: &Options, experiment: bool) -> Result<Server> {
+    pub fn start(options: &Options) -> Result<Server> {
         let context = Context::new();
         let all =
             channels::all().into_iter().map(|def| channel(&context, def)).collect::<Result<Vec<_>>>()?;
         let [eval, eval_trial, events, trial, joints, scene]: [Arc<RawChannel>; 6] =
             all.try_into().map_err(|_| Error::Output("the log's channels changed".into()))?;
-        let cells = experiment.then(|| channel(&context, cells::channel())).transpose()?;
+        let cells = channel(&context, cells::channel())?;
         let kept = replay::Kept::new(&[&eval, &eval_trial, &events]);
         let address = &options.address;
         let handle = WebSocketServer::new()
@@ -222,13 +222,12 @@ mod tests {
         let port = taken.local_addr().unwrap().port();
         let options =
             Options { address: Address { host: "127.0.0.1".into(), port }, replication: 0, pace: None };
-        let e = Server::start(&options, false).unwrap_err();
+        let e = Server::start(&options).unwrap_err();
         assert_eq!(e.exit_code(), 2);
         let text = e.to_string();
         assert!(text.contains(&format!("--live 127.0.0.1:{port}")) && !text.contains('\n'), "{text}");
-        let server =
-            Server::start(&Options { address: "127.0.0.1:0".parse().unwrap(), ..options }, true).unwrap();
+        let server = Server::start(&Options { address: "127.0.0.1:0".parse().unwrap(), ..options }).unwrap();
         assert!(server.port() != 0 && server.port() != port);
-        assert!(server.channels().cells.is_some());
+        assert_eq!(server.channels().cells.topic(), cells::CELLS_TOPIC);
     }
 }

@@ -71,8 +71,8 @@ pub struct Live<'a> {
 }
 
 impl<'a> Live<'a> {
-    /// Watches `subject` under `params`, and, with a `board` (an
-    /// experiment), every replication's evaluations for `/experiment/cells`.
+    /// Watches `subject` under `params`, and, with a `board`, every
+    /// replication's evaluations for `/experiment/cells`.
     pub fn new(server: &'a Server, params: &Params, subject: Option<Subject>, board: Option<Board>) -> Self {
         Self { server, params: params.clone(), subject, board: board.map(Mutex::new) }
     }
@@ -88,7 +88,7 @@ impl Watch for Live<'_> {
     }
 
     fn eval(&self, position: usize, record: &EvalRecord) {
-        let (Some(board), Some(cells)) = (&self.board, &self.server.channels().cells) else { return };
+        let (Some(board), cells) = (&self.board, &self.server.channels().cells) else { return };
         let Ok(mut board) = board.lock() else { return };
         board.eval(&self.params, position, record);
         if cells.has_sinks() && board.due(Instant::now()) {
@@ -109,7 +109,7 @@ impl Watch for Live<'_> {
         let c = self.server.channels();
         if let Some(s) = &self.subject {
             let start = run_start_text(&s.identity, self.params.objects.len(), s.level);
-            sink.publish_event(&c.events, 0, start);
+            sink.publish_event(&c.events, start);
         }
         if c.scene.has_sinks() {
             sink.publish_proto(&c.scene, &start_scene(&self.params));
@@ -211,10 +211,13 @@ impl Replication<'_> {
         }
     }
 
-    /// An `/events` message, kept as `/eval` is.
-    fn publish_event(&mut self, channel: &RawChannel, moves: u64, text: String) {
+    /// An `/events` message, kept as `/eval` is, stamped with the wall
+    /// clock (the viewer's clock, live; a log stamps it with simulated time).
+    fn publish_event(&mut self, channel: &RawChannel, text: String) {
         self.buf.clear();
-        if event(crate::log::sim_time(moves), text).encode(&mut self.buf).is_ok() {
+        let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH);
+        let ns = now.map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX));
+        if event(ns, text).encode(&mut self.buf).is_ok() {
             self.live.server.publish_kept(channel, &self.buf);
         }
     }
@@ -251,11 +254,11 @@ impl WatchSink for Replication<'_> {
         self.last_eval = Some(*r);
         if self.criterion.is_none() && meets_criterion(&self.live.params, r) {
             self.criterion = Some(r.trial);
-            self.publish_event(&c.events, r.moves, criterion_text(r));
+            self.publish_event(&c.events, criterion_text(r));
         }
         if self.live.subject.as_ref().is_some_and(|s| r.trial >= s.trials) {
             let end = run_end_text(self.last_eval.as_ref(), self.criterion);
-            self.publish_event(&c.events, r.moves, end);
+            self.publish_event(&c.events, end);
         }
     }
 
