@@ -38,7 +38,7 @@ const CURVE: [u32; 9] = [1, 16, 64, 256, 1024, 4096, 16_384, 32_768, 100_000];
 /// Schedule runs a world of `replications` makes before it is measured:
 /// 3,000, fewer for big worlds (at most 5 M moves of warm-up; at least 50
 /// runs, past the first trials of every replication).
-fn warm_steps(replications: u32) -> usize {
+fn warm_moves(replications: u32) -> usize {
     (5_000_000 / replications as usize).clamp(50, 3000)
 }
 
@@ -81,7 +81,7 @@ fn per_condition<M: Measurement>(c: &mut Criterion<M>) {
     let mut group = c.benchmark_group(format!("step-{threads}t{}", clock_suffix()));
     for replications in SIZES {
         for condition in Condition::ALL {
-            bench_world(&mut group, condition, replications, warm_steps(replications));
+            bench_world(&mut group, condition, replications, warm_moves(replications));
         }
     }
     group.finish();

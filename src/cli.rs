@@ -5,8 +5,8 @@
 #![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
 use crate::config;
-use crate::job::shard::Shard;
 use crate::log::LogLevel;
+use crate::outdir::shard::Shard;
 use clap::{Args, Parser, Subcommand};
 use imsim_systems::Condition;
 use std::path::PathBuf;

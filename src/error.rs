@@ -70,9 +70,14 @@ impl Error {
             Error::Config(_) | Error::Unreadable { .. } | Error::Input(_) => 2,
             Error::Io { .. } | Error::Output(_) | Error::Check(_) => 1,
             Error::Kept { cause, .. } => cause.exit_code(),
-            Error::Interrupted { signal, .. } => crate::runner::interrupt::exit_status(*signal),
+            Error::Interrupted { signal, .. } => exit_status(*signal),
         }
     }
+}
+
+/// A signal's conventional exit status (128 + its number).
+pub fn exit_status(signal: i32) -> u8 {
+    u8::try_from(128 + signal).unwrap_or(1)
 }
 
 /// A rejected configuration: where it was read, under which variant of an

@@ -6,7 +6,7 @@
 //! criterion is checked and the record pushed to the outbox.
 
 use crate::components::{
-    Competence, Experts, Model, Outbox, SelectionRule, Selector, Signals, Streams, TpPiPredictor,
+    Competence, Exchange, Experts, Model, Outbox, SelectionRule, Selector, Streams, TpPiPredictor,
     TpPredictor, TrialPhase, TrialState,
 };
 use crate::digest::Digest;
@@ -22,7 +22,7 @@ use std::sync::atomic::Ordering;
 /// Runs the evaluations that are due and finishes the runs that are over.
 pub fn evaluate(
     model: Res<Model>,
-    signals: Res<Signals>,
+    exchange: Res<Exchange>,
     mut q: Query<(
         &mut TrialState,
         &mut Competence,
@@ -41,7 +41,7 @@ pub fn evaluate(
                 performances(&model, streams.eval_key, competence.evaluations, experts, selector);
             evaluate_one(
                 &model,
-                &signals,
+                &exchange,
                 &mut trial,
                 &mut competence,
                 &mut outbox,
@@ -59,7 +59,7 @@ pub fn evaluate(
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn evaluate_one(
     model: &Model,
-    signals: &Signals,
+    exchange: &Exchange,
     trial: &mut TrialState,
     c: &mut Competence,
     outbox: &mut Outbox,
@@ -81,10 +81,10 @@ pub(crate) fn evaluate_one(
     c.window_trials = [0; MAX_TASKS];
     c.window_prediction = [0.0; MAX_TASKS];
     outbox.0.push(Record::Eval(record));
-    signals.outbox_pending.store(true, Ordering::Relaxed);
+    exchange.outbox_pending.store(true, Ordering::Relaxed);
     if c.trials_done >= c.trials_target || (c.stop_at_criterion && reached) {
         trial.phase = TrialPhase::Finished;
-        signals.finished.fetch_add(1, Ordering::Relaxed);
+        exchange.finished.fetch_add(1, Ordering::Relaxed);
     }
 }
 

@@ -1,6 +1,6 @@
 //! The ECS model of imsim: the components of one replication, the model
 //! kernels of docs/model.md §1–§5, and the systems that advance every replication of a
-//! world: by one arm move per run of the per-replication schedule, by a burst
+//! world: by one arm move per run of the reference schedule, by a burst
 //! of moves per run of the lockstep one.
 //!
 //! A replication is one entity. Its arm, its eight actor-critic experts, its
@@ -52,14 +52,16 @@ use bevy_ecs::schedule::{
     SystemSet,
 };
 
-/// The label of the step schedules (a move per run in the per-replication
-/// form, a burst per run in the lockstep form).
+/// The label of both schedules: one run advances every unfinished
+/// replication of a chunk, by a move in the reference form
+/// ([`build_reference_schedule`]), by a burst in the lockstep form
+/// ([`build_burst_schedule`]).
 #[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
-pub struct Step;
+pub struct Advance;
 
 /// The phases of one move, in the order they run.
 #[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
-pub enum StepPhase {
+pub enum MovePhase {
     /// Competence evaluations that are due (trial 0, every `eval_every` trials, the end).
     Evaluate,
     /// Task choice and start posture for replications between trials (and,
@@ -70,7 +72,7 @@ pub enum StepPhase {
     /// (sense); the touch test and the ρ draw (reward); the TD update of the
     /// selected expert (TD update); the condition's per-move predictor step
     /// (predict) — in this order, as one fused lockstep pass per packet or
-    /// as one system each in the per-replication form. The lockstep form's
+    /// as one system each in the reference form. The lockstep form's
     /// one system ([`build_burst_schedule`]) is in this set and runs every
     /// phase of each move itself, in this enum's order.
     Move,
@@ -79,16 +81,16 @@ pub enum StepPhase {
 }
 
 /// A schedule on the single-threaded executor with ambiguity detection set
-/// to error and the phases chained in the order of [`StepPhase`].
+/// to error and the phases chained in the order of [`MovePhase`].
 fn phased_schedule() -> Schedule {
-    let mut schedule = Schedule::new(Step);
+    let mut schedule = Schedule::new(Advance);
     schedule.set_executor(SingleThreadedExecutor::new());
     schedule.set_build_settings(ScheduleBuildSettings {
         ambiguity_detection: LogLevel::Error,
         ..Default::default()
     });
     schedule.configure_sets(
-        (StepPhase::Evaluate, StepPhase::Select, StepPhase::Move, StepPhase::TrialEnd).chain(),
+        (MovePhase::Evaluate, MovePhase::Select, MovePhase::Move, MovePhase::TrialEnd).chain(),
     );
     schedule
 }
@@ -98,17 +100,17 @@ fn phased_schedule() -> Schedule {
 /// the [`lockstep::Packets`] of the burst (run it with
 /// [`lockstep::run_burst`]; without them nothing moves). Its one system walks the
 /// packets and, for each, every move of the burst through the phases of
-/// [`StepPhase`] in their order (evaluate, select, the fused move, trial
+/// [`MovePhase`] in their order (evaluate, select, the fused move, trial
 /// end), so a replication goes through exactly the operations of as many
 /// runs of [`build_reference_schedule`]. A world is small and
 /// cache-resident; parallelism is across worlds, in the application.
 pub fn build_burst_schedule() -> Schedule {
     let mut schedule = phased_schedule();
-    schedule.add_systems(lockstep::burst.in_set(StepPhase::Move));
+    schedule.add_systems(lockstep::burst.in_set(MovePhase::Move));
     schedule
 }
 
-/// Builds the schedule of one move in the per-replication form: every
+/// Builds the schedule of one move in the reference form: every
 /// system walks every replication, one after the other (evaluate, select,
 /// act, sense, reward, TD update, predict, trial end). It is the executable
 /// reference of the lockstep form, which must give the same bits; the
@@ -116,12 +118,12 @@ pub fn build_burst_schedule() -> Schedule {
 pub fn build_reference_schedule() -> Schedule {
     let mut schedule = phased_schedule();
     schedule.add_systems((
-        evaluate::evaluate.in_set(StepPhase::Evaluate),
-        select::select.in_set(StepPhase::Select),
+        evaluate::evaluate.in_set(MovePhase::Evaluate),
+        select::select.in_set(MovePhase::Select),
         (act::act, sense::sense, reward::reward, td_update::td_update, predict::systems())
             .chain()
-            .in_set(StepPhase::Move),
-        trial_end::trial_end.in_set(StepPhase::TrialEnd),
+            .in_set(MovePhase::Move),
+        trial_end::trial_end.in_set(MovePhase::TrialEnd),
     ));
     schedule
 }

@@ -2,7 +2,7 @@
 //! (docs/model.md §2 draw order: u for the choice, then α and β if the start is random).
 
 use crate::components::{
-    Arm, Competence, Experts, Model, Outbox, SelectionRule, Selector, Signals, Streams, TrialPhase,
+    Arm, Competence, Exchange, Experts, Model, Outbox, SelectionRule, Selector, Streams, TrialPhase,
     TrialState,
 };
 use crate::model::MAX_TASKS;
@@ -17,7 +17,7 @@ use bevy_ecs::prelude::*;
 /// start posture is the model's, computed once).
 pub fn select(
     model: Res<Model>,
-    signals: Res<Signals>,
+    exchange: Res<Exchange>,
     mut q: Query<(
         &mut TrialState,
         &mut Arm,
@@ -33,7 +33,7 @@ pub fn select(
             if trial.phase == TrialPhase::Between {
                 select_one(
                     &model,
-                    &signals,
+                    &exchange,
                     &mut trial,
                     &mut arm,
                     &mut competence,
@@ -57,7 +57,7 @@ pub fn select(
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn select_one(
     model: &Model,
-    signals: &Signals,
+    exchange: &Exchange,
     trial: &mut TrialState,
     arm: &mut Arm,
     competence: &mut Competence,
@@ -93,7 +93,7 @@ pub(crate) fn select_one(
     trial.phase = TrialPhase::Moving;
     competence.window_trials[task] += 1;
     let index = competence.trials_done + 1;
-    if signals.records_moves_of(index) {
-        signals.record_move(outbox, move_record(trial, arm, index, competence.moves_done));
+    if exchange.records_moves_of(index) {
+        exchange.record_move(outbox, move_record(trial, arm, index, competence.moves_done));
     }
 }

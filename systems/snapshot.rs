@@ -54,7 +54,7 @@ impl Encoder {
 
     /// The bits of a float; every NaN as [`CANONICAL_NAN`], as the digest
     /// reads it (a NaN's sign and payload differ between instruction sets
-    /// and between the lockstep and per-replication forms of the same
+    /// and between the lockstep and reference forms of the same
     /// operations, and nothing imsim computes depends on them).
     pub fn f64(&mut self, x: f64) {
         self.u64(if x.is_nan() { CANONICAL_NAN } else { x.to_bits() });

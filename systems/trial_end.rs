@@ -3,7 +3,7 @@
 //! trial's records.
 
 use crate::components::{
-    Arm, Competence, Experts, Fault, Model, Outbox, SelectionRule, Selector, Signals, TpPiPredictor,
+    Arm, Competence, Exchange, Experts, Fault, Model, Outbox, SelectionRule, Selector, TpPiPredictor,
     TpPredictor, TrialPhase, TrialState,
 };
 use crate::params::PredictorSignal;
@@ -11,11 +11,11 @@ use crate::records::{MoveRecord, Record, TrialRecord};
 use bevy_ecs::prelude::*;
 use std::sync::atomic::Ordering;
 
-/// Advances the move count and closes the trials that ended (the
-/// per-replication form, after the per-replication move systems).
+/// Advances the move count and closes the trials that ended (in the
+/// reference form, after its move systems).
 pub fn trial_end(
     model: Res<Model>,
-    signals: Res<Signals>,
+    exchange: Res<Exchange>,
     mut q: Query<(
         &mut TrialState,
         &mut Selector,
@@ -28,7 +28,7 @@ pub fn trial_end(
     )>,
 ) {
     let model = &*model;
-    let signals = &*signals;
+    let exchange = &*exchange;
     q.iter_mut().for_each(|(mut trial, mut selector, mut competence, mut outbox, arm, experts, tp, pi)| {
         if trial.phase != TrialPhase::Moving {
             return;
@@ -38,14 +38,14 @@ pub fn trial_end(
         competence.moves_done += 1;
         trial.phi = trial.phi_next;
         let index = competence.trials_done + 1;
-        if signals.records_moves_of(index) {
-            signals.record_move(&mut outbox, move_record(trial, arm, index, competence.moves_done));
+        if exchange.records_moves_of(index) {
+            exchange.record_move(&mut outbox, move_record(trial, arm, index, competence.moves_done));
         }
         if trial.ended {
             let expert_finite = experts.0[trial.task as usize].is_finite();
             close(
                 model,
-                signals,
+                exchange,
                 trial,
                 &mut selector,
                 &mut competence,
@@ -64,7 +64,7 @@ pub fn trial_end(
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn close(
     model: &Model,
-    signals: &Signals,
+    exchange: &Exchange,
     trial: &mut TrialState,
     selector: &mut Selector,
     competence: &mut Competence,
@@ -110,7 +110,7 @@ pub(crate) fn close(
     if let Some(fault) = fault {
         competence.fault = Some((index, fault));
         trial.phase = TrialPhase::Finished;
-        signals.finished.fetch_add(1, Ordering::Relaxed);
+        exchange.finished.fetch_add(1, Ordering::Relaxed);
         return;
     }
     let c = &mut *competence;
@@ -119,7 +119,7 @@ pub(crate) fn close(
     if trial.touched && c.first_touch[task].is_none() {
         c.first_touch[task] = Some(c.trials_done);
     }
-    if signals.record_trials {
+    if exchange.record_trials {
         outbox.0.push(Record::Trial(TrialRecord {
             trial: c.trials_done,
             moves_total: c.moves_done,
@@ -129,7 +129,7 @@ pub(crate) fn close(
             prediction,
             reinforcement,
         }));
-        signals.outbox_pending.store(true, Ordering::Relaxed);
+        exchange.outbox_pending.store(true, Ordering::Relaxed);
     }
     c.eval_due = c.trials_done.is_multiple_of(model.eval_every) || c.trials_done >= c.trials_target;
     trial.phase = TrialPhase::Between;
@@ -160,7 +160,7 @@ mod tests {
     fn a_touch_reinforces_the_selector_with_one_minus_the_prediction() {
         let mut w = World::new();
         w.insert_resource(Model::new(&Params::default()));
-        w.insert_resource(Signals { record_trials: true, ..Default::default() });
+        w.insert_resource(Exchange { record_trials: true, ..Default::default() });
         let trial = TrialState {
             phase: TrialPhase::Moving,
             task: 3,
@@ -201,7 +201,7 @@ mod tests {
     fn a_miss_gives_zero_reinforcement_and_the_last_trial_is_evaluated() {
         let mut w = World::new();
         w.insert_resource(Model::new(&Params::default()));
-        w.insert_resource(Signals::default());
+        w.insert_resource(Exchange::default());
         let mut k = [0.0; MAX_TASKS];
         k[0] = 0.5;
         let trial =
@@ -241,7 +241,7 @@ mod signal_tests {
         for touched in [false, true] {
             let mut w = World::new();
             w.insert_resource(Model::new(&params));
-            w.insert_resource(Signals::default());
+            w.insert_resource(Exchange::default());
             let trial = TrialState {
                 phase: TrialPhase::Moving,
                 task: 2,
@@ -299,7 +299,7 @@ mod tp_pi_tests {
         params.predictor.window = 2;
         let mut w = World::new();
         w.insert_resource(Model::new(&params));
-        w.insert_resource(Signals::default());
+        w.insert_resource(Exchange::default());
         let pi = TpPiPredictor { lr: 0.5, u: [0.0; MAX_TASKS], windows: Default::default() };
         let selector = Selector { k: [0.0; MAX_TASKS], rule: SelectionRule::Softmax };
         let e = w

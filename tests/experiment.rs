@@ -7,6 +7,7 @@ use imsim::experiment::file::{Overriding, parse};
 use imsim::experiment::{self, FIG45_TRIALS, learnable_tasks};
 use imsim::report::fig45::{FIG45_SIZE, fig45};
 use imsim::report::plot::fig3_size;
+use imsim::report::results::experiment_rows;
 use std::path::Path;
 
 /// 2 conditions × 2 η_p × 2 replications × 2,000 trials.
@@ -130,14 +131,15 @@ fn rows_and_evaluations_do_not_depend_on_the_grouping_into_groups() {
         done
     };
     let all = run(usize::MAX, 1);
-    assert_eq!(all.rows.len(), 8);
+    assert_eq!(all.outcomes.len(), 8);
     assert!(all.evals.iter().all(|e| e.len() == 3), "evaluations at trials 0, 1000 and the end");
     for (group_size, threads) in [(1, 2), (3, 2), (3, 1)] {
         let other = run(group_size, threads);
-        assert_eq!(other.rows, all.rows, "group size {group_size}, {threads} threads");
+        assert_eq!(other.outcomes, all.outcomes, "group size {group_size}, {threads} threads");
         assert_eq!(other.evals, all.evals, "group size {group_size}, {threads} threads");
     }
-    let ids: Vec<(String, u32)> = all.rows.iter().map(|r| (r.condition.to_string(), r.replication)).collect();
+    let rows = experiment_rows(&e, 0..8, &all.outcomes).unwrap();
+    let ids: Vec<(String, u32)> = rows.iter().map(|r| (r.condition.to_string(), r.replication)).collect();
     assert_eq!(ids[..3], [("tp".into(), 0), ("tp".into(), 1), ("tp".into(), 0)]);
 }
 

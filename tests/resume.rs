@@ -23,7 +23,7 @@ fn a_restored_batch_goes_on_bit_identically_for_every_condition() {
         let mut batch = Batch::new(Model::new(&params), &inits, Default::default());
         let mut sink = History::new(batch.len());
         for _ in 0..stop {
-            batch.step();
+            batch.advance(1);
             batch.drain(&mut sink);
         }
         let mut e = Encoder::default();

@@ -3,14 +3,14 @@
 use bevy_ecs::schedule::Schedule;
 use bevy_ecs::world::World;
 use imsim_systems::Params;
-use imsim_systems::components::{Model, Signals};
+use imsim_systems::components::{Exchange, Model};
 use imsim_systems::{build_burst_schedule, build_reference_schedule};
 
 /// The systems of `schedule`, in the order it runs them.
 fn names(mut schedule: Schedule) -> Vec<String> {
     let mut world = World::new();
     world.insert_resource(Model::new(&Params::default()));
-    world.insert_resource(Signals::default());
+    world.insert_resource(Exchange::default());
     schedule.initialize(&mut world).expect("ambiguity detection is on and finds nothing");
     schedule
         .systems()

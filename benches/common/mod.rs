@@ -40,14 +40,14 @@ pub fn training_model() -> Model {
 }
 
 /// A world of `replications` of `condition` ([`training_model`], never
-/// finishing) after `warm_steps` moves (bursts of one), so weights and trial lengths
+/// finishing) after `warm_moves` moves (bursts of one), so weights and trial lengths
 /// are those of a run under way.
-pub fn warm_batch(condition: Condition, replications: u32, warm_steps: usize) -> Batch {
+pub fn warm_batch(condition: Condition, replications: u32, warm_moves: usize) -> Batch {
     let mut batch =
         Batch::new(training_model(), &inits(condition, replications, u64::MAX), Default::default());
     let mut sink = Discard;
-    for _ in 0..warm_steps {
-        batch.step();
+    for _ in 0..warm_moves {
+        batch.advance(1);
         batch.drain(&mut sink);
     }
     batch

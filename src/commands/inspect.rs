@@ -4,8 +4,8 @@
 use crate::cli::InspectArgs;
 use crate::error::{Error, Result};
 use crate::log::{
-    ChannelSummary, EPOCH_NS, LogContents, LogIdentity, LogLevel, check_chunks, read_file, read_log_bytes,
-    trials_to_criterion,
+    ChannelSummary, EPOCH_NS, LogContents, LogIdentity, LogLevel, check_mcap_chunks, read_file,
+    read_log_bytes, trials_to_criterion,
 };
 use crate::report::results::{ReplicationResult, table};
 use serde::Serialize;
@@ -145,7 +145,7 @@ pub fn inspect(args: &InspectArgs) -> Result<()> {
     // Read once: the file may be a pipe (`imsim inspect <(cat LOG)`).
     let bytes = read_file(&args.file)?;
     let log = read_log_bytes(&args.file, &bytes)?;
-    check_chunks(&args.file, &bytes, &log)?;
+    check_mcap_chunks(&args.file, &bytes, &log)?;
     let inspection = Inspection::new(&args.file.display().to_string(), &log);
     if args.json {
         let json = serde_json::to_string_pretty(&inspection)

@@ -6,7 +6,6 @@
 //! `imsim run`, so its row does not depend on the grouping (docs/model.md §7).
 
 pub mod cell;
-pub mod cells;
 pub mod file;
 pub mod inits;
 
@@ -15,8 +14,7 @@ pub use cell::Cell;
 use crate::console::progress::Feed;
 use crate::error::{Error, Result};
 use crate::log::{self, LogIdentity, LogLevel};
-use crate::report::results::ReplicationResult;
-use crate::runner::batch::{RecordSink, Recording};
+use crate::runner::batch::{Outcome, RecordSink, Recording};
 use crate::runner::checkpoint::Checkpointing;
 use crate::runner::inits::Inits;
 use crate::runner::watch::Watch;
@@ -27,7 +25,6 @@ use imsim_systems::snapshot::{Decoder, Encoder, SnapshotError, load_eval, save_e
 use imsim_systems::{Condition, Params};
 use inits::ExperimentInits;
 use serde::{Deserialize, Serialize};
-use std::cmp::Ordering;
 use std::ops::Range;
 use std::path::Path;
 
@@ -163,12 +160,13 @@ pub fn check_variant_name(name: &str) -> std::result::Result<(), String> {
     Ok(())
 }
 
-/// What an experiment's run returns: one row per replication it ran and
-/// each one's evaluations up to [`FIG45_TRIALS`], both in [`Experiment::inits`] order.
+/// What an experiment's run returns: the final state of each replication
+/// it ran and each one's evaluations up to [`FIG45_TRIALS`], both in
+/// [`Experiment::inits`] order.
 #[derive(Debug)]
 pub struct ExperimentOutput {
-    /// One row per replication.
-    pub rows: Vec<ReplicationResult>,
+    /// The final state of each replication (its row: `crate::report::results::experiment_rows`).
+    pub outcomes: Vec<Outcome>,
     /// Evaluations per replication, those at trials ≤ [`FIG45_TRIALS`].
     pub evals: Vec<Vec<EvalRecord>>,
 }
@@ -238,26 +236,11 @@ pub fn run(
         Ran::Done(done) => (done.outcomes, done.sinks),
         Ran::Interrupted(signal) => return Ok(Ran::Interrupted(signal)),
     };
-    let rows = (0..inits.count())
-        .zip(&outcomes)
-        .map(|(i, o)| {
-            let (c, init) = inits.cell_of(i);
-            let cell = &experiment.cells[c];
-            ReplicationResult::new(
-                cell.condition,
-                cell.predictor_lr,
-                init.id,
-                init.seed,
-                &experiment.params,
-                o,
-            )
-        })
-        .collect();
     let mut evals = Vec::with_capacity(inits.count());
     for (_, sink) in sinks {
         evals.extend(sink.keeper.evals);
     }
-    Ok(Ran::Done(ExperimentOutput { rows, evals }))
+    Ok(Ran::Done(ExperimentOutput { outcomes, evals }))
 }
 
 /// One group's sink: its evaluations kept in memory, its logs, and the count
@@ -342,101 +325,6 @@ impl RecordSink for EvalKeeper {
     fn trial(&mut self, _: usize, _: &TrialRecord) {}
 }
 
-/// What picking a representative replication needs to know of each.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RepKey {
-    /// Condition.
-    pub condition: Condition,
-    /// Predictor learning rate η_p.
-    pub predictor_lr: f64,
-    /// Replication index within its cell.
-    pub replication: u32,
-    /// Trials to criterion, if reached.
-    pub trials_to_criterion: Option<u64>,
-    /// Mean final performance of the learnable tasks.
-    pub final_learnable_mean: f64,
-}
-
-impl From<&ReplicationResult> for RepKey {
-    fn from(r: &ReplicationResult) -> Self {
-        Self {
-            condition: r.condition,
-            predictor_lr: r.predictor_lr,
-            replication: r.replication,
-            trials_to_criterion: r.trials_to_criterion,
-            final_learnable_mean: r.final_learnable_mean,
-        }
-    }
-}
-
-/// Reads the [`RepKey`]s of a `replications.csv` (as `imsim run` and
-/// `imsim experiment` write it), columns found by name.
-pub fn read_rep_keys(path: &Path) -> Result<Vec<RepKey>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::unreadable("", path, e))?;
-    let name = path.display();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
-    let col = |c: &str| {
-        header.iter().position(|h| *h == c).ok_or_else(|| Error::Input(format!("{name}: no column `{c}`")))
-    };
-    let cols = [
-        col("condition")?,
-        col("predictor_lr")?,
-        col("replication")?,
-        col("trials_to_criterion")?,
-        col("final_learnable_mean")?,
-    ];
-    let mut keys = Vec::new();
-    for (i, line) in lines.enumerate().filter(|(_, l)| !l.is_empty()) {
-        let f: Vec<&str> = line.split(',').collect();
-        let bad = |what: &str| Error::Input(format!("{name}: line {}: bad {what}", i + 2));
-        let get = |c: usize| f.get(cols[c]).copied().unwrap_or("");
-        keys.push(RepKey {
-            condition: get(0).parse().map_err(|_| bad("condition"))?,
-            predictor_lr: get(1).parse().map_err(|_| bad("predictor_lr"))?,
-            replication: get(2).parse().map_err(|_| bad("replication"))?,
-            trials_to_criterion: match get(3) {
-                "" => None,
-                t => Some(t.parse().map_err(|_| bad("trials_to_criterion"))?),
-            },
-            final_learnable_mean: get(4).parse().map_err(|_| bad("final_learnable_mean"))?,
-        });
-    }
-    Ok(keys)
-}
-
-/// The representative replication of each condition, in order of first
-/// appearance: the median by trials to criterion over all of the
-/// condition's replications (every η_p), the lower median for an even count.
-/// Replications that never reached the criterion rank after those that did,
-/// by final learnable performance, best first; ties go by η_p, then index.
-/// Returns indices into `keys`.
-pub fn representatives(keys: &[RepKey]) -> Vec<usize> {
-    let mut conditions: Vec<Condition> = Vec::new();
-    for k in keys {
-        if !conditions.contains(&k.condition) {
-            conditions.push(k.condition);
-        }
-    }
-    conditions
-        .into_iter()
-        .map(|c| {
-            let mut of: Vec<usize> = (0..keys.len()).filter(|&i| keys[i].condition == c).collect();
-            of.sort_by(|&a, &b| rank(&keys[a], &keys[b]));
-            of[(of.len() - 1) / 2]
-        })
-        .collect()
-}
-
-fn rank(a: &RepKey, b: &RepKey) -> Ordering {
-    let ttc = |k: &RepKey| k.trials_to_criterion.unwrap_or(u64::MAX);
-    ttc(a)
-        .cmp(&ttc(b))
-        .then(b.final_learnable_mean.total_cmp(&a.final_learnable_mean))
-        .then(a.predictor_lr.total_cmp(&b.predictor_lr))
-        .then(a.replication.cmp(&b.replication))
-}
-
 /// The learnable tasks (index and class) of a configuration, in task order.
 pub fn learnable_tasks(params: &Params) -> Vec<(usize, imsim_systems::params::TaskClass)> {
     params
@@ -473,34 +361,3 @@ pub fn open_logs(dir: &Path, experiment: &Experiment, replications: Range<usize>
 /// Opens (or resumes from a checkpoint's state) the logs of the group
 /// holding the replications of a range; they take indices local to the group.
 pub type OpenLogs = dyn Fn(Range<usize>, Option<&mut Decoder>) -> Result<Box<dyn GroupSink>> + Sync;
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn key(condition: Condition, lr: f64, k: u32, ttc: Option<u64>, perf: f64) -> RepKey {
-        RepKey {
-            condition,
-            predictor_lr: lr,
-            replication: k,
-            trials_to_criterion: ttc,
-            final_learnable_mean: perf,
-        }
-    }
-
-    #[test]
-    fn the_representative_is_the_median_by_trials_to_criterion() {
-        let keys = vec![
-            key(Condition::Tp, 0.01, 0, Some(300), 1.0),
-            key(Condition::Tp, 0.01, 1, Some(100), 1.0),
-            key(Condition::Sp, 0.01, 0, None, 0.5),
-            key(Condition::Tp, 0.02, 0, None, 0.9),
-            key(Condition::Tp, 0.02, 1, Some(200), 1.0),
-            key(Condition::Sp, 0.01, 1, None, 0.7),
-            key(Condition::Sp, 0.01, 2, None, 0.6),
-        ];
-        // tp: 100, 200, 300, never → lower median 200 (index 4);
-        // sp: none reached, ranked by final performance 0.7, 0.6, 0.5 → 0.6.
-        assert_eq!(representatives(&keys), [4, 6]);
-    }
-}

@@ -4,7 +4,8 @@
 
 use crate::error::{Error, Result};
 use crate::live;
-use crate::runner::checkpoint::{self, Checkpointing};
+use crate::outdir::layout;
+use crate::runner::checkpoint::Checkpointing;
 use crate::runner::{Ran, interrupt, threads};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -20,14 +21,14 @@ pub struct Execution {
     pub resume: bool,
     /// Testing: act as if SIGINT arrived once a group has made this many moves.
     pub halt_after: Option<u64>,
-    /// The job's [`checkpoint::job_hash`], which every group file carries.
+    /// The job's [`crate::runner::checkpoint::job_hash`], which every group file carries.
     pub job_hash: u64,
     /// The live view (`--live`), serving while the job runs.
     pub live: Option<Arc<live::Server>>,
 }
 
 impl Execution {
-    /// How this process executes a job whose [`checkpoint::job_hash`] is
+    /// How this process executes a job whose [`crate::runner::checkpoint::job_hash`] is
     /// `job_hash` in `out`.
     pub fn new(
         job_hash: u64,
@@ -44,7 +45,7 @@ impl Execution {
     /// job's directory, or a variant's inside it), every `every` trials.
     pub fn checkpoints(&self, dir: &Path, every: u64) -> Checkpointing {
         Checkpointing {
-            dir: checkpoint::dir_of(dir),
+            dir: layout::checkpoint_dir(dir),
             every,
             resume: self.resume,
             halt_after: self.halt_after,
@@ -64,7 +65,7 @@ impl Execution {
                 message: format!(
                     "interrupted by {}: every group's state is saved in {}; continue with {resume}",
                     interrupt::name(signal),
-                    checkpoint::dir_of(dir).display(),
+                    layout::checkpoint_dir(dir).display(),
                 ),
                 signal,
             }),

@@ -5,17 +5,18 @@
 //! replication: `imsim merge` writes it).
 
 use super::execution::Execution;
-use super::shard::{self, ShardManifest, Share};
+use super::shard::{self, Share};
 use crate::console::progress::{self, Feed};
 use crate::error::{Error, Result};
-use crate::experiment::cells::{read_cells, table};
-use crate::experiment::{self, Experiment, ExperimentOutput, Hooks, RepKey, open_logs};
-use crate::job::shard::Shard;
-use crate::live::cells::{Board, BoardCell};
+use crate::experiment::{self, Experiment, ExperimentOutput, Hooks, open_logs};
+use crate::live::board::{Board, BoardCell};
 use crate::live::{Live, Server, Subject};
 use crate::log::{LogIdentity, LogLevel};
-use crate::outdir::layout::{CELLS_CSV, REPLICATIONS_CSV, VARIANTS_CSV};
-use crate::report::results::{ReplicationResult, fault_error, write_csv};
+use crate::outdir::layout::{self, CELLS_CSV, REPLICATIONS_CSV, VARIANTS_CSV};
+use crate::outdir::shard::{Shard, ShardManifest};
+use crate::report::cells::{read_cells, table};
+use crate::report::representatives::RepKey;
+use crate::report::results::{ReplicationResult, experiment_rows, fault_error, write_csv};
 use crate::runner::checkpoint;
 use crate::runner::inits::Inits;
 use crate::runner::watch::Watch;
@@ -146,7 +147,7 @@ impl ExperimentJob {
         for share in shard::shares(experiment, 0..shard::total(experiment)) {
             let dir = share.dir(out)?;
             if let Some(name) = &share.variant {
-                if exec.resume && dir.join(CELLS_CSV).exists() && !checkpoint::dir_of(&dir).exists() {
+                if exec.resume && dir.join(CELLS_CSV).exists() && !layout::checkpoint_dir(&dir).exists() {
                     crate::outln!("variant {name}: done before the interruption");
                     summaries.push((name.clone(), read_cells(&dir.join(CELLS_CSV))?));
                     continue;
@@ -165,7 +166,7 @@ impl ExperimentJob {
             crate::outln!("results written to {}", dir.display());
             first_fault = first_fault.or(fault_error(&finished.rows, &dir));
             if let Some(name) = share.variant {
-                checkpoint::remove(&checkpoint::dir_of(&dir))?;
+                checkpoint::remove(&layout::checkpoint_dir(&dir))?;
                 summaries.push((name, cells));
             }
         }
@@ -184,7 +185,7 @@ impl ExperimentJob {
     fn execute_shard(&self, exec: &Execution, shard: Shard) -> Result<Option<Error>> {
         let experiment = &self.experiment;
         let out = &exec.out;
-        let mut manifest = ShardManifest::new(experiment, shard)?;
+        let mut manifest = shard::manifest(experiment, shard)?;
         report::write_experiment_json(out, experiment)?;
         manifest.write(out)?;
         let r = &manifest.replications;
@@ -199,7 +200,10 @@ impl ExperimentJob {
         for share in shard::shares(experiment, r.clone()) {
             let dir = share.dir(out)?;
             if let Some(name) = &share.variant {
-                if exec.resume && dir.join(REPLICATIONS_CSV).exists() && !checkpoint::dir_of(&dir).exists() {
+                if exec.resume
+                    && dir.join(REPLICATIONS_CSV).exists()
+                    && !layout::checkpoint_dir(&dir).exists()
+                {
                     crate::outln!("variant {name}: done before the interruption");
                     continue;
                 }
@@ -213,7 +217,7 @@ impl ExperimentJob {
                 eprintln!("imsim: warning: {fault}");
             }
             if share.variant.is_some() {
-                checkpoint::remove(&checkpoint::dir_of(&dir))?;
+                checkpoint::remove(&layout::checkpoint_dir(&dir))?;
             }
         }
         write_job_table(out)?;
@@ -227,7 +231,7 @@ impl ExperimentJob {
     /// (logs, checkpoints) and writes its `replications.csv` (and, for a
     /// variant, the variant's `experiment.json`; the job's own is written
     /// once, into the job's directory). Returns what ran and the throughput line.
-    fn run_share(&self, share: &Share, dir: &Path, exec: &Execution) -> Result<(ExperimentOutput, String)> {
+    fn run_share(&self, share: &Share, dir: &Path, exec: &Execution) -> Result<(Finished, String)> {
         let experiment = &share.run;
         if share.variant.is_some() {
             report::write_experiment_json(dir, experiment)?;
@@ -254,13 +258,19 @@ impl ExperimentJob {
             &feed,
         );
         feed.finish();
-        let finished = exec.completed(ran, dir)?;
+        let ExperimentOutput { outcomes, .. } = exec.completed(ran, dir)?;
+        let finished = Finished { rows: experiment_rows(experiment, share.replications.clone(), &outcomes)? };
         let wall = start.elapsed().as_secs_f64();
         write_csv(dir, &finished.rows, experiment.params.objects.len())?;
         let moves = finished.rows.iter().map(|r: &ReplicationResult| r.moves).sum();
         let what = format!("{total} replications in {} cells", inits.cells().len());
         Ok((finished, exec.throughput(&what, moves, wall)))
     }
+}
+
+/// What a share's run leaves: one row per replication, in the share's order.
+struct Finished {
+    rows: Vec<ReplicationResult>,
 }
 
 /// The live view of one variant's share: the shown replication if the

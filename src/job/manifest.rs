@@ -41,8 +41,8 @@ fn at_least_one(key: &str, value: u64) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::job::shard::Shard;
     use crate::log::LogLevel;
+    use crate::outdir::shard::Shard;
     use imsim_systems::{Condition, Params};
 
     fn job() -> RunJob {

@@ -8,14 +8,16 @@
 //! `crate::report`'s figures, `cells.csv` and `variants.csv`, with the
 //! representatives' evaluations read back from their logs.
 
-use super::shard::{self, ShardManifest, Share, experiment_hash};
+use super::shard::{self, Share, experiment_hash};
 use crate::error::{Error, Result};
-use crate::experiment::cells::table;
-use crate::experiment::{Experiment, read_rep_keys};
+use crate::experiment::Experiment;
 use crate::log::{LogIdentity, read_checked, replication_log_path};
 use crate::outdir::layout::{EXPERIMENT_JSON, REPLICATIONS_CSV, SHARD_JSON, VARIANTS_CSV, finished_by};
+use crate::outdir::shard::ShardManifest;
 use crate::outdir::{self, write_atomic};
 use crate::report;
+use crate::report::cells::table;
+use crate::report::representatives::read_rep_keys;
 use crate::report::results::csv_header;
 use crate::table::write_job_table;
 use std::ops::Range;

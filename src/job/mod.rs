@@ -23,7 +23,7 @@ pub use run::RunJob;
 use crate::error::{Error, Result};
 use crate::experiment::FIG45_TRIALS;
 use crate::live;
-use crate::outdir;
+use crate::outdir::{self, layout};
 use crate::runner::checkpoint;
 use crate::runner::{interrupt, memory};
 use imsim_systems::records::EvalRecord;
@@ -73,7 +73,7 @@ impl Job {
             && !force
         {
             let lock = outdir::lock::OutputLock::acquire(out)?;
-            let manifest = checkpoint::manifest_file(&checkpoint::dir_of(out))
+            let manifest = layout::manifest_file(&layout::checkpoint_dir(out))
                 .exists()
                 .then(|| Job::from_manifest(out))
                 .transpose()?;
@@ -103,7 +103,7 @@ impl Job {
         if force {
             outdir::clear(out)?;
         }
-        checkpoint::write_manifest(&checkpoint::dir_of(out), self)?;
+        checkpoint::write_manifest(&layout::checkpoint_dir(out), self)?;
         self.execute(&Execution::new(checkpoint::job_hash(self), out, threads, false, halt_after, live))
     }
 
@@ -191,7 +191,7 @@ impl Job {
         checked.map_err(|why| {
             Error::Input(format!(
                 "checkpoint manifest {}: {why}; imsim never writes such a job (was the file edited?): restore it, or start over with --force",
-                checkpoint::manifest_file(&checkpoint::dir_of(out)).display()
+                layout::manifest_file(&layout::checkpoint_dir(out)).display()
             ))
         })?;
         Ok(job)
@@ -206,7 +206,7 @@ impl Job {
             Job::Run(job) => job.execute(exec)?,
             Job::Experiment(job) => job.execute(exec)?,
         };
-        checkpoint::remove(&checkpoint::dir_of(&exec.out))?;
+        checkpoint::remove(&layout::checkpoint_dir(&exec.out))?;
         fault.map_or(Ok(()), Err)
     }
 

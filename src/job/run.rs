@@ -5,11 +5,11 @@
 use super::execution::Execution;
 use crate::console::progress::{self, Feed};
 use crate::error::{Error, Result};
-use crate::job::shard::Shard;
-use crate::live::cells::{Board, BoardCell};
+use crate::live::board::{Board, BoardCell};
 use crate::live::{Live, Subject};
 use crate::log::{self, LogIdentity, LogLevel};
 use crate::outdir::layout::RESULTS_JSON;
+use crate::outdir::shard::Shard;
 use crate::outdir::write_atomic;
 use crate::report::results::{ReplicationResult, fault_error, table, write_csv};
 use crate::runner::inits::{CellInits, Inits};

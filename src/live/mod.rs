@@ -5,20 +5,21 @@
 //!
 //! - [`Server`]: the server and its channels, the log's own definitions
 //!   ([`crate::log::channels`]) plus the batch-wide `/experiment/cells`
-//!   ([`cells`]; a run's is its one cell);
-//! - [`watch`]: [`Live`], the runner's [`Watch`](crate::runner::watch::Watch):
+//!   ([`board`]; a run's is its one cell);
+//! - [`view`]: [`Live`], the runner's [`Watch`](crate::runner::watch::Watch):
 //!   one replication's records at a bounded rate, optionally paced to real
-//!   time, and every replication's evaluations for the cells.
+//!   time, and every replication's evaluations for the board of cells;
+//! - `replay`: what a client that connects late gets first.
 //!
 //! It only reads: it gets copies of records, never touches a replication,
 //! and encodes nothing while no client subscribes, so every file a run
 //! writes is byte for byte the same with `--live` or without.
 
-pub mod cells;
+pub mod board;
 mod replay;
-pub mod watch;
+pub mod view;
 
-pub use watch::{Live, Subject};
+pub use view::{Live, Subject};
 
 use crate::error::{Error, Result};
 use crate::log::channels::{self, ChannelDef};
@@ -131,7 +132,7 @@ impl Server {
             channels::all().into_iter().map(|def| channel(&context, def)).collect::<Result<Vec<_>>>()?;
         let [eval, eval_trial, events, trial, joints, scene]: [Arc<RawChannel>; 6] =
             all.try_into().map_err(|_| Error::Output("the log's channels changed".into()))?;
-        let cells = channel(&context, cells::channel())?;
+        let cells = channel(&context, board::channel())?;
         let kept = replay::Kept::new(&[&eval, &eval_trial, &events]);
         let address = &options.address;
         let handle = WebSocketServer::new()

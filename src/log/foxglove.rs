@@ -47,7 +47,7 @@ pub fn joints(m: &MoveRecord) -> JointStates {
 
 /// `v`, or the one quiet NaN `f64::NAN` for any NaN (an arm whose run
 /// faulted): x86-64 and aarch64 make NaNs of different bits, and the
-/// lockstep and per-replication forms NaNs of different signs, and a log's
+/// lockstep and reference forms NaNs of different signs, and a log's
 /// bytes must depend on neither.
 fn canonical(v: f64) -> f64 {
     if v.is_nan() { f64::NAN } else { v }

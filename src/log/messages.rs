@@ -231,7 +231,7 @@ mod non_finite_tests {
             }
         }
         for schema in
-            [EVALUATION_SCHEMA, EVALUATION_TRIAL_SCHEMA, TRIAL_SCHEMA, crate::live::cells::CELLS_SCHEMA]
+            [EVALUATION_SCHEMA, EVALUATION_TRIAL_SCHEMA, TRIAL_SCHEMA, crate::live::board::CELLS_SCHEMA]
         {
             check(&serde_json::from_str(schema).unwrap(), schema);
         }

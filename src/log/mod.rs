@@ -13,20 +13,20 @@
 //!   resume, and [`opener`], which opens a group's logs;
 //! - [`read`]: [`read_log`], which reads one back (and refuses files that are
 //!   not imsim logs with one line);
-//! - [`chunks`]: [`check_chunks`], whether viewers can find the recording's
-//!   start in its chunk indexes.
+//! - [`mcap_chunks`]: [`check_mcap_chunks`], whether viewers can find the recording's
+//!   start in its MCAP chunk indexes.
 //!
 //! Time in a log is simulated time: [`EPOCH_NS`] plus 50 ms per training move.
 
 pub mod channels;
-pub mod chunks;
 pub mod foxglove;
+pub mod mcap_chunks;
 pub mod messages;
 pub mod read;
 pub mod resume;
 pub mod writer;
 
-pub use chunks::{check_chunks, read_checked};
+pub use mcap_chunks::{check_mcap_chunks, read_checked};
 pub use read::{ChannelSummary, LogContents, read_file, read_log, read_log_bytes, read_log_evals};
 pub use resume::opener;
 pub use writer::LogSink;

@@ -67,7 +67,7 @@ fn input(path: &Path, what: impl std::fmt::Display) -> Error {
     Error::Input(format!("{}: {what}", path.display()))
 }
 
-/// How many messages a damaged file still yields (chunks whose CRC
+/// How many messages a damaged file still yields (MCAP chunks whose CRC
 /// matches), for the error message.
 fn readable_messages(bytes: &[u8]) -> u64 {
     let mut n = 0u64;
@@ -88,7 +88,7 @@ fn truncated(path: &Path, bytes: &[u8], why: impl std::fmt::Display) -> Error {
     )
 }
 
-/// Checks every CRC of an MCAP file: each chunk's (of its uncompressed
+/// Checks every CRC of an MCAP file: each MCAP chunk's (of its uncompressed
 /// records), the data section's and the summary section's. A single changed
 /// byte anywhere in an imsim log fails one of them (or the structure).
 pub fn verify_crcs(bytes: &[u8]) -> mcap::McapResult<()> {
@@ -96,14 +96,14 @@ pub fn verify_crcs(bytes: &[u8]) -> mcap::McapResult<()> {
 }
 
 /// The largest record [`scan`] accepts: the file's length, or 16 MiB if
-/// more (a chunk decompresses to more than its file length; no imsim record
+/// more (an MCAP chunk decompresses to more than its file length; no imsim record
 /// comes near), so a damaged length is an error, never a huge allocation.
 fn record_limit(bytes: &[u8]) -> usize {
     bytes.len().max(16 << 20)
 }
 
-/// Reads an MCAP file's records from start to end, those inside chunks
-/// included, every CRC checked (a chunk's before any of its records is
+/// Reads an MCAP file's records from start to end, those inside MCAP chunks
+/// included, every CRC checked (an MCAP chunk's before any of its records is
 /// passed on) and record lengths bounded; calls `on(opcode, body)` for each
 /// until it returns false. Never panics on damaged bytes.
 pub fn scan(bytes: &[u8], mut on: impl FnMut(u8, &[u8]) -> bool) -> mcap::McapResult<()> {

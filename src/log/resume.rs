@@ -3,9 +3,9 @@
 //! log from the messages its checkpoint counts (or checks a finished one),
 //! and [`opener`], which opens a group's logs, new or resumed.
 //!
-//! A checkpoint never ends a chunk: it syncs the chunks ended so far and
-//! keeps the open chunk's messages itself (under [`CHUNK_SIZE`](super::writer::CHUNK_SIZE) bytes per
-//! log). A resume copies the ended chunks' messages from the file (CRCs
+//! A checkpoint never ends an MCAP chunk: it syncs the MCAP chunks ended so far and
+//! keeps the open MCAP chunk's messages itself (under [`MCAP_CHUNK_SIZE`](super::writer::MCAP_CHUNK_SIZE) bytes per
+//! log). A resume copies the ended MCAP chunks' messages from the file (CRCs
 //! checked) and writes the kept ones after them, through the one path every
 //! message takes, so the rebuilt file is byte for byte the file of a run
 //! that was never stopped.
@@ -70,7 +70,7 @@ impl Channels {
 
 /// Where a replication's log stood at a checkpoint, so [`LogSink::resume`]
 /// can rebuild the file and go on: the messages written, those of them in
-/// ended chunks (in the file), the open chunk's messages (MCAP message
+/// ended MCAP chunks (in the file), the open MCAP chunk's messages (MCAP message
 /// records) and the writer's counters. [`ReplicationLog::save_state`]
 /// writes it.
 #[derive(Clone, Debug, PartialEq)]
@@ -98,8 +98,8 @@ impl LogState {
 
 impl ReplicationLog {
     /// Rebuilds the log of `identity` as its checkpoint `state` saw it: the
-    /// messages of its ended chunks, copied from the file an interrupted run
-    /// left (complete or not), then the open chunk's messages the
+    /// messages of its ended MCAP chunks, copied from the file an interrupted run
+    /// left (complete or not), then the open MCAP chunk's messages the
     /// checkpoint kept. They go into a new file beside it, which then
     /// replaces it.
     fn resume(
@@ -113,7 +113,7 @@ impl ReplicationLog {
         let path = log_path(dir, &identity);
         let part = path.with_extension("mcap.part");
         let mut log = Self::open(path.clone(), &part, level, log_every, identity, config_json)?;
-        // A log whose first chunk had not ended holds nothing the checkpoint lacks.
+        // A log whose first MCAP chunk had not ended holds nothing the checkpoint lacks.
         if state.completed > 0 {
             let old = std::fs::read(&path).map_err(|e| {
                 Error::Input(format!(
@@ -156,7 +156,7 @@ impl ReplicationLog {
     /// holding them is kept; a file that lost only its end (summary,
     /// footer) or has a damaged summary is rebuilt from its first
     /// `messages` messages; one that lost messages (missing, emptied,
-    /// truncated, a chunk damaged) cannot be rebuilt and is refused, named.
+    /// truncated, an MCAP chunk damaged) cannot be rebuilt and is refused, named.
     fn check_finished(
         dir: &Path,
         level: LogLevel,
@@ -193,7 +193,7 @@ impl ReplicationLog {
         std::fs::rename(&part, &path).map_err(|e| mcap_error(&path, e))
     }
 
-    /// Copies the first `n` messages of `old` (an MCAP file's bytes, chunk
+    /// Copies the first `n` messages of `old` (an MCAP file's bytes, MCAP chunk
     /// CRCs checked) into this new log. Fewer readable messages are the
     /// error `short(read)`; a message on a channel this log does not have
     /// is an error too.
@@ -201,7 +201,7 @@ impl ReplicationLog {
         let ours = self.channels.topics();
         let mut theirs: BTreeMap<u16, String> = BTreeMap::new();
         let (mut read, mut failed) = (0u64, None);
-        // Chunk CRCs are checked before a chunk's messages are passed on.
+        // MCAP chunk CRCs are checked before an MCAP chunk's messages are passed on.
         let _ = scan(old, |op, body| {
             if read == n {
                 return false;
@@ -239,7 +239,7 @@ impl ReplicationLog {
         }
     }
 
-    /// Writes the open chunk's messages of a checkpoint (`pending`, the
+    /// Writes the open MCAP chunk's messages of a checkpoint (`pending`, the
     /// records [`ReplicationLog::put`] kept) after the copied ones. A
     /// record that does not parse is a damaged checkpoint.
     fn replay(&mut self, pending: &[u8]) -> Result<()> {
@@ -323,8 +323,8 @@ impl LogSink {
     }
 
     /// For a checkpoint: makes every message written so far durable (each
-    /// file's ended chunks synced, its open chunk's messages, under
-    /// [`CHUNK_SIZE`](super::writer::CHUNK_SIZE) bytes, in the state) and writes the state
+    /// file's ended MCAP chunks synced, its open MCAP chunk's messages, under
+    /// [`MCAP_CHUNK_SIZE`](super::writer::MCAP_CHUNK_SIZE) bytes, in the state) and writes the state
     /// [`LogSink::resume`] needs. Returns the first error met while writing.
     pub fn save(&mut self, e: &mut Encoder) -> Result<()> {
         if let Some(err) = self.error.take() {

@@ -2,8 +2,8 @@
 //! the batch drains them.
 //!
 //! Every file of a sink stays open until [`LogSink::finish`] (one file
-//! descriptor, one zstd context and the open chunk's messages, under
-//! [`CHUNK_SIZE`] bytes, each), so one sink can log as many replications as
+//! descriptor, one zstd context and the open MCAP chunk's messages, under
+//! [`MCAP_CHUNK_SIZE`] bytes, each), so one sink can log as many replications as
 //! the process may open files (`ulimit -n`; a file that cannot be created
 //! says so).
 //! `imsim run` makes one sink per group (`--group-size`, default 64), so at
@@ -30,16 +30,16 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
-/// Uncompressed bytes of messages per chunk: 256 KiB (the `mcap` default is
+/// Uncompressed bytes of messages per MCAP chunk: 256 KiB (the `mcap` default is
 /// 1 MiB; a quarter of it holds less memory per open log and compresses as
-/// well). imsim ends a chunk itself, right after the message that brings
-/// the MCAP records of the chunk's messages to this many bytes or more (the
-/// writer's own cut is off, and nothing else ends a chunk), so where chunks
+/// well). imsim ends an MCAP chunk itself, right after the message that brings
+/// the MCAP records of the MCAP chunk's messages to this many bytes or more (the
+/// writer's own cut is off, and nothing else ends an MCAP chunk), so where MCAP chunks
 /// end, and hence every byte of a log, depends on its messages alone: not
 /// on checkpoints, groups, threads, shards or interruptions.
-pub const CHUNK_SIZE: u64 = 256 * 1024;
+pub const MCAP_CHUNK_SIZE: u64 = 256 * 1024;
 
-/// zstd level of the chunks (0: the library default, 3).
+/// zstd level of the MCAP chunks (0: the library default, 3).
 const LEVEL: u32 = 1;
 
 /// The library string every log carries.
@@ -55,7 +55,7 @@ pub(super) struct Channel {
 }
 
 /// Appends the MCAP message record of `header` and `data` (opcode, length,
-/// header fields, payload, little-endian) to `buf`, as a chunk holds it.
+/// header fields, payload, little-endian) to `buf`, as an MCAP chunk holds it.
 pub(super) fn push_record(buf: &mut Vec<u8>, header: &MessageHeader, data: &[u8]) {
     // Channel id, sequence, log time and publish time: 2 + 4 + 8 + 8 bytes.
     let len = 22 + data.len() as u64;
@@ -77,12 +77,12 @@ pub(super) struct ReplicationLog {
     file: File,
     /// Messages written.
     pub(super) messages: u64,
-    /// Messages in the chunks ended so far, all in the file (the others are
+    /// Messages in the MCAP chunks ended so far, all in the file (the others are
     /// in `pending`).
     pub(super) completed: u64,
-    /// The messages of the open chunk, each as the MCAP message record the
-    /// chunk holds (uncompressed): what a checkpoint keeps of them, as the
-    /// file does not hold them readably until the chunk ends.
+    /// The messages of the open MCAP chunk, each as the MCAP message record the
+    /// MCAP chunk holds (uncompressed): what a checkpoint keeps of them, as the
+    /// file does not hold them readably until the MCAP chunk ends.
     pub(super) pending: Vec<u8>,
     /// `completed` when the file was last synced.
     synced: u64,
@@ -177,9 +177,9 @@ impl ReplicationLog {
         Ok(log)
     }
 
-    /// Makes the chunks ended so far durable (each was handed to the
+    /// Makes the MCAP chunks ended so far durable (each was handed to the
     /// operating system when it ended), if one ended since the last sync.
-    /// The open chunk is left open: its messages are in `pending`, which a
+    /// The open MCAP chunk is left open: its messages are in `pending`, which a
     /// checkpoint keeps.
     pub(super) fn sync(&mut self) -> Result<()> {
         if self.completed == self.synced {
@@ -190,19 +190,19 @@ impl ReplicationLog {
         Ok(())
     }
 
-    /// Writes one message into the open chunk and keeps its record in
-    /// `pending`; ends the chunk once its messages' records take
-    /// [`CHUNK_SIZE`] bytes or more. Every message of a log, new, copied or
-    /// replayed on resume, goes through here, so its chunks end at the same
+    /// Writes one message into the open MCAP chunk and keeps its record in
+    /// `pending`; ends the MCAP chunk once its messages' records take
+    /// [`MCAP_CHUNK_SIZE`] bytes or more. Every message of a log, new, copied or
+    /// replayed on resume, goes through here, so its MCAP chunks end at the same
     /// messages however the log was made.
     pub(super) fn put(&mut self, header: &MessageHeader, data: &[u8]) -> Result<()> {
         let fail = |e| mcap_error(&self.path, disk(e));
         self.writer.write_to_known_channel(header, data).map_err(fail)?;
         push_record(&mut self.pending, header, data);
         self.messages += 1;
-        if self.pending.len() as u64 >= CHUNK_SIZE {
-            // Ends the chunk, writes its message indexes and flushes the
-            // buffer: every ended chunk is in the file.
+        if self.pending.len() as u64 >= MCAP_CHUNK_SIZE {
+            // Ends the MCAP chunk, writes its message indexes and flushes the
+            // buffer: every ended MCAP chunk is in the file.
             self.writer.flush().map_err(|e| mcap_error(&self.path, disk(e)))?;
             self.completed = self.messages;
             self.pending.clear();
@@ -238,15 +238,15 @@ impl ReplicationLog {
             .compression(Some(Compression::Zstd))
             .compression_threads(0)
             .compression_level(LEVEL)
-            // imsim ends chunks itself (`put`).
+            // imsim ends MCAP chunks itself (`put`).
             .chunk_size(None)
             .create(BufWriter::new(file))
             .map_err(fail)?;
-        // The metadata record first: it lives outside chunks, so the writer ends
-        // the open chunk before writing it. Written after the schemas and
-        // channels (which open a chunk), it left a chunk holding no message,
+        // The metadata record first: it lives outside MCAP chunks, so the writer ends
+        // the open MCAP chunk before writing it. Written after the schemas and
+        // channels (which open an MCAP chunk), it left an MCAP chunk holding no message,
         // whose index starts at 0 ns: Lichtblick and Foxglove take the
-        // recording's start from the chunk indexes and put it in 1970 (issue 13).
+        // recording's start from the MCAP chunk indexes and put it in 1970 (issue 13).
         let metadata = BTreeMap::from([
             ("imsim_version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
             ("condition".to_string(), identity.condition.name().to_string()),

@@ -1,7 +1,7 @@
 //! The names of what a job leaves in its output directory, and which of
 //! them mark it as holding finished results (and whose).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// `imsim run`'s summary, written last: a run's directory holding it is finished.
 pub const RESULTS_JSON: &str = "results.json";
@@ -32,6 +32,34 @@ pub const LOGS: &str = "logs";
 
 /// A job's checkpoints (while it runs, or after an interruption).
 pub const CHECKPOINT: &str = "checkpoint";
+
+/// A checkpoint directory's record of the replication that runs alone.
+pub const ALONE: &str = "alone";
+
+/// A checkpoint directory's manifest: the job `imsim resume` runs again.
+pub const MANIFEST_JSON: &str = "manifest.json";
+
+/// The checkpoint directory of the output directory `out` (`out/checkpoint`).
+pub fn checkpoint_dir(out: &Path) -> PathBuf {
+    out.join(CHECKPOINT)
+}
+
+/// The manifest of the checkpoint directory `dir`.
+pub fn manifest_file(dir: &Path) -> PathBuf {
+    dir.join(MANIFEST_JSON)
+}
+
+/// The checkpoint file of group `group` (the runner's groups of
+/// `--group-size` replications) in the checkpoint directory `dir`.
+pub fn group_file(dir: &Path, group: usize) -> PathBuf {
+    dir.join(format!("group-{group:05}.ckpt"))
+}
+
+/// The file of a checkpoint directory `dir` naming the replication that
+/// runs in a group of its own (`crate::runner::layout`), when one does.
+pub fn alone_file(dir: &Path) -> PathBuf {
+    dir.join(ALONE)
+}
 
 /// The files whose presence marks finished results, each with the job that
 /// writes it, in the order they are looked for.

@@ -8,11 +8,11 @@ pub mod files;
 pub mod layout;
 pub mod lock;
 pub mod paths;
+pub mod shard;
 
 pub use files::{remove_dir, remove_file, write_atomic};
 
 use crate::error::{Error, Result};
-use crate::runner::checkpoint;
 use lock::OutputLock;
 use std::path::{Path, PathBuf};
 
@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 /// until the job ends.
 pub fn claim(dir: &Path, force: bool) -> Result<OutputLock> {
     let lock = OutputLock::acquire(dir)?;
-    checkpoint::refuse_interrupted(dir, force)?;
+    refuse_interrupted(dir, force)?;
     if let Some((file, what)) = layout::finished_by(dir)
         && !force
     {
@@ -34,6 +34,19 @@ pub fn claim(dir: &Path, force: bool) -> Result<OutputLock> {
     }
     create_dir(dir)?;
     Ok(lock)
+}
+
+/// A directory holding an interrupted job is refused without `--force`:
+/// the user probably wants `imsim resume`.
+fn refuse_interrupted(dir: &Path, force: bool) -> Result<()> {
+    if !force && layout::manifest_file(&layout::checkpoint_dir(dir)).exists() {
+        return Err(Error::Input(format!(
+            "{} holds an interrupted run; continue it with `imsim resume {}`, or pass --force to start over",
+            dir.display(),
+            dir.display()
+        )));
+    }
+    Ok(())
 }
 
 /// Empties `dir` of everything imsim writes there (results, summaries,

@@ -5,7 +5,8 @@
 
 use super::plot::{CLASS_SHADES, draw_err, font, rgb, task_colour};
 use crate::error::Result;
-use crate::experiment::{FIG45_TRIALS, RepKey, learnable_tasks};
+use super::representatives::RepKey;
+use crate::experiment::{FIG45_TRIALS, learnable_tasks};
 use crate::log::{LogIdentity, trials_to_criterion};
 use imsim_systems::Params;
 use imsim_systems::params::TaskClass;

@@ -5,18 +5,22 @@
 //! directory finished); for an experiment with variants, `variants.csv` and
 //! `fig-variants.png` over the variants' cells.
 
+pub mod cells;
 pub mod curves;
 pub mod fig45;
 pub mod plot;
+pub mod representatives;
 pub mod results;
 pub mod stats;
 
 use crate::error::{Error, Result};
-use crate::experiment::cells::{CellSummary, cells_csv, summarize, write_cells};
-use crate::experiment::{Experiment, RepKey, representatives};
+use crate::error::{Error, Result};
+use crate::experiment::Experiment;
 use crate::log::{read_log, replication_log_path};
 use crate::outdir::layout::{EXPERIMENT_JSON, VARIANTS_CSV};
 use crate::outdir::write_atomic;
+use cells::{CellSummary, cells_csv, summarize, write_cells};
+use representatives::{RepKey, representatives};
 use serde::Serialize;
 use std::path::Path;
 

@@ -4,8 +4,9 @@
 //! `fig-variants.png`) and the colours of the task classes every figure
 //! shares ([`CLASS_SHADES`]); Figures 4–5 are [`super::fig45`]'s.
 
+use super::cells::CellSummary;
+use super::representatives::RepKey;
 use crate::error::{Error, Result};
-use crate::experiment::cells::CellSummary;
 use imsim_systems::Condition;
 use imsim_systems::params::TaskClass;
 use plotters::coord::ranged1d::SegmentValue;

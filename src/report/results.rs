@@ -2,11 +2,13 @@
 //! `replications.csv`, and printed as a table.
 
 use crate::error::{Error, Result};
+use crate::experiment::Experiment;
 use crate::outdir::layout::REPLICATIONS_CSV;
 use crate::outdir::write_atomic;
 use crate::runner::batch::Outcome;
 use imsim_systems::{Condition, Params};
 use serde::Serialize;
+use std::ops::Range;
 use std::path::Path;
 
 /// One replication's identity and final state.
@@ -36,6 +38,31 @@ pub struct ReplicationResult {
     pub digest: String,
     /// Why the replication stopped early, if a learned quantity became non-finite.
     pub fault: Option<String>,
+}
+
+/// The rows of the replications `replications` of `experiment` (indices
+/// into its inits) from their `outcomes`, in that order.
+pub fn experiment_rows(
+    experiment: &Experiment,
+    replications: Range<usize>,
+    outcomes: &[Outcome],
+) -> Result<Vec<ReplicationResult>> {
+    let inits = experiment.inits_within(replications)?;
+    Ok(inits
+        .iter()
+        .zip(outcomes)
+        .map(|((c, init), o)| {
+            let cell = &experiment.cells[c];
+            ReplicationResult::new(
+                cell.condition,
+                cell.predictor_lr,
+                init.id,
+                init.seed,
+                &experiment.params,
+                o,
+            )
+        })
+        .collect())
 }
 
 impl ReplicationResult {

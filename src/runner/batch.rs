@@ -6,7 +6,7 @@
 use bevy_ecs::entity::Entity;
 use bevy_ecs::schedule::Schedule;
 use bevy_ecs::world::World;
-use imsim_systems::components::{Arm, Competence, Model, Outbox, Signals, TrialPhase, TrialState};
+use imsim_systems::components::{Arm, Competence, Exchange, Model, Outbox, TrialPhase, TrialState};
 use imsim_systems::model::MAX_TASKS;
 use imsim_systems::records::{EvalRecord, MoveRecord, Record, TrialRecord};
 use imsim_systems::snapshot::{
@@ -45,7 +45,7 @@ pub struct Recording {
 
 impl Recording {
     /// Whether the moves of 1-based trial `trial` are collected: the rule
-    /// of the model's `Signals::records_moves_of`, so a sink can tell the
+    /// of the model's `Exchange::records_moves_of`, so a sink can tell the
     /// records a wider recording adds from those this one asks for.
     pub fn moves_of(&self, trial: u64) -> bool {
         self.moves_every > 0 && trial.is_multiple_of(self.moves_every)
@@ -157,7 +157,7 @@ impl Chunk {
     fn new(model: Model, inits: &[ReplicationInit], recording: Recording) -> Self {
         let mut world = World::new();
         world.insert_resource(model);
-        world.insert_resource(Signals {
+        world.insert_resource(Exchange {
             record_trials: recording.trials,
             record_moves_every: recording.moves_every,
             ..Default::default()
@@ -168,7 +168,7 @@ impl Chunk {
     }
 
     fn is_finished(&self) -> bool {
-        self.world.resource::<Signals>().finished.load(Ordering::Relaxed) as usize >= self.entities.len()
+        self.world.resource::<Exchange>().finished.load(Ordering::Relaxed) as usize >= self.entities.len()
     }
 
     /// A burst of `moves` moves (fewer for replications whose run ends):
@@ -182,7 +182,7 @@ impl Chunk {
     }
 
     fn drain(&mut self, base: usize, sink: &mut dyn RecordSink) {
-        let pending = &self.world.resource::<Signals>().outbox_pending;
+        let pending = &self.world.resource::<Exchange>().outbox_pending;
         if !pending.swap(false, Ordering::Relaxed) {
             return;
         }
@@ -240,7 +240,7 @@ impl Batch {
                 let phase = chunk.world.get::<TrialState>(entity).map(|t| t.phase);
                 finished += u32::from(phase == Some(TrialPhase::Finished));
             }
-            chunk.world.resource::<Signals>().finished.store(finished, Ordering::Relaxed);
+            chunk.world.resource::<Exchange>().finished.store(finished, Ordering::Relaxed);
         }
         Ok(batch)
     }
@@ -264,9 +264,9 @@ impl Batch {
     /// depends on them.
     pub fn set_recording(&mut self, index: usize, recording: Recording) {
         if let Some(chunk) = self.chunks.get_mut(index / CHUNK) {
-            let mut signals = chunk.world.resource_mut::<Signals>();
-            signals.record_trials = recording.trials;
-            signals.record_moves_every = recording.moves_every;
+            let mut exchange = chunk.world.resource_mut::<Exchange>();
+            exchange.record_trials = recording.trials;
+            exchange.record_moves_every = recording.moves_every;
         }
     }
 
@@ -283,11 +283,6 @@ impl Batch {
     /// Whether every replication has finished its run.
     pub fn is_finished(&self) -> bool {
         self.chunks.iter().all(Chunk::is_finished)
-    }
-
-    /// One move of every unfinished replication.
-    pub fn step(&mut self) {
-        self.advance(1);
     }
 
     /// `moves` moves of every unfinished replication (fewer for those that

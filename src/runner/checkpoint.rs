@@ -13,7 +13,7 @@
 //! no longer matches its group files and is refused.
 
 use crate::error::{Error, Result};
-use crate::outdir::layout::finished_by;
+use crate::outdir::layout::{alone_file, checkpoint_dir, finished_by, manifest_file};
 use crate::outdir::write_atomic;
 use imsim_systems::digest::Digest;
 use serde::Serialize;
@@ -55,25 +55,9 @@ pub struct Checkpointing {
     pub job: u64,
 }
 
-/// The checkpoint directory of an output directory.
-pub fn dir_of(out: &Path) -> PathBuf {
-    out.join("checkpoint")
-}
-
-/// The checkpoint file of group `group` (the runner's groups of `--group-size` replications).
-pub fn group_file(dir: &Path, group: usize) -> PathBuf {
-    dir.join(format!("group-{group:05}.ckpt"))
-}
-
-/// The file naming the replication that runs in a group of its own
-/// (`crate::runner::layout`), when one does.
-pub fn alone_file(dir: &Path) -> PathBuf {
-    dir.join("alone")
-}
-
 /// The replication that runs alone in its group (its position among the
 /// run's inits), so that the group files always meet the layout they were
-/// written in: a resume keeps the one [`alone_file`] names, or none if
+/// written in: a resume keeps the one `alone_file` names, or none if
 /// group files exist without it (`wanted`, a paced replication, then
 /// shares its group); otherwise `wanted`, recorded for a later resume.
 pub fn alone(c: &Checkpointing, wanted: Option<usize>) -> Result<Option<usize>> {
@@ -109,24 +93,6 @@ pub fn alone(c: &Checkpointing, wanted: Option<usize>) -> Result<Option<usize>> 
         write_atomic(&file, format!("{p}\n").as_bytes())?;
     }
     Ok(wanted)
-}
-
-/// The manifest of a checkpoint directory.
-pub fn manifest_file(dir: &Path) -> PathBuf {
-    dir.join("manifest.json")
-}
-
-/// A directory holding an interrupted job is refused without `--force`:
-/// the user probably wants `imsim resume`.
-pub fn refuse_interrupted(dir: &Path, force: bool) -> Result<()> {
-    if !force && manifest_file(&dir_of(dir)).exists() {
-        return Err(Error::Input(format!(
-            "{} holds an interrupted run; continue it with `imsim resume {}`, or pass --force to start over",
-            dir.display(),
-            dir.display()
-        )));
-    }
-    Ok(())
 }
 
 /// The hash binding a job to its checkpoints: of the job's JSON encoding
@@ -224,10 +190,12 @@ pub fn check_groups(dir: &Path, groups: usize) -> Result<()> {
 /// edited to another part of the work is refused rather than leaving the
 /// interrupted work behind, orphaned.
 pub fn check_job_files(out: &Path, job: u64) -> Result<()> {
-    let mut dirs = vec![dir_of(out)];
+    let mut dirs = vec![checkpoint_dir(out)];
     if let Ok(entries) = std::fs::read_dir(out) {
-        let mut variants: Vec<PathBuf> =
-            entries.filter_map(|e| e.ok().map(|e| dir_of(&e.path()))).filter(|d| d.is_dir()).collect();
+        let mut variants: Vec<PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| checkpoint_dir(&e.path())))
+            .filter(|d| d.is_dir())
+            .collect();
         variants.sort();
         dirs.extend(variants);
     }
@@ -265,7 +233,7 @@ pub fn write_manifest<T: Serialize>(dir: &Path, job: &T) -> Result<()> {
 
 /// Reads the manifest of `out`'s checkpoint directory: the job to resume.
 pub fn read_manifest<T: DeserializeOwned>(out: &Path) -> Result<T> {
-    let path = manifest_file(&dir_of(out));
+    let path = manifest_file(&checkpoint_dir(out));
     let text = std::fs::read_to_string(&path).map_err(|e| {
         let hint = if let Some((_, what)) = finished_by(out) {
             format!("; it holds the finished results of {what}: there is nothing to resume")
@@ -300,6 +268,7 @@ pub fn remove(dir: &Path) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::outdir::layout::group_file;
 
     #[test]
     fn a_resume_keeps_the_layout_its_group_files_were_written_in() {

@@ -36,11 +36,6 @@ pub fn requested() -> Option<i32> {
     }
 }
 
-/// The signal's conventional exit status (128 + its number).
-pub fn exit_status(signal: i32) -> u8 {
-    u8::try_from(128 + signal).unwrap_or(1)
-}
-
 /// The signal's name, for messages.
 pub fn name(signal: i32) -> &'static str {
     match signal {

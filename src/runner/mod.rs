@@ -252,7 +252,7 @@ impl Group<'_> {
         S: GroupSink,
         F: Fn(Range<usize>, Option<&mut Decoder>) -> Result<S>,
     {
-        let file = checkpoints.map(|c| checkpoint::group_file(&c.dir, self.index));
+        let file = checkpoints.map(|c| crate::outdir::layout::group_file(&c.dir, self.index));
         let saved = match (&file, checkpoints) {
             (Some(f), Some(c)) if c.resume => checkpoint::read_group(f, c.job)?,
             _ => None,
@@ -378,7 +378,11 @@ impl Group<'_> {
         let mut e = Encoder::default();
         e.bytes(&replications.into_bytes());
         e.bytes(&state.into_bytes());
-        checkpoint::write_group(&checkpoint::group_file(&c.dir, self.index), c.job, &e.into_bytes())
+        checkpoint::write_group(
+            &crate::outdir::layout::group_file(&c.dir, self.index),
+            c.job,
+            &e.into_bytes(),
+        )
     }
 }
 

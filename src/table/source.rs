@@ -9,9 +9,9 @@
 use crate::error::{Error, Result};
 use crate::log::{LogContents, LogIdentity, read_checked, replication_log_path};
 use crate::outdir::layout::{
-    CELLS_CSV, EXPERIMENT_JSON, REPLICATIONS_CSV, RESULTS_JSON, SHARD_JSON, VARIANTS_CSV,
+    CELLS_CSV, EXPERIMENT_JSON, REPLICATIONS_CSV, RESULTS_JSON, SHARD_JSON, VARIANTS_CSV, checkpoint_dir,
 };
-use crate::runner::checkpoint;
+use crate::outdir::shard::ShardManifest;
 use imsim_systems::Condition;
 use std::path::{Path, PathBuf};
 
@@ -59,16 +59,12 @@ pub fn entries(dir: &Path) -> Result<Vec<Entry>> {
 /// what [`entries`] reads must be complete before `imsim export` reads it.
 pub fn check_finished(dir: &Path) -> Result<()> {
     let resume = format!("finish it with `imsim resume {}`", dir.display());
-    if checkpoint::dir_of(dir).exists() {
+    if checkpoint_dir(dir).exists() {
         return Err(Error::Input(format!("{} holds an interrupted job: {resume}", dir.display())));
     }
     let marker = if dir.join(SHARD_JSON).exists() {
         // A shard is finished when its manifest says so (written last).
-        let path = dir.join(SHARD_JSON);
-        let bytes = std::fs::read(&path).map_err(|e| Error::unreadable("", &path, e))?;
-        let manifest: serde_json::Value = serde_json::from_slice(&bytes)
-            .map_err(|e| Error::Input(format!("{}: not a shard manifest of imsim: {e}", path.display())))?;
-        if manifest.get("finished").and_then(serde_json::Value::as_bool) != Some(true) {
+        if !ShardManifest::read(dir)?.is_some_and(|m| m.finished) {
             return Err(Error::Input(format!("{} holds an unfinished shard: {resume}", dir.display())));
         }
         return Ok(());

@@ -20,7 +20,7 @@ pub use outbox::Outbox;
 pub use predictors::{
     NXI, SapPredictor, SapTdPredictor, SpPredictor, SpTdPredictor, TpPiPredictor, TpPredictor,
 };
-pub use resources::{Model, Signals, StartState};
+pub use resources::{Exchange, Model, StartState};
 pub use selector::{SelectionRule, Selector};
 pub use streams::Streams;
 pub use trial::{Fault, TrialPhase, TrialState, TrialTrace};

@@ -207,10 +207,12 @@ pub struct StartState {
     pub factors: [[f64; GRID]; 2],
 }
 
-/// Signals from the systems to the application, through order-independent
-/// atomics (a flag and a counter), so no system serialises on them.
+/// What a chunk's systems and the application exchange: what to record
+/// (set by the application) and, through order-independent atomics (a flag
+/// and counters, so no system serialises on them), what the systems report
+/// back (records pending, replications finished, frozen moves).
 #[derive(Resource, Debug, Default)]
-pub struct Signals {
+pub struct Exchange {
     /// Some outbox holds records.
     pub outbox_pending: AtomicBool,
     /// Replications that finished their run.
@@ -224,7 +226,7 @@ pub struct Signals {
     pub frozen_moves: AtomicU64,
 }
 
-impl Signals {
+impl Exchange {
     /// Whether the moves of 1-based trial `trial` are recorded.
     #[inline]
     pub fn records_moves_of(&self, trial: u64) -> bool {

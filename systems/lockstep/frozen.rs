@@ -15,14 +15,14 @@
 //! kinematics and features are computed once, after the last move.
 
 use super::packet::Replica;
-use crate::components::{Model, Signals};
+use crate::components::{Exchange, Model};
 use crate::model::rbf::NF;
 use crate::params::PredictorSignal;
 
 /// Whether the trial replication `r` is inside is frozen (see the module
 /// documentation) and not recorded move by move (a recorded trial's moves
 /// need their postures).
-pub(super) fn frozen(model: &Model, signals: &Signals, r: &Replica<'_>) -> bool {
+pub(super) fn frozen(model: &Model, exchange: &Exchange, r: &Replica<'_>) -> bool {
     let task = r.trial.task as usize;
     // An OR of all the bits (no early exit: it runs in vectors), 0 exactly
     // when every value is +0.0.
@@ -30,7 +30,7 @@ pub(super) fn frozen(model: &Model, signals: &Signals, r: &Replica<'_>) -> bool 
     let e = &r.experts.0[task];
     model.unreachable[task]
         && r.trace.is_none()
-        && !signals.records_moves_of(r.competence.trials_done + 1)
+        && !exchange.records_moves_of(r.competence.trials_done + 1)
         && zero(&e.critic)
         && zero(e.actor.as_flattened())
         && zero(&e.bias)

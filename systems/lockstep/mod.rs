@@ -25,7 +25,7 @@ mod packet;
 mod tests;
 
 use crate::components::{
-    Arm, Competence, Experts, Model, Outbox, SapPredictor, SapTdPredictor, Selector, Signals, SpPredictor,
+    Arm, Competence, Exchange, Experts, Model, Outbox, SapPredictor, SapTdPredictor, Selector, SpPredictor,
     SpTdPredictor, Streams, TpPiPredictor, TpPredictor, TrialPhase, TrialState, TrialTrace,
 };
 use crate::evaluate::evaluate_one;
@@ -67,7 +67,7 @@ impl Queue<'_> {
         i: usize,
         q: &mut Query<ReplicaData>,
         model: &Model,
-        signals: &Signals,
+        exchange: &Exchange,
         isa: Isa,
     ) {
         while !bit(p.active, i) && self.moves > 0 {
@@ -75,7 +75,7 @@ impl Queue<'_> {
             self.entities = rest;
             p.assign(i, e, self.moves);
             if let Some(mut r) = replica(q, e) {
-                start(p, i, &mut r, model, signals, isa);
+                start(p, i, &mut r, model, exchange, isa);
             }
         }
     }
@@ -211,7 +211,7 @@ fn end(world: &mut World) {
 /// first-level cache.
 pub(crate) fn burst(
     model: Res<Model>,
-    signals: Res<Signals>,
+    exchange: Res<Exchange>,
     packets: Option<ResMut<Packets>>,
     mut q: Query<ReplicaData>,
 ) {
@@ -220,14 +220,14 @@ pub(crate) fn burst(
     for (p, range) in packets.iter_mut().zip(ranges.iter()) {
         let mut queue = Queue { entities: &queue[range.clone()], moves: *moves };
         for i in 0..L {
-            queue.fill(p, i, &mut q, &model, &signals, *isa);
+            queue.fill(p, i, &mut q, &model, &exchange, *isa);
         }
         while p.active != 0 {
             kernel::advance_on(*isa, p, &model);
             for i in (0..L).filter(|&i| bit(p.active, i)) {
                 p.left[i] -= 1;
             }
-            end_trials(p, &model, &signals, &mut q, &mut queue, *isa);
+            end_trials(p, &model, &exchange, &mut q, &mut queue, *isa);
         }
     }
 }
@@ -239,10 +239,17 @@ pub(crate) fn burst(
 /// components instead, as far as the lane's moves left allow, and the next
 /// one started; returns whether one was (the components' φ is then newer
 /// than the lane's).
-fn start(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals: &Signals, isa: Isa) -> bool {
+fn start(
+    p: &mut Packet,
+    i: usize,
+    r: &mut Replica<'_>,
+    model: &Model,
+    exchange: &Exchange,
+    isa: Isa,
+) -> bool {
     let mut forwarded = false;
     loop {
-        between(p, i, r, model, signals, isa);
+        between(p, i, r, model, exchange, isa);
         if r.trial.phase != TrialPhase::Moving {
             p.write_back(i, r);
             return forwarded;
@@ -250,15 +257,15 @@ fn start(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals: 
         if model.unreachable[r.trial.task as usize] {
             // The test reads the expert and predictor row from the components.
             p.write_back(i, r);
-            if frozen::frozen(model, signals, r) {
+            if frozen::frozen(model, exchange, r) {
                 let made = frozen::fast_forward(model, r, p.left[i]);
                 p.left[i] -= made;
-                signals.frozen_moves.fetch_add(made, std::sync::atomic::Ordering::Relaxed);
+                exchange.frozen_moves.fetch_add(made, std::sync::atomic::Ordering::Relaxed);
                 forwarded = true;
                 if r.trial.ended {
                     let (tp, pi) = (r.tp.as_deref_mut(), r.pi.as_deref_mut());
                     let (trial, selector) = (&mut *r.trial, &mut *r.selector);
-                    close(model, signals, trial, selector, &mut r.competence, &mut r.outbox, true, tp, pi);
+                    close(model, exchange, trial, selector, &mut r.competence, &mut r.outbox, true, tp, pi);
                 }
                 if p.left[i] == 0 {
                     return forwarded;
@@ -266,14 +273,14 @@ fn start(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals: 
                 continue;
             }
         }
-        p.load(i, r, model, signals);
+        p.load(i, r, model, exchange);
         return forwarded;
     }
 }
 
 /// The part of [`start`] before a trial moves: the evaluation that is due
 /// and, between trials, the next trial's start.
-fn between(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals: &Signals, isa: Isa) {
+fn between(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, exchange: &Exchange, isa: Isa) {
     if r.competence.eval_due {
         // The evaluation reads every expert from the components.
         p.write_back(i, r);
@@ -282,7 +289,7 @@ fn between(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals
         let performance = evaluation::performances(isa, model, key, index, &r.experts, &r.selector);
         evaluate_one(
             model,
-            signals,
+            exchange,
             &mut r.trial,
             &mut r.competence,
             &mut r.outbox,
@@ -294,7 +301,7 @@ fn between(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals
     if r.trial.phase == TrialPhase::Between {
         select_one(
             model,
-            signals,
+            exchange,
             &mut r.trial,
             &mut r.arm,
             &mut r.competence,
@@ -326,7 +333,7 @@ fn between(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, signals
 fn end_trials(
     p: &mut Packet,
     model: &Model,
-    signals: &Signals,
+    exchange: &Exchange,
     q: &mut Query<ReplicaData>,
     queue: &mut Queue<'_>,
     isa: Isa,
@@ -336,9 +343,9 @@ fn end_trials(
     let ended = p.active & p.ended;
     let finite = if ended != 0 { kernel::expert_finite(isa, p, ended) } else { 0 };
     for i in (0..L).filter(|&i| bit(due, i)) {
-        end_lane(p, i, q, model, signals, bit(finite, i), isa);
+        end_lane(p, i, q, model, exchange, bit(finite, i), isa);
         if !bit(p.active, i) {
-            queue.fill(p, i, q, model, signals, isa);
+            queue.fill(p, i, q, model, exchange, isa);
         }
     }
 }
@@ -349,7 +356,7 @@ fn end_lane(
     i: usize,
     q: &mut Query<ReplicaData>,
     model: &Model,
-    signals: &Signals,
+    exchange: &Exchange,
     expert_finite: bool,
     isa: Isa,
 ) {
@@ -364,14 +371,14 @@ fn end_lane(
             elbow: [p.elbow[0].0[i], p.elbow[1].0[i]],
             hand: [p.hand[0].0[i], p.hand[1].0[i]],
         };
-        signals.record_move(&mut r.outbox, record);
+        exchange.record_move(&mut r.outbox, record);
     }
     let on = p.left[i] > 0;
     if bit(p.ended, i) {
         p.store(i, &mut r, on);
         close(
             model,
-            signals,
+            exchange,
             &mut r.trial,
             &mut r.selector,
             &mut r.competence,
@@ -381,7 +388,7 @@ fn end_lane(
             r.pi.as_deref_mut(),
         );
         p.active &= !(1 << i);
-        if on && !start(p, i, &mut r, model, signals, isa) && r.trial.phase == TrialPhase::Finished {
+        if on && !start(p, i, &mut r, model, exchange, isa) && r.trial.phase == TrialPhase::Finished {
             // The run is over: its last φ is part of its final state.
             p.store_phi(i, &mut r.trial);
         }

@@ -4,7 +4,7 @@
 //! edges of a burst).
 
 use crate::components::{
-    Arm, Competence, Experts, Fault, Model, NXI, Outbox, SapPredictor, SapTdPredictor, Selector, Signals,
+    Arm, Competence, Exchange, Experts, Fault, Model, NXI, Outbox, SapPredictor, SapTdPredictor, Selector,
     SpPredictor, SpTdPredictor, Streams, TpPiPredictor, TpPredictor, TrialState, TrialTrace,
 };
 use crate::model::rbf::{GRID, NF};
@@ -263,7 +263,7 @@ pub fn bit(bits: u8, i: usize) -> bool {
 
 impl Packet {
     /// Copies a replication inside a trial into lane `i` and activates it.
-    pub fn load(&mut self, i: usize, r: &mut Replica<'_>, model: &Model, signals: &Signals) {
+    pub fn load(&mut self, i: usize, r: &mut Replica<'_>, model: &Model, exchange: &Exchange) {
         let task = r.trial.task as usize;
         // A resident expert of the same task is the working copy already.
         let keep = bit(self.resident, i) && self.task[i] == task;
@@ -277,7 +277,7 @@ impl Packet {
         self.moves_done[i] = r.competence.moves_done;
         self.trial[i] = r.competence.trials_done + 1;
         let flag = 1u8 << i;
-        self.record = (self.record & !flag) | if signals.records_moves_of(self.trial[i]) { flag } else { 0 };
+        self.record = (self.record & !flag) | if exchange.records_moves_of(self.trial[i]) { flag } else { 0 };
         self.rng[i] = r.streams.train.clone();
         for j in 0..2 {
             self.angles[j].0[i] = r.arm.angles[j];

@@ -7,7 +7,7 @@
 //! (docs/model.md §4); after every burst each replication's digest, records
 //! and snapshot bytes must agree.
 
-use crate::components::{Model, Outbox, ReplicaId, Signals};
+use crate::components::{Exchange, Model, Outbox, ReplicaId};
 use crate::params::{Params, PredictorSignal, PredictorState, PredictorTarget, StartPosture, TimeoutRule};
 use crate::records::Record;
 use crate::simd::Isa;
@@ -22,7 +22,7 @@ use bevy_ecs::prelude::*;
 fn world(model: &Model, n: u32, lr: f64) -> World {
     let mut w = World::new();
     w.insert_resource(model.clone());
-    w.insert_resource(Signals { record_trials: true, record_moves_every: 3, ..Default::default() });
+    w.insert_resource(Exchange { record_trials: true, record_moves_every: 3, ..Default::default() });
     let roles: Vec<Role> = Condition::ALL
         .into_iter()
         .map(|c| Role::Condition(c, lr + 0.01 * c.name().len() as f64))
@@ -106,7 +106,7 @@ fn frozen_trials_are_made_without_the_lanes_and_only_with_zero_experts() {
     let frozen = |p: &Params| {
         let mut w = world(&Model::new(p), 19, 0.05);
         crate::lockstep::run_burst(&mut w, &mut build_burst_schedule(), 400);
-        w.resource::<Signals>().frozen_moves.load(std::sync::atomic::Ordering::Relaxed)
+        w.resource::<Exchange>().frozen_moves.load(std::sync::atomic::Ordering::Relaxed)
     };
     let mut p = Params::default();
     let made = frozen(&p);

@@ -3,7 +3,7 @@
 //! snapshots a replication refuses.
 
 use super::*;
-use crate::components::{Model, Outbox, Signals};
+use crate::components::{Exchange, Model, Outbox};
 use crate::condition::Condition;
 use crate::model::random::replication_seed;
 use crate::params::Params;
@@ -23,7 +23,7 @@ fn stepped(condition: Condition, moves: u32) -> (World, Entity) {
 fn stepped_under(condition: Condition, moves: u32, params: &Params) -> (World, Entity) {
     let mut world = World::new();
     world.insert_resource(Model::new(params));
-    world.insert_resource(Signals::default());
+    world.insert_resource(Exchange::default());
     let init = ReplicationInit {
         id: 0,
         seed: replication_seed(3, condition.name(), 0.05, 0),

@@ -22,7 +22,7 @@
 //!   other replication runs at full speed.
 
 use super::Server;
-use super::cells::Board;
+use super::board::Board;
 use crate::log::foxglove::{criterion_text, event, joints, run_end_text, run_start_text, scene, start_scene};
 use crate::log::messages::{Evaluation, EvaluationTrial, Trial};
 use crate::log::{LogIdentity, LogLevel, MOVE_NS, meets_criterion};

@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # The real-Slurm test (issues 15 and 23), run by .ci/run after the test
-# suite and tests/cluster/aarch64.sh. It starts a single-node Slurm cluster
+# suite and .ci/cluster/aarch64.sh. It starts a single-node Slurm cluster
 # (munged, slurmctld, slurmd from Debian's packages, every file in a
 # temporary directory; no DependencyParameters, so the merge job is
 # cancelled by submit.sh's own --kill-on-invalid-dep) and submits the
 # shipped examples/slurm scripts unchanged, with SBATCH_EXPORT=NONE, for
-# tests/cluster/experiment.toml (reduced: --trials 3000 --replications 3,
+# .ci/cluster/experiment.toml (reduced: --trials 3000 --replications 3,
 # checkpointed every 1,000 trials, so longer than one checkpoint interval;
 # 4 array tasks), shard 1 run by the cross-built aarch64 binary under qemu.
 # Then the recovery path of docs/cluster.md: task 3 stops once midway (as
@@ -24,7 +24,7 @@
 #
 # Environment: IMSIM_BIN (x86-64 imsim, default $CARGO_TARGET_DIR/debug/imsim,
 # target/ when unset, from `cargo test`), IMSIM_AARCH64_BIN (default
-# target/aarch64-unknown-linux-gnu/debug/imsim from tests/cluster/aarch64.sh),
+# target/aarch64-unknown-linux-gnu/debug/imsim from .ci/cluster/aarch64.sh),
 # IMSIM_SLURM_PORT (slurmctld's port, default 16817; slurmd uses the next).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -39,7 +39,7 @@ cannot() {
     if [ "${CI:-}" = true ]; then
         fail "$1"
     fi
-    echo "slurm.sh: SKIPPED: $1 (run it as root on Debian: tests/cluster/slurm.sh)" >&2
+    echo "slurm.sh: SKIPPED: $1 (run it as root on Debian: .ci/cluster/slurm.sh)" >&2
     exit 0
 }
 
@@ -58,7 +58,7 @@ for tool in slurmctld slurmd sbatch scontrol munged munge; do
     fi
 done
 if [ ! -x "$a64" ] || ! command -v qemu-aarch64 >/dev/null; then
-    [ "${IMSIM_REQUIRE_AARCH64:-}" = 1 ] && fail "no aarch64 imsim at $a64 or no qemu-aarch64: tests/cluster/aarch64.sh builds it"
+    [ "${IMSIM_REQUIRE_AARCH64:-}" = 1 ] && fail "no aarch64 imsim at $a64 or no qemu-aarch64: .ci/cluster/aarch64.sh builds it"
     echo "slurm.sh: no aarch64 imsim at $a64: every shard runs the x86-64 binary" >&2
     a64=
 fi
@@ -158,7 +158,7 @@ chmod +x "$tmp/imsim"
 
 export IMSIM=$tmp/imsim IMSIM_OUT=$tmp/run IMSIM_SHARDS=4 IMSIM_CPUS=1 SBATCH_EXPORT=NONE
 export IMSIM_ARGS="--trials 3000 --replications 3 --checkpoint-every 1000"
-file=$repo/tests/cluster/experiment.toml
+file=$repo/.ci/cluster/experiment.toml
 slurm_out=$IMSIM_OUT/slurm
 
 job_state() { scontrol show job "$1" -o 2>/dev/null | sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p' | head -1; }

@@ -228,7 +228,7 @@ fn a_runs_table_holds_every_eval_record_in_typed_columns() {
     assert_eq!(from_csv, got, "the CSV gives back every value exactly");
 }
 
-/// 2 variants × (tp 2 + random 2 replications), as tests/cluster.rs.
+/// 2 variants × (tp 2 + random 2 replications), as tests/shards.rs.
 const VARIANTS: &str = "seed = 5\ntrials = 1200\nreplications = 2\npredictor_lrs = [0.05]\n\
     [[cells]]\ncondition = \"tp\"\n[[cells]]\ncondition = \"random\"\n\
     [[variants]]\nname = \"a\"\n[[variants]]\nname = \"b\"\nparams = { selector.tau = 0.05 }\n";

@@ -12,7 +12,7 @@
 # byte for byte. The runs are those of tests/golden.rs (the same inits and
 # parameters, but for `random`'s seeds), so the aarch64 state digests are
 # also checked against its table, GOLDEN and FAULT_GOLDEN: the golden test,
-# through the binary, on aarch64. tests/cluster/slurm.sh then runs one Slurm shard with the binary
+# through the binary, on aarch64. .ci/cluster/slurm.sh then runs one Slurm shard with the binary
 # built here (target/aarch64-unknown-linux-gnu/debug/imsim).
 #
 # Why the binary and not the test binary under qemu: the test binary needs

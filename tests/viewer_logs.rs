@@ -4,7 +4,7 @@
 //! The browser test itself is `tests/viewer/run.sh` (run by `.ci/run`).
 
 use crate::common::{imsim, scratch, stderr};
-use imsim::log::chunks::chunk_problem;
+use imsim::log::mcap_chunks::mcap_chunk_problem;
 use imsim::log::sim_time;
 use mcap::records::{ChunkIndex, MessageHeader};
 use std::collections::BTreeMap;
@@ -159,7 +159,7 @@ fn issue_13_inspect_reports_a_log_whose_chunks_start_before_its_first_message() 
         compressed_size: 50,
         uncompressed_size: 90,
     };
-    assert_eq!(chunk_problem(&[chunk(first), chunk(first + 5)], Some(first)), None);
-    let why = chunk_problem(&[chunk(first), chunk(first - 1)], Some(first)).unwrap();
+    assert_eq!(mcap_chunk_problem(&[chunk(first), chunk(first + 5)], Some(first)), None);
+    let why = mcap_chunk_problem(&[chunk(first), chunk(first - 1)], Some(first)).unwrap();
     assert!(why.starts_with("chunk 1 of 2") && why.contains("before the first message"), "{why}");
 }

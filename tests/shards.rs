@@ -1,7 +1,7 @@
 //! On a cluster (issue 15): `imsim experiment --shard K/N` and `imsim merge`
 //! give, byte for byte, the directory one machine's `imsim experiment`
 //! writes; merge refuses shards that do not make one experiment, writing
-//! nothing; an interrupted shard resumes. (`tests/cluster/slurm.sh` runs the
+//! nothing; an interrupted shard resumes. (`.ci/cluster/slurm.sh` runs the
 //! same through a real Slurm job array.)
 
 use crate::common::{imsim, scratch, stderr};
@@ -190,7 +190,7 @@ fn an_interrupted_shard_resumes_and_merges_to_the_same_results() {
     assert!(stderr(&halt).contains(&format!("imsim resume {}", stopped.display())));
     let out = dir.join("out");
     refused(&[parts[0].clone(), stopped.clone()], &out, "unfinished: shard 2/2");
-    // (The same command again would resume it too: issue_23_idempotent_shard.rs.)
+    // (The same command again would resume it too: shard_rerun.rs.)
     ok(&["resume", stopped.to_str().unwrap()]);
     let m = merge(&[parts[0].clone(), stopped], &out);
     assert!(m.status.success(), "{}", stderr(&m));

@@ -376,8 +376,8 @@ fn issue_25_the_live_layout_shows_what_the_live_view_serves() {
             }
             "RawMessages" => assert_eq!(config["topicPath"], "/eval.trial", "{id}: the count the test reads"),
             "Table" => {
-                assert_eq!(config["topicPath"], format!("{}.cells", imsim::live::cells::CELLS_TOPIC));
-                assert!(field(imsim::live::cells::CELLS_SCHEMA, "cells"));
+                assert_eq!(config["topicPath"], format!("{}.cells", imsim::live::board::CELLS_TOPIC));
+                assert!(field(imsim::live::board::CELLS_SCHEMA, "cells"));
             }
             "3D" => {
                 assert_eq!(config["topics"]["/arm/scene"]["visible"], true);

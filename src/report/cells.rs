@@ -3,8 +3,9 @@
 //! did and the mean final learnable performance over all, each with a seeded
 //! 95% percentile bootstrap interval over replications.
 
-use super::{Cell, Experiment, RepKey};
+use super::representatives::RepKey;
 use crate::error::{Error, Result};
+use crate::experiment::{Cell, Experiment};
 use crate::outdir::layout::CELLS_CSV;
 use crate::outdir::write_atomic;
 use crate::report::stats::{MeanCi, RESAMPLES, bootstrap_mean};
