@@ -161,5 +161,5 @@ fn issue_13_inspect_reports_a_log_whose_chunks_start_before_its_first_message() 
     };
     assert_eq!(mcap_chunk_problem(&[chunk(first), chunk(first + 5)], Some(first)), None);
     let why = mcap_chunk_problem(&[chunk(first), chunk(first - 1)], Some(first)).unwrap();
-    assert!(why.starts_with("chunk 1 of 2") && why.contains("before the first message"), "{why}");
+    assert!(why.starts_with("MCAP chunk 1 of 2") && why.contains("before the first message"), "{why}");
 }
