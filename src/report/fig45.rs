@@ -4,8 +4,8 @@
 //! spanning its criterion, the legend beside the panels.
 
 use super::plot::{CLASS_SHADES, draw_err, font, rgb, task_colour};
-use crate::error::Result;
 use super::representatives::RepKey;
+use crate::error::Result;
 use crate::experiment::{FIG45_TRIALS, learnable_tasks};
 use crate::log::{LogIdentity, trials_to_criterion};
 use imsim_systems::Params;

@@ -14,7 +14,6 @@ pub mod results;
 pub mod stats;
 
 use crate::error::{Error, Result};
-use crate::error::{Error, Result};
 use crate::experiment::Experiment;
 use crate::log::{read_log, replication_log_path};
 use crate::outdir::layout::{EXPERIMENT_JSON, VARIANTS_CSV};

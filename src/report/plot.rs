@@ -5,7 +5,6 @@
 //! shares ([`CLASS_SHADES`]); Figures 4–5 are [`super::fig45`]'s.
 
 use super::cells::CellSummary;
-use super::representatives::RepKey;
 use crate::error::{Error, Result};
 use imsim_systems::Condition;
 use imsim_systems::params::TaskClass;

@@ -323,7 +323,7 @@ impl Batch {
     pub fn finished(&self) -> usize {
         self.chunks
             .iter()
-            .map(|c| c.world.resource::<Signals>().finished.load(Ordering::Relaxed) as usize)
+            .map(|c| c.world.resource::<Exchange>().finished.load(Ordering::Relaxed) as usize)
             .sum()
     }
 
