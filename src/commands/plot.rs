@@ -4,12 +4,12 @@
 
 use crate::cli::PlotArgs;
 use crate::error::{Error, Result};
-use crate::report::cells::{read_cells, read_variants};
 use crate::log::LogIdentity;
 use crate::log::replication_log_path;
 use crate::outdir::layout::{
     CELLS_CSV, CURVES_PNG, REPLICATIONS_CSV, RESULTS_JSON, VARIANTS_CSV, variant_dirs,
 };
+use crate::report::cells::{read_cells, read_variants};
 use crate::report::representatives::{read_rep_keys, representatives};
 use crate::report::{fig45, plot};
 use imsim_systems::Params;

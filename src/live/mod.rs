@@ -229,6 +229,6 @@ mod tests {
         assert!(text.contains(&format!("--live 127.0.0.1:{port}")) && !text.contains('\n'), "{text}");
         let server = Server::start(&Options { address: "127.0.0.1:0".parse().unwrap(), ..options }).unwrap();
         assert!(server.port() != 0 && server.port() != port);
-        assert_eq!(server.channels().cells.topic(), cells::CELLS_TOPIC);
+        assert_eq!(server.channels().cells.topic(), board::CELLS_TOPIC);
     }
 }
