@@ -5,6 +5,9 @@
 //!
 //! Names: `kernel/<what>`. Inputs go through `black_box`, so each figure is
 //! the latency-bound cost of one call on warm caches (L1-resident data).
+// `unsafe` is an error in the benches but for the one libc call of
+// `common::process_cpu_ns` (tests/architecture.rs checks it).
+#![deny(unsafe_code)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use imsim_systems::Params;

@@ -17,6 +17,9 @@
 //! throughput is the training moves of the run. The overhead of a level is
 //! its time over `none`'s. `IMSIM_BENCH_CLOCK=cpu` measures CPU time
 //! instead (group `log-cpu`; it leaves out time blocked on the disk).
+// `unsafe` is an error in the benches but for the one libc call of
+// `common::process_cpu_ns` (tests/architecture.rs checks it).
+#![deny(unsafe_code)]
 
 mod common;
 

@@ -12,6 +12,9 @@
 //! built one after the other, then advanced 2 bursts of 256 moves (training moves only,
 //! `common::training_model`); run it under `/usr/bin/time -v` with one
 //! condition for the peak RSS of that world.
+// `unsafe` is an error in the benches but for the one libc call of
+// `common::process_cpu_ns` (tests/architecture.rs checks it).
+#![deny(unsafe_code)]
 
 mod common;
 

@@ -19,6 +19,9 @@
 //! `IMSIM_BENCH_CLOCK=cpu` measures the process's CPU time (all threads)
 //! instead of wall time (group `runner-cpu`): moves per CPU-second, the cost
 //! per core on a machine shared with other work (it cannot show scaling).
+// `unsafe` is an error in the benches but for the one libc call of
+// `common::process_cpu_ns` (tests/architecture.rs checks it).
+#![deny(unsafe_code)]
 
 mod common;
 

@@ -19,6 +19,9 @@
 //!
 //! A world is built and warmed only when its bench runs (a filter such as
 //! `-- tp/100000` skips the others' warm-up).
+// `unsafe` is an error in the benches but for the one libc call of
+// `common::process_cpu_ns` (tests/architecture.rs checks it).
+#![deny(unsafe_code)]
 
 mod common;
 

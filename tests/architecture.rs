@@ -1,7 +1,8 @@
-//! The layering of both crates, read from their sources: no import circle
-//! between any two files, nothing imports from `src/commands/` (the thin
-//! layer over the job layer), no source file over 600 lines, and a README
-//! of at most 250 lines whose map names every folder once.
+//! The layering of both crates, read from their sources: the folders of
+//! `src/` in one order ([`LAYERS`]) that every import follows downward, no
+//! import circle between any two files, nothing imports from
+//! `src/commands/`, no source file over 600 lines, and a README of at most
+//! 250 lines whose map names every folder once.
 //!
 //! A file's imports are the paths it names outside comments and unit tests:
 //! `crate::…`, `super::…`, `self::…` and its child modules' names, in `use`
@@ -13,6 +14,55 @@
 use crate::common::files_under;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
+
+/// The folders of `src/` from the bottom up (a top-level file such as
+/// `error.rs` counts as a folder of its own; the crate root, `lib.rs`, is
+/// above them all). A file may import from its own folder and from the
+/// folders of lower layers only: never upward, never sideways within a
+/// layer. A new folder gets its place here.
+const LAYERS: &[&[&str]] = &[
+    &["error"],
+    &["console"],
+    &["outdir"],
+    &["config"],
+    &["runner"],
+    &["log"],
+    &["live", "table", "experiment"],
+    &["report"],
+    &["job"],
+    &["cli"],
+    &["commands"],
+];
+
+/// The layer of the folder holding `module` (the crate root above every layer).
+fn layer(module: &Module) -> Option<usize> {
+    match module.first() {
+        None => Some(LAYERS.len()),
+        Some(folder) => LAYERS.iter().position(|l| l.contains(&folder.as_str())),
+    }
+}
+
+/// Every import of `edges` that does not point to a lower layer (or within
+/// its own folder), as "file → file (folder is in layer i, folder in j)".
+fn upward(krate: &Crate, edges: &BTreeMap<Module, BTreeSet<Module>>) -> Vec<String> {
+    let folder = |m: &Module| m.first().cloned().unwrap_or_default();
+    let mut found = Vec::new();
+    for (from, targets) in edges {
+        for to in targets.iter().filter(|t| folder(t) != folder(from)) {
+            let (a, b) = (layer(from), layer(to));
+            if !matches!((a, b), (Some(a), Some(b)) if b < a) {
+                found.push(format!(
+                    "{} → {} ({} is in layer {a:?}, {} in layer {b:?})",
+                    krate.file(from),
+                    krate.file(to),
+                    folder(from),
+                    folder(to)
+                ));
+            }
+        }
+    }
+    found
+}
 
 /// A module path inside one crate (`["log", "writer"]`; the root is `[]`).
 type Module = Vec<String>;
@@ -394,10 +444,28 @@ fn the_reader_sees_imports_of_every_kind() {
     assert!(of("log/writer").contains(&m("outdir/paths")) || of("log").contains(&m("outdir/paths")));
     // Re-exports alone are no import of their file.
     assert!(!of("log").contains(&m("log/writer")), "log/mod.rs only re-exports: {:?}", of("log"));
+    // The layer check finds an upward import when there is one (outdir/
+    // importing job/), and a sideways one within a layer (table/ importing live/).
+    let mut up = edges.clone();
+    up.get_mut(&m("outdir")).unwrap().insert(m("job/shard"));
+    up.get_mut(&m("table/source")).unwrap().insert(m("live/board"));
+    let found = upward(&src, &up);
+    assert!(found.iter().any(|f| f.starts_with("src/outdir/mod.rs → src/job/shard.rs")), "{found:?}");
+    assert!(found.iter().any(|f| f.starts_with("src/table/source.rs → src/live/board.rs")), "{found:?}");
     // The checker finds a circle when there is one.
     let mut circular = edges.clone();
     circular.get_mut(&m("log")).unwrap().insert(m("log/writer"));
     assert!(circles(&circular).iter().any(|c| c.contains(&m("log")) && c.contains(&m("log/writer"))));
+}
+
+#[test]
+fn every_import_of_src_points_down_the_layers() {
+    let src = Crate::read("src");
+    let unplaced: BTreeSet<String> =
+        src.files.keys().filter(|m| layer(m).is_none()).filter_map(|m| m.first().cloned()).collect();
+    assert!(unplaced.is_empty(), "folders of src/ without a place in LAYERS: {unplaced:?}");
+    let found = upward(&src, &src.imports());
+    assert!(found.is_empty(), "imports that do not point down the layers:\n{}", found.join("\n"));
 }
 
 #[test]
@@ -495,7 +563,7 @@ fn the_readme_is_a_front_door_whose_map_names_every_folder_once() {
 }
 
 #[test]
-fn only_simd_holds_unsafe_code() {
+fn only_simd_and_the_benches_cpu_clock_hold_unsafe_code() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let lib = std::fs::read_to_string(root.join("src/lib.rs")).unwrap();
     assert!(lib.contains("#![forbid(unsafe_code)]"), "src/lib.rs forbids unsafe code");
@@ -507,4 +575,19 @@ fn only_simd_holds_unsafe_code() {
         .collect();
     let allowed = |f: &PathBuf| f.ends_with("systems/lib.rs") || f.ends_with("systems/simd/mod.rs");
     assert!(allows.iter().all(allowed), "unsafe code allowed outside simd: {allows:?}");
+    // The benches: each denies it, and only the one libc call of
+    // `common::process_cpu_ns` (the process's CPU clock) is allowed it.
+    for bench in
+        files_under(&root.join("benches")).into_iter().filter(|f| f.extension().is_some_and(|e| e == "rs"))
+    {
+        let code = code_of(&std::fs::read_to_string(&bench).unwrap());
+        if bench.ends_with("common/mod.rs") {
+            assert_eq!(code.matches("allow(unsafe_code)").count(), 1, "{}", bench.display());
+            assert_eq!(code.matches("unsafe {").count(), 1, "{}: one unsafe block", bench.display());
+            assert!(!code.contains("extern \"C\""), "{}: no hand-written FFI", bench.display());
+        } else {
+            assert!(code.contains("#![deny(unsafe_code)]"), "{} denies unsafe code", bench.display());
+            assert!(!code.contains("allow(unsafe_code)"), "{} allows unsafe code", bench.display());
+        }
+    }
 }

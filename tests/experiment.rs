@@ -1,13 +1,14 @@
 //! `imsim experiment` and `imsim plot`: a small matrix end to end, rows equal
 //! to `imsim run`'s bit for bit, grouping-independence, figures.
 
-use crate::common::{imsim, scratch, stderr};
+use crate::common::{imsim, init, params_every, run, scratch, stderr};
 use imsim::console::progress::Feed;
 use imsim::experiment::file::{Overriding, parse};
 use imsim::experiment::{self, FIG45_TRIALS, learnable_tasks};
 use imsim::report::fig45::{FIG45_SIZE, fig45};
 use imsim::report::plot::fig3_size;
 use imsim::report::results::experiment_rows;
+use imsim_systems::Condition;
 use std::path::Path;
 
 /// 2 conditions × 2 η_p × 2 replications × 2,000 trials.
@@ -120,7 +121,7 @@ fn a_small_experiment_runs_end_to_end_and_its_rows_equal_imsim_run() {
 }
 
 #[test]
-fn rows_and_evaluations_do_not_depend_on_the_grouping_into_groups() {
+fn rows_do_not_depend_on_the_grouping_into_groups() {
     let e = parse(SMALL, "small", "small", &Overriding { trials: Some(1500), ..Default::default() }).unwrap();
     let run = |group_size: usize, threads: usize| {
         let feed = Feed::quiet();
@@ -132,11 +133,9 @@ fn rows_and_evaluations_do_not_depend_on_the_grouping_into_groups() {
     };
     let all = run(usize::MAX, 1);
     assert_eq!(all.outcomes.len(), 8);
-    assert!(all.evals.iter().all(|e| e.len() == 3), "evaluations at trials 0, 1000 and the end");
     for (group_size, threads) in [(1, 2), (3, 2), (3, 1)] {
         let other = run(group_size, threads);
         assert_eq!(other.outcomes, all.outcomes, "group size {group_size}, {threads} threads");
-        assert_eq!(other.evals, all.evals, "group size {group_size}, {threads} threads");
     }
     let rows = experiment_rows(&e, 0..8, &all.outcomes).unwrap();
     let ids: Vec<(String, u32)> = rows.iter().map(|r| (r.condition.to_string(), r.replication)).collect();
@@ -147,17 +146,16 @@ fn rows_and_evaluations_do_not_depend_on_the_grouping_into_groups() {
 fn fig45_draws_one_replication_from_its_evaluations() {
     let e =
         parse(SMALL, "small", "small", &Overriding { replications: Some(1), ..Default::default() }).unwrap();
-    let done = experiment::run(&e, 0..4, 8, 1, Default::default(), &Feed::quiet())
-        .unwrap()
-        .done()
-        .expect("not interrupted");
+    let tp = init(0, Condition::Tp, 0.02, 0, 2000);
+    let (_, history, _) = run(&params_every(500), &[tp], false);
+    let evals = &history.evals[0];
+    assert_eq!(evals.len(), 5, "evaluations at trials 0, 500, …, 2000");
     let dir = scratch("experiment-fig45");
     let path = dir.join("fig.png");
     let classes: Vec<_> = e.params.objects.iter().map(|o| o.class).collect();
-    fig45(&path, &done.evals[0], &learnable_tasks(&e.params), &classes, "tp", None, FIG45_TRIALS).unwrap();
+    fig45(&path, evals, &learnable_tasks(&e.params), &classes, "tp", None, FIG45_TRIALS).unwrap();
     assert_eq!(png_size(&path), FIG45_SIZE);
-    let bad =
-        fig45(&dir.join("missing/fig.png"), &done.evals[0], &[], &[], "x", None, 10).unwrap_err().to_string();
+    let bad = fig45(&dir.join("missing/fig.png"), evals, &[], &[], "x", None, 10).unwrap_err().to_string();
     assert!(bad.starts_with("cannot draw ") && !bad.contains('\n'), "{bad}");
 }
 

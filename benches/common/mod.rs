@@ -117,26 +117,15 @@ pub fn clock_suffix() -> &'static str {
     if cpu_clock() { "-cpu" } else { "" }
 }
 
-#[repr(C)]
-struct Timespec {
-    sec: i64,
-    nsec: i64,
-}
-
-unsafe extern "C" {
-    fn clock_gettime(clock: i32, tp: *mut Timespec) -> i32;
-}
-
-/// Linux `CLOCK_PROCESS_CPUTIME_ID`: CPU time of every thread of the process.
-const CLOCK_PROCESS_CPUTIME_ID: i32 = 2;
-
-/// CPU time used by this process so far, in nanoseconds.
+/// CPU time used by this process so far (every thread), in nanoseconds:
+/// Linux `CLOCK_PROCESS_CPUTIME_ID`.
+#[allow(unsafe_code)]
 fn process_cpu_ns() -> u64 {
-    let mut t = Timespec { sec: 0, nsec: 0 };
+    let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
     // SAFETY: `t` is a valid, writable timespec for the duration of the call.
-    let rc = unsafe { clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &mut t) };
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut t) };
     assert_eq!(rc, 0, "clock_gettime(CLOCK_PROCESS_CPUTIME_ID) failed");
-    t.sec as u64 * 1_000_000_000 + t.nsec as u64
+    t.tv_sec as u64 * 1_000_000_000 + t.tv_nsec as u64
 }
 
 /// A criterion measurement of the process's CPU time (all threads), in ns.

@@ -67,7 +67,6 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
     let reachable = margins.iter().filter(|m| **m <= 0.0).count() as u64;
     crate::runner::memory::check(
         reachable.saturating_mul(u64::from(args.seeds)),
-        0,
         args.model.group_size,
         threads,
     )?;

@@ -16,12 +16,11 @@ use crate::error::{Error, Result};
 use crate::log::{self, LogIdentity, LogLevel};
 use crate::runner::batch::{Outcome, RecordSink, Recording};
 use crate::runner::checkpoint::Checkpointing;
-use crate::runner::inits::Inits;
 use crate::runner::watch::Watch;
 use crate::runner::{self, GroupSink, Plan, Ran};
 use imsim_systems::components::Model;
 use imsim_systems::records::{EvalRecord, MoveRecord, TrialRecord};
-use imsim_systems::snapshot::{Decoder, Encoder, SnapshotError, load_eval, save_eval};
+use imsim_systems::snapshot::{Decoder, Encoder, SnapshotError};
 use imsim_systems::{Condition, Params};
 use inits::ExperimentInits;
 use serde::{Deserialize, Serialize};
@@ -161,14 +160,12 @@ pub fn check_variant_name(name: &str) -> std::result::Result<(), String> {
 }
 
 /// What an experiment's run returns: the final state of each replication
-/// it ran and each one's evaluations up to [`FIG45_TRIALS`], both in
-/// [`Experiment::inits`] order.
+/// it ran, in [`Experiment::inits`] order (their evaluations are in their
+/// logs, where the figures read them).
 #[derive(Debug)]
 pub struct ExperimentOutput {
     /// The final state of each replication (its row: `crate::report::results::experiment_rows`).
     pub outcomes: Vec<Outcome>,
-    /// Evaluations per replication, those at trials ≤ [`FIG45_TRIALS`].
-    pub evals: Vec<Vec<EvalRecord>>,
 }
 
 /// What an experiment's [`run`] feeds besides its rows, each optional.
@@ -186,10 +183,9 @@ pub struct Hooks<'a> {
 /// [`Experiment::inits`]; all of them for `0..total_replications()`, a
 /// `--shard`'s share otherwise) through the runner: groups of at most
 /// `group_size` consecutive replications (cells share groups) on `threads`
-/// workers. Keeps each replication's evaluations at trials ≤
-/// [`FIG45_TRIALS`] (what Figures 4–5 show), feeds the [`Hooks`] (logs,
-/// checkpoints, the live view) and feeds `progress` from the workers. Neither the grouping, the thread count, the live view nor an
-/// interruption and resume changes a result.
+/// workers; feeds the [`Hooks`] (logs, checkpoints, the live view) and
+/// `progress` from the workers. Neither the grouping, the thread count, the
+/// live view nor an interruption and resume changes a result.
 pub fn run(
     experiment: &Experiment,
     replications: Range<usize>,
@@ -202,24 +198,13 @@ pub fn run(
     let inits = experiment.inits_within(replications)?;
     let plan = Plan { group_size: group_size.max(1), threads, recording: Recording::default() };
     let make_sink = |range: Range<usize>, saved: Option<&mut Decoder>| {
-        let mut sink = ExperimentSink {
-            run_length: range.clone().map(|i| inits.init(i).trials).collect(),
-            keeper: EvalKeeper::new(range.len(), FIG45_TRIALS),
-            logs: None,
-            done: 0,
-        };
+        let mut sink = ExperimentSink { logs: None };
         match saved {
             None => sink.logs = logs.map(|open| open(range.clone(), None)).transpose()?,
             Some(d) => {
                 let bad = |e: SnapshotError| {
                     Error::Input(format!("cannot resume the experiment: bad checkpoint ({e})"))
                 };
-                sink.done = d.u64().map_err(bad)?;
-                for evals in &mut sink.keeper.evals {
-                    for _ in 0..d.u64().map_err(bad)? {
-                        evals.push(load_eval(d).map_err(bad)?);
-                    }
-                }
                 if d.bool().map_err(bad)? {
                     let open = logs.ok_or_else(|| {
                         Error::Input("cannot resume: the checkpoint has logs, the run none".into())
@@ -231,36 +216,21 @@ pub fn run(
         Ok(sink)
     };
     let model = Model::new(&experiment.params);
-    let (outcomes, sinks) = match runner::run(&model, &inits, plan, checkpoints, make_sink, progress, watch)?
-    {
-        Ran::Done(done) => (done.outcomes, done.sinks),
-        Ran::Interrupted(signal) => return Ok(Ran::Interrupted(signal)),
-    };
-    let mut evals = Vec::with_capacity(inits.count());
-    for (_, sink) in sinks {
-        evals.extend(sink.keeper.evals);
-    }
-    Ok(Ran::Done(ExperimentOutput { outcomes, evals }))
+    Ok(match runner::run(&model, &inits, plan, checkpoints, make_sink, progress, watch)? {
+        Ran::Done(done) => Ran::Done(ExperimentOutput { outcomes: done.outcomes }),
+        Ran::Interrupted(signal) => Ran::Interrupted(signal),
+    })
 }
 
-/// One group's sink: its evaluations kept in memory, its logs, and the count
-/// of replications finished (a replication's last evaluation is at its run length).
+/// One group's sink: its logs, if the run has them.
 struct ExperimentSink {
-    run_length: Vec<u64>,
-    keeper: EvalKeeper,
     logs: Option<Box<dyn GroupSink>>,
-    /// Replications of this group finished so far.
-    done: u64,
 }
 
 impl RecordSink for ExperimentSink {
     fn eval(&mut self, index: usize, record: &EvalRecord) {
-        self.keeper.eval(index, record);
         if let Some(l) = self.logs.as_mut() {
             l.eval(index, record);
-        }
-        if record.trial >= self.run_length[index] {
-            self.done += 1;
         }
     }
 
@@ -285,11 +255,6 @@ impl RecordSink for ExperimentSink {
 
 impl GroupSink for ExperimentSink {
     fn save(&mut self, e: &mut Encoder) -> Result<()> {
-        e.u64(self.done);
-        for evals in &self.keeper.evals {
-            e.u64(evals.len() as u64);
-            evals.iter().for_each(|r| save_eval(e, r));
-        }
         e.bool(self.logs.is_some());
         self.logs.as_mut().map_or(Ok(()), |l| l.save(e))
     }
@@ -297,32 +262,6 @@ impl GroupSink for ExperimentSink {
     fn close(&mut self, interrupted: Option<&str>) -> Result<()> {
         self.logs.as_mut().map_or(Ok(()), |l| l.close(interrupted))
     }
-}
-
-/// Keeps, per replication, its evaluations up to a trial horizon (what
-/// Figures 4–5 show).
-#[derive(Debug, Default)]
-pub struct EvalKeeper {
-    horizon: u64,
-    /// Evaluations per replication, in order.
-    pub evals: Vec<Vec<EvalRecord>>,
-}
-
-impl EvalKeeper {
-    /// An empty keeper for `n` replications, keeping evaluations at trials ≤ `horizon`.
-    pub fn new(n: usize, horizon: u64) -> Self {
-        Self { horizon, evals: vec![Vec::new(); n] }
-    }
-}
-
-impl RecordSink for EvalKeeper {
-    fn eval(&mut self, index: usize, record: &EvalRecord) {
-        if record.trial <= self.horizon {
-            self.evals[index].push(*record);
-        }
-    }
-
-    fn trial(&mut self, _: usize, _: &TrialRecord) {}
 }
 
 /// The learnable tasks (index and class) of a configuration, in task order.

@@ -21,12 +21,10 @@ use experiment::{Interrupted, Rerun};
 pub use run::RunJob;
 
 use crate::error::{Error, Result};
-use crate::experiment::FIG45_TRIALS;
 use crate::live;
 use crate::outdir::{self, layout};
 use crate::runner::checkpoint;
 use crate::runner::{interrupt, memory};
-use imsim_systems::records::EvalRecord;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::Arc;
@@ -219,25 +217,16 @@ impl Job {
         match self {
             Job::Run(run) => {
                 let count = run.shard.map_or(run.replications, |s| s.range(run.replications).len() as u32);
-                memory::check(u64::from(count), 0, run.group_size, threads)
+                memory::check(u64::from(count), run.group_size, threads)
             }
             Job::Experiment(e) => {
                 let experiment = &e.experiment;
-                // Each replication also keeps its evaluations up to the figures' horizon.
-                let every = experiment.params.evaluation.every.max(1);
-                let kept = experiment
-                    .cells
-                    .iter()
-                    .map(|c| c.trials.min(FIG45_TRIALS) / every + 1)
-                    .max()
-                    .unwrap_or(0);
-                let kept = kept.saturating_mul(std::mem::size_of::<EvalRecord>() as u64);
                 // Variants run one after the other: at most one variant's
                 // replications are held at once.
                 let total = shard::total(experiment);
                 let count = e.shard.map_or(total, |s| s.range(total as u32).len());
                 let count = count.min(experiment.total_replications());
-                memory::check(count as u64, kept, e.group_size, threads)
+                memory::check(count as u64, e.group_size, threads)
             }
         }
     }

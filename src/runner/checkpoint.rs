@@ -28,8 +28,10 @@ const MAGIC: &[u8; 8] = b"IMSIMCKP";
 /// each open log's messages since its last ended chunk, as the file shows
 /// only ended chunks; 5: a replication's evaluation key in place of its
 /// evaluation stream, issue 22, and a trial's per-trial sums of the
-/// predictor readings, docs/model.md §4).
-pub const FORMAT_VERSION: u32 = 5;
+/// predictor readings, docs/model.md §4; 6: an experiment's groups no
+/// longer keep their evaluations, which the figures read from the logs,
+/// issue 34).
+pub const FORMAT_VERSION: u32 = 6;
 
 /// Bytes before the payload: magic, version, job hash, length, checksum.
 const HEADER: usize = 8 + 4 + 8 + 8 + 8;

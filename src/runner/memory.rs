@@ -18,20 +18,20 @@ pub const RESULT_BYTES: u64 = 2_560;
 /// `sap-td`, the largest (docs/performance.md), with room for its bevy world.
 pub const STATE_BYTES: u64 = 40 * 1024;
 
-/// The estimated peak memory of a run of `replications`, each also
-/// keeping `extra` bytes (e.g. its evaluations for the figures), in groups
-/// of `group_size` on `threads` threads.
-pub fn need(replications: u64, extra: u64, group_size: usize, threads: usize) -> u64 {
+/// The estimated peak memory of a run of `replications` in groups of
+/// `group_size` on `threads` threads (an experiment's evaluations are in
+/// its logs, not in memory).
+pub fn need(replications: u64, group_size: usize, threads: usize) -> u64 {
     let live = (group_size as u64).min(replications).saturating_mul(threads as u64);
     replications
-        .saturating_mul(RESULT_BYTES.saturating_add(extra))
+        .saturating_mul(RESULT_BYTES)
         .saturating_add(live.min(replications).saturating_mul(STATE_BYTES))
 }
 
 /// Refuses (bad input, exit code 2) a run whose [`need`] exceeds the
 /// machine's memory, with both figures and what to do.
-pub fn check(replications: u64, extra: u64, group_size: usize, threads: usize) -> Result<()> {
-    let need = need(replications, extra, group_size, threads);
+pub fn check(replications: u64, group_size: usize, threads: usize) -> Result<()> {
+    let need = need(replications, group_size, threads);
     match total() {
         Some(total) if need > total => Err(Error::Input(format!(
             "{replications} replications would need about {} of memory, this machine has {}: run fewer, or split them into parts with --shard K/N (imsim run)",
@@ -61,16 +61,16 @@ mod tests {
 
     #[test]
     fn the_estimate_counts_results_and_live_groups() {
-        assert_eq!(need(10, 0, 64, 2), 10 * RESULT_BYTES + 10 * STATE_BYTES);
-        assert_eq!(need(1000, 100, 64, 2), 1000 * (RESULT_BYTES + 100) + 128 * STATE_BYTES);
-        assert_eq!(need(u64::MAX, u64::MAX, usize::MAX, 2), u64::MAX, "saturates");
-        let e = check(u64::from(u32::MAX), 0, 64, 2);
+        assert_eq!(need(10, 64, 2), 10 * RESULT_BYTES + 10 * STATE_BYTES);
+        assert_eq!(need(1000, 64, 2), 1000 * RESULT_BYTES + 128 * STATE_BYTES);
+        assert_eq!(need(u64::MAX, usize::MAX, 2), u64::MAX, "saturates");
+        let e = check(u64::from(u32::MAX), 64, 2);
         if total().is_some() {
             let e = e.unwrap_err();
             assert_eq!(e.exit_code(), 2);
             let e = e.to_string();
             assert!(e.starts_with("4294967295 replications would need about 10995.1 GB of memory"), "{e}");
         }
-        assert!(check(20, 0, 64, 2).is_ok());
+        assert!(check(20, 64, 2).is_ok());
     }
 }
