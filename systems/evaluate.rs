@@ -133,7 +133,7 @@ fn evaluation(
     let n = model.n_tasks;
     let mut probability = [0.0; MAX_TASKS];
     match selector.rule {
-        SelectionRule::Softmax => probabilities(&selector.k[..n], model.tau, &mut probability[..n]),
+        SelectionRule::Softmax => probability = probabilities(&selector.k, n, model.tau),
         SelectionRule::Uniform => probability[..n].fill(1.0 / n as f64),
         SelectionRule::Fixed(t) => probability[t as usize] = 1.0,
     }

@@ -5,7 +5,6 @@ use crate::components::{
     Arm, Competence, Exchange, Experts, Model, Outbox, SelectionRule, Selector, Streams, TrialPhase,
     TrialState,
 };
-use crate::model::MAX_TASKS;
 use crate::model::random::uniform;
 use crate::model::softmax::{choose, probabilities};
 use crate::params::StartPosture;
@@ -69,8 +68,7 @@ pub(crate) fn select_one(
     let n = model.n_tasks;
     let task = match selector.rule {
         SelectionRule::Softmax => {
-            let mut p = [0.0; MAX_TASKS];
-            probabilities(&selector.k[..n], model.tau, &mut p[..n]);
+            let p = probabilities(&selector.k, n, model.tau);
             choose(&p[..n], uniform(&mut streams.train))
         }
         SelectionRule::Uniform => ((n as f64 * uniform(&mut streams.train)) as usize).min(n - 1),
