@@ -106,24 +106,25 @@ type ReplicaData = (
     Option<&'static mut TrialTrace>,
 );
 
+#[inline]
 fn replica<'a>(q: &'a mut Query<'_, '_, ReplicaData>, e: Entity) -> Option<Replica<'a>> {
     let (trial, arm, experts, streams, competence, outbox, selector, sp, sap, sp_td, sap_td, tp, pi, trace) =
         q.get_mut(e).ok()?;
     Some(Replica {
-        trial,
-        arm,
-        experts,
-        streams,
-        competence,
-        sp,
-        sap,
-        sp_td,
-        sap_td,
-        outbox,
-        selector,
-        tp,
-        pi,
-        trace,
+        trial: trial.into_inner(),
+        arm: arm.into_inner(),
+        experts: experts.into_inner(),
+        streams: streams.into_inner(),
+        competence: competence.into_inner(),
+        sp: sp.map(Mut::into_inner),
+        sap: sap.map(Mut::into_inner),
+        sp_td: sp_td.map(Mut::into_inner),
+        sap_td: sap_td.map(Mut::into_inner),
+        outbox: outbox.into_inner(),
+        selector: selector.into_inner(),
+        tp: tp.map(Mut::into_inner),
+        pi: pi.map(Mut::into_inner),
+        trace: trace.map(Mut::into_inner),
     })
 }
 
@@ -265,7 +266,7 @@ fn start(
                 if r.trial.ended {
                     let (tp, pi) = (r.tp.as_deref_mut(), r.pi.as_deref_mut());
                     let (trial, selector) = (&mut *r.trial, &mut *r.selector);
-                    close(model, exchange, trial, selector, &mut r.competence, &mut r.outbox, true, tp, pi);
+                    close(model, exchange, trial, selector, r.competence, r.outbox, true, tp, pi);
                 }
                 if p.left[i] == 0 {
                     return forwarded;
@@ -286,30 +287,11 @@ fn between(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, exchang
         p.write_back(i, r);
         let task_u = r.tp.as_ref().map(|t| &t.u).or(r.pi.as_ref().map(|t| &t.u));
         let (key, index) = (r.streams.eval_key, r.competence.evaluations);
-        let performance = evaluation::performances(isa, model, key, index, &r.experts, &r.selector);
-        evaluate_one(
-            model,
-            exchange,
-            &mut r.trial,
-            &mut r.competence,
-            &mut r.outbox,
-            &r.selector,
-            task_u,
-            performance,
-        );
+        let performance = evaluation::performances(isa, model, key, index, r.experts, r.selector);
+        evaluate_one(model, exchange, r.trial, r.competence, r.outbox, r.selector, task_u, performance);
     }
     if r.trial.phase == TrialPhase::Between {
-        select_one(
-            model,
-            exchange,
-            &mut r.trial,
-            &mut r.arm,
-            &mut r.competence,
-            &mut r.outbox,
-            &r.selector,
-            &mut r.streams,
-            false,
-        );
+        select_one(model, exchange, r.trial, r.arm, r.competence, r.outbox, r.selector, r.streams, false);
         // A fixed start's φ(s₀) is the model's; the component's is written
         // when the lane is copied back (`Packet::store_phi`) or by a frozen
         // trial's end.
@@ -371,7 +353,7 @@ fn end_lane(
             elbow: [p.elbow[0].0[i], p.elbow[1].0[i]],
             hand: [p.hand[0].0[i], p.hand[1].0[i]],
         };
-        exchange.record_move(&mut r.outbox, record);
+        exchange.record_move(r.outbox, record);
     }
     let on = p.left[i] > 0;
     if bit(p.ended, i) {
@@ -379,10 +361,10 @@ fn end_lane(
         close(
             model,
             exchange,
-            &mut r.trial,
-            &mut r.selector,
-            &mut r.competence,
-            &mut r.outbox,
+            r.trial,
+            r.selector,
+            r.competence,
+            r.outbox,
             expert_finite,
             r.tp.as_deref_mut(),
             r.pi.as_deref_mut(),
@@ -390,7 +372,7 @@ fn end_lane(
         p.active &= !(1 << i);
         if on && !start(p, i, &mut r, model, exchange, isa) && r.trial.phase == TrialPhase::Finished {
             // The run is over: its last φ is part of its final state.
-            p.store_phi(i, &mut r.trial);
+            p.store_phi(i, r.trial);
         }
     } else if !on {
         p.store(i, &mut r, false);

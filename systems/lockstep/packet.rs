@@ -10,7 +10,6 @@ use crate::components::{
 use crate::model::rbf::{GRID, NF};
 use crate::simd::{F8, L};
 use bevy_ecs::entity::Entity;
-use bevy_ecs::world::Mut;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::SeedableRng;
 
@@ -207,36 +206,38 @@ impl Packet {
     }
 }
 
-/// The components of a replication a lane copies from and to.
+/// The components of a replication a lane copies from and to (plain
+/// references: nothing reads bevy's change ticks, which the lookup marks
+/// once for every component it hands out).
 pub struct Replica<'a> {
     /// The trial.
-    pub trial: Mut<'a, TrialState>,
+    pub trial: &'a mut TrialState,
     /// The arm.
-    pub arm: Mut<'a, Arm>,
+    pub arm: &'a mut Arm,
     /// All experts.
-    pub experts: Mut<'a, Experts>,
+    pub experts: &'a mut Experts,
     /// The random streams.
-    pub streams: Mut<'a, Streams>,
+    pub streams: &'a mut Streams,
     /// The competence record.
-    pub competence: Mut<'a, Competence>,
+    pub competence: &'a mut Competence,
     /// `sp`'s predictor.
-    pub sp: Option<Mut<'a, SpPredictor>>,
+    pub sp: Option<&'a mut SpPredictor>,
     /// `sap`'s predictor.
-    pub sap: Option<Mut<'a, SapPredictor>>,
+    pub sap: Option<&'a mut SapPredictor>,
     /// `sp-td`'s predictor.
-    pub sp_td: Option<Mut<'a, SpTdPredictor>>,
+    pub sp_td: Option<&'a mut SpTdPredictor>,
     /// `sap-td`'s predictor.
-    pub sap_td: Option<Mut<'a, SapTdPredictor>>,
+    pub sap_td: Option<&'a mut SapTdPredictor>,
     /// The outbox of records.
-    pub outbox: Mut<'a, Outbox>,
+    pub outbox: &'a mut Outbox,
     /// The selector.
-    pub selector: Mut<'a, Selector>,
+    pub selector: &'a mut Selector,
     /// `tp`'s Task Predictor.
-    pub tp: Option<Mut<'a, TpPredictor>>,
+    pub tp: Option<&'a mut TpPredictor>,
     /// `tp-pi`'s Task Predictor.
-    pub pi: Option<Mut<'a, TpPiPredictor>>,
+    pub pi: Option<&'a mut TpPiPredictor>,
     /// `sp`'s or `sap`'s trial trace (`predictor.target = "trial"`).
-    pub trace: Option<Mut<'a, TrialTrace>>,
+    pub trace: Option<&'a mut TrialTrace>,
 }
 
 /// Writes `x` into lane `i` of each element of `to`.
@@ -404,7 +405,7 @@ impl Packet {
     pub fn store(&mut self, i: usize, r: &mut Replica<'_>, on: bool) {
         let task = self.task[i];
         if !on {
-            self.store_phi(i, &mut r.trial);
+            self.store_phi(i, r.trial);
         }
         let t = &mut *r.trial;
         t.moves = self.moves[i];
