@@ -101,5 +101,5 @@ pub fn draw_variants(dir: &Path, summaries: &[(String, Vec<CellSummary>)]) -> Re
     order.sort_by_key(|&i| (first_of(i), i));
     let cells: Vec<CellSummary> = order.iter().map(|&i| cells[i].clone()).collect();
     let labels: Vec<String> = order.iter().map(|&i| labels[i].clone()).collect();
-    plot::bar_panels(&dir.join("fig-variants.png"), &cells, &labels, "variant", None).map(drop)
+    plot::bar_panels(&dir.join("fig-variants.png"), &cells, &labels, ("variant", "variant"), None).map(drop)
 }

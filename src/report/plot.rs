@@ -108,7 +108,7 @@ pub fn fig3(path: &Path, cells: &[CellSummary]) -> Result<Drawn> {
         .map(|c| if c.condition.has_predictor() { c.predictor_lr.to_string() } else { "random".into() })
         .collect();
     let line = reference.zip(label.as_deref()).map(|((t, _, _), l)| (t.mean / 1000.0, l));
-    bar_panels(path, &shown, &labels, "predictor learning rate η_p", line)
+    bar_panels(path, &shown, &labels, ("predictor learning rate η_p", "no predictor"), line)
 }
 
 /// A value label: mean final learnable performance, then reached/n.
@@ -122,7 +122,7 @@ const LABEL_GAP: i32 = 6;
 
 /// Draws bar panels like Figure 3 to `path`, one panel per condition (in order
 /// of first appearance), bar i labelled `labels[i]` on the x axis (described
-/// by `x_desc`), with an optional dashed reference line (thousands of trials,
+/// by `x_desc.0`, or `x_desc.1` for a condition without predictor), with an optional dashed reference line (thousands of trials,
 /// label: it goes into the key) across every panel of another condition
 /// than the reference's, and the key. A value label stands in its bar's
 /// column above the bar and its whisker, in a font small enough for the
@@ -132,7 +132,7 @@ pub fn bar_panels(
     path: &Path,
     cells: &[CellSummary],
     labels: &[String],
-    x_desc: &str,
+    x_desc: (&str, &str),
     reference: Option<(f64, &str)>,
 ) -> Result<Drawn> {
     font()?;
@@ -205,7 +205,7 @@ pub fn bar_panels(
             .y_label_area_size(80)
             .build_cartesian_2d((0..m - 1).into_segmented(), 0.0..ymax)
             .map_err(&err)?;
-        let desc = if condition.has_predictor() { x_desc } else { "no predictor" };
+        let desc = if condition.has_predictor() { x_desc.0 } else { x_desc.1 };
         chart
             .configure_mesh()
             .disable_x_mesh()
@@ -446,7 +446,7 @@ mod tests {
             .map(|k| cell(Condition::Sp, 0.001 * f64::from(k + 1), 3, Some((50e3, 40e3, 60e3)), 100_000))
             .collect();
         let labels: Vec<String> = many.iter().map(|c| c.predictor_lr.to_string()).collect();
-        let drawn = bar_panels(&dir.join("many.png"), &many, &labels, "η_p", None).unwrap();
+        let drawn = bar_panels(&dir.join("many.png"), &many, &labels, ("η_p", ""), None).unwrap();
         assert_clear(&drawn, 12);
         std::fs::remove_dir_all(&dir).unwrap();
     }

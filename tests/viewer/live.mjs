@@ -118,6 +118,13 @@ try {
   check(frames.received > before.frames, `the frame count rises (${before.frames} then ${frames.received})`);
   check(second.alerts.length === 0, "still no alert", second.alerts.join(" | "));
   check(second.armPixels >= 40, "the 3D panel still draws the arm", `${second.armPixels} arm pixels`);
+  // Issue 37: a run's Table shows its one cell, not a red "Waiting for next
+  // message"; the events carry the wall clock the app bar shows, not the
+  // simulated epoch (2023-11-14); the 3D panel logged no problem.
+  check(!second.table.includes("Waiting for next message") && second.table.includes("tp"), "the Table shows the run's cell", JSON.stringify(second.table.slice(0, 200)));
+  const late = second.eventsTimes.filter((t) => Math.abs(t - Date.now()) > 15 * 60 * 1000);
+  check(second.events.includes("run start:") && second.eventsTimes.length > 0 && late.length === 0, "the events are stamped with the wall clock (within 15 minutes of now)", second.events.slice(0, 200));
+  check(second.sceneLogs === 0, "the 3D panel has no logged problem (no red Show logs dot)", `${second.sceneLogs} logs: ${await panelLogs(page, "3D!arm")}`);
   await saveArtifacts(page, shots, second.boxes, [first.text, second.text], failures, errors);
 } finally {
   await context.close();
@@ -126,6 +133,14 @@ try {
 }
 report("live viewer test", shots, failures, errors);
 console.log("live viewer test: the page checks passed");
+
+/// The logs a panel's "Show logs" button opens, as text (for a failure's message).
+async function panelLogs(page, id) {
+  const p = page.locator(`[data-testid~="${id}"]`).first();
+  await p.locator('button[title^="Show logs"]').first().evaluate((b) => b.click()).catch(() => {});
+  await page.waitForTimeout(1000);
+  return (await p.innerText().catch(() => "")).replace(/\s+/g, " ").slice(0, 400);
+}
 
 /// Counts the frames of every WebSocket to the live view that `page` opens.
 function watchSockets(page) {
@@ -165,8 +180,19 @@ async function readPage(page) {
     // The arm's line strip: rgb(0.10, 0.20, 0.55) (src/log/foxglove.rs).
     armPixels = png ? (await countColors(page, png, ["#1a338c"]))[0] : 0;
   }
+  const table = boxes["Table!cells"] ? await panel("Table!cells").innerText() : "";
+  const events = boxes["RosOut!events"] ? await panel("RosOut!events").innerText() : "";
+  // The Log panel's stamps, times of day in UTC ("[ INFO][1:40:33.409 PM GMT]"),
+  // as instants of today (the simulated epoch would be 10:13 PM).
+  const eventsTimes = [...events.matchAll(/\[(\d{1,2}):(\d{2}):(\d{2})\.\d+ (AM|PM) GMT\]/g)].map((m) => {
+    const d = new Date();
+    d.setUTCHours((Number(m[1]) % 12) + (m[4] === "PM" ? 12 : 0), Number(m[2]), Number(m[3]), 0);
+    return d.getTime();
+  });
+  const badge = panel("3D!arm").locator('button[title^="Show logs ("]');
+  const sceneLogs = (await badge.count()) > 0 ? Number((await badge.first().getAttribute("title")).replace(/\D/g, "")) : 0;
   // The app bar names the server (its address may wrap over two lines).
   const bar = text.replace(/\n/g, "");
   const connected = bar.includes(`127.0.0.1:${port} imsim`) && !text.includes("Connection failed");
-  return { text, connected, alerts, trials, trialText, armPixels, boxes };
+  return { text, connected, alerts, trials, trialText, armPixels, boxes, table, events, eventsTimes, sceneLogs };
 }

@@ -151,6 +151,14 @@ try {
     `${end.scene.selectedPixels} full-colour pixels, ${end.scene.fainterPixels} faint ones`,
   );
   check(end.log.includes("run end:"), "seeked to the end: the Log panel shows the run-end event");
+  // Issue 37: the 3D panel's title is true of a log of any level, and the
+  // panel logged no problem at load (no red "Show logs" dot).
+  const scene = page.locator('[data-testid~="3D!arm"]').first();
+  const sceneTitle = ((await scene.innerText().catch(() => "")).split("\n")[0] ?? "").trim();
+  check(sceneTitle.startsWith("Arm and objects") && !sceneTitle.includes("--log steps"), "the 3D panel's title names no log level", sceneTitle);
+  const logsButton = scene.locator('button[title^="Show logs ("]');
+  const sceneLogs = (await logsButton.count()) > 0 ? await logsButton.first().getAttribute("title") : "";
+  check(sceneLogs === "", "the 3D panel has no logged problem (no red Show logs dot)", sceneLogs);
   await saveArtifacts(page, shots, end.boxes, [start.text, end.text], failures, errors);
 } finally {
   await context.close();
