@@ -82,7 +82,7 @@ fn a_small_experiment_runs_end_to_end_and_its_rows_equal_imsim_run() {
     assert_eq!(json["cells"][3]["condition"], "sap-td");
     assert_eq!(json["params"]["selector"]["tau"], 0.01);
 
-    assert_eq!(png_size(&out.join("fig3.png")), fig3_size(2));
+    assert_eq!(png_size(&out.join("fig3.png")), fig3_size(2, 2));
     for c in ["tp", "sap-td"] {
         assert_eq!(png_size(&out.join(format!("fig4-5-{c}.png"))), FIG45_SIZE);
     }
@@ -219,7 +219,7 @@ fn variants_run_every_cell_under_each_configuration() {
     let cells: Vec<String> =
         lines[1..].iter().map(|l| l.split(',').take(2).collect::<Vec<_>>().join(",")).collect();
     assert_eq!(cells, ["rho-1.0,tp", "rho-1.0,tp-pi", "rho-0.5,tp", "rho-0.5,tp-pi"]);
-    assert_eq!(png_size(&out.join("fig-variants.png")), fig3_size(2));
+    assert_eq!(png_size(&out.join("fig-variants.png")), fig3_size(2, 2));
     // `variants.csv` alone (as docs/results/ keeps it) redraws the same figure.
     let kept = dir.join("kept");
     std::fs::create_dir_all(&kept).unwrap();

@@ -8,7 +8,6 @@ use super::cells::CellSummary;
 use crate::error::{Error, Result};
 use imsim_systems::Condition;
 use imsim_systems::params::TaskClass;
-use plotters::coord::ranged1d::SegmentValue;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{FontStyle, register_font};
@@ -78,12 +77,19 @@ pub struct Drawn {
     pub panels: Vec<Bounds>,
 }
 
-/// The size of `fig3.png` for `conditions` panels (three to a row), with
-/// its key.
-pub fn fig3_size(conditions: usize) -> (u32, u32) {
+/// Pixels per bar beyond [`FIG3_PANEL`]'s first few: a panel of many bars
+/// widens to keep each one readable.
+const BAR_COLUMN: u32 = 64;
+
+/// The size of `fig3.png` (and `fig-variants.png`) for `conditions`
+/// panels (three to a row) of at most `bars` bars each, with its key.
+pub fn fig3_size(conditions: usize, bars: usize) -> (u32, u32) {
     let cols = conditions.clamp(1, 3) as u32;
     let rows = conditions.max(1).div_ceil(3) as u32;
-    (FIG3_PANEL.0 * cols, FIG3_PANEL.1 * rows + FIG3_KEY)
+    let width = FIG3_PANEL.0.max(BAR_COLUMN * bars as u32 + 130);
+    // Many bars: their labels stand upright, below a taller panel.
+    let height = if bars > 8 { FIG3_PANEL.1 + 240 } else { FIG3_PANEL.1 };
+    (width * cols, height * rows + FIG3_KEY)
 }
 
 /// Draws Figure 3 to `path`: one panel per condition (in order of first
@@ -143,30 +149,38 @@ pub fn bar_panels(
             conditions.push(c.condition);
         }
     }
-    let size = fig3_size(conditions.len());
-    let root = BitMapBackend::new(path, size).into_drawing_area();
-    root.fill(&WHITE).map_err(&err)?;
-    let (plots, key) = root.split_vertically(size.1 - FIG3_KEY);
-    let cols = conditions.len().clamp(1, 3);
-    let rows = conditions.len().max(1).div_ceil(3);
-    let panels = plots.split_evenly((rows, cols));
     let most = conditions
         .iter()
         .map(|&c| cells.iter().filter(|x| x.condition == c).count())
         .max()
         .unwrap_or(1)
         .max(1);
+    let size = fig3_size(conditions.len(), most);
+    let upright = most > 8;
+    let x_labels = if upright { 300 } else { 60 };
+    let root = BitMapBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE).map_err(&err)?;
+    let (plots, key) = root.split_vertically(size.1 - FIG3_KEY);
+    let cols = conditions.len().clamp(1, 3);
+    let rows = conditions.len().max(1).div_ceil(3);
+    let panels = plots.split_evenly((rows, cols));
     // Every panel's plotting area has the same size: its margins and label
-    // areas (`ChartBuilder` below) taken off a titled panel.
+    // areas (`ChartBuilder` below) taken off a panel titled on a scratch
+    // bitmap (a title is drawn when it is measured).
     let (plot_w, plot_h) = match panels.first() {
         Some(area) => {
-            let (w, h) = area.titled("x", ("sans-serif", 34)).map_err(&err)?.dim_in_pixel();
-            ((w as i32 - 2 * 16 - 80).max(1), (h as i32 - 2 * 16 - 60).max(1))
+            let (pw, ph) = area.dim_in_pixel();
+            let mut scratch = vec![0u8; pw as usize * ph as usize * 3];
+            let measure = BitMapBackend::with_buffer(&mut scratch, (pw, ph)).into_drawing_area();
+            let (w, h) = measure.titled("x", ("sans-serif", 34)).map_err(&err)?.dim_in_pixel();
+            ((w as i32 - 2 * 16 - 80).max(1), (h as i32 - 2 * 16 - x_labels).max(1))
         }
         None => (1, 1),
     };
-    // The value labels' font: two lines that fit a bar's column.
+    // The value labels' font: two lines that fit a bar's column; whisker
+    // caps within it too.
     let column = plot_w / most as i32;
+    let cap_half = (column / 2 - 4).clamp(4, 22);
     let mut label_px = 20;
     while label_px > 10 {
         let widest = cells
@@ -201,23 +215,19 @@ pub fn bar_panels(
         let area = area.titled(condition.name(), ("sans-serif", 34)).map_err(&err)?;
         let mut chart = ChartBuilder::on(&area)
             .margin(16)
-            .x_label_area_size(60)
+            .x_label_area_size(x_labels as u32)
             .y_label_area_size(80)
-            .build_cartesian_2d((0..m - 1).into_segmented(), 0.0..ymax)
+            .build_cartesian_2d(0.0..f64::from(m.max(1)), 0.0..ymax)
             .map_err(&err)?;
         let desc = if condition.has_predictor() { x_desc.0 } else { x_desc.1 };
+        // Bar i spans x = i..i + 1; its tick label is drawn below its middle.
         chart
             .configure_mesh()
             .disable_x_mesh()
+            .x_label_formatter(&|_| String::new())
             .x_desc(desc)
             .y_desc("trials to 95% (thousands)")
             .y_label_formatter(&|y| format!("{y:.0}"))
-            .x_label_formatter(&|v| match v {
-                SegmentValue::CenterOf(i) => {
-                    of_labels.get(*i as usize).map_or(String::new(), |l| l.to_string())
-                }
-                _ => String::new(),
-            })
             .label_style(("sans-serif", 22))
             .axis_desc_style(("sans-serif", 24))
             .draw()
@@ -225,39 +235,55 @@ pub fn bar_panels(
         let (xs, ys) = chart.plotting_area().get_pixel_range();
         drawn.panels.push(Bounds { x0: xs.start, y0: ys.start, x1: xs.end, y1: ys.end });
         let plotting = chart.plotting_area().clone();
-        let at = |x: SegmentValue<i32>, y: f64| plotting.map_coordinate(&(x, y));
+        let at = |x: f64, y: f64| plotting.map_coordinate(&(x, y));
+        for (i, label) in of_labels.iter().enumerate() {
+            let x = at(i as f64 + 0.5, 0.0).0;
+            let style = if upright {
+                TextStyle::from(("sans-serif", 18).into_font().transform(FontTransform::Rotate90))
+                    .pos(Pos::new(HPos::Left, VPos::Center))
+            } else {
+                TextStyle::from(("sans-serif", 22).into_font()).pos(Pos::new(HPos::Center, VPos::Top))
+            };
+            root.draw(&Text::new(label.to_string(), (x, ys.end + 8), style)).map_err(&err)?;
+        }
         if let Some((y, _)) = reference.filter(|_| *condition != Condition::Random) {
-            let (first, last) = (SegmentValue::Exact(0), SegmentValue::Last);
-            let dashes = DashedLineSeries::new([(first, y), (last, y)], 12, 8, REFERENCE_RED.stroke_width(3));
+            let dashes =
+                DashedLineSeries::new([(0.0, y), (f64::from(m), y)], 12, 8, REFERENCE_RED.stroke_width(3));
             chart.draw_series(dashes).map_err(&err)?;
         }
         for (i, c) in of.iter().enumerate() {
             let i = i as i32;
             let fill = if c.trials_to_criterion.is_some() { BAR_BLUE } else { BAR_GREY };
             let height = bar_height(c);
-            let left = SegmentValue::Exact(i);
-            let right = if i + 1 == m { SegmentValue::Last } else { SegmentValue::Exact(i + 1) };
-            let (l, r) = (at(left.clone(), 0.0), at(right.clone(), height));
+            let (left, right) = (f64::from(i), f64::from(i + 1));
+            let (l, r) = (at(left, 0.0), at(right, height));
             let mut bar = Rectangle::new([(left, 0.0), (right, height)], fill.filled());
             bar.set_margin(0, 0, 14, 14);
             chart.draw_series(std::iter::once(bar)).map_err(&err)?;
             drawn.marks.push(Bounds::around((l.0 + 14, l.1), (r.0 - 14, r.1)));
-            let centre = at(SegmentValue::CenterOf(i), 0.0).0;
+            let centre = (l.0 + r.0) / 2;
+            let y_at = |y: f64| at(left, y).1;
             if let Some(t) = c.trials_to_criterion {
                 let (lo, hi) = (t.low / 1000.0, t.high / 1000.0);
-                let x = SegmentValue::CenterOf(i);
-                let whisker = PathElement::new(vec![(x.clone(), lo), (x.clone(), hi)], BLACK.stroke_width(2));
-                chart.draw_series(std::iter::once(whisker)).map_err(&err)?;
-                for y in [lo, hi] {
-                    let mut cap = Rectangle::new([(x.clone(), y), (x.clone(), y)], BLACK.stroke_width(2));
-                    cap.set_margin(0, 0, 22, 22);
-                    chart.draw_series(std::iter::once(cap)).map_err(&err)?;
+                let (top, bottom) = (y_at(hi), y_at(lo));
+                let whisker = PathElement::new(vec![(centre, top), (centre, bottom)], BLACK.stroke_width(2));
+                root.draw(&whisker).map_err(&err)?;
+                for y in [top, bottom] {
+                    let cap = PathElement::new(
+                        vec![(centre - cap_half, y), (centre + cap_half, y)],
+                        BLACK.stroke_width(2),
+                    );
+                    root.draw(&cap).map_err(&err)?;
                 }
-                let (top, bottom) = (at(x.clone(), hi).1, at(x, lo).1);
-                drawn.marks.push(Bounds { x0: centre - 23, y0: top - 1, x1: centre + 23, y1: bottom + 1 });
+                drawn.marks.push(Bounds {
+                    x0: centre - cap_half - 1,
+                    y0: top - 1,
+                    x1: centre + cap_half + 1,
+                    y1: bottom + 1,
+                });
             }
             if c.reached < c.n {
-                let top = at(SegmentValue::CenterOf(i), bar_top(c)).1 - 1;
+                let top = y_at(bar_top(c)) - 1;
                 let lines = value_label(c);
                 let font = ("sans-serif", label_px).into_font();
                 let width = lines
@@ -441,6 +467,19 @@ mod tests {
             .collect();
         let drawn = fig3(&dir.join("quick.png"), &quick).unwrap();
         assert_clear(&drawn, 6);
+        // Nothing reached, random last (a panel of one bar): each label over its own bar.
+        let none: Vec<CellSummary> = [Condition::Sap, Condition::SpTd, Condition::Tp]
+            .iter()
+            .flat_map(|&c| lrs.iter().map(move |&lr| cell(c, lr, 0, None, 400_000)))
+            .chain(std::iter::once(cell(Condition::Random, 0.0, 0, None, 400_000)))
+            .collect();
+        let drawn = fig3(&dir.join("none.png"), &none).unwrap();
+        assert_clear(&drawn, 16);
+        for (label, bar) in drawn.labels.iter().zip(&drawn.marks) {
+            let off = (label.x0 + label.x1 - bar.x0 - bar.x1).abs();
+            assert!(off <= 2, "label {label:?} centred over its bar {bar:?}");
+            assert!(label.y1 <= bar.y0, "label {label:?} above its bar {bar:?}");
+        }
         // Many narrow bars: the labels' font shrinks to their columns.
         let many: Vec<CellSummary> = (0..12)
             .map(|k| cell(Condition::Sp, 0.001 * f64::from(k + 1), 3, Some((50e3, 40e3, 60e3)), 100_000))

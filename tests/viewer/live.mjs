@@ -19,7 +19,7 @@ import { fileURLToPath } from "node:url";
 
 import { chromium } from "playwright-core";
 
-import { CHROMIUM_ARGS, countColors, readAlerts, report, saveArtifacts } from "./page.mjs";
+import { CHROMIUM_ARGS, countColors, panelProblems, readAlerts, report, saveArtifacts } from "./page.mjs";
 import { serve } from "./server.mjs";
 
 const here = path.dirname(fileURLToPath(import.meta.url));
@@ -120,11 +120,12 @@ try {
   check(second.armPixels >= 40, "the 3D panel still draws the arm", `${second.armPixels} arm pixels`);
   // Issue 37: a run's Table shows its one cell, not a red "Waiting for next
   // message"; the events carry the wall clock the app bar shows, not the
-  // simulated epoch (2023-11-14); the 3D panel logged no problem.
+  // simulated epoch (2023-11-14); the 3D panel logged no problem of imsim's.
   check(!second.table.includes("Waiting for next message") && second.table.includes("tp"), "the Table shows the run's cell", JSON.stringify(second.table.slice(0, 200)));
   const late = second.eventsTimes.filter((t) => Math.abs(t - Date.now()) > 15 * 60 * 1000);
   check(second.events.includes("run start:") && second.eventsTimes.length > 0 && late.length === 0, "the events are stamped with the wall clock (within 15 minutes of now)", second.events.slice(0, 200));
-  check(second.sceneLogs === 0, "the 3D panel has no logged problem (no red Show logs dot)", `${second.sceneLogs} logs: ${await panelLogs(page, "3D!arm")}`);
+  const problems = await panelProblems(page, "3D!arm");
+  check(problems.length === 0, "the 3D panel logged no problem but Lichtblick's load-time frame notices", problems.join(" | "));
   await saveArtifacts(page, shots, second.boxes, [first.text, second.text], failures, errors);
 } finally {
   await context.close();
@@ -133,14 +134,6 @@ try {
 }
 report("live viewer test", shots, failures, errors);
 console.log("live viewer test: the page checks passed");
-
-/// The logs a panel's "Show logs" button opens, as text (for a failure's message).
-async function panelLogs(page, id) {
-  const p = page.locator(`[data-testid~="${id}"]`).first();
-  await p.locator('button[title^="Show logs"]').first().evaluate((b) => b.click()).catch(() => {});
-  await page.waitForTimeout(1000);
-  return (await p.innerText().catch(() => "")).replace(/\s+/g, " ").slice(0, 400);
-}
 
 /// Counts the frames of every WebSocket to the live view that `page` opens.
 function watchSockets(page) {
@@ -189,10 +182,8 @@ async function readPage(page) {
     d.setUTCHours((Number(m[1]) % 12) + (m[4] === "PM" ? 12 : 0), Number(m[2]), Number(m[3]), 0);
     return d.getTime();
   });
-  const badge = panel("3D!arm").locator('button[title^="Show logs ("]');
-  const sceneLogs = (await badge.count()) > 0 ? Number((await badge.first().getAttribute("title")).replace(/\D/g, "")) : 0;
   // The app bar names the server (its address may wrap over two lines).
   const bar = text.replace(/\n/g, "");
   const connected = bar.includes(`127.0.0.1:${port} imsim`) && !text.includes("Connection failed");
-  return { text, connected, alerts, trials, trialText, armPixels, boxes, table, events, eventsTimes, sceneLogs };
+  return { text, connected, alerts, trials, trialText, armPixels, boxes, table, events, eventsTimes };
 }

@@ -92,3 +92,23 @@ export function report(name, shots, failures, errors) {
     process.exit(1);
   }
 }
+
+/// What Lichtblick 1.28's 3D panel logs of itself while it waits for its
+/// first message (any 3D panel, before any frame is known): its "Show
+/// logs" dot stays red after these (issue 37), nothing of imsim's.
+const LOAD_NOTICES = [/Frame world not found/, /No coordinate frames found/, /Missing transform from frame <world> to frame <\(none\)>/];
+
+/** The problems a panel logged (its "Show logs (N)" list) other than the
+ * 3D panel's load-time notices: opens the list, reads it, closes it. */
+export async function panelProblems(page, id) {
+  const p = page.locator(`[data-testid~="${id}"]`).first();
+  const button = p.locator('button[title^="Show logs ("]');
+  if ((await button.count()) === 0) {
+    return [];
+  }
+  await button.first().evaluate((b) => b.click());
+  await page.waitForTimeout(1000);
+  const lines = (await p.innerText().catch(() => "")).split("\n").filter((l) => /^\[(INFO|WARN|ERROR)\]/.test(l.trim()));
+  await p.locator('button[title="Hide logs"]').first().evaluate((b) => b.click()).catch(() => {});
+  return lines.filter((l) => !LOAD_NOTICES.some((n) => n.test(l)));
+}

@@ -20,7 +20,7 @@ import { fileURLToPath } from "node:url";
 
 import { chromium } from "playwright-core";
 
-import { CHROMIUM_ARGS, countColors, readAlerts, report, saveArtifacts } from "./page.mjs";
+import { CHROMIUM_ARGS, countColors, panelProblems, readAlerts, report, saveArtifacts } from "./page.mjs";
 import { serve } from "./server.mjs";
 
 const here = path.dirname(fileURLToPath(import.meta.url));
@@ -152,13 +152,13 @@ try {
   );
   check(end.log.includes("run end:"), "seeked to the end: the Log panel shows the run-end event");
   // Issue 37: the 3D panel's title is true of a log of any level, and the
-  // panel logged no problem at load (no red "Show logs" dot).
+  // panel logged no problem of the log's (its red "Show logs" dot is
+  // Lichtblick's own notices before the first message: page.mjs).
   const scene = page.locator('[data-testid~="3D!arm"]').first();
   const sceneTitle = ((await scene.innerText().catch(() => "")).split("\n")[0] ?? "").trim();
   check(sceneTitle.startsWith("Arm and objects") && !sceneTitle.includes("--log steps"), "the 3D panel's title names no log level", sceneTitle);
-  const logsButton = scene.locator('button[title^="Show logs ("]');
-  const sceneLogs = (await logsButton.count()) > 0 ? await logsButton.first().getAttribute("title") : "";
-  check(sceneLogs === "", "the 3D panel has no logged problem (no red Show logs dot)", sceneLogs);
+  const problems = await panelProblems(page, "3D!arm");
+  check(problems.length === 0, "the 3D panel logged no problem but Lichtblick's load-time frame notices", problems.join(" | "));
   await saveArtifacts(page, shots, end.boxes, [start.text, end.text], failures, errors);
 } finally {
   await context.close();
