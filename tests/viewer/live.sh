@@ -85,5 +85,5 @@ done < <(cd "$out/plain" && find . -type f ! -name imsim.lock | sort)
 [ "$(cd "$out/live" && find . -type f ! -name imsim.lock | wc -l)" = "$files" ] \
   || { echo "FAIL the watched run wrote other files"; failed=1; }
 [ "$failed" = 0 ] || exit 1
-echo "ok   the $files files of the watched run (results.json, replications.csv, evaluations.parquet, every log), interrupted and resumed, are the unwatched run's, byte for byte"
+echo "ok   the $files files of the watched run (results.json, replications.csv, evaluations.parquet, curves.png, every log), interrupted and resumed, are the unwatched run's, byte for byte"
 echo "live viewer test: every check passed in $((SECONDS - started)) s"
