@@ -12,11 +12,13 @@ static REQUESTED: AtomicUsize = AtomicUsize::new(0);
 static ARMED: AtomicBool = AtomicBool::new(false);
 /// Set by SIGXFSZ (only so the signal does not kill the process).
 static FILE_TOO_LARGE: AtomicBool = AtomicBool::new(false);
+/// Whether this process's handlers are settled: installed, or left to the
+/// embedding program ([`leave_to_caller`]).
+static DONE: std::sync::Once = std::sync::Once::new();
 
 /// Installs the handlers (once per process; later calls do nothing). A
 /// handler that cannot be installed leaves that signal's default behaviour.
 pub fn install() {
-    static DONE: std::sync::Once = std::sync::Once::new();
     DONE.call_once(|| {
         for (signal, status) in [(SIGINT, 130), (SIGTERM, 143)] {
             // Order matters: the exit checks the flag the first signal sets.
@@ -45,7 +47,29 @@ pub fn name(signal: i32) -> &'static str {
     }
 }
 
+/// Leaves signals to the program that embeds imsim (the Python package):
+/// [`install`] then installs nothing in this process, and the embedder
+/// stops a run with [`request`] when its own handler sees a signal. Without
+/// effect once the handlers are installed.
+pub fn leave_to_caller() {
+    DONE.call_once(|| {});
+}
+
+/// Asks the running job to stop as if `signal` had arrived: every group
+/// checkpoints at its next move boundary and the job ends with
+/// [`Error::Interrupted`](crate::error::Error::Interrupted). For an
+/// embedder that handles signals itself ([`leave_to_caller`]).
+pub fn request(signal: i32) {
+    REQUESTED.store(signal as usize, Ordering::Relaxed);
+}
+
+/// Forgets a stop asked for earlier, so that the next job in this process
+/// runs (the flag is sticky: a job that ends leaves it set).
+pub fn clear() {
+    REQUESTED.store(0, Ordering::Relaxed);
+}
+
 /// Acts as if `signal` had arrived (for tests of interruption at exact points).
 pub fn simulate(signal: i32) {
-    REQUESTED.store(signal as usize, Ordering::Relaxed);
+    request(signal);
 }
