@@ -187,6 +187,11 @@ pub struct ExperimentArgs {
     /// Output directory (default: out/experiment-<file stem>-seed-<seed>).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Embedding (the Python package's experiments given as a dict or
+    /// text, in a temporary file): the name FILE.toml is recorded and
+    /// reported under instead of its path; its stem names the experiment.
+    #[arg(long, value_name = "NAME", hide = true, requires = "file")]
+    pub source: Option<String>,
     /// Overwrite an output directory that already holds a finished experiment.
     #[arg(long)]
     pub force: bool,

@@ -223,7 +223,13 @@ def _call(argv: list[str], config: Optional[Union[Config, str]], what: str) -> N
         return
     with tempfile.TemporaryDirectory(prefix="imsim-config-") as folder:
         path = _toml_file(config, what, folder)  # type: ignore[arg-type]
-        _imsim.main(argv + ([path] if what == "experiment" else ["--config", path]))
+        if what == "experiment":
+            # Recorded (experiment.json) and named in errors as "(dict)" or
+            # "(text)", not as the temporary file: the same dict, the same bytes.
+            source = "(text)" if isinstance(config, str) else "(dict)"
+            _imsim.main(argv + [path, "--source", source])
+        else:
+            _imsim.main(argv + ["--config", path])
 
 
 def run(

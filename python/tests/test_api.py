@@ -124,7 +124,7 @@ def test_duckdb_and_polars_take_the_tables_directly(tmp_path: Path):
 
     r = imsim.run("tp", replications=2, trials=400, out=tmp_path / "r")
     evaluations = r.evaluations
-    n = duckdb.sql("select count(*) from evaluations").fetchone()[0]
+    n = duckdb.sql("select count(*) from evaluations").fetchall()[0][0]
     assert n == evaluations.num_rows
     assert polars.DataFrame(evaluations).height == n
 

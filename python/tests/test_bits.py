@@ -12,7 +12,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from conftest import assert_same_files, run_cli
+from conftest import assert_same_files, files, run_cli
 from test_api import VARIANTS, assert_table_is_csv
 
 
@@ -45,13 +45,24 @@ def test_an_experiment_with_variants_writes_the_clis_bytes(tmp_path: Path, cli: 
     assert pa.table(r.evaluations).equals(pq.read_table(tmp_path / "cli" / "evaluations.parquet"))
 
 
-def test_a_dict_experiment_is_the_files(tmp_path: Path, cli: Path):
+def test_a_dict_experiment_is_the_files_bar_its_recorded_source(tmp_path: Path, cli: Path):
+    import json
     import tomllib
 
     r = imsim.experiment(tomllib.loads(VARIANTS), out=tmp_path / "py", threads=1)
-    (tmp_path / "experiment.toml").write_text(VARIANTS)
-    run_cli(cli, "experiment", str(tmp_path / "experiment.toml"), "--out", str(tmp_path / "cli"))
-    assert_same_files(r.out, tmp_path / "cli")
+    again = imsim.experiment(tomllib.loads(VARIANTS), out=tmp_path / "again", threads=2)
+    assert_same_files(r.out, again.out)
+    (tmp_path / "(dict).toml").write_text(VARIANTS)
+    run_cli(cli, "experiment", str(tmp_path / "(dict).toml"), "--out", str(tmp_path / "cli"))
+    ours, theirs = files(r.out), files(tmp_path / "cli")
+    for name in ours:
+        if name.endswith("experiment.json"):
+            a, b = json.loads(ours[name]), json.loads(theirs[name])
+            assert a.pop("source") == "(dict)" and b.pop("source") == str(tmp_path / "(dict).toml")
+            assert a == b
+        else:
+            assert ours[name] == theirs[name], name
+    assert sorted(ours) == sorted(theirs)
 
 
 def test_shards_merge_as_on_the_cli(tmp_path: Path, cli: Path):

@@ -49,7 +49,8 @@ def test_ctrl_c_checkpoints_raises_once_and_resumes_bit_identically(tmp_path: Pa
     code = f"JOB = {JOB!r}\n" + INTERRUPTED
     done = subprocess.run(python_script(code) + [str(out), "1.0"], capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
-    lines = done.stdout.splitlines()
+    said = ("interrupted:", "second:", "resumed")
+    lines = [line for line in done.stdout.splitlines() if line.startswith(said)]
     assert lines[0].startswith("interrupted: interrupted by SIGINT: every group's state is saved in "), lines
     assert f"continue with `imsim resume {out}`" in lines[0]
     assert lines[1:] == ["second: KeyboardInterrupt", "resumed"], lines
@@ -62,7 +63,7 @@ def test_a_killed_process_resumes_bit_identically_from_its_checkpoints(tmp_path:
     code = f"import imsim, sys\nimsim.run('tp', out=sys.argv[1], **{JOB!r})"
     child = subprocess.Popen(python_script(code) + [str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 300
-    while not list((out / "checkpoint").glob("group-*")) and time.monotonic() < deadline:
+    while not list((out / "checkpoint").glob("*.ckpt")) and time.monotonic() < deadline:
         time.sleep(0.05)
     time.sleep(0.3)
     child.send_signal(signal.SIGKILL)

@@ -15,7 +15,10 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
         replications: args.replications,
         sets: args.sets.clone(),
     };
-    let experiment = file::load(args.file.as_deref(), &overriding)?;
+    let experiment = match (&args.file, &args.source) {
+        (Some(path), Some(source)) => file::load_as(path, source, &overriding)?,
+        _ => file::load(args.file.as_deref(), &overriding)?,
+    };
     let out = args.out.clone().unwrap_or_else(|| {
         let shard = args.shard.map_or(String::new(), |s| format!("-shard-{}-of-{}", s.k, s.n));
         PathBuf::from(format!("out/experiment-{}-seed-{}{shard}", experiment.name, experiment.seed))

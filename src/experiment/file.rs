@@ -47,6 +47,15 @@ pub fn load(path: Option<&Path>, overriding: &Overriding) -> Result<Experiment> 
     }
 }
 
+/// Reads the experiment file at `path` as if it were named `source`
+/// (`experiment --source`): errors and `experiment.json` say `source`, and
+/// its stem is the experiment's name.
+pub fn load_as(path: &Path, source: &str, overriding: &Overriding) -> Result<Experiment> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::unreadable("experiment", path, e))?;
+    let stem = Path::new(source).file_stem().and_then(|s| s.to_str()).unwrap_or("experiment");
+    parse(&text, source, stem, overriding)
+}
+
 /// Parses an experiment from `text`; `source` names it in errors and `name`
 /// is its short name (the file stem).
 pub fn parse(text: &str, source: &str, name: &str, overriding: &Overriding) -> Result<Experiment> {
