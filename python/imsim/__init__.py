@@ -14,9 +14,10 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 import tempfile
 from pathlib import Path
-from typing import Any, Mapping, Optional, Sequence, Union
+from typing import Any, Callable, Mapping, Optional, Sequence, Union
 
 __all__ = [
     "__version__",
@@ -79,6 +80,35 @@ __version__: str = _imsim.__version__
 
 PathLike = Union[str, "os.PathLike[str]"]
 Config = Union[Mapping[str, Any], PathLike]
+Progress = Union[bool, Callable[[dict[str, Any]], Any]]
+
+
+class _Bar:
+    """A one-line text bar redrawn in place (`\\r`), for Jupyter, whose
+    cells are no terminal: the library's status text after a 30-wide bar."""
+
+    def __init__(self, stream: Any) -> None:
+        self.stream = stream
+
+    def __call__(self, status: dict[str, Any]) -> None:
+        share = status["trials"] / max(status["total_trials"], 1)
+        bar = "#" * int(30 * share) + "." * (30 - int(30 * share))
+        end = "\n" if status["finished"] else ""
+        self.stream.write(f"\r{status['label']} [{bar}] {status['text']}{end}")
+        self.stream.flush()
+
+
+def _observer(progress: Progress) -> Optional[Callable[[dict[str, Any]], Any]]:
+    """What `progress=` asks for: `False` nothing; a callable gets each
+    status (a dict); `True` a bar in Jupyter, else the CLI's own (a bar on
+    a terminal, a line every 30 s otherwise)."""
+    if progress is False:
+        return lambda status: None
+    if callable(progress):
+        return progress
+    if "ipykernel" in sys.modules and not sys.stderr.isatty():
+        return _Bar(sys.stderr)
+    return None
 
 
 class Table:
@@ -212,14 +242,16 @@ def _opt(flag: str, value: Any) -> list[str]:
     return [] if value is None else [flag, str(value)]
 
 
-def _call(argv: list[str], config: Optional[Union[Config, str]], what: str) -> None:
+def _call(argv: list[str], config: Optional[Union[Config, str]], what: str, progress: Progress) -> None:
     """Runs `imsim ARGV`, with `config` given as a file (`--config`, or the
     experiment file) when it is a dict or TOML text."""
+    observer = _observer(progress)
     if config is None:
-        _imsim.main(argv)
+        _imsim.main(argv, observer)
         return
     if _is_path(config):
-        _imsim.main(argv + ([os.fspath(config)] if what == "experiment" else ["--config", os.fspath(config)]))
+        given = os.fspath(config)  # type: ignore[arg-type]
+        _imsim.main(argv + ([given] if what == "experiment" else ["--config", given]), observer)
         return
     with tempfile.TemporaryDirectory(prefix="imsim-config-") as folder:
         path = _toml_file(config, what, folder)  # type: ignore[arg-type]
@@ -227,9 +259,9 @@ def _call(argv: list[str], config: Optional[Union[Config, str]], what: str) -> N
             # Recorded (experiment.json) and named in errors as "(dict)" or
             # "(text)", not as the temporary file: the same dict, the same bytes.
             source = "(text)" if isinstance(config, str) else "(dict)"
-            _imsim.main(argv + [path, "--source", source])
+            _imsim.main(argv + [path, "--source", source], observer)
         else:
-            _imsim.main(argv + ["--config", path])
+            _imsim.main(argv + ["--config", path], observer)
 
 
 def run(
@@ -249,6 +281,7 @@ def run(
     shard: Optional[str] = None,
     group_size: Optional[int] = None,
     checkpoint_every: Optional[int] = None,
+    progress: Progress = True,
 ) -> Result:
     """`imsim run`: `replications` replications of `condition` (one of
     `conditions()`), `trials` training trials each.
@@ -257,14 +290,16 @@ def run(
     or TOML text; `set` maps `--set` keys to values (`{"selector.tau":
     0.02}`). `out=None` writes into a temporary directory the result owns.
     `predictor_lr=None` is the config's `predictor.lr`; `threads=None` all
-    cores (results do not depend on it)."""
+    cores (results do not depend on it). `progress`: `True` a bar (the
+    CLI's on a terminal, a text bar in Jupyter, the CLI's lines elsewhere),
+    `False` none, or a callable given each status as a dict."""
     path, owner = _out(out)
     argv = ["run", "--condition", condition, "--replications", str(replications), "--trials", str(trials)]
     argv += ["--seed", str(seed), "--out", str(path), "--log", log, "--log-every", str(log_every)]
     argv += _opt("--predictor-lr", predictor_lr) + _opt("--threads", threads) + _opt("--shard", shard)
     argv += _opt("--group-size", group_size) + _opt("--checkpoint-every", checkpoint_every)
     argv += _sets(set) + (["--force"] if force else [])
-    _call(argv, config, "config")
+    _call(argv, config, "config", progress)
     return Result(path, owner)
 
 
@@ -281,6 +316,7 @@ def experiment(
     shard: Optional[str] = None,
     group_size: Optional[int] = None,
     checkpoint_every: Optional[int] = None,
+    progress: Progress = True,
 ) -> Result:
     """`imsim experiment`: every cell of an experiment (`file`: a TOML
     file's path, TOML text or a dict shaped like one; `None`: the paper's
@@ -294,14 +330,14 @@ def experiment(
     argv += _opt("--seed", seed) + _opt("--trials", trials) + _opt("--replications", replications)
     argv += _opt("--threads", threads) + _opt("--shard", shard) + _opt("--group-size", group_size)
     argv += _opt("--checkpoint-every", checkpoint_every) + _sets(set) + (["--force"] if force else [])
-    _call(argv, file, "experiment")
+    _call(argv, file, "experiment", progress)
     return Result(path, owner)
 
 
-def resume(out: PathLike, *, threads: Optional[int] = None) -> Result:
+def resume(out: PathLike, *, threads: Optional[int] = None, progress: Progress = True) -> Result:
     """`imsim resume`: finishes the interrupted run or experiment in `out`
     from its checkpoints, bit-identically to an uninterrupted one."""
-    _imsim.main(["resume", os.fspath(out)] + _opt("--threads", threads))
+    _imsim.main(["resume", os.fspath(out)] + _opt("--threads", threads), _observer(progress))
     return Result(Path(out))
 
 

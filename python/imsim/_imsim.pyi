@@ -1,6 +1,6 @@
 """Typed stub of the native module `imsim._imsim` (python/src/lib.rs)."""
 
-from typing import Any, Optional
+from typing import Any, Callable, Optional
 
 __version__: str
 
@@ -12,7 +12,7 @@ class _ArrowTable:
     def __arrow_c_stream__(self, requested_schema: Any = None) -> Any: ...
     def __arrow_c_schema__(self) -> Any: ...
 
-def main(argv: list[str]) -> None:
+def main(argv: list[str], progress: Optional[Callable[[dict[str, Any]], Any]] = None) -> None:
     """Runs `imsim ARGV...` in this process (GIL released, Ctrl-C checkpoints)."""
 
 def default_config() -> str:

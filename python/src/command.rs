@@ -8,13 +8,21 @@
 //! imsim installs no signal handler in a Python process
 //! ([`interrupt::leave_to_caller`]): Python's own handlers stay, so one
 //! Ctrl-C is one KeyboardInterrupt, and a second one is an ordinary one.
+//!
+//! Progress: with a Python callback, the job's progress feed tells an
+//! [`Observed`] (`progress::observe_with`), and the waiting thread hands the
+//! latest status to the callback, with the GIL, at most every [`POLL`].
 
 use crate::errors;
 use clap::Parser;
+use imsim::console::progress::{self, Observer, Status};
 use imsim::error::Error;
 use imsim::runner::interrupt;
+use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use std::sync::mpsc::{self, RecvTimeoutError};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 /// How often the waiting thread takes the GIL to check for signals.
@@ -23,10 +31,80 @@ const POLL: Duration = Duration::from_millis(50);
 /// SIGINT's number, for the stop request.
 const SIGINT: i32 = 2;
 
+/// The latest progress of the running job, for the waiting thread.
+#[derive(Default)]
+struct Latest {
+    /// The job's label (its condition, "experiment", …).
+    label: String,
+    /// Its status, when told one.
+    status: Option<Status>,
+    /// Whether it was told the end.
+    finished: bool,
+    /// How many times it was told.
+    told: u64,
+}
+
+/// The observer of a job whose progress goes to a Python callback.
+struct Observed {
+    label: String,
+    latest: Arc<Mutex<Latest>>,
+}
+
+impl Observed {
+    fn tell(&self, status: &Status, finished: bool) {
+        if let Ok(mut latest) = self.latest.lock() {
+            latest.label.clone_from(&self.label);
+            latest.status = Some(*status);
+            latest.finished |= finished;
+            latest.told += 1;
+        }
+    }
+}
+
+impl Observer for Observed {
+    fn update(&self, status: &Status) {
+        self.tell(status, false);
+    }
+
+    fn finish(&self, status: &Status) {
+        self.tell(status, true);
+    }
+}
+
+/// Calls `callback` with the job's latest progress when it is news.
+fn deliver(py: Python<'_>, latest: &Mutex<Latest>, seen: &mut u64, callback: &Bound<'_, PyAny>) -> PyResult<()> {
+    let (label, status, finished) = match latest.lock() {
+        Ok(l) if l.told != *seen => {
+            *seen = l.told;
+            match l.status {
+                Some(s) => (l.label.clone(), s, l.finished),
+                None => return Ok(()),
+            }
+        }
+        _ => return Ok(()),
+    };
+    let d = PyDict::new(py);
+    d.set_item("label", label)?;
+    d.set_item("replications", status.replications)?;
+    d.set_item("total_replications", status.total_replications)?;
+    d.set_item("trials", status.trials)?;
+    d.set_item("total_trials", status.total_trials)?;
+    d.set_item("rate", status.rate)?;
+    d.set_item("eta", status.eta.map(|e| e.as_secs_f64()))?;
+    d.set_item("elapsed", status.elapsed.as_secs_f64())?;
+    d.set_item("text", progress::describe(&status))?;
+    d.set_item("finished", finished)?;
+    callback.call1((d,)).map(|_| ())
+}
+
 /// Runs `imsim ARGV...` and returns when it ends; raises the package's
-/// exception for its error.
+/// exception for its error. With `progress`, the job's progress goes to
+/// that callable (a dict: `label`, `trials`, `total_trials`,
+/// `replications`, `total_replications`, `rate`, `eta`, `elapsed`, `text`,
+/// `finished`) instead of the command line's bar or lines.
 #[pyfunction]
-pub fn main(py: Python<'_>, argv: Vec<String>) -> PyResult<()> {
+#[pyo3(signature = (argv, progress=None))]
+pub fn main(py: Python<'_>, argv: Vec<String>, progress: Option<Bound<'_, PyAny>>) -> PyResult<()> {
     let args = std::iter::once("imsim".to_string()).chain(argv);
     let cli = imsim::cli::Cli::try_parse_from(args)
         .map_err(|e| errors::new(py, "InputError", &imsim::cli::one_line(&e), 2))?;
@@ -36,6 +114,25 @@ pub fn main(py: Python<'_>, argv: Vec<String>) -> PyResult<()> {
     for stream in ["stdout", "stderr"] {
         let _ = py.import("sys").and_then(|sys| sys.getattr(stream)?.call_method0("flush"));
     }
+    let latest = Arc::new(Mutex::new(Latest::default()));
+    if progress.is_some() {
+        let slot = latest.clone();
+        progress::observe_with(Some(Arc::new(move |label: &str| {
+            Arc::new(Observed { label: label.to_string(), latest: slot.clone() }) as Arc<dyn Observer>
+        })));
+    }
+    let ran = wait(py, cli, progress.as_ref(), &latest);
+    progress::observe_with(None);
+    ran
+}
+
+/// Runs the job on its own thread and waits for it (see the module docs).
+fn wait(
+    py: Python<'_>,
+    cli: imsim::cli::Cli,
+    progress: Option<&Bound<'_, PyAny>>,
+    latest: &Mutex<Latest>,
+) -> PyResult<()> {
     let (tx, mut rx) = mpsc::channel();
     let worker = std::thread::Builder::new()
         .name("imsim".into())
@@ -44,6 +141,7 @@ pub fn main(py: Python<'_>, argv: Vec<String>) -> PyResult<()> {
         })
         .map_err(|e| errors::raise(py, &Error::Output(format!("cannot start the job's thread: {e}"))))?;
     let mut pending: Option<PyErr> = None;
+    let mut seen = 0;
     let done = loop {
         // `Receiver` is not `Sync`: it goes into the GIL-free closure and back.
         let (got, back) = py.detach(move || (rx.recv_timeout(POLL), rx));
@@ -55,18 +153,27 @@ pub fn main(py: Python<'_>, argv: Vec<String>) -> PyResult<()> {
             }
             Err(RecvTimeoutError::Timeout) => {}
         }
+        let news = match (progress, &pending) {
+            (Some(callback), None) => deliver(py, latest, &mut seen, callback),
+            _ => Ok(()),
+        };
         if pending.is_none()
-            && let Err(e) = py.check_signals()
+            && let Err(e) = news.and_then(|()| py.check_signals())
         {
             interrupt::request(SIGINT);
             pending = Some(e);
         }
     };
     let _ = worker.join();
+    if let (Some(callback), None) = (progress, &pending) {
+        deliver(py, latest, &mut seen, callback)?;
+    }
     match (done, pending) {
         (Ok(()), None) => Ok(()),
         // The job ended before it saw the request: the signal's own exception.
-        (Ok(()), Some(signal)) => Err(signal),
+        (Ok(()), Some(e)) => Err(e),
+        // A callback that raised stopped the job: its exception.
+        (Err(Error::Interrupted { .. }), Some(e)) if !e.is_instance_of::<PyKeyboardInterrupt>(py) => Err(e),
         (Err(e), _) => Err(errors::raise(py, &e)),
     }
 }

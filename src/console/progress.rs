@@ -267,9 +267,29 @@ pub fn every_from_env() -> Result<Duration> {
         })
 }
 
+/// Makes a job's observer from its label, in place of [`stderr`]'s.
+pub type MakeObserver = dyn Fn(&str) -> Arc<dyn Observer> + Send + Sync;
+
+/// The observers a program embedding imsim set ([`observe_with`]).
+static EMBEDDED: Mutex<Option<Arc<MakeObserver>>> = Mutex::new(None);
+
+/// Makes every later job of this process tell the observer `make(label)`
+/// gives instead of the command line's (a binding's: the Python package
+/// draws its own bar, or calls the user's function); `None` restores the
+/// command line's.
+pub fn observe_with(make: Option<Arc<MakeObserver>>) {
+    if let Ok(mut embedded) = EMBEDDED.lock() {
+        *embedded = make;
+    }
+}
+
 /// The command line's observer, labelled `label`: a [`Bar`] when stderr is a
-/// terminal, else [`Lines`] on stderr every [`every_from_env`].
+/// terminal, else [`Lines`] on stderr every [`every_from_env`]; or the
+/// embedding program's ([`observe_with`]).
 pub fn stderr(label: &str) -> Result<Arc<dyn Observer>> {
+    if let Some(make) = EMBEDDED.lock().ok().and_then(|e| e.clone()) {
+        return Ok(make(label));
+    }
     if std::io::stderr().is_terminal() {
         return Ok(Arc::new(Bar::new(label)));
     }
