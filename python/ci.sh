@@ -38,7 +38,7 @@ python3 -m venv "$venv"
 
 cd "$out"
 IMSIM_BIN="$bin" "$venv/bin/python" -m pytest -q -p no:cacheprovider "$here/tests"
-"$venv/bin/python" "$repo/examples/python/quickstart.py" --out "$out/quickstart-script"
+IMSIM_QUICKSTART_OUT="$out/quickstart-script" "$venv/bin/python" "$repo/examples/python/quickstart.py" > "$out/quickstart.txt"
 "$venv/bin/python" - "$repo/examples/python/quickstart.ipynb" "$out" <<'PY'
 import sys
 import nbformat
@@ -49,6 +49,10 @@ assert all(not c.get("outputs") and c.get("execution_count") is None
            for c in nb.cells if c.cell_type == "code"), f"{path}: outputs not stripped"
 NotebookClient(nb, timeout=900, kernel_name="python3", resources={"metadata": {"path": out}}).execute()
 nbformat.write(nb, f"{out}/quickstart.ipynb")
+# The progress bar reaches the cells (the kernel's stderr is no terminal).
+bars = [o["text"] for c in nb.cells if c.cell_type == "code" for o in c.outputs
+        if o.get("name") == "stderr" and "trials/s" in o.get("text", "")]
+assert bars, "no progress bar in the notebook's outputs"
 print(f"notebook: {sum(c.cell_type == 'code' for c in nb.cells)} cells executed ({out}/quickstart.ipynb)")
 PY
 echo "python package: passed (wheel, venv, notebook and their outputs in $out)"

@@ -16,6 +16,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+import polars as pl
 
 import imsim
 
@@ -45,7 +46,7 @@ replications[["replication", "seed", "trials_to_criterion", "final_learnable_mea
 fig, axes = plt.subplots(1, len(runs), figsize=(11, 4), sharey=True)
 for ax, (condition, r) in zip(axes, runs.items()):
     ev = r.evaluations.to_polars()
-    curves = ev.group_by(["task", "task_class", "trial"]).agg(ev["performance"].mean()).sort("trial")
+    curves = ev.group_by(["task", "task_class", "trial"]).agg(pl.col("performance").mean()).sort(["task", "trial"])
     for (task, kind), curve in curves.group_by(["task", "task_class"], maintain_order=True):
         ax.plot(curve["trial"], curve["performance"], label=f"task {task} ({kind})")
     ax.set_title(condition)
