@@ -72,7 +72,12 @@ impl Observer for Observed {
 }
 
 /// Calls `callback` with the job's latest progress when it is news.
-fn deliver(py: Python<'_>, latest: &Mutex<Latest>, seen: &mut u64, callback: &Bound<'_, PyAny>) -> PyResult<()> {
+fn deliver(
+    py: Python<'_>,
+    latest: &Mutex<Latest>,
+    seen: &mut u64,
+    callback: &Bound<'_, PyAny>,
+) -> PyResult<()> {
     let (label, status, finished) = match latest.lock() {
         Ok(l) if l.told != *seen => {
             *seen = l.told;

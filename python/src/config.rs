@@ -11,7 +11,8 @@ use pyo3::prelude::*;
 /// The embedded default configuration (`systems/default.toml`) as JSON.
 #[pyfunction]
 pub fn default_config(py: Python<'_>) -> PyResult<String> {
-    let table = imsim::config::parse_table(DEFAULT_TOML, "default.toml").map_err(|e| errors::raise(py, &e))?;
+    let table =
+        imsim::config::parse_table(DEFAULT_TOML, "default.toml").map_err(|e| errors::raise(py, &e))?;
     serde_json::to_string(&table).map_err(|e| errors::raise(py, &Error::Output(e.to_string())))
 }
 

@@ -1,8 +1,8 @@
 //! `imsim._imsim`: the native part of the Python package `imsim`, a thin
 //! layer over the `imsim` library crate. A job runs as the binary runs it,
-//! `imsim::run` on a parsed command line ([`command`]); its errors become
-//! the package's exceptions ([`errors`]); its tables reach Python as Arrow
-//! streams ([`tables`], [`logs`]); configurations cross as JSON ([`config`]).
+//! `imsim::run` on a parsed command line (`command`); its errors become
+//! the package's exceptions (`errors`); its tables reach Python as Arrow
+//! streams (`tables`, `logs`); configurations cross as JSON (`config`).
 //! The Python wrappers (`python/imsim/__init__.py`) only turn keyword
 //! arguments into the command line.
 #![deny(missing_docs)]

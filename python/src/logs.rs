@@ -33,7 +33,7 @@ pub fn read_log(py: Python<'_>, path: PathBuf, channel: Option<String>) -> PyRes
     let batch = py.detach(|| guard(|| batch(&path, channel.as_deref())));
     let batch = batch.map_err(|e| errors::raise(py, &e))?;
     let schema = batch.schema();
-    PyTable::try_new(vec![batch], schema).map_err(PyErr::from)
+    PyTable::try_new(vec![batch], schema)
 }
 
 /// The table of [`read_log`].
@@ -75,7 +75,9 @@ fn batch(path: &Path, channel: Option<&str>) -> Result<RecordBatch> {
             .iter()
             .map(|m| serde_json::from_slice::<serde_json::Map<String, Value>>(&m.data))
             .collect::<std::result::Result<Vec<_>, _>>()
-            .map_err(|e| Error::Input(format!("{}: a message that is not a JSON object: {e}", path.display())))?;
+            .map_err(|e| {
+                Error::Input(format!("{}: a message that is not a JSON object: {e}", path.display()))
+            })?;
         let mut keys: Vec<&String> = Vec::new();
         for v in &values {
             for k in v.keys() {
@@ -99,7 +101,10 @@ fn batch(path: &Path, channel: Option<&str>) -> Result<RecordBatch> {
         columns.push(("data".into(), Arc::new(b.finish())));
     }
     let schema = Schema::new(
-        columns.iter().map(|(n, a)| Field::new(n, a.data_type().clone(), a.null_count() > 0)).collect::<Vec<_>>(),
+        columns
+            .iter()
+            .map(|(n, a)| Field::new(n, a.data_type().clone(), a.null_count() > 0))
+            .collect::<Vec<_>>(),
     );
     RecordBatch::try_new(Arc::new(schema), columns.into_iter().map(|(_, a)| a).collect())
         .map_err(|e| Error::Input(format!("{}: cannot make a table of it: {e}", path.display())))

@@ -61,14 +61,14 @@ pub fn evaluations(py: Python<'_>, dir: PathBuf) -> PyResult<PyTable> {
         })
     });
     let batches = batches.map_err(|e| errors::raise(py, &e))?;
-    PyTable::try_new(batches, evaluations_schema()).map_err(PyErr::from)
+    PyTable::try_new(batches, evaluations_schema())
 }
 
 /// The table of one batch, or the error raised.
 fn table(py: Python<'_>, batch: Result<RecordBatch>) -> PyResult<PyTable> {
     let batch = batch.map_err(|e| errors::raise(py, &e))?;
     let schema = batch.schema();
-    PyTable::try_new(vec![batch], schema).map_err(PyErr::from)
+    PyTable::try_new(vec![batch], schema)
 }
 
 /// The replications of `dir` as one batch (see [`replications`]).
