@@ -9,7 +9,7 @@ use arrow_array::builder::{
 use arrow_array::{ArrayRef, RecordBatch};
 use arrow_schema::{Field, Schema};
 use imsim::error::{Error, Result};
-use imsim::log::{check_chunks, read_file, read_log_bytes};
+use imsim::log::{check_mcap_chunks, read_file, read_log_bytes};
 use pyo3::prelude::*;
 use pyo3_arrow::PyTable;
 use serde_json::Value;
@@ -40,7 +40,7 @@ pub fn read_log(py: Python<'_>, path: PathBuf, channel: Option<String>) -> PyRes
 fn batch(path: &Path, channel: Option<&str>) -> Result<RecordBatch> {
     let bytes = read_file(path)?;
     let log = read_log_bytes(path, &bytes)?;
-    check_chunks(path, &bytes, &log)?;
+    check_mcap_chunks(path, &bytes, &log)?;
     if let Some(topic) = channel
         && !log.channels.iter().any(|c| c.topic == topic)
     {
