@@ -52,7 +52,7 @@ pub fn fig45(
     let err = draw_err(path);
     let root = BitMapBackend::new(path, FIG45_SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(&err)?;
-    let root = root.titled(title, ("sans-serif", 30)).map_err(&err)?;
+    let root = root.titled(title, ("sans-serif", 26)).map_err(&err)?;
     let (plots, legend) = root.split_horizontally(FIG45_SIZE.0 - LEGEND_W);
     let (top, bottom) = plots.split_vertically(plots.dim_in_pixel().1 / 2);
     let xmax = span as f64 / 1000.0;
