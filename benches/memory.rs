@@ -9,9 +9,11 @@
 //! Not a criterion bench: it prints one table. The world holds
 //! `IMSIM_BENCH_REPLICATIONS` replications (default 100,000) of each
 //! condition in `IMSIM_BENCH_CONDITIONS` (comma-separated, default all),
-//! built one after the other, then advanced 2 bursts of 256 moves (training moves only,
-//! `common::training_model`); run it under `/usr/bin/time -v` with one
-//! condition for the peak RSS of that world.
+//! built one after the other, then run to its end: `IMSIM_BENCH_TRIALS`
+//! trials each (default 20; training moves only, `common::training_model`);
+//! run it under `/usr/bin/time -v` with one condition for the peak RSS of
+//! that world (issue 35 compares 100,000 `sap-td` replications × 20 trials
+//! with `aeba1c7`).
 // `unsafe` is an error in the benches but for the one libc call of
 // `common::process_cpu_ns` (tests/architecture.rs checks it).
 #![deny(unsafe_code)]
@@ -72,6 +74,7 @@ fn rss() -> usize {
 fn main() {
     let replications: u32 =
         std::env::var("IMSIM_BENCH_REPLICATIONS").ok().and_then(|s| s.parse().ok()).unwrap_or(100_000);
+    let trials: u64 = std::env::var("IMSIM_BENCH_TRIALS").ok().and_then(|s| s.parse().ok()).unwrap_or(20);
     let wanted = std::env::var("IMSIM_BENCH_CONDITIONS").unwrap_or_default();
     let conditions: Vec<Condition> = Condition::ALL
         .into_iter()
@@ -96,7 +99,7 @@ fn main() {
     println!();
     println!(
         "{:<8} {:>12} {:>14} {:>16} {:>12} {:>10}",
-        "cond", "components", "+bevy ticks", "RSS/rep built", "after 100", "build s"
+        "cond", "components", "+bevy ticks", "RSS/rep built", "after run", "build s"
     );
     let base: usize = common_components().iter().map(|(_, s)| s).sum();
     for condition in conditions {
@@ -108,10 +111,10 @@ fn main() {
         let before = rss();
         let start = Instant::now();
         let mut batch =
-            Batch::new(training_model(), &inits(condition, replications, u64::MAX), Default::default());
+            Batch::new(training_model(), &inits(condition, replications, trials), Default::default());
         let built_s = start.elapsed().as_secs_f64();
         let built = rss().saturating_sub(before);
-        for _ in 0..2 {
+        while !batch.is_finished() {
             burst(&mut batch, &mut Discard);
         }
         let stepped = rss().saturating_sub(before);
@@ -127,5 +130,7 @@ fn main() {
             built_s
         );
     }
-    println!("({replications} replications per world; RSS deltas of this process, bytes per replication)");
+    println!(
+        "({replications} replications per world, {trials} trials each; RSS deltas of this process, bytes per replication)"
+    );
 }
