@@ -2,7 +2,7 @@
 //! `///` above each is its help.
 // The `///` comments here are clap's help texts, printed as written
 // (`<seed>`, `[params]`), not Markdown for rustdoc.
-#![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
+#![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags, rustdoc::bare_urls)]
 
 use crate::config;
 use crate::log::LogLevel;
@@ -149,12 +149,20 @@ pub struct LiveArgs {
     /// free port and prints it). It only reads: results and logs are the same.
     #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = crate::live::DEFAULT_ADDRESS)]
     pub live: Option<crate::live::Address>,
+    /// Allow --live an address that is not loopback (e.g. 0.0.0.0:8765):
+    /// anyone who can reach it can watch the run (the protocol has no password).
+    #[arg(long, requires = "live")]
+    pub live_public: bool,
+    /// Let the web page at URL (SCHEME://HOST[:PORT]) connect too (repeatable);
+    /// loopback pages, the desktop apps and https://app.foxglove.dev always may.
+    #[arg(long = "live-origin", value_name = "URL", requires = "live", value_parser = origin)]
+    pub live_origins: Vec<String>,
     /// The replication the live view shows move by move: its index (run), or
     /// its position in the experiment's list of replications (cells in file order).
     #[arg(long, value_name = "N", default_value_t = 0, requires = "live")]
     pub live_replication: u64,
     /// Pace the shown replication at FACTOR × real time (1: 20 moves a
-    /// second) for a person watching; only its group waits (default 1).
+    /// second; from 0.01 to 1000000) for a person watching; only its group waits (default 1).
     #[arg(long, value_name = "FACTOR", num_args = 0..=1, default_missing_value = "1", requires = "live", value_parser = pace)]
     pub live_pace: Option<f64>,
 }
@@ -164,18 +172,32 @@ impl LiveArgs {
     pub fn options(&self) -> Option<crate::live::Options> {
         self.live.clone().map(|address| crate::live::Options {
             address,
+            public: self.live_public,
+            origins: crate::live::Origins { named: self.live_origins.clone() },
             replication: self.live_replication,
             pace: self.live_pace,
         })
     }
 }
 
-/// Parses a pace: a finite number > 0 (at most 10⁶).
+/// The slowest pace: 0.01 × real time, a move every 5 s.
+pub const MIN_PACE: f64 = 0.01;
+/// The fastest pace: 10⁶ × real time.
+pub const MAX_PACE: f64 = 1e6;
+
+/// Parses a pace: a number from [`MIN_PACE`] to [`MAX_PACE`].
 fn pace(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
-        Ok(x) if x > 0.0 && x <= 1e6 => Ok(x),
-        _ => Err(format!("expected a number > 0 and at most 1000000 (1: real time), got '{s}'")),
+        Ok(x) if (MIN_PACE..=MAX_PACE).contains(&x) => Ok(x),
+        _ => Err(format!(
+            "expected a number from 0.01 (a move every 5 s) to 1000000 (1: real time, 20 moves a second), got '{s}'"
+        )),
     }
+}
+
+/// Parses a web page's origin for `--live-origin`.
+fn origin(s: &str) -> Result<String, String> {
+    crate::live::gate::normalise(s)
 }
 
 /// `imsim experiment`.
@@ -249,9 +271,13 @@ pub struct ExportArgs {
     /// The file format: parquet (zstd) or csv (floats in shortest round-trip form).
     #[arg(long, value_enum, default_value_t = crate::table::Format::Parquet)]
     pub format: crate::table::Format,
-    /// Where to write it (default: DIR/evaluations.parquet, or DIR/evaluations.csv).
+    /// Where to write it (default: DIR/evaluations.parquet, or DIR/evaluations.csv):
+    /// a regular file outside DIR, never a file of the job or a special file.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
+    /// Replace the --out FILE if it exists.
+    #[arg(long, requires = "out")]
+    pub force: bool,
 }
 
 /// `imsim plot`.
@@ -292,12 +318,19 @@ pub struct CalibrateArgs {
 
 /// A clap error as one line: its message without the "error:" prefix, the
 /// usage block and the help hint (its first paragraph, lines joined, so a
-/// value holding a newline does not cut it short).
+/// value holding a newline does not cut it short), then its tips (e.g. "a
+/// similar argument exists: '--replications'"), after a `;`.
 pub fn one_line(e: &clap::Error) -> String {
     let text = e.render().to_string();
-    let first = text.split("\n\n").next().unwrap_or_default();
-    let joined = first.lines().map(str::trim).collect::<Vec<_>>().join(" ");
-    joined.trim_start_matches("error:").trim().to_string()
+    let mut paragraphs = text.split("\n\n");
+    let join = |p: &str| p.lines().map(str::trim).collect::<Vec<_>>().join(" ");
+    let first = join(paragraphs.next().unwrap_or_default());
+    let mut line = first.trim_start_matches("error:").trim().to_string();
+    for tip in paragraphs.map(join).filter(|p| p.starts_with("tip:")) {
+        line.push_str("; ");
+        line.push_str(&tip);
+    }
+    line
 }
 
 #[cfg(test)]

@@ -116,6 +116,16 @@ pub enum Problem {
         /// The nearest known key, dotted.
         suggestion: Option<String>,
     },
+    /// An enumerated key given something other than one of its strings.
+    #[error("{key} must be one of {} (a string), got {got}", choice_list(allowed))]
+    Choice {
+        /// The dotted key.
+        key: String,
+        /// The strings it takes.
+        allowed: Vec<String>,
+        /// What was given: a quoted string, or the TOML type and value.
+        got: String,
+    },
     /// A value of the wrong type or form for its key.
     #[error("{key}: {message} (got {got})")]
     Type {
@@ -137,6 +147,15 @@ pub enum Problem {
     /// Anything else, as the parser or check says it.
     #[error("{0}")]
     Other(String),
+}
+
+/// `"a"`, `"b"` or `"c"`.
+fn choice_list(allowed: &[String]) -> String {
+    let quoted: Vec<String> = allowed.iter().map(|a| format!("\"{a}\"")).collect();
+    match quoted.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+        _ => quoted.join(""),
+    }
 }
 
 impl ConfigError {
@@ -180,9 +199,10 @@ impl Problem {
     /// Whether the key path already names an experiment variant.
     fn names_variant(&self) -> bool {
         match self {
-            Problem::NotATable { key, .. } | Problem::Unknown { key, .. } | Problem::Type { key, .. } => {
-                key.starts_with("variants[")
-            }
+            Problem::NotATable { key, .. }
+            | Problem::Unknown { key, .. }
+            | Problem::Type { key, .. }
+            | Problem::Choice { key, .. } => key.starts_with("variants["),
             _ => false,
         }
     }

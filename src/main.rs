@@ -27,15 +27,25 @@ fn main() -> ExitCode {
     };
     match imsim::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        // An interruption is no error: the line says what was kept.
+        Err(e @ imsim::error::Error::Interrupted { .. }) => {
+            say(&e.to_string());
+            ExitCode::from(e.exit_code())
+        }
         Err(e) => {
-            error(&e.to_string());
+            say(&format!("error: {e}"));
             ExitCode::from(e.exit_code())
         }
     }
 }
 
-/// Prints the one error line (a value it echoes kept on one line and short);
-/// a stderr that cannot be written is no reason to panic.
+/// Prints the one error line.
 fn error(message: &str) {
-    let _ = writeln!(std::io::stderr(), "imsim: error: {}", imsim::console::print::one_line(message));
+    say(&format!("error: {message}"));
+}
+
+/// Prints the one closing line (a value it echoes kept on one line and
+/// short); a stderr that cannot be written is no reason to panic.
+fn say(message: &str) {
+    let _ = writeln!(std::io::stderr(), "imsim: {}", imsim::console::print::one_line(message));
 }

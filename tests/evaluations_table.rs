@@ -328,7 +328,7 @@ fn export_refuses_a_damaged_log_or_an_unfinished_job_in_one_line() {
     ok(&["export", dir_arg]);
     assert!(table(&out) == before);
 
-    refused(&["export", dir.join("nowhere").to_str().unwrap()], "no such directory");
+    refused(&["export", dir.join("nowhere").to_str().unwrap()], "nowhere: missing");
     refused(&["export", dir.to_str().unwrap()], "is not the output directory of an imsim run or experiment");
     let stopped = dir.join("stopped");
     let halted = imsim(&[

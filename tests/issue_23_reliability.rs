@@ -183,11 +183,17 @@ fn an_edited_experiment_manifest_is_refused_and_its_checkpoints_kept() {
 #[test]
 fn a_bad_instruction_set_is_one_line_and_exit_2() {
     let dir = scratch("issue-23-isa");
-    let lacking = if cfg!(target_arch = "x86_64") { "portable" } else { "avx2" };
+    // Every refusal lists the names this build accepts (issue 38); a name
+    // of another target says that it is one.
+    let (other, accepted) = if cfg!(target_arch = "x86_64") {
+        ("portable", "accepts avx512, avx2 or sse2")
+    } else {
+        ("avx2", "accepts portable")
+    };
     for (value, expect) in [
         ("garbage", "IMSIM_ISA=garbage: \"garbage\" is not an instruction set"),
         ("sse", "IMSIM_ISA=sse: \"sse\" is not an instruction set"),
-        (lacking, &*format!("IMSIM_ISA={lacking}: this CPU lacks {lacking}")),
+        (other, &*format!("IMSIM_ISA={other}: `{other}` is the form of other targets")),
     ] {
         let out = dir.join(value);
         let o = imsim_command()
@@ -196,6 +202,8 @@ fn a_bad_instruction_set_is_one_line_and_exit_2() {
             .output()
             .unwrap();
         refused(&o, expect, value);
+        let e = stderr(&o);
+        assert!(e.contains(accepted), "{value}: {e}");
         assert!(!out.exists(), "{value}: nothing was written");
     }
 }

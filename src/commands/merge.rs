@@ -7,6 +7,7 @@ use crate::job::merge;
 
 /// Checks the shards, writes the merged experiment and says how its logs were gathered.
 pub fn merge(args: &MergeArgs) -> Result<()> {
+    args.shards.iter().try_for_each(|s| super::must_exist(s))?;
     let (gathered, fault) = merge::merge(&args.shards, &args.out, args.force)?;
     crate::outln!(
         "merged {} shards into {} (logs: {} hard-linked, {} copied)",

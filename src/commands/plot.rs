@@ -19,6 +19,7 @@ use std::path::Path;
 /// Redraws the figures of `args.path` (an experiment's or a run's directory, or a `.mcap` log).
 pub fn plot(args: &PlotArgs) -> Result<()> {
     let path = &args.path;
+    super::must_exist(path)?;
     if path.is_dir() {
         plot_dir(path)
     } else if path.extension().is_some_and(|e| e == "mcap") {

@@ -41,7 +41,12 @@ pub fn load(path: Option<&Path>, overriding: &Overriding) -> Result<Experiment> 
         Some(p) => {
             let text = std::fs::read_to_string(p).map_err(|e| Error::unreadable("experiment", p, e))?;
             let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or("experiment");
-            parse(&text, &p.display().to_string(), stem, overriding)
+            let mut experiment = parse(&text, &p.display().to_string(), stem, overriding)?;
+            // The file's name only: how its path was spelled (`./e.toml`,
+            // `e.toml`, an absolute path) is not part of the experiment, and
+            // no file a job writes may depend on it.
+            experiment.source = p.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
+            Ok(experiment)
         }
         None => parse(PAPER_TOML, "the embedded paper.toml", PAPER_NAME, overriding),
     }
@@ -109,9 +114,14 @@ pub fn parse(text: &str, source: &str, name: &str, overriding: &Overriding) -> R
     let mut cells: Vec<Cell> = Vec::new();
     for (i, mut entry) in entries.into_iter().enumerate() {
         let at = Keys { source, at: format!("cells[{i}].") };
-        let condition: Condition = at.take(&mut entry, "condition")?.ok_or_else(|| {
+        let condition: String = at.take(&mut entry, "condition")?.ok_or_else(|| {
             Error::Input(format!("{source}: cells[{i}] needs a condition, e.g. condition = \"tp\""))
         })?;
+        // Parsed by name (serde would call a bad one an "unknown variant",
+        // and a variant is something else here).
+        let condition: Condition = condition
+            .parse()
+            .map_err(|e: String| Error::Input(format!("{source}: cells[{i}].condition: {e}")))?;
         let lrs: Option<Vec<f64>> = at.take(&mut entry, "predictor_lrs")?;
         let reps: Option<u32> = at.take(&mut entry, "replications")?;
         let cell_trials: Option<u64> = at.take(&mut entry, "trials")?;
@@ -265,7 +275,7 @@ mod tests {
                 "[[cells]]\ncondition = \"tp\"\nconditon = 1",
                 "x.toml: unknown key `cells[0].conditon` (did you mean `cells[0].condition`?)",
             ),
-            ("[[cells]]\ncondition = \"tpx\"", "x.toml: cells[0].condition: unknown variant `tpx`"),
+            ("[[cells]]\ncondition = \"tpx\"", "x.toml: cells[0].condition: unknown condition 'tpx'"),
             ("[[cells]]\ncondition = \"tp\"\ntrials = -3", "x.toml: cells[0].trials: "),
             ("[[cells]]\ncondition = \"tp\"\ntrials = 0", "x.toml: cells[0]: trials must be >= 1, got 0"),
             ("[[cells]]\ncondition = \"tp\"\npredictor_lrs = []", "x.toml: cells[0].predictor_lrs is empty"),

@@ -35,7 +35,8 @@ pub const FIG45_TRIALS: u64 = 150_000;
 pub struct Experiment {
     /// Short name (the file's stem; `paper` for the embedded one).
     pub name: String,
-    /// Where it was read from.
+    /// The name of the file it was read from, without its directory (so
+    /// that `experiment.json` does not depend on how the path was spelled).
     pub source: String,
     /// Master seed.
     pub seed: u64,

@@ -11,7 +11,7 @@
 use super::shard::{self, Share, experiment_hash};
 use crate::error::{Error, Result};
 use crate::experiment::Experiment;
-use crate::log::{LogIdentity, read_checked, replication_log_path};
+use crate::log::{Expected, LogIdentity, read_checked, replication_log_path};
 use crate::outdir::layout::{EXPERIMENT_JSON, REPLICATIONS_CSV, SHARD_JSON, VARIANTS_CSV, finished_by};
 use crate::outdir::shard::ShardManifest;
 use crate::outdir::{self, write_atomic};
@@ -229,13 +229,36 @@ fn check_files(experiment: &Experiment, s: &ShardDir) -> Result<()> {
                 )));
             }
             let log = replication_log_path(&dir, cell.condition, cell.predictor_lr, init.id);
-            let id = LogIdentity {
+            let identity = LogIdentity {
                 condition: cell.condition,
                 predictor_lr: cell.predictor_lr,
                 replication: init.id,
                 seed: init.seed,
             };
-            read_checked(&log, &id).map_err(|e| {
+            // The row's fields: the identity, trials to criterion, then one
+            // performance per task, …, and the fault last.
+            let fields: Vec<&str> = row.split(',').collect();
+            let n = share.run.params.objects.len();
+            let final_performance = fields[5..5 + n]
+                .iter()
+                .map(|f| f.parse::<f64>())
+                .collect::<std::result::Result<Vec<_>, _>>()
+                .map_err(|_| {
+                    Error::Input(format!(
+                        "{}: line {}: a performance is not a number",
+                        dir.join(REPLICATIONS_CSV).display(),
+                        line + 2
+                    ))
+                })?;
+            let expected = Expected {
+                identity,
+                params: &share.run.params,
+                trials: cell.trials,
+                final_performance: &final_performance,
+                stopped: fields.last().is_some_and(|f| !f.is_empty()),
+                said_by: &dir.join(EXPERIMENT_JSON),
+            };
+            read_checked(&log, &expected).map_err(|e| {
                 Error::Input(format!("{e} ({}); finish that shard again or restore the file", s.name()))
             })?;
         }

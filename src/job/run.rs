@@ -128,7 +128,13 @@ impl RunJob {
         let json = serde_json::to_vec_pretty(&file)
             .map_err(|e| Error::Output(format!("cannot encode results: {e}")))?;
         write_csv(out, &rows, params.objects.len())?;
-        crate::table::write_job_table(out)?;
+        let spec = crate::table::source::RunSpec {
+            condition,
+            predictor_lr: lr,
+            trials: self.trials,
+            params: params.clone(),
+        };
+        crate::table::write_run_table(out, &spec)?;
         let ids: Vec<LogIdentity> =
             (0..inits.count()).map(|i| LogIdentity::of(condition, lr, &inits.init(i))).collect();
         crate::report::curves::write_run(out, params, &ids)?;

@@ -26,7 +26,7 @@ pub mod read;
 pub mod resume;
 pub mod writer;
 
-pub use mcap_chunks::{check_mcap_chunks, read_checked};
+pub use mcap_chunks::{Expected, check_mcap_chunks, read_checked};
 pub use read::{ChannelSummary, LogContents, read_file, read_log, read_log_bytes, read_log_evals};
 pub use resume::opener;
 pub use writer::LogSink;

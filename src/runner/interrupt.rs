@@ -1,15 +1,19 @@
 //! Interruption: SIGINT and SIGTERM ask the run to stop at the next move
-//! boundary, write a checkpoint and close its logs (a second signal exits at
-//! once). SIGXFSZ is caught so that a file-size limit (`ulimit -f`) turns
-//! into a write error with a message instead of killing the process.
+//! boundary, write a checkpoint of every group and close its logs. A
+//! second signal (two at the same instant, or Ctrl-C pressed twice) does
+//! not cut that short: it says so and the checkpoint is finished. A third
+//! exits at once, saying that the checkpoint being written is lost and
+//! that `imsim resume` goes on from the last complete one. SIGXFSZ is
+//! caught so that a file-size limit (`ulimit -f`) turns into a write error
+//! with a message instead of killing the process.
 
 use signal_hook::consts::{SIGINT, SIGTERM, SIGXFSZ};
+use signal_hook::iterator::Signals;
+use std::io::Write;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// The signal that asked the run to stop (0: none).
 static REQUESTED: AtomicUsize = AtomicUsize::new(0);
-/// Set by the first signal; arms the immediate exit on the second.
-static ARMED: AtomicBool = AtomicBool::new(false);
 /// Set by SIGXFSZ (only so the signal does not kill the process).
 static FILE_TOO_LARGE: AtomicBool = AtomicBool::new(false);
 /// Whether this process's handlers are settled: installed, or left to the
@@ -20,13 +24,32 @@ static DONE: std::sync::Once = std::sync::Once::new();
 /// handler that cannot be installed leaves that signal's default behaviour.
 pub fn install() {
     DONE.call_once(|| {
-        for (signal, status) in [(SIGINT, 130), (SIGTERM, 143)] {
-            // Order matters: the exit checks the flag the first signal sets.
-            let _ = signal_hook::flag::register_conditional_shutdown(signal, status, &ARMED);
-            let _ = signal_hook::flag::register_usize(signal, &REQUESTED, signal as usize);
-            let _ = signal_hook::flag::register(signal, &ARMED);
-        }
+        let Ok(mut signals) = Signals::new([SIGINT, SIGTERM]) else { return };
         let _ = signal_hook::flag::register(SIGXFSZ, &FILE_TOO_LARGE);
+        // Counts the signals (two at once may come as one: both ask the
+        // same) and says what the second and third do.
+        let _ = std::thread::Builder::new().name("imsim-signals".into()).spawn(move || {
+            let mut seen = 0;
+            for signal in signals.forever() {
+                // The first signal is the one the run stops for.
+                let _ = REQUESTED.compare_exchange(0, signal as usize, Ordering::Relaxed, Ordering::Relaxed);
+                seen += 1;
+                let name = name(signal);
+                let line = match seen {
+                    1 => continue,
+                    2 => format!(
+                        "{name} again: finishing the checkpoint the first signal started (a third signal exits at once, without it)"
+                    ),
+                    _ => format!(
+                        "{name} a third time: exiting at once; the checkpoint being written is lost, and `imsim resume` goes on from the last complete one"
+                    ),
+                };
+                let _ = writeln!(std::io::stderr(), "imsim: {line}");
+                if seen > 2 {
+                    std::process::exit(i32::from(crate::error::exit_status(signal)));
+                }
+            }
+        });
     });
 }
 

@@ -37,7 +37,13 @@ use std::path::Path;
 /// `replications.csv` row names is a one-line [`Error::Input`](crate::error::Error::Input), and
 /// `path` is left as it was.
 pub fn write(dir: &Path, format: Format, path: &Path) -> Result<u64> {
-    let entries = source::entries(dir)?;
+    write_of(dir, format, path, None)
+}
+
+/// [`write()`], with the run job's own description for a run's table
+/// (written before its `results.json`).
+fn write_of(dir: &Path, format: Format, path: &Path, run: Option<&source::RunSpec>) -> Result<u64> {
+    let entries = source::entries(dir, run)?;
     let mut table: Box<dyn Table> = match format {
         Format::Parquet => Box::new(parquet::ParquetTable::create(path)?),
         Format::Csv => Box::new(csv::CsvTable::create(path)?),
@@ -68,4 +74,10 @@ pub fn write(dir: &Path, format: Format, path: &Path) -> Result<u64> {
 /// finished marker.
 pub fn write_job_table(dir: &Path) -> Result<u64> {
     write(dir, Format::Parquet, &dir.join(EVALUATIONS))
+}
+
+/// [`write_job_table`] of a run, described by `run` (its `results.json`,
+/// the finished marker, is written after).
+pub fn write_run_table(dir: &Path, run: &source::RunSpec) -> Result<u64> {
+    write_of(dir, Format::Parquet, &dir.join(EVALUATIONS), Some(run))
 }
