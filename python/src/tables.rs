@@ -47,7 +47,7 @@ pub fn evaluations(py: Python<'_>, dir: PathBuf) -> PyResult<PyTable> {
             source::check_finished(&dir)?;
             let mut batches = Vec::new();
             let mut rows = Rows::default();
-            for entry in source::entries(&dir)? {
+            for entry in source::entries(&dir, None)? {
                 let log = source::read(&entry)?;
                 rows.push_log(&entry, &log, &mut |full| {
                     batches.push(evaluations_batch(&schema, full)?);
