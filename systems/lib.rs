@@ -14,6 +14,39 @@
 //! of moves in a row. Every system touches only the
 //! components of its own entity, so a replication's bits depend on nothing but
 //! its seed and the parameters (docs/model.md §7).
+//!
+//! A replication in a world of its own, stepped by the reference schedule
+//! (one move of every unfinished replication per run) and read back as its
+//! digest (the `digest` column of `replications.csv`):
+//!
+//! ```
+//! use bevy_ecs::world::World;
+//! use imsim_systems::components::{Exchange, Model, Outbox};
+//! use imsim_systems::records::Record;
+//! use imsim_systems::spawn::{cell_init, spawn_replication};
+//! use imsim_systems::state_digest::replication_digest;
+//! use imsim_systems::{Condition, Params, build_reference_schedule};
+//!
+//! let digest_after = |moves: usize| {
+//!     let mut world = World::new();
+//!     world.insert_resource(Model::new(&Params::default()));
+//!     world.insert_resource(Exchange::default());
+//!     // Replication 0 of the cell (tp, η_p = 0.05) of master seed 1, 100 trials.
+//!     let init = cell_init(Condition::Tp, 0.05, 0, 100, 1);
+//!     let entity = spawn_replication(&mut world, &init);
+//!     let mut schedule = build_reference_schedule();
+//!     for _ in 0..moves {
+//!         schedule.run(&mut world);
+//!     }
+//!     // The trial-0 evaluation came first, into the replication's outbox.
+//!     let outbox = world.get::<Outbox>(entity).unwrap();
+//!     assert!(matches!(outbox.0.first(), Some(Record::Eval(e)) if e.trial == 0));
+//!     replication_digest(world.entity(entity))
+//! };
+//! // The same seed gives the same bits; moving changes them.
+//! assert_eq!(digest_after(500), digest_after(500));
+//! assert_ne!(digest_after(500), digest_after(501));
+//! ```
 #![deny(missing_docs)]
 // `unsafe` lives in `simd` alone (its module documentation argues why it
 // is sound); everywhere else it is an error.

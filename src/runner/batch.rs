@@ -121,7 +121,7 @@ pub struct Outcome {
 /// Replications per chunk: one bevy world of this many replications is
 /// about 2 MB for the largest predictor (`sap-td`), so it stays in a core's
 /// L2 while every system of a move runs over it (measured fastest, see
-/// docs/performance.md).
+/// docs/history.md).
 pub const CHUNK: usize = 64;
 
 /// Moves a chunk makes in a row before the next chunk's turn in
@@ -129,7 +129,7 @@ pub const CHUNK: usize = 64;
 /// copies of each replication into and out of the lanes at a burst's edges,
 /// and the lanes left idle as a packet's queue runs dry, come once a burst:
 /// 256 moves took 6% less CPU than 64 in the experiment (issue 22,
-/// docs/performance.md). Records wait in the outboxes for a burst's end, so
+/// docs/history.md). Records wait in the outboxes for a burst's end, so
 /// a recording replication holds up to a burst's trials' records.
 pub const BURST: u64 = 256;
 

@@ -170,10 +170,10 @@ where
     let workers = plan.threads.clamp(1, shared.len().max(1));
     std::thread::scope(|scope| {
         if let Some(index) = alone {
-            scope.spawn(move || run_group(index));
+            threads::spawn_scoped(scope, move || run_group(index));
         }
         for _ in 0..workers {
-            scope.spawn(|| {
+            threads::spawn_scoped(scope, || {
                 loop {
                     if failed.load(Ordering::Relaxed)
                         || (checkpoints.is_some() && interrupt::requested().is_some())
