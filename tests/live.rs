@@ -210,14 +210,18 @@ fn issue_25_a_late_client_gets_the_evaluations_and_events_so_far() {
 /// `imsim resume --live`: a run interrupted at 5,000 moves a group and
 /// resumed with the live view serves the shown replication from where it
 /// stopped to its end, and writes the files of the same run made in one
-/// go without the view.
+/// go without the view. One worker thread, so the shown replication's group
+/// (the first) is the one that halts at 5,000 moves, whatever the load (on
+/// two threads the other group could halt the run before the shown one had
+/// made a trial, and its resume would start at trial 0); paced (16,000
+/// moves a second) so that the client subscribes before the resumed run ends.
 #[test]
 fn issue_25_a_run_resumed_live_writes_the_files_of_an_unwatched_one() {
     let dir = scratch("issue-25-live-resume");
     let (plain, live) = (dir.join("plain"), dir.join("live"));
     let args = |out: &Path, extra: &[&'static str]| -> Vec<&'static str> {
         let mut a = vec!["run", "--condition", "tp", "--replications", "2", "--trials", "3000"];
-        a.extend(["--group-size", "1", "--threads", "2", "--log", "trials", "--force", "--out"]);
+        a.extend(["--group-size", "1", "--threads", "1", "--log", "trials", "--force", "--out"]);
         a.push(Box::leak(out.to_str().unwrap().to_string().into_boxed_str()));
         a.extend(extra);
         a
@@ -226,8 +230,16 @@ fn issue_25_a_run_resumed_live_writes_the_files_of_an_unwatched_one() {
     assert!(out.status.success(), "{}", stderr(&out));
     let stopped = imsim(&args(&live, &["--halt-after", "5000"]));
     assert_eq!(stopped.status.code(), Some(130), "{}", stderr(&stopped));
-    let got =
-        run_watched(&["resume", live.to_str().unwrap(), "--live", "127.0.0.1:0", "--live-replication", "1"]);
+    let got = run_watched(&[
+        "resume",
+        live.to_str().unwrap(),
+        "--live",
+        "127.0.0.1:0",
+        "--live-replication",
+        "0",
+        "--live-pace",
+        "800",
+    ]);
     assert_same_files(&plain, &live);
     // /eval: the shown replication's evaluations after the interruption only,
     // rising, up to its end.
