@@ -6,40 +6,23 @@
 //! trial records its log does not ask for; every file of the run is then
 //! compared, byte for byte, with the same run without `--live`.
 
-use crate::common::{files_under, imsim, imsim_command, scratch, stderr};
+use crate::common::{assert_same_files, imsim, imsim_command, job_files, scratch, stderr};
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
 use std::net::TcpStream;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Stdio;
 use std::time::Duration;
 use tungstenite::client::IntoClientRequest;
 use tungstenite::{Message, WebSocket};
 
-/// Every file of a finished run but its lock (which holds the pid), by
-/// path relative to `dir`, with its bytes.
-fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
-    files_under(dir)
-        .into_iter()
-        .filter(|p| p.file_name().is_some_and(|n| n != "imsim.lock"))
-        .map(|p| (p.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&p).unwrap()))
-        .collect()
-}
-
-fn assert_same_files(reference: &Path, got: &Path) {
-    let (want, got) = (files(reference), files(got));
-    let names = |l: &[(PathBuf, Vec<u8>)]| l.iter().map(|(p, _)| p.clone()).collect::<Vec<_>>();
-    assert_eq!(names(&got), names(&want));
-    assert!(want.iter().any(|(p, _)| p.extension().is_some_and(|e| e == "mcap")), "logs compared");
-    for ((path, bytes), (_, reference)) in got.iter().zip(&want) {
-        assert!(
-            bytes == reference,
-            "{} differs with --live ({} bytes, without {})",
-            path.display(),
-            bytes.len(),
-            reference.len()
-        );
-    }
+/// [`assert_same_files`] with the run's logs among the files compared.
+fn assert_same_run(reference: &Path, got: &Path) {
+    assert!(
+        job_files(reference).iter().any(|(p, _)| p.extension().is_some_and(|e| e == "mcap")),
+        "logs compared"
+    );
+    assert_same_files(reference, got, "with --live");
 }
 
 /// What a client of the live view received, by topic.
@@ -157,7 +140,7 @@ fn issue_25_a_watched_run_writes_the_files_of_an_unwatched_one() {
     let mut watched = args(&live);
     watched.extend(["--live", "127.0.0.1:0", "--live-replication", "1", "--live-pace", "800"]);
     let got = run_watched(&watched);
-    assert_same_files(&plain, &live);
+    assert_same_run(&plain, &live);
     let schemas = got.schemas.iter().map(|(t, s)| format!("{t} {s}")).collect::<Vec<_>>();
     assert_eq!(
         schemas,
@@ -240,7 +223,7 @@ fn issue_25_a_run_resumed_live_writes_the_files_of_an_unwatched_one() {
         "--live-pace",
         "800",
     ]);
-    assert_same_files(&plain, &live);
+    assert_same_run(&plain, &live);
     // /eval: the shown replication's evaluations after the interruption only,
     // rising, up to its end.
     let trials: Vec<u64> = got.json["/eval"].iter().map(|e| e["trial"].as_u64().unwrap()).collect();
@@ -283,7 +266,7 @@ fn issue_25_a_watched_experiment_writes_the_files_of_an_unwatched_one() {
     // group starts last, once the client is in.
     watched.extend(["--live", "127.0.0.1:0", "--live-replication", "3"].map(String::from));
     let got = run_watched(&watched.iter().map(String::as_str).collect::<Vec<_>>());
-    assert_same_files(&plain, &live);
+    assert_same_run(&plain, &live);
     assert_eq!(got.schemas["/experiment/cells"], "imsim.ExperimentCells");
     let cells = &got.json["/experiment/cells"];
     let last = cells.last().expect("cells messages");

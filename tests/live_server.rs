@@ -5,32 +5,14 @@
 //! class is tried with several members (addresses, requests, origins,
 //! silent clients), and every watched run writes the files of an unwatched one.
 
-use crate::common::{files_under, imsim, imsim_command, scratch, stderr};
+use crate::common::{assert_same_files, imsim, imsim_command, scratch, stderr};
 use std::io::{BufRead, BufReader};
 use std::net::TcpStream;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
 use tungstenite::client::IntoClientRequest;
 use tungstenite::{Message, WebSocket};
-
-/// Every file of a finished job but its lock, relative to `dir`, with its bytes.
-fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
-    files_under(dir)
-        .into_iter()
-        .filter(|p| p.file_name().is_some_and(|n| n != "imsim.lock"))
-        .map(|p| (p.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&p).unwrap()))
-        .collect()
-}
-
-fn assert_same_files(reference: &Path, got: &Path) {
-    let (want, got) = (files(reference), files(got));
-    let names = |l: &[(PathBuf, Vec<u8>)]| l.iter().map(|(p, _)| p.clone()).collect::<Vec<_>>();
-    assert_eq!(names(&got), names(&want));
-    for ((path, bytes), (_, reference)) in got.iter().zip(&want) {
-        assert!(bytes == reference, "{} differs with --live", path.display());
-    }
-}
 
 /// `args` with `--out DIR` appended.
 fn with_out(args: &str, out: &Path) -> Vec<String> {
@@ -217,7 +199,7 @@ fn issue_38_a_client_is_offered_no_capability_and_no_request_changes_the_run() {
     }
     assert!(data > 0, "the subscription still served");
     assert_eq!(wait_at_most(&mut child, Duration::from_secs(120)), Some(0));
-    assert_same_files(&plain, &live);
+    assert_same_files(&plain, &live, "with --live");
 }
 
 #[test]
@@ -295,7 +277,7 @@ fn silent_clients_hold_nothing(name: &str, clients: usize, interrupt: bool) {
         assert!(live.join("checkpoint/manifest.json").exists());
     } else {
         assert_eq!(code, Some(0), "the run ended, clients or not");
-        assert_same_files(&plain, &live);
+        assert_same_files(&plain, &live, "with --live");
     }
 }
 

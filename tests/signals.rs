@@ -3,20 +3,11 @@
 //! group before the exit, say so as an interruption (not as an error), and
 //! the resumed run writes the files of an uninterrupted one.
 
-use crate::common::{files_under, imsim, imsim_command, scratch, stderr};
+use crate::common::{imsim, imsim_command, job_files, scratch, stderr};
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Stdio;
 use std::time::Duration;
-
-/// Every file of a finished job but its lock, with its bytes.
-fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
-    files_under(dir)
-        .into_iter()
-        .filter(|p| p.file_name().is_some_and(|n| n != "imsim.lock"))
-        .map(|p| (p.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&p).unwrap()))
-        .collect()
-}
 
 #[test]
 fn issue_37_two_signals_at_once_still_checkpoint_every_group() {
@@ -67,7 +58,7 @@ fn issue_37_two_signals_at_once_still_checkpoint_every_group() {
         assert!(groups >= 2, "{case}: {groups} group files");
         let resumed = imsim(&["resume", out.to_str().unwrap()]);
         assert!(resumed.status.success(), "{case}: {}", stderr(&resumed));
-        let (want, got) = (files(&reference), files(&out));
+        let (want, got) = (job_files(&reference), job_files(&out));
         assert_eq!(got.len(), want.len(), "{case}");
         for ((path, bytes), (_, reference)) in got.iter().zip(&want) {
             assert!(bytes == reference, "{case}: {} differs after the resume", path.display());

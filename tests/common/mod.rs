@@ -105,6 +105,34 @@ pub fn files_under(dir: &Path) -> Vec<PathBuf> {
     files
 }
 
+/// Every file of a finished job but its lock (which holds the pid), by
+/// path relative to `dir`, with its bytes, sorted by path.
+pub fn job_files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    files_under(dir)
+        .into_iter()
+        .filter(|p| p.file_name().is_some_and(|n| n != "imsim.lock"))
+        .map(|p| (p.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&p).unwrap()))
+        .collect()
+}
+
+/// Asserts that the job in `got` holds the same files with the same bytes as
+/// the one in `reference` (the lock aside), naming the first that differs
+/// and how (`how`, e.g. "with --live").
+pub fn assert_same_files(reference: &Path, got: &Path, how: &str) {
+    let (want, got) = (job_files(reference), job_files(got));
+    let names = |l: &[(PathBuf, Vec<u8>)]| l.iter().map(|(p, _)| p.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&got), names(&want));
+    for ((path, bytes), (_, reference)) in got.iter().zip(&want) {
+        assert!(
+            bytes == reference,
+            "{} differs {how} ({} bytes, without {})",
+            path.display(),
+            bytes.len(),
+            reference.len()
+        );
+    }
+}
+
 /// Every log under `dir/logs`, by path relative to `dir`, with its message
 /// count and decoded digest, sorted by path.
 pub fn log_digests(dir: &Path) -> Vec<(PathBuf, u64, u64)> {
