@@ -58,7 +58,7 @@ def test_a_dict_experiment_is_the_files_bar_its_recorded_source(tmp_path: Path, 
     for name in ours:
         if name.endswith("experiment.json"):
             a, b = json.loads(ours[name]), json.loads(theirs[name])
-            assert a.pop("source") == "(dict)" and b.pop("source") == str(tmp_path / "(dict).toml")
+            assert a.pop("source") == "(dict)" and b.pop("source") == "(dict).toml"  # the file name only
             assert a == b
         else:
             assert ours[name] == theirs[name], name
