@@ -4,7 +4,6 @@
 
 use clap::Parser;
 use clap::error::ErrorKind;
-use std::io::Write;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -21,7 +20,7 @@ fn main() -> ExitCode {
             e.exit()
         }
         Err(e) => {
-            error(&format!("{} (see imsim --help)", imsim::cli::one_line(&e)));
+            imsim::console::notice::error(&format!("{} (see imsim --help)", imsim::cli::one_line(&e)));
             return ExitCode::from(2);
         }
     };
@@ -29,23 +28,12 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         // An interruption is no error: the line says what was kept.
         Err(e @ imsim::error::Error::Interrupted { .. }) => {
-            say(&e.to_string());
+            imsim::console::notice::note(&e.to_string());
             ExitCode::from(e.exit_code())
         }
         Err(e) => {
-            say(&format!("error: {e}"));
+            imsim::console::notice::error(&e.to_string());
             ExitCode::from(e.exit_code())
         }
     }
-}
-
-/// Prints the one error line.
-fn error(message: &str) {
-    say(&format!("error: {message}"));
-}
-
-/// Prints the one closing line (a value it echoes kept on one line and
-/// short); a stderr that cannot be written is no reason to panic.
-fn say(message: &str) {
-    let _ = writeln!(std::io::stderr(), "imsim: {}", imsim::console::print::one_line(message));
 }

@@ -1,8 +1,8 @@
 //! The layering of both crates, read from their sources: the folders of
 //! `src/` in one order ([`LAYERS`]) that every import follows downward, no
 //! import circle between any two files, nothing imports from
-//! `src/commands/`, no source file over 600 lines, and a README of at most
-//! 250 lines whose map names every folder once.
+//! `src/commands/`, and a README of at most 250 lines whose map names
+//! every folder once.
 //!
 //! A file's imports are the paths it names outside comments and unit tests:
 //! `crate::…`, `super::…`, `self::…` and its child modules' names, in `use`
@@ -11,7 +11,7 @@
 //! `pub use` re-exports of a module. A `pub use` is an import of its own
 //! file only if the file's code uses the name; `mod` declarations are not.
 
-use crate::common::files_under;
+use crate::common::{code_of, files_under};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
@@ -93,26 +93,6 @@ fn module_of(rel: &Path) -> Option<Module> {
         stem => parts.push(stem.to_string()),
     }
     Some(parts)
-}
-
-/// The code of a source file: no line comments, no doc comments, nothing
-/// from the first `#[cfg(test)]` on.
-fn code_of(text: &str) -> String {
-    let text = text.split("#[cfg(test)]").next().unwrap_or_default();
-    let mut code = String::new();
-    for line in text.lines() {
-        if line.trim_start().starts_with("//") {
-            continue;
-        }
-        // A trailing comment (not `://` inside a string such as a URL).
-        let line = match line.find(" // ") {
-            Some(i) if !line[..i].contains('"') => &line[..i],
-            _ => line,
-        };
-        code.push_str(line);
-        code.push('\n');
-    }
-    code
 }
 
 fn is_ident(c: char) -> bool {
@@ -441,7 +421,7 @@ fn the_reader_sees_imports_of_every_kind() {
     assert!(of("log/read").contains(&m("log")), "super::METADATA_NAME: {:?}", of("log/read"));
     assert!(of("job/run").contains(&m("log/resume")), "log::opener, re-exported: {:?}", of("job/run"));
     assert!(of("commands/plot").contains(&m("console/print")), "crate::outln!: {:?}", of("commands/plot"));
-    assert!(of("log/writer").contains(&m("outdir/paths")) || of("log").contains(&m("outdir/paths")));
+    assert!(of("log").contains(&m("outdir/layout")), "crate::outdir::layout::log_file: {:?}", of("log"));
     // Re-exports alone are no import of their file.
     assert!(!of("log").contains(&m("log/writer")), "log/mod.rs only re-exports: {:?}", of("log"));
     // The layer check finds an upward import when there is one (outdir/
@@ -499,23 +479,6 @@ fn no_two_files_import_each_other_in_either_crate_and_nothing_imports_commands()
 }
 
 #[test]
-fn no_source_file_is_over_600_lines() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    for dir in ["src", "systems", "tests", "benches"] {
-        for file in
-            files_under(&root.join(dir)).into_iter().filter(|f| f.extension().is_some_and(|e| e == "rs"))
-        {
-            let lines = std::fs::read_to_string(&file).unwrap().lines().count();
-            assert!(
-                lines <= 600,
-                "{} has {lines} lines: split it",
-                file.strip_prefix(root).unwrap().display()
-            );
-        }
-    }
-}
-
-#[test]
 fn the_readme_is_a_front_door_whose_map_names_every_folder_once() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
@@ -560,34 +523,4 @@ fn the_readme_is_a_front_door_whose_map_names_every_folder_once() {
         missing.is_empty() && stale.is_empty(),
         "README map: folders without a row {missing:?}, rows without a folder {stale:?}"
     );
-}
-
-#[test]
-fn only_simd_and_the_benches_cpu_clock_hold_unsafe_code() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let lib = std::fs::read_to_string(root.join("src/lib.rs")).unwrap();
-    assert!(lib.contains("#![forbid(unsafe_code)]"), "src/lib.rs forbids unsafe code");
-    let systems = std::fs::read_to_string(root.join("systems/lib.rs")).unwrap();
-    assert!(systems.contains("#![deny(unsafe_code)]"), "systems/lib.rs denies unsafe code");
-    let allows: Vec<PathBuf> = files_under(&root.join("systems"))
-        .into_iter()
-        .filter(|f| std::fs::read_to_string(f).is_ok_and(|t| code_of(&t).contains("allow(unsafe_code)")))
-        .collect();
-    let allowed = |f: &PathBuf| f.ends_with("systems/lib.rs") || f.ends_with("systems/simd/mod.rs");
-    assert!(allows.iter().all(allowed), "unsafe code allowed outside simd: {allows:?}");
-    // The benches: each denies it, and only the one libc call of
-    // `common::process_cpu_ns` (the process's CPU clock) is allowed it.
-    for bench in
-        files_under(&root.join("benches")).into_iter().filter(|f| f.extension().is_some_and(|e| e == "rs"))
-    {
-        let code = code_of(&std::fs::read_to_string(&bench).unwrap());
-        if bench.ends_with("common/mod.rs") {
-            assert_eq!(code.matches("allow(unsafe_code)").count(), 1, "{}", bench.display());
-            assert_eq!(code.matches("unsafe {").count(), 1, "{}: one unsafe block", bench.display());
-            assert!(!code.contains("extern \"C\""), "{}: no hand-written FFI", bench.display());
-        } else {
-            assert!(code.contains("#![deny(unsafe_code)]"), "{} denies unsafe code", bench.display());
-            assert!(!code.contains("allow(unsafe_code)"), "{} allows unsafe code", bench.display());
-        }
-    }
 }

@@ -1,15 +1,13 @@
 //! The binary: exit codes, one-line errors, written results.
 
-use crate::common::{imsim, scratch, stderr};
+use crate::common::{column, imsim, scratch};
 
 #[test]
 fn run_writes_results_and_refuses_to_overwrite_them() {
     let dir = scratch("cli-run");
     let d = dir.to_str().unwrap();
     let args = ["run", "--condition", "sp", "--replications", "3", "--trials", "300", "--out", d];
-    let out = imsim(&args);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = imsim(args).stdout();
     assert!(stdout.contains("reached the criterion: 0 of 3"), "{stdout}");
     let csv = std::fs::read_to_string(dir.join("replications.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
@@ -21,21 +19,14 @@ fn run_writes_results_and_refuses_to_overwrite_them() {
     assert_eq!(json["replications"].as_array().unwrap().len(), 3);
     assert_eq!(json["params"]["selector"]["tau"], 0.01);
 
-    let again = imsim(&args);
-    assert_eq!(again.status.code(), Some(2));
-    assert!(stderr(&again).contains("already holds the results of `imsim run` (results.json); pass --force"));
-    let mut forced = args.to_vec();
-    forced.push("--force");
-    assert!(imsim(&forced).status.success());
+    imsim(args).refused(2, "already holds the results of `imsim run` (results.json); pass --force");
+    imsim(args).args(["--force"]).ok();
 
     // Shards of the run give exactly its rows, part by part.
     let mut parts = Vec::new();
     for k in ["1/2", "2/2"] {
         let part = dir.join(format!("shard-{}", &k[..1]));
-        let mut sharded = args[..args.len() - 1].to_vec();
-        sharded.extend([part.to_str().unwrap(), "--shard", k]);
-        let out = imsim(&sharded);
-        assert!(out.status.success(), "{}", stderr(&out));
+        imsim(&args[..args.len() - 1]).args([part.to_str().unwrap(), "--shard", k]).ok();
         let csv = std::fs::read_to_string(part.join("replications.csv")).unwrap();
         parts.extend(csv.lines().skip(1).map(String::from).collect::<Vec<_>>());
     }
@@ -62,28 +53,16 @@ fn bad_input_is_a_one_line_error_with_exit_code_2() {
         (vec!["--predictor-lr=-1".into()], "--predictor-lr must be in [0, 1], got -1"),
     ];
     for (extra, expected) in cases {
-        let mut args =
-            vec!["run".to_string(), "--trials".into(), "10".into(), "--replications".into(), "1".into()];
-        args.extend(["--out".into(), dir.join("out").display().to_string()]);
-        args.extend(extra);
-        let args: Vec<&str> = args.iter().map(String::as_str).collect();
-        let out = imsim(&args);
-        let err = stderr(&out);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains(expected), "{args:?}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-        assert!(!err.contains("panicked"));
+        imsim(["run", "--trials", "10", "--replications", "1", "--out", dir.join("out").to_str().unwrap()])
+            .args(extra)
+            .refused(2, expected);
     }
-    let out = imsim(&["run", "--condition", "tp3"]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(stderr(&out).contains("unknown condition 'tp3'"));
+    imsim(["run", "--condition", "tp3"]).refused(2, "unknown condition 'tp3'");
 }
 
 #[test]
 fn calibrate_passes_on_the_default_layout_and_fails_on_a_reachable_impossible_object() {
-    let out = imsim(&["calibrate", "--seeds", "2", "--max-trials", "40000"]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{stdout}{}", stderr(&out));
+    let stdout = imsim(["calibrate", "--seeds", "2", "--max-trials", "40000"]).stdout();
     assert!(stdout.contains("layout meets docs/model.md §1"), "{stdout}");
     assert_eq!(stdout.lines().filter(|l| l.contains("impossible") && l.contains("no (")).count(), 4);
 
@@ -92,10 +71,8 @@ fn calibrate_passes_on_the_default_layout_and_fails_on_a_reachable_impossible_ob
     assert_ne!(text, imsim_systems::params::DEFAULT_TOML);
     let file = dir.join("reachable.toml");
     std::fs::write(&file, text).unwrap();
-    let out =
-        imsim(&["calibrate", "--seeds", "1", "--max-trials", "2000", "--config", file.to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(stderr(&out).contains("task 4 is declared impossible but reachable"), "{}", stderr(&out));
+    imsim(["calibrate", "--seeds", "1", "--max-trials", "2000", "--config", file.to_str().unwrap()])
+        .refused(1, "task 4 is declared impossible but reachable");
 }
 
 #[test]
@@ -103,24 +80,11 @@ fn a_non_finite_weight_stops_that_replication_and_the_run_says_which() {
     let dir = scratch("cli-nonfinite");
     let d = dir.to_str().unwrap();
     // A critic rate of 1e308 overflows the critic within a few touches.
-    let out = imsim(&[
-        "run",
-        "--condition",
-        "tp",
-        "--replications",
-        "2",
-        "--trials",
-        "500",
-        "--set",
-        "expert.critic_lr=1e308",
-        "--out",
-        d,
-    ]);
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("2 of 2 replications stopped early (first: tp replication 0 with seed"), "{err}");
+    let err =
+        imsim("run --condition tp --replications 2 --trials 500 --set expert.critic_lr=1e308".split(' '))
+            .args(["--out", d])
+            .refused(1, "2 of 2 replications stopped early (first: tp replication 0 with seed");
     assert!(err.contains("a weight of expert") && err.contains("became non-finite at trial"), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1);
     let csv = std::fs::read_to_string(dir.join("replications.csv")).unwrap();
     assert_eq!(csv.lines().filter(|l| l.contains("became non-finite at trial")).count(), 2, "{csv}");
 }
@@ -141,13 +105,9 @@ fn issue_37_the_readme_tour_quotes_what_its_run_gives() {
     let n = args.len();
     args[n - 1] = dir.to_str().unwrap();
     args.push("--force");
-    let out = imsim(&args);
-    assert!(out.status.success(), "{}", stderr(&out));
+    imsim(args).ok();
     let csv = std::fs::read_to_string(dir.join("replications.csv")).unwrap();
-    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    let ttc = header.iter().position(|h| *h == "trials_to_criterion").unwrap();
-    let rows: Vec<Option<u64>> =
-        csv.lines().skip(1).map(|l| l.split(',').nth(ttc).unwrap().parse().ok()).collect();
+    let rows: Vec<Option<u64>> = column(&csv, "trials_to_criterion").iter().map(|v| v.parse().ok()).collect();
     let reached: Vec<u64> = rows.iter().flatten().copied().collect();
     let mean_k = (reached.iter().sum::<u64>() as f64 / reached.len() as f64 / 1000.0).round();
     let sentence = format!(

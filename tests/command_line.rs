@@ -4,15 +4,12 @@
 //! is an unknown condition, in an experiment file too; a missing path is
 //! said to be missing, whatever the command. Each one line, exit 2.
 
-use crate::common::{imsim, scratch, stderr};
+use crate::common::{experiment_file, imsim, scratch};
 
 /// A one-line refusal, exit 2, holding each of `what`.
 fn refused(args: &[&str], what: &[&str]) -> String {
-    let o = imsim(args);
-    let e = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
-    assert_eq!(e.lines().count(), 1, "{args:?}: one line: {e}");
-    for w in what {
+    let e = imsim(args).refused(2, what[0]);
+    for w in &what[1..] {
         assert!(e.contains(w), "{args:?}: expected {w:?} in {e}");
     }
     e
@@ -40,8 +37,7 @@ fn issue_37_a_mistyped_option_or_key_gets_the_nearest_one() {
         refused(&["run", "--trials", "10", "--set", set], &["unknown key", "did you mean", nearest]);
     }
     let dir = scratch("issue-37-keys");
-    let file = dir.join("e.toml");
-    std::fs::write(&file, "[params]\ntau = 0.1\n[[cells]]\ncondition = \"tp\"\n").unwrap();
+    let file = experiment_file(&dir, "e.toml", "[params]\ntau = 0.1\n[[cells]]\ncondition = \"tp\"\n");
     refused(&["experiment", file.to_str().unwrap()], &["did you mean `params.selector.tau`"]);
 }
 
@@ -88,7 +84,6 @@ fn issue_38_every_enumerated_key_of_the_wrong_type_names_its_strings() {
 #[test]
 fn issue_37_a_bad_condition_is_an_unknown_condition() {
     let dir = scratch("issue-37-condition");
-    let file = dir.join("e.toml");
     for (text, at) in [
         ("trials = 10\nreplications = 1\n[[cells]]\ncondition = \"tpp\"\n", "cells[0].condition"),
         (
@@ -96,7 +91,7 @@ fn issue_37_a_bad_condition_is_an_unknown_condition() {
             "cells[1].condition",
         ),
     ] {
-        std::fs::write(&file, text).unwrap();
+        let file = experiment_file(&dir, "e.toml", text);
         let e = refused(&["experiment", file.to_str().unwrap()], &[at, "unknown condition", "sap-td"]);
         assert!(!e.contains("variant"), "{e}");
     }
@@ -121,9 +116,7 @@ fn issue_37_a_missing_path_is_said_to_be_missing() {
         &["experiment", &toml],
         &["run", "--config", &toml],
     ] {
-        let o = imsim(args);
-        let e = stderr(&o);
-        assert_eq!((o.status.code(), e.lines().count()), (Some(2), 1), "{args:?}: {e}");
+        let e = imsim(args).refused(2, "");
         assert!(e.contains("missing") || e.contains("No such file"), "{args:?}: {e}");
         assert!(e.contains(n), "{args:?}: names the path: {e}");
     }

@@ -1,6 +1,6 @@
 //! docs/model.md §7: a replication's bits depend on its seed and the parameters alone.
 
-use crate::common::{imsim, init, mixed, params_every, run, scratch, stderr};
+use crate::common::{imsim, init, mixed, params_every, run, scratch};
 use imsim_systems::Condition;
 use imsim_systems::components::{Experts, ReplicaId, Selector};
 
@@ -83,13 +83,10 @@ fn csv_at_threads(condition: &str, threads: u32, group_size: usize, set: &str) -
     let dir = scratch(&format!("threads-{condition}-{threads}-{group_size}-{set}"));
     let reps = REPLICATIONS.to_string();
     let (t, w, r) = (threads.to_string(), group_size.to_string(), set);
-    #[rustfmt::skip]
-    let out = imsim(&[
-        "run", "--condition", condition, "--replications", &reps, "--trials", "200",
-        "--set", "evaluation.every=100", "--set", r, "--threads", &t, "--group-size", &w,
-        "--out", dir.to_str().unwrap(),
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
+    imsim(["run", "--condition", condition, "--replications", &reps, "--trials", "200"])
+        .args(["--set", "evaluation.every=100", "--set", r, "--threads", &t, "--group-size", &w])
+        .args(["--out", dir.to_str().unwrap()])
+        .ok();
     std::fs::read_to_string(dir.join("replications.csv")).unwrap()
 }
 

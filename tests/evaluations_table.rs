@@ -5,8 +5,9 @@
 //! those bytes from the logs (and the same rows as CSV), and refuses a
 //! damaged log in one line.
 
-use crate::common::{imsim, scratch, stderr};
-use imsim::table::{COLUMNS, EVALUATIONS, ROW_GROUP_ROWS};
+use crate::common::{experiment_file, imsim, merge, scratch};
+use imsim::outdir::layout::EVALUATIONS_PARQUET as EVALUATIONS;
+use imsim::table::{COLUMNS, ROW_GROUP_ROWS};
 use parquet::basic::{IntType, LogicalType, Type as Physical};
 use parquet::file::reader::{FileReader, SerializedFileReader};
 use parquet::record::RowAccessor;
@@ -29,17 +30,9 @@ const RUN: &[&str] = &[
     "100",
 ];
 
-fn ok(args: &[&str]) -> std::process::Output {
-    let out = imsim(args);
-    assert!(out.status.success(), "{args:?}: {}", stderr(&out));
-    out
-}
-
-fn run_into(out: &Path, extra: &[&str]) -> std::process::Output {
-    let mut args: Vec<&str> = RUN.to_vec();
-    args.extend(["--out", out.to_str().unwrap()]);
-    args.extend(extra);
-    imsim(&args)
+/// [`RUN`] into `out`, with `extra` arguments.
+fn run_into(out: &Path, extra: &[&str]) -> crate::common::Imsim {
+    imsim(RUN).args(["--out", out.to_str().unwrap()]).args(extra)
 }
 
 fn table(dir: &Path) -> Vec<u8> {
@@ -120,7 +113,7 @@ fn log_rows(dirs: &[(&str, PathBuf)]) -> Vec<Vec<String>> {
 fn a_runs_table_holds_every_eval_record_in_typed_columns() {
     let dir = scratch("table-run");
     let out = dir.join("run");
-    ok(&[RUN, &["--out", out.to_str().unwrap(), "--threads", "2"]].concat());
+    run_into(&out, &["--threads", "2"]).ok();
     let path = out.join(EVALUATIONS);
     let reader = SerializedFileReader::new(std::fs::File::open(&path).unwrap()).unwrap();
     let meta = reader.metadata();
@@ -188,25 +181,23 @@ fn a_runs_table_holds_every_eval_record_in_typed_columns() {
         ("t1-g1", vec!["--threads", "1", "--group-size", "1"]),
     ] {
         let other = dir.join(name);
-        ok(&[RUN, &["--out", other.to_str().unwrap()], &extra[..]].concat());
+        run_into(&other, &extra).ok();
         assert!(table(&other) == table(&out), "{name}: another evaluations.parquet");
     }
     let stopped = dir.join("stopped");
-    let first = run_into(&stopped, &["--threads", "2", "--group-size", "7", "--halt-after", "1500"]);
-    assert_eq!(first.status.code(), Some(130), "{}", stderr(&first));
+    run_into(&stopped, &["--threads", "2", "--group-size", "7", "--halt-after", "1500"]).interrupted(130);
     assert!(!stopped.join(EVALUATIONS).exists(), "no table before the job is done");
-    let again = imsim(&["resume", stopped.to_str().unwrap(), "--threads", "1", "--halt-after", "2500"]);
-    assert_eq!(again.status.code(), Some(130), "{}", stderr(&again));
-    ok(&["resume", stopped.to_str().unwrap()]);
+    imsim(["resume", stopped.to_str().unwrap(), "--threads", "1", "--halt-after", "2500"]).interrupted(130);
+    imsim(["resume", stopped.to_str().unwrap()]).ok();
     assert!(table(&stopped) == table(&out), "resumed: another evaluations.parquet");
 
     // export: the same bytes from the logs, and the same rows as CSV.
     let exported = dir.join("exported.parquet");
-    let said = ok(&["export", out.to_str().unwrap(), "--out", exported.to_str().unwrap()]);
-    assert!(String::from_utf8_lossy(&said.stdout).contains(&format!("{rows} rows written to")));
+    let said = imsim(["export", out.to_str().unwrap(), "--out", exported.to_str().unwrap()]).stdout();
+    assert!(said.contains(&format!("{rows} rows written to")), "{said}");
     assert!(std::fs::read(&exported).unwrap() == table(&out));
     let csv_path = dir.join("exported.csv");
-    ok(&["export", out.to_str().unwrap(), "--format", "csv", "--out", csv_path.to_str().unwrap()]);
+    imsim(["export", out.to_str().unwrap(), "--format", "csv", "--out", csv_path.to_str().unwrap()]).ok();
     let csv = std::fs::read_to_string(&csv_path).unwrap();
     let mut lines = csv.lines();
     assert_eq!(lines.next().unwrap(), COLUMNS.map(|c| c.0).join(","));
@@ -236,15 +227,12 @@ const VARIANTS: &str = "seed = 5\ntrials = 1200\nreplications = 2\npredictor_lrs
 #[test]
 fn an_experiments_table_is_one_file_over_its_variants_however_it_was_made() {
     let dir = scratch("table-experiment");
-    let file = dir.join("v.toml");
-    std::fs::write(&file, VARIANTS).unwrap();
+    let file = experiment_file(&dir, "v.toml", VARIANTS);
     let experiment = |out: &Path, extra: &[&str]| {
-        let mut args = vec!["experiment", file.to_str().unwrap(), "--out", out.to_str().unwrap()];
-        args.extend(extra);
-        imsim(&args)
+        imsim(["experiment", file.to_str().unwrap(), "--out", out.to_str().unwrap()]).args(extra)
     };
     let whole = dir.join("whole");
-    assert!(experiment(&whole, &["--threads", "1"]).status.success());
+    experiment(&whole, &["--threads", "1"]).ok();
     let rows = parquet_rows(&whole.join(EVALUATIONS));
     assert_eq!(rows, log_rows(&[("a", whole.join("a")), ("b", whole.join("b"))]));
     assert_eq!(rows.len(), 2 * 4 * 3 * 8, "2 variants × 4 replications × 3 evaluations × 8 tasks");
@@ -255,7 +243,7 @@ fn an_experiments_table_is_one_file_over_its_variants_however_it_was_made() {
         ("t2-g3", ["--threads", "2", "--group-size", "3"]),
     ] {
         let other = dir.join(name);
-        assert!(experiment(&other, &extra).status.success());
+        experiment(&other, &extra).ok();
         assert!(table(&other) == table(&whole), "{name}");
     }
     // 3 shards (the second across the variants), each with its own rows; merged: the same bytes.
@@ -263,107 +251,59 @@ fn an_experiments_table_is_one_file_over_its_variants_however_it_was_made() {
     let mut shard_rows = Vec::new();
     for k in 1..=3 {
         let out = dir.join(format!("shard-{k}"));
-        assert!(experiment(&out, &["--shard", &format!("{k}/3")]).status.success());
+        experiment(&out, &["--shard", &format!("{k}/3")]).ok();
         shard_rows.extend(parquet_rows(&out.join(EVALUATIONS)));
         parts.push(out);
     }
     assert_eq!(shard_rows, rows, "the shards' tables, in order, are the whole table");
     let merged = dir.join("merged");
-    let mut args = vec!["merge"];
-    args.extend(parts.iter().map(|p| p.to_str().unwrap()));
-    args.extend(["--out", merged.to_str().unwrap()]);
-    ok(&args);
+    merge(&parts, &merged).ok();
     assert!(table(&merged) == table(&whole), "merged");
     // Stopped inside variant a, resumed.
     let stopped = dir.join("stopped");
-    let halted =
-        experiment(&stopped, &["--threads", "1", "--halt-after", "3000", "--checkpoint-every", "300"]);
-    assert_eq!(halted.status.code(), Some(130), "{}", stderr(&halted));
-    ok(&["resume", stopped.to_str().unwrap()]);
+    experiment(&stopped, &["--threads", "1", "--halt-after", "3000", "--checkpoint-every", "300"])
+        .interrupted(130);
+    imsim(["resume", stopped.to_str().unwrap()]).ok();
     assert!(table(&stopped) == table(&whole), "resumed");
 
     // export rebuilds it, in place too (a directory from before the table existed).
     for d in [&whole, &merged] {
         let before = table(d);
         std::fs::remove_file(d.join(EVALUATIONS)).unwrap();
-        ok(&["export", d.to_str().unwrap()]);
+        imsim(["export", d.to_str().unwrap()]).ok();
         assert!(table(d) == before, "{}", d.display());
     }
 }
+
+/// 3 `tp` replications of 500 trials, `--out` to follow.
+const SMALL: &str = "run --condition tp --replications 3 --trials 500";
 
 #[test]
 fn export_refuses_a_damaged_log_or_an_unfinished_job_in_one_line() {
     let dir = scratch("table-refusals");
     let out = dir.join("run");
-    ok(&[
-        "run",
-        "--condition",
-        "tp",
-        "--replications",
-        "3",
-        "--trials",
-        "500",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    imsim(SMALL.split(' ')).args(["--out", out.to_str().unwrap()]).ok();
     let before = table(&out);
     let log = out.join("logs/tp/lr-0.05/rep-1.mcap");
     let bytes = std::fs::read(&log).unwrap();
-    let refused = |args: &[&str], expected: &str| {
-        let o = imsim(args);
-        let err = stderr(&o);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-        assert!(err.contains(expected) && !err.contains("panicked"), "{args:?}: {err}");
-    };
     let dir_arg = out.to_str().unwrap();
     std::fs::write(&log, &bytes[..bytes.len() / 2]).unwrap();
-    refused(&["export", dir_arg], "rep-1.mcap: truncated or damaged MCAP file");
-    refused(&["export", dir_arg, "--format", "csv"], "rep-1.mcap: truncated or damaged MCAP file");
+    imsim(["export", dir_arg]).refused(2, "rep-1.mcap: truncated or damaged MCAP file");
+    imsim(["export", dir_arg, "--format", "csv"]).refused(2, "rep-1.mcap: truncated or damaged MCAP file");
     assert!(table(&out) == before, "a refused export leaves the table as it was");
     assert!(!out.join("evaluations.csv").exists() && !out.join("evaluations.csv.tmp").exists());
     std::fs::remove_file(&log).unwrap();
-    refused(&["export", dir_arg], "rep-1.mcap: missing");
+    imsim(["export", dir_arg]).refused(2, "rep-1.mcap: missing");
     std::fs::write(&log, &bytes).unwrap();
-    ok(&["export", dir_arg]);
+    imsim(["export", dir_arg]).ok();
     assert!(table(&out) == before);
 
-    refused(&["export", dir.join("nowhere").to_str().unwrap()], "nowhere: missing");
-    refused(&["export", dir.to_str().unwrap()], "is not the output directory of an imsim run or experiment");
+    imsim(["export", dir.join("nowhere").to_str().unwrap()]).refused(2, "nowhere: missing");
+    imsim(["export", dir.to_str().unwrap()])
+        .refused(2, "is not the output directory of an imsim run or experiment");
     let stopped = dir.join("stopped");
-    let halted = imsim(&[
-        "run",
-        "--condition",
-        "tp",
-        "--replications",
-        "3",
-        "--trials",
-        "500",
-        "--halt-after",
-        "100",
-        "--out",
-        stopped.to_str().unwrap(),
-    ]);
-    assert_eq!(halted.status.code(), Some(130));
-    refused(&["export", stopped.to_str().unwrap()], "holds an interrupted job");
-}
-
-#[test]
-fn docs_tables_md_lists_the_columns_the_file_has() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let doc = std::fs::read_to_string(root.join("docs/tables.md")).unwrap();
-    let section = doc.split("## `evaluations.parquet`").nth(1).unwrap();
-    let documented: Vec<(String, String)> = section
-        .lines()
-        .skip_while(|l| !l.starts_with("| column"))
-        .skip(2)
-        .take_while(|l| l.starts_with("| `"))
-        .map(|l| {
-            let cells: Vec<&str> = l.split('|').map(str::trim).collect();
-            (cells[1].trim_matches('`').to_string(), cells[2].to_string())
-        })
-        .collect();
-    let columns: Vec<(String, String)> =
-        COLUMNS.iter().map(|(n, t)| (n.to_string(), t.to_string())).collect();
-    assert_eq!(documented, columns);
+    imsim(SMALL.split(' '))
+        .args(["--halt-after", "100", "--out", stopped.to_str().unwrap()])
+        .interrupted(130);
+    imsim(["export", stopped.to_str().unwrap()]).refused(2, "holds an interrupted job");
 }

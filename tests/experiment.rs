@@ -1,7 +1,9 @@
 //! `imsim experiment` and `imsim plot`: a small matrix end to end, rows equal
 //! to `imsim run`'s bit for bit, grouping-independence, figures.
 
-use crate::common::{imsim, init, params_every, run, scratch, stderr};
+use crate::common::{
+    TWO_VARIANTS, experiment_file, imsim, init, paired_experiment, params_every, run, scratch,
+};
 use imsim::console::progress::Feed;
 use imsim::experiment::file::{Overriding, parse};
 use imsim::experiment::{self, FIG45_TRIALS, learnable_tasks};
@@ -32,13 +34,10 @@ fn png_size(path: &Path) -> (u32, u32) {
 #[test]
 fn a_small_experiment_runs_end_to_end_and_its_rows_equal_imsim_run() {
     let dir = scratch("experiment-small");
-    let file = dir.join("small.toml");
-    std::fs::write(&file, SMALL).unwrap();
+    let file = experiment_file(&dir, "small.toml", SMALL);
     let out = dir.join("out");
     let (f, o) = (file.to_str().unwrap(), out.to_str().unwrap());
-    let run = imsim(&["experiment", f, "--out", o, "--group-size", "3"]);
-    assert!(run.status.success(), "{}", stderr(&run));
-    let stdout = String::from_utf8_lossy(&run.stdout);
+    let stdout = imsim(["experiment", f, "--out", o, "--group-size", "3"]).stdout();
     assert!(stdout.contains("8 replications in 4 cells"), "{stdout}");
 
     let csv = std::fs::read_to_string(out.join("replications.csv")).unwrap();
@@ -49,7 +48,7 @@ fn a_small_experiment_runs_end_to_end_and_its_rows_equal_imsim_run() {
         [("tp", "0.02"), ("tp", "0.05"), ("sap-td", "0.02"), ("sap-td", "0.05")].iter().enumerate()
     {
         let run_dir = dir.join(format!("run-{condition}-{lr}"));
-        let args = [
+        imsim([
             "run",
             "--condition",
             condition,
@@ -59,11 +58,9 @@ fn a_small_experiment_runs_end_to_end_and_its_rows_equal_imsim_run() {
             "2",
             "--trials",
             "2000",
-        ];
-        let mut args: Vec<&str> = args.to_vec();
-        args.extend(["--seed", "3", "--out", run_dir.to_str().unwrap()]);
-        let r = imsim(&args);
-        assert!(r.status.success(), "{}", stderr(&r));
+        ])
+        .args(["--seed", "3", "--out", run_dir.to_str().unwrap()])
+        .ok();
         let run_csv = std::fs::read_to_string(run_dir.join("replications.csv")).unwrap();
         let run_lines: Vec<&str> = run_csv.lines().collect();
         assert_eq!(run_lines[0], lines[0]);
@@ -88,14 +85,9 @@ fn a_small_experiment_runs_end_to_end_and_its_rows_equal_imsim_run() {
     }
 
     // A finished directory is not overwritten without --force.
-    let again = imsim(&["experiment", f, "--out", o]);
-    assert_eq!(again.status.code(), Some(2));
-    assert!(
-        stderr(&again).contains(
-            "already holds the results of `imsim experiment` or `imsim merge` (cells.csv); pass --force"
-        ),
-        "{}",
-        stderr(&again)
+    imsim(["experiment", f, "--out", o]).refused(
+        2,
+        "already holds the results of `imsim experiment` or `imsim merge` (cells.csv); pass --force",
     );
 
     // `imsim plot DIR` redraws every figure from the files in DIR, the same
@@ -106,8 +98,7 @@ fn a_small_experiment_runs_end_to_end_and_its_rows_equal_imsim_run() {
     for f in figures {
         std::fs::remove_file(out.join(f)).unwrap();
     }
-    let plot = imsim(&["plot", o]);
-    assert!(plot.status.success(), "{}", stderr(&plot));
+    imsim(["plot", o]).ok();
     for (f, bytes) in figures.iter().zip(&before) {
         assert_eq!(&std::fs::read(out.join(f)).unwrap(), bytes, "{f} redrawn from the files in DIR");
     }
@@ -115,8 +106,7 @@ fn a_small_experiment_runs_end_to_end_and_its_rows_equal_imsim_run() {
 
     // `imsim plot FILE.mcap` draws one replication's Figures 4–5 beside it.
     let log = out.join("logs/sap-td/lr-0.05/rep-1.mcap");
-    let one = imsim(&["plot", log.to_str().unwrap()]);
-    assert!(one.status.success(), "{}", stderr(&one));
+    imsim(["plot", log.to_str().unwrap()]).ok();
     assert_eq!(png_size(&log.with_extension("png")), FIG45_SIZE);
 }
 
@@ -162,12 +152,11 @@ fn fig45_draws_one_replication_from_its_evaluations() {
 #[test]
 fn experiment_and_plot_input_errors_are_one_line_with_exit_code_2() {
     let dir = scratch("experiment-bad");
-    let bad = dir.join("bad.toml");
-    std::fs::write(
-        &bad,
+    let bad = experiment_file(
+        &dir,
+        "bad.toml",
         "trials = 10\nreplications = 1\n[[cells]]\ncondition = \"tp\"\npredictor_lr = [0.1]\n",
-    )
-    .unwrap();
+    );
     let cases: Vec<(Vec<String>, String)> = vec![
         (
             vec!["experiment".into(), bad.display().to_string()],
@@ -189,30 +178,23 @@ fn experiment_and_plot_input_errors_are_one_line_with_exit_code_2() {
         (vec!["plot".into(), dir.join("x.mcap").display().to_string()], "x.mcap: missing".into()),
     ];
     for (args, expected) in cases {
-        let args: Vec<&str> = args.iter().map(String::as_str).collect();
-        let out = imsim(&args);
-        let err = stderr(&out);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains(&expected), "{args:?}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+        imsim(&args).refused(2, &expected);
     }
 }
 
 #[test]
 fn variants_run_every_cell_under_each_configuration() {
     let dir = scratch("experiment-variants");
-    let file = dir.join("rho.toml");
-    std::fs::write(
-        &file,
+    let file = experiment_file(
+        &dir,
+        "rho.toml",
         "seed = 2\ntrials = 1500\nreplications = 2\npredictor_lrs = [0.05]\n\
          [[cells]]\ncondition = \"tp\"\n[[cells]]\ncondition = \"tp-pi\"\n\
          [[variants]]\nname = \"rho-1.0\"\nparams = { environment.touch_probability = 1.0 }\n\
          [[variants]]\nname = \"rho-0.5\"\nparams = { environment.touch_probability = 0.5 }\n",
-    )
-    .unwrap();
+    );
     let out = dir.join("out");
-    let run = imsim(&["experiment", file.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert!(run.status.success(), "{}", stderr(&run));
+    imsim(["experiment", file.to_str().unwrap(), "--out", out.to_str().unwrap()]).ok();
     let csv = std::fs::read_to_string(out.join("variants.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert!(lines[0].starts_with("variant,condition,predictor_lr,n,reached"), "{csv}");
@@ -224,8 +206,7 @@ fn variants_run_every_cell_under_each_configuration() {
     let kept = dir.join("kept");
     std::fs::create_dir_all(&kept).unwrap();
     std::fs::copy(out.join("variants.csv"), kept.join("variants.csv")).unwrap();
-    let plot = imsim(&["plot", kept.to_str().unwrap()]);
-    assert!(plot.status.success(), "{}", stderr(&plot));
+    imsim(["plot", kept.to_str().unwrap()]).ok();
     assert_eq!(
         std::fs::read(kept.join("fig-variants.png")).unwrap(),
         std::fs::read(out.join("fig-variants.png")).unwrap()
@@ -235,19 +216,16 @@ fn variants_run_every_cell_under_each_configuration() {
         std::fs::read_to_string(path).unwrap().lines().skip(1).map(String::from).collect::<Vec<_>>()
     };
     let run_dir = dir.join("run");
-    #[rustfmt::skip]
-    let plain = imsim(&[
-        "run", "--condition", "tp", "--replications", "2", "--trials", "1500", "--seed", "2",
-        "--out", run_dir.to_str().unwrap(),
-    ]);
-    assert!(plain.status.success(), "{}", stderr(&plain));
+    imsim("run --condition tp --replications 2 --trials 1500 --seed 2".split(' '))
+        .args(["--out", run_dir.to_str().unwrap()])
+        .ok();
     let variant_rows = rows(&out.join("rho-1.0/replications.csv"));
     assert_eq!(variant_rows[..2], rows(&run_dir.join("replications.csv"))[..]);
     // ρ = 0.5 changes the trajectories (same seeds, different touches).
     assert_ne!(rows(&out.join("rho-0.5/replications.csv"))[..2], variant_rows[..2]);
     // A finished directory is refused without --force.
-    let again = imsim(&["experiment", file.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert_eq!(again.status.code(), Some(2));
+    imsim(["experiment", file.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .refused(2, "already holds the results of `imsim experiment` (with variants)");
 }
 
 /// A run draws `curves.png` (issue 37), and `imsim plot RUN_DIR` redraws it
@@ -256,14 +234,33 @@ fn variants_run_every_cell_under_each_configuration() {
 fn a_run_draws_its_learning_curves_and_plot_redraws_them() {
     let dir = scratch("run-curves");
     let d = dir.to_str().unwrap();
-    let run = imsim(&["run", "--condition", "tp", "--replications", "3", "--trials", "2000", "--out", d]);
-    assert!(run.status.success(), "{}", stderr(&run));
+    imsim(["run", "--condition", "tp", "--replications", "3", "--trials", "2000", "--out", d]).ok();
     let curves = dir.join("curves.png");
     assert_eq!(png_size(&curves), imsim::report::curves::CURVES_SIZE);
     let drawn = std::fs::read(&curves).unwrap();
     std::fs::remove_file(&curves).unwrap();
-    let plot = imsim(&["plot", d]);
-    assert!(plot.status.success(), "{}", stderr(&plot));
-    assert!(String::from_utf8_lossy(&plot.stdout).contains("curves.png"));
+    let said = imsim(["plot", d]).stdout();
+    assert!(said.contains("curves.png"), "{said}");
     assert_eq!(std::fs::read(&curves).unwrap(), drawn);
+}
+
+/// `imsim plot` of an experiment with variants (issue 23) redraws every
+/// figure byte for byte, and changes nothing else.
+#[test]
+fn plot_redraws_an_experiment_with_variants_byte_for_byte() {
+    let dir = scratch("issue-23-plot");
+    let spec = experiment_file(&dir, "variants.toml", TWO_VARIANTS);
+    let out = dir.join("out");
+    paired_experiment(&spec, &out, &[]).ok();
+    let figures = ["fig-variants.png", "a/fig3.png", "b/fig3.png", "a/fig4-5-tp.png"];
+    let drawn: Vec<Vec<u8>> = figures.iter().map(|f| std::fs::read(out.join(f)).unwrap()).collect();
+    for f in figures {
+        std::fs::remove_file(out.join(f)).unwrap();
+    }
+    let csv = std::fs::read(out.join("variants.csv")).unwrap();
+    imsim(["plot", out.to_str().unwrap()]).ok();
+    for (f, bytes) in figures.iter().zip(&drawn) {
+        assert!(std::fs::read(out.join(f)).unwrap() == *bytes, "{f} redrawn byte for byte");
+    }
+    assert_eq!(std::fs::read(out.join("variants.csv")).unwrap(), csv, "plot only draws");
 }

@@ -6,7 +6,7 @@
 //! trial records its log does not ask for; every file of the run is then
 //! compared, byte for byte, with the same run without `--live`.
 
-use crate::common::{assert_same_files, imsim, imsim_command, job_files, scratch, stderr};
+use crate::common::{Imsim, assert_same_files, column, every_file, experiment_file, imsim, scratch};
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
 use std::net::TcpStream;
@@ -19,7 +19,7 @@ use tungstenite::{Message, WebSocket};
 /// [`assert_same_files`] with the run's logs among the files compared.
 fn assert_same_run(reference: &Path, got: &Path) {
     assert!(
-        job_files(reference).iter().any(|(p, _)| p.extension().is_some_and(|e| e == "mcap")),
+        every_file(reference).iter().any(|(p, _)| p.extension().is_some_and(|e| e == "mcap")),
         "logs compared"
     );
     assert_same_files(reference, got, "with --live");
@@ -97,15 +97,17 @@ fn watch(port: u16) -> Received {
     got
 }
 
-/// Runs `imsim args` (which hold `--live 127.0.0.1:0`), watches it with
-/// [`watch`] from the line that names its port, and returns what came.
-fn run_watched(args: &[&str]) -> Received {
-    run_watched_after(args, Duration::ZERO)
+/// Starts `run` (whose arguments hold `--live 127.0.0.1:0`), watches it
+/// with [`watch`] from the line that names its port, and returns what came.
+fn run_watched(run: Imsim) -> Received {
+    run_watched_after(run, Duration::ZERO)
 }
 
 /// [`run_watched`], the client connecting `late` after the port is named.
-fn run_watched_after(args: &[&str], late: Duration) -> Received {
-    let mut child = imsim_command().args(args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+fn run_watched_after(run: Imsim, late: Duration) -> Received {
+    let mut command = run.command();
+    let args = format!("{command:?}");
+    let mut child = command.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
     let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
     let line = lines.next().expect("a line naming the port").unwrap();
     let port: u16 = line
@@ -118,7 +120,7 @@ fn run_watched_after(args: &[&str], late: Duration) -> Received {
     let got = watch(port);
     let rest: Vec<String> = lines.map_while(Result::ok).collect();
     let status = child.wait().unwrap();
-    assert!(status.success(), "{args:?}: {status}: {}", rest.join("\n"));
+    assert!(status.success(), "{args}: {status}: {}", rest.join("\n"));
     got
 }
 
@@ -126,20 +128,21 @@ fn run_watched_after(args: &[&str], late: Duration) -> Received {
 fn issue_25_a_watched_run_writes_the_files_of_an_unwatched_one() {
     let dir = scratch("issue-25-live-run");
     let (plain, live) = (dir.join("plain"), dir.join("live"));
-    let args = |out: &Path| {
-        let mut a = vec!["run", "--condition", "tp", "--replications", "4", "--trials", "3000"];
-        a.extend(["--group-size", "2", "--threads", "2", "--log", "steps", "--log-every", "100"]);
-        a.extend(["--force", "--out"]);
-        a.push(Box::leak(out.to_str().unwrap().to_string().into_boxed_str()));
-        a
+    let run = |out: &Path| {
+        imsim("run --condition tp --replications 4 --trials 3000 --group-size 2 --threads 2".split(' '))
+            .args(["--log", "steps", "--log-every", "100", "--force", "--out", out.to_str().unwrap()])
     };
-    let out = imsim(&args(&plain));
-    assert!(out.status.success(), "{}", stderr(&out));
+    run(&plain).ok();
     // Replication 1, paced at 800 × real time (16,000 moves a second): its
     // group runs for a few seconds, the other one at full speed.
-    let mut watched = args(&live);
-    watched.extend(["--live", "127.0.0.1:0", "--live-replication", "1", "--live-pace", "800"]);
-    let got = run_watched(&watched);
+    let got = run_watched(run(&live).args([
+        "--live",
+        "127.0.0.1:0",
+        "--live-replication",
+        "1",
+        "--live-pace",
+        "800",
+    ]));
     assert_same_run(&plain, &live);
     let schemas = got.schemas.iter().map(|(t, s)| format!("{t} {s}")).collect::<Vec<_>>();
     assert_eq!(
@@ -176,18 +179,42 @@ fn issue_25_a_watched_run_writes_the_files_of_an_unwatched_one() {
 fn issue_25_a_late_client_gets_the_evaluations_and_events_so_far() {
     let dir = scratch("issue-25-live-late");
     let out = dir.join("late");
-    let mut args: Vec<&str> =
-        "run --condition tp --replications 1 --trials 12000 --set evaluation.every=100 --force"
-            .split(' ')
-            .collect();
-    args.extend(["--out", out.to_str().unwrap(), "--live", "127.0.0.1:0", "--live-pace", "800"]);
-    let got = run_watched_after(&args, Duration::from_secs(2));
+    let run = imsim(
+        "run --condition tp --replications 1 --trials 12000 --set evaluation.every=100 --force".split(' '),
+    )
+    .args(["--out", out.to_str().unwrap(), "--live", "127.0.0.1:0", "--live-pace", "800"]);
+    let got = run_watched_after(run, Duration::from_secs(2));
     let trials: Vec<u64> = got.json["/eval"].iter().map(|e| e["trial"].as_u64().unwrap()).collect();
     let every: Vec<u64> = (0..=120).map(|k| k * 100).collect();
     assert_eq!(trials, every, "every evaluation once, in order, from the run's start");
     assert_eq!(got.count["/eval/trial"], every.len());
     // The run start (published before the client came), and the run end.
     assert!(got.count["/events"] >= 2, "{:?}", got.count);
+}
+
+/// Issue 37: a client that comes between two evaluations of a slow run
+/// gets the board of cells at once (the latest is kept), not at the next
+/// evaluation: one replication paced at 100 × real time (2,000 moves a
+/// second), its evaluation at trial 0 at once, the next (trial 1,000)
+/// seconds after the client came.
+#[test]
+fn issue_37_a_client_between_two_evaluations_gets_the_cells_at_once() {
+    let dir = scratch("issue-37-live-cells");
+    let out = dir.join("late");
+    let run = imsim("run --condition tp --replications 1 --trials 1000 --force".split(' ')).args([
+        "--out",
+        out.to_str().unwrap(),
+        "--live",
+        "127.0.0.1:0",
+        "--live-pace",
+        "100",
+    ]);
+    let got = run_watched_after(run, Duration::from_secs(1));
+    let cells = &got.json["/experiment/cells"];
+    let first = &cells[0]["cells"][0];
+    assert_eq!((first["evaluated"].as_u64(), first["trials"].as_f64()), (Some(1), Some(0.0)), "{cells:?}");
+    // And the one with the run finished.
+    assert_eq!(cells.last().unwrap()["done"], 1, "{cells:?}");
 }
 
 /// `imsim resume --live`: a run interrupted at 5,000 moves a group and
@@ -202,27 +229,18 @@ fn issue_25_a_late_client_gets_the_evaluations_and_events_so_far() {
 fn issue_25_a_run_resumed_live_writes_the_files_of_an_unwatched_one() {
     let dir = scratch("issue-25-live-resume");
     let (plain, live) = (dir.join("plain"), dir.join("live"));
-    let args = |out: &Path, extra: &[&'static str]| -> Vec<&'static str> {
-        let mut a = vec!["run", "--condition", "tp", "--replications", "2", "--trials", "3000"];
-        a.extend(["--group-size", "1", "--threads", "1", "--log", "trials", "--force", "--out"]);
-        a.push(Box::leak(out.to_str().unwrap().to_string().into_boxed_str()));
-        a.extend(extra);
-        a
+    let run = |out: &Path| {
+        imsim("run --condition tp --replications 2 --trials 3000 --group-size 1 --threads 1".split(' '))
+            .args(["--log", "trials", "--force", "--out", out.to_str().unwrap()])
     };
-    let out = imsim(&args(&plain, &[]));
-    assert!(out.status.success(), "{}", stderr(&out));
-    let stopped = imsim(&args(&live, &["--halt-after", "5000"]));
-    assert_eq!(stopped.status.code(), Some(130), "{}", stderr(&stopped));
-    let got = run_watched(&[
-        "resume",
-        live.to_str().unwrap(),
-        "--live",
-        "127.0.0.1:0",
+    run(&plain).ok();
+    run(&live).args(["--halt-after", "5000"]).interrupted(130);
+    let got = run_watched(imsim(["resume", live.to_str().unwrap(), "--live", "127.0.0.1:0"]).args([
         "--live-replication",
         "0",
         "--live-pace",
         "800",
-    ]);
+    ]));
     assert_same_run(&plain, &live);
     // /eval: the shown replication's evaluations after the interruption only,
     // rising, up to its end.
@@ -230,9 +248,10 @@ fn issue_25_a_run_resumed_live_writes_the_files_of_an_unwatched_one() {
     assert!(trials.first().is_some_and(|&t| t > 0), "{trials:?}");
     assert!(trials.windows(2).all(|w| w[0] < w[1]) && trials.last() == Some(&3000), "{trials:?}");
     assert!(got.count.get("/trial").is_some_and(|&n| n > 0), "{:?}", got.count);
-    // A bad option is one line, before anything runs.
-    let bad = imsim(&["resume", live.to_str().unwrap(), "--live", "127.0.0.1:0", "--live-replication", "7"]);
-    assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
+    // Resumed again with a bad option: one line (the finished directory is
+    // refused before the option is read).
+    imsim(["resume", live.to_str().unwrap(), "--live", "127.0.0.1:0", "--live-replication", "7"])
+        .refused(2, "there is nothing to resume");
 }
 
 /// The most of `times` within any one second.
@@ -250,22 +269,16 @@ const EXPERIMENT: &str = "seed = 5\ntrials = 8000\nreplications = 2\n\
 #[test]
 fn issue_25_a_watched_experiment_writes_the_files_of_an_unwatched_one() {
     let dir = scratch("issue-25-live-experiment");
-    let file = dir.join("e.toml");
-    std::fs::write(&file, EXPERIMENT).unwrap();
+    let file = experiment_file(&dir, "e.toml", EXPERIMENT);
     let (plain, live) = (dir.join("plain"), dir.join("live"));
-    let args = |out: &Path| {
-        let mut a =
-            vec!["experiment", file.to_str().unwrap(), "--group-size", "1", "--threads", "2", "--force"];
-        a.extend(["--out", out.to_str().unwrap()]);
-        a.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    let run = |out: &Path| {
+        imsim(["experiment", file.to_str().unwrap(), "--group-size", "1", "--threads", "2", "--force"])
+            .args(["--out", out.to_str().unwrap()])
     };
-    let out = imsim(&args(&plain).iter().map(String::as_str).collect::<Vec<_>>());
-    assert!(out.status.success(), "{}", stderr(&out));
-    let mut watched = args(&live);
+    run(&plain).ok();
     // The second replication of the second cell (sap-td), at full speed: its
     // group starts last, once the client is in.
-    watched.extend(["--live", "127.0.0.1:0", "--live-replication", "3"].map(String::from));
-    let got = run_watched(&watched.iter().map(String::as_str).collect::<Vec<_>>());
+    let got = run_watched(run(&live).args(["--live", "127.0.0.1:0", "--live-replication", "3"]));
     assert_same_run(&plain, &live);
     assert_eq!(got.schemas["/experiment/cells"], "imsim.ExperimentCells");
     let cells = &got.json["/experiment/cells"];
@@ -280,11 +293,8 @@ fn issue_25_a_watched_experiment_writes_the_files_of_an_unwatched_one() {
     }
     // The rows agree with what the cells said at the end.
     let rows = std::fs::read_to_string(live.join("replications.csv")).unwrap();
-    let header: Vec<&str> = rows.lines().next().unwrap().split(',').collect();
-    let ttc = header.iter().position(|h| *h == "trials_to_criterion").unwrap();
-    let reached = |cell: usize| {
-        rows.lines().skip(1 + 2 * cell).take(2).filter(|l| !l.split(',').nth(ttc).unwrap().is_empty()).count()
-    };
+    let ttc = column(&rows, "trials_to_criterion");
+    let reached = |cell: usize| ttc.iter().skip(2 * cell).take(2).filter(|v| !v.is_empty()).count();
     for (i, c) in last["cells"].as_array().unwrap().iter().enumerate() {
         assert_eq!(c["reached"].as_u64(), Some(reached(i) as u64), "{c}");
     }
@@ -300,11 +310,8 @@ fn issue_25_bad_live_options_are_one_line_and_touch_nothing() {
     let dir = scratch("issue-25-live-bad");
     let out = dir.join("out");
     let o = out.to_str().unwrap();
-    let run = |extra: &[&str]| {
-        let mut a = vec!["run", "--replications", "2", "--trials", "100", "--out", o];
-        a.extend(extra);
-        imsim(&a)
-    };
+    let run =
+        |extra: &[&str]| imsim(["run", "--replications", "2", "--trials", "100", "--out", o]).args(extra);
     let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let busy = format!("127.0.0.1:{}", taken.local_addr().unwrap().port());
     for (extra, says) in [
@@ -316,30 +323,15 @@ fn issue_25_bad_live_options_are_one_line_and_touch_nothing() {
         (&["--live", "127.0.0.1"], "expected HOST:PORT"),
         (&["--live-pace", "2"], "--live"),
     ] {
-        let got = run(extra);
-        let err = stderr(&got);
-        assert_eq!(got.status.code(), Some(2), "{extra:?}: {err}");
-        assert!(err.lines().count() == 1 && err.contains(says), "{extra:?}: {err}");
+        run(extra).refused(2, says);
         assert!(!out.exists(), "{extra:?}: nothing written");
     }
-    let file = dir.join("e.toml");
-    std::fs::write(&file, EXPERIMENT).unwrap();
-    let got = imsim(&[
-        "experiment",
-        file.to_str().unwrap(),
-        "--out",
-        o,
-        "--live",
-        "127.0.0.1:0",
-        "--live-replication",
-        "4",
-    ]);
-    let err = stderr(&got);
-    assert_eq!(got.status.code(), Some(2), "{err}");
-    assert!(err.contains("out of range: the experiment lists replications 0..4"), "{err}");
-    let got =
-        imsim(&["experiment", file.to_str().unwrap(), "--out", o, "--shard", "2/2", "--live", "127.0.0.1:0"]);
-    assert!(stderr(&got).contains("out of range: shard 2/2 runs replications 2..4"), "{}", stderr(&got));
+    let file = experiment_file(&dir, "e.toml", EXPERIMENT);
+    let experiment = |extra: &[&str]| imsim(["experiment", file.to_str().unwrap(), "--out", o]).args(extra);
+    experiment(&["--live", "127.0.0.1:0", "--live-replication", "4"])
+        .refused(2, "out of range: the experiment lists replications 0..4");
+    experiment(&["--shard", "2/2", "--live", "127.0.0.1:0"])
+        .refused(2, "out of range: shard 2/2 runs replications 2..4");
     assert!(!out.exists());
 }
 
@@ -376,7 +368,11 @@ fn issue_25_the_live_layout_shows_what_the_live_view_serves() {
             }
             "3D" => {
                 assert_eq!(config["topics"]["/arm/scene"]["visible"], true);
-                assert_eq!(config["followTf"], imsim::log::foxglove::FRAME);
+                // No frame named: Lichtblick draws in the only one the scenes
+                // use (`FRAME`), and a named frame or a grid in it logs
+                // "Frame world not found" until the first scene (issue 37).
+                assert!(config.get("followTf").is_none(), "{id}: followTf");
+                assert!(config["layers"]["grid"].get("frameId").is_none(), "{id}: grid frameId");
             }
             "RosOut" => assert_eq!(config["topicToRender"], "/events"),
             other => panic!("{id}: a {other} panel the test does not know"),

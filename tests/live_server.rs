@@ -5,7 +5,7 @@
 //! class is tried with several members (addresses, requests, origins,
 //! silent clients), and every watched run writes the files of an unwatched one.
 
-use crate::common::{assert_same_files, imsim, imsim_command, scratch, stderr};
+use crate::common::{Imsim, assert_same_files, imsim, scratch, send_signal, stderr};
 use std::io::{BufRead, BufReader};
 use std::net::TcpStream;
 use std::path::Path;
@@ -14,18 +14,16 @@ use std::time::{Duration, Instant};
 use tungstenite::client::IntoClientRequest;
 use tungstenite::{Message, WebSocket};
 
-/// `args` with `--out DIR` appended.
-fn with_out(args: &str, out: &Path) -> Vec<String> {
-    let mut a: Vec<String> = args.split_whitespace().map(String::from).collect();
-    a.extend(["--force".into(), "--out".into(), out.to_str().unwrap().into()]);
-    a
+/// `imsim` with `args` (words), then `--force --out DIR`.
+fn with_out(args: &str, out: &Path) -> Imsim {
+    imsim(args.split_whitespace()).args(["--force", "--out", out.to_str().unwrap()])
 }
 
 /// Starts `imsim args` and reads, from its stderr, the port its live view
 /// names; returns the child, the port and the thread that reads the rest
 /// of stderr (every line, the ones before the port's too).
-fn start_watched(args: &[String]) -> (Child, u16, std::thread::JoinHandle<Vec<String>>) {
-    let mut child = imsim_command().args(args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+fn start_watched(run: Imsim) -> (Child, u16, std::thread::JoinHandle<Vec<String>>) {
+    let mut child = run.spawn(Stdio::null());
     let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
     let mut seen = Vec::new();
     let port = loop {
@@ -104,47 +102,38 @@ fn issue_38_only_loopback_is_served_unless_asked_and_a_bad_host_is_said_to_be_th
     let dir = scratch("issue-38-live-addresses");
     let out = dir.join("out");
     let run = |extra: &[&str]| {
-        let mut a = vec!["run", "--replications", "1", "--trials", "200", "--out", out.to_str().unwrap()];
-        a.extend(extra);
-        a.push("--force");
-        imsim(&a)
+        imsim(["run", "--replications", "1", "--trials", "200", "--out", out.to_str().unwrap()])
+            .args(extra)
+            .args(["--force"])
     };
     // Not loopback: refused without --live-public, before anything is written.
     for addr in ["0.0.0.0:0", "[::]:0"] {
-        let got = run(&["--live", addr]);
-        let err = stderr(&got);
-        assert_eq!(got.status.code(), Some(2), "{addr}: {err}");
-        assert!(err.lines().count() == 1, "{addr}: {err}");
+        let err = run(&["--live", addr]).refused(2, "");
         // Where the system has no IPv6, `[::]` cannot be bound: a host error.
         assert!(err.contains("--live-public") || err.contains("the host [::]"), "{addr}: {err}");
         assert!(!out.exists(), "{addr}: nothing written");
     }
     // With it: a warning naming the address, and the run goes on.
-    let got = run(&["--live", "0.0.0.0:0", "--live-public"]);
-    let err = stderr(&got);
-    assert!(got.status.success(), "{err}");
+    let err = stderr(&run(&["--live", "0.0.0.0:0", "--live-public"]).ok());
     let warning = err.lines().find(|l| l.contains("warning")).unwrap_or_else(|| panic!("no warning: {err}"));
     assert!(warning.contains("0.0.0.0") && warning.contains("anyone who can reach"), "{warning}");
     // A host that cannot be served is said to be the host, never the port.
     for addr in ["example.invalid:0", "10.255.255.1:0", "[fe80::1]:0", "[]:0"] {
-        let got = run(&["--live", addr, "--live-public"]);
-        let err = stderr(&got);
-        assert_eq!(got.status.code(), Some(2), "{addr}: {err}");
-        assert!(err.lines().count() == 1 && err.contains("host"), "{addr}: {err}");
+        let err = run(&["--live", addr, "--live-public"]).refused(2, "host");
         assert!(!err.contains("choose another port"), "{addr}: {err}");
     }
     // A port that cannot be served is said to be the port.
     let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let busy = format!("127.0.0.1:{}", taken.local_addr().unwrap().port());
-    let err = stderr(&run(&["--live", &busy]));
-    assert!(err.contains("choose another port") && !err.contains("host"), "{err}");
+    let err = run(&["--live", &busy]).refused(2, "choose another port");
+    assert!(!err.contains("host"), "{err}");
     // The pace has stated bounds; a file after --live is said to go before it.
     for pace in ["5e-324", "0.001", "2000000"] {
-        let err = stderr(&run(&["--live", "127.0.0.1:0", "--live-pace", pace]));
-        assert!(err.contains("expected a number from 0.01") && err.contains("1000000"), "{pace}: {err}");
+        let err =
+            run(&["--live", "127.0.0.1:0", "--live-pace", pace]).refused(2, "expected a number from 0.01");
+        assert!(err.contains("1000000"), "{pace}: {err}");
     }
-    let got = imsim(&["experiment", "--live", "small.toml"]);
-    assert!(stderr(&got).contains("an experiment file goes before --live"), "{}", stderr(&got));
+    imsim(["experiment", "--live", "small.toml"]).refused(2, "an experiment file goes before --live");
 }
 
 /// Every kind of request a client of the protocol can make that is not a
@@ -179,11 +168,9 @@ fn issue_38_a_client_is_offered_no_capability_and_no_request_changes_the_run() {
     let dir = scratch("issue-38-live-requests");
     let (plain, live) = (dir.join("plain"), dir.join("live"));
     let args = "run --condition sap --replications 2 --trials 3000 --group-size 1 --threads 2 --log trials";
-    let out = imsim(&with_out(args, &plain).iter().map(String::as_str).collect::<Vec<_>>());
-    assert!(out.status.success(), "{}", stderr(&out));
-    let mut watched = with_out(args, &live);
-    watched.extend(["--live", "127.0.0.1:0", "--live-pace", "400"].map(String::from));
-    let (mut child, port, _) = start_watched(&watched);
+    with_out(args, &plain).ok();
+    let (mut child, port, _) =
+        start_watched(with_out(args, &live).args(["--live", "127.0.0.1:0", "--live-pace", "400"]));
     let mut socket = connect(port, None).expect("the handshake Lichtblick makes");
     let info = read_op(&mut socket, "serverInfo");
     assert_eq!(info["capabilities"], serde_json::json!([]), "{info}");
@@ -206,9 +193,13 @@ fn issue_38_a_client_is_offered_no_capability_and_no_request_changes_the_run() {
 fn issue_38_a_web_page_connects_only_from_an_origin_it_is_allowed() {
     let dir = scratch("issue-38-live-origin");
     let out = dir.join("out");
-    let mut args = with_out("run --replications 1 --trials 4000 --live-pace 100", &out);
-    args.extend(["--live", "127.0.0.1:0", "--live-origin", "https://viewer.example.org/"].map(String::from));
-    let (mut child, port, stderr) = start_watched(&args);
+    let args = with_out("run --replications 1 --trials 4000 --live-pace 100", &out).args([
+        "--live",
+        "127.0.0.1:0",
+        "--live-origin",
+        "https://viewer.example.org/",
+    ]);
+    let (mut child, port, stderr) = start_watched(args);
     for allowed in [
         None,
         Some("http://localhost:8080"),
@@ -228,8 +219,12 @@ fn issue_38_a_web_page_connects_only_from_an_origin_it_is_allowed() {
             other => panic!("{origin}: {:?}", other.map(|_| "accepted")),
         }
     }
+    // The server behind the gate listens where no browser can connect: a
+    // port of the Fetch standard's "bad port" list.
+    let inner: Vec<u16> = listening_ports(child.id()).into_iter().filter(|&p| p != port).collect();
     let _ = child.kill();
     let _ = child.wait();
+    assert!(inner.len() == 1 && FETCH_BAD_PORTS.contains(&inner[0]), "the process also listens on {inner:?}");
     // Each refused origin said once, with the option that allows it.
     let lines = stderr.join().unwrap();
     for origin in refused {
@@ -237,6 +232,35 @@ fn issue_38_a_web_page_connects_only_from_an_origin_it_is_allowed() {
         assert_eq!(said.len(), 1, "{origin}: {lines:?}");
         assert!(said[0].contains(&format!("--live-origin '{origin}'")), "{}", said[0]);
     }
+}
+
+/// The ports a browser never opens a connection to (the Fetch standard,
+/// "port blocking"; Chromium's `kRestrictedPorts`, Firefox's banned ports).
+const FETCH_BAD_PORTS: &[u16] = &[
+    1, 7, 9, 11, 13, 15, 17, 19, 20, 21, 22, 23, 25, 37, 42, 43, 53, 69, 77, 79, 87, 95, 101, 102, 103, 104,
+    109, 110, 111, 113, 115, 117, 119, 123, 135, 137, 139, 143, 161, 179, 389, 427, 465, 512, 513, 514, 515,
+    526, 530, 531, 532, 540, 548, 554, 556, 563, 587, 601, 636, 989, 990, 993, 995, 1719, 1720, 1723, 2049,
+    3659, 4045, 4190, 5060, 5061, 6000, 6566, 6665, 6666, 6667, 6668, 6669, 6679, 6697, 10080,
+];
+
+/// The TCP ports process `pid` listens on (Linux: its socket inodes among
+/// the listening sockets of `/proc/net/tcp` and `tcp6`).
+fn listening_ports(pid: u32) -> Vec<u16> {
+    let inodes: Vec<String> = std::fs::read_dir(format!("/proc/{pid}/fd"))
+        .unwrap()
+        .filter_map(|fd| std::fs::read_link(fd.ok()?.path()).ok())
+        .filter_map(|link| Some(link.to_str()?.strip_prefix("socket:[")?.strip_suffix(']')?.to_string()))
+        .collect();
+    let mut ports = Vec::new();
+    for table in ["/proc/net/tcp", "/proc/net/tcp6"] {
+        for line in std::fs::read_to_string(table).unwrap_or_default().lines().skip(1) {
+            let f: Vec<&str> = line.split_whitespace().collect();
+            if f.len() > 9 && f[3] == "0A" && inodes.iter().any(|i| i == f[9]) {
+                ports.push(u16::from_str_radix(f[1].rsplit(':').next().unwrap(), 16).unwrap());
+            }
+        }
+    }
+    ports
 }
 
 /// `clients` connect, subscribe to every channel and then never read:
@@ -251,12 +275,9 @@ fn silent_clients_hold_nothing(name: &str, clients: usize, interrupt: bool) {
         "run --replications 1 --trials {trials} --threads 1 --set evaluation.every=1 --set evaluation.trials=1"
     );
     if !interrupt {
-        let out = imsim(&with_out(&args, &plain).iter().map(String::as_str).collect::<Vec<_>>());
-        assert!(out.status.success(), "{}", stderr(&out));
+        with_out(&args, &plain).ok();
     }
-    let mut watched = with_out(&args, &live);
-    watched.extend(["--live", "127.0.0.1:0"].map(String::from));
-    let (mut child, port, _) = start_watched(&watched);
+    let (mut child, port, _) = start_watched(with_out(&args, &live).args(["--live", "127.0.0.1:0"]));
     let silent: Vec<WebSocket<TcpStream>> = (0..clients)
         .map(|_| {
             let mut socket = connect(port, None).unwrap();
@@ -267,7 +288,7 @@ fn silent_clients_hold_nothing(name: &str, clients: usize, interrupt: bool) {
         .collect();
     if interrupt {
         std::thread::sleep(Duration::from_secs(1));
-        std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+        send_signal(child.id(), "INT");
     }
     // The clients stay connected, unread, all the while.
     let code = wait_at_most(&mut child, Duration::from_secs(90));

@@ -8,49 +8,23 @@
 //! resume copies ended chunks and replays the open one); an experiment's
 //! logs (level summary) are one chunk each.
 
-use crate::common::{files_under, imsim, scratch, stderr};
+use crate::common::{
+    Imsim, assert_same_bytes, column, every_file, experiment_file, imsim, merge, scratch, send_signal, stderr,
+};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 const TRIALS: &str = "30000";
 
-fn ok(args: &[&str]) {
-    expect(args, Some(0));
-}
-
-fn halted(args: &[&str]) {
-    expect(args, Some(130));
-}
-
-fn expect(args: &[&str], code: Option<i32>) {
-    let out = imsim(args);
-    assert_eq!(out.status.code(), code, "{args:?}: {}", stderr(&out));
-}
-
-/// Every log under `dir/logs` by path relative to `dir`, with its bytes.
+/// Every log under `dir/logs`, by path relative to it, with its bytes.
 fn logs(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
-    files_under(&dir.join("logs"))
-        .into_iter()
-        .map(|p| (p.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&p).unwrap()))
-        .collect()
+    every_file(&dir.join("logs"))
 }
 
-/// `cmp` of every log of `got` with the same log of `reference`.
-fn assert_same_bytes(reference: &[(PathBuf, Vec<u8>)], got: &Path, how: &str) {
-    let got = logs(got);
-    let names = |l: &[(PathBuf, Vec<u8>)]| l.iter().map(|(p, _)| p.clone()).collect::<Vec<_>>();
-    assert_eq!(names(&got), names(reference), "{how}: the same logs");
-    for ((path, bytes), (_, want)) in got.iter().zip(reference) {
-        let first = bytes.iter().zip(want).position(|(a, b)| a != b);
-        assert!(
-            bytes == want,
-            "{how}: {} differs from the reference ({} bytes, reference {}; first difference at byte {first:?})",
-            path.display(),
-            bytes.len(),
-            want.len()
-        );
-    }
+/// Asserts that the logs of `got` are `reference`, byte for byte.
+fn assert_same_logs(reference: &[(PathBuf, Vec<u8>)], got: &Path, how: &str) {
+    assert_same_bytes(reference, &logs(got), how);
 }
 
 /// The chunk indexes of a finished log.
@@ -62,24 +36,21 @@ fn chunks(bytes: &[u8]) -> Vec<mcap::records::ChunkIndex> {
 /// them makes as many moves).
 fn most_moves(dir: &Path) -> u64 {
     let csv = std::fs::read_to_string(dir.join("replications.csv")).unwrap();
-    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    let col = header.iter().position(|h| *h == "moves").unwrap();
-    csv.lines().skip(1).map(|l| l.split(',').nth(col).unwrap().parse::<u64>().unwrap()).max().unwrap()
+    column(&csv, "moves").iter().map(|v| v.parse::<u64>().unwrap()).max().unwrap()
 }
 
 /// `imsim run` of 6 `sp` replications at `--log trials`, into `out`.
-fn run_args<'a>(out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
-    let mut args = vec!["run", "--condition", "sp", "--replications", "6", "--trials", TRIALS];
-    args.extend(["--log", "trials", "--force", "--out", out.to_str().unwrap()]);
-    args.extend(extra);
-    args
+fn run_into(out: &Path, extra: &[&str]) -> Imsim {
+    imsim(["run", "--condition", "sp", "--replications", "6", "--trials", TRIALS])
+        .args(["--log", "trials", "--force", "--out", out.to_str().unwrap()])
+        .args(extra)
 }
 
 #[test]
 fn issue_23_log_bytes_do_not_depend_on_groups_threads_shards_or_checkpoints() {
     let dir = scratch("issue-23-log-bytes-run");
     let reference = dir.join("reference");
-    ok(&run_args(&reference, &["--threads", "1", "--checkpoint-every", "0"]));
+    run_into(&reference, &["--threads", "1", "--checkpoint-every", "0"]).ok();
     let expected = logs(&reference);
     assert_eq!(expected.len(), 6);
     for (path, bytes) in &expected {
@@ -92,18 +63,18 @@ fn issue_23_log_bytes_do_not_depend_on_groups_threads_shards_or_checkpoints() {
         ("g64-t2-every-default", &["--threads", "2"]),
     ] {
         let out = dir.join(name);
-        ok(&run_args(&out, extra));
-        assert_same_bytes(&expected, &out, name);
+        run_into(&out, extra).ok();
+        assert_same_logs(&expected, &out, name);
     }
     // Each shard's logs are the whole run's.
     let sharded = dir.join("sharded");
     for k in ["1/2", "2/2"] {
         let out = sharded.join(k.replace('/', "-of-"));
-        ok(&run_args(&out, &["--shard", k, "--group-size", "2", "--checkpoint-every", "1000"]));
+        run_into(&out, &["--shard", k, "--group-size", "2", "--checkpoint-every", "1000"]).ok();
         let mine: Vec<_> = logs(&out).into_iter().map(|(p, _)| p).collect();
         assert_eq!(mine.len(), 3, "{k}");
         let part: Vec<_> = expected.iter().filter(|(p, _)| mine.contains(p)).cloned().collect();
-        assert_same_bytes(&part, &out, k);
+        assert_same_logs(&part, &out, k);
     }
     // Stopped twice mid-run (the open chunk of every log holds messages,
     // earlier chunks have ended), resumed at another thread count.
@@ -111,18 +82,18 @@ fn issue_23_log_bytes_do_not_depend_on_groups_threads_shards_or_checkpoints() {
     let out = dir.join("halted");
     let every = ["--group-size", "2", "--checkpoint-every", "1000"];
     let first = (moves * 2 / 5).to_string();
-    halted(&run_args(&out, &[&every[..], &["--threads", "2", "--halt-after", &first]].concat()));
+    run_into(&out, &every).args(["--threads", "2", "--halt-after", &first]).interrupted(130);
     let o = out.to_str().unwrap();
-    halted(&["resume", o, "--threads", "1", "--halt-after", &(moves / 5).to_string()]);
-    ok(&["resume", o, "--threads", "2"]);
-    assert_same_bytes(&expected, &out, "halted twice and resumed");
+    imsim(["resume", o, "--threads", "1", "--halt-after", &(moves / 5).to_string()]).interrupted(130);
+    imsim(["resume", o, "--threads", "2"]).ok();
+    assert_same_logs(&expected, &out, "halted twice and resumed");
 }
 
 #[test]
 fn issue_23_log_bytes_survive_kill_9_and_resume() {
     let dir = scratch("issue-23-log-bytes-kill");
     let reference = dir.join("reference");
-    ok(&run_args(&reference, &["--threads", "2"]));
+    run_into(&reference, &["--threads", "2"]).ok();
     let expected = logs(&reference);
     // Killed once the first replication's log has ended three chunks (so its
     // group's checkpoints count ended chunks and keep an open one), while
@@ -132,24 +103,18 @@ fn issue_23_log_bytes_survive_kill_9_and_resume() {
     let size = third.chunk_start_offset + third.chunk_length;
     let out = dir.join("killed");
     let extra = ["--group-size", "1", "--threads", "1", "--checkpoint-every", "1000"];
-    let child = Command::new(env!("CARGO_BIN_EXE_imsim"))
-        .args(run_args(&out, &extra))
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn imsim");
-    let (log, checkpoint) = (out.join(&first.0), out.join("checkpoint/group-00000.ckpt"));
+    let child = run_into(&out, &extra).spawn(Stdio::null());
+    let (log, checkpoint) = (out.join("logs").join(&first.0), out.join("checkpoint/group-00000.ckpt"));
     let start = Instant::now();
     while !(checkpoint.exists() && std::fs::metadata(&log).is_ok_and(|m| m.len() >= size)) {
         assert!(start.elapsed() < Duration::from_secs(120), "the run never got that far");
         std::thread::sleep(Duration::from_millis(1));
     }
-    let kill = format!("kill -KILL {}", child.id());
-    assert!(Command::new("sh").args(["-c", &kill]).status().unwrap().success());
+    send_signal(child.id(), "KILL");
     let ended = child.wait_with_output().unwrap();
     assert_eq!(ended.status.code(), None, "killed mid-run: {}", stderr(&ended));
-    ok(&["resume", out.to_str().unwrap(), "--threads", "2"]);
-    assert_same_bytes(&expected, &out, "killed and resumed");
+    imsim(["resume", out.to_str().unwrap(), "--threads", "2"]).ok();
+    assert_same_logs(&expected, &out, "killed and resumed");
 }
 
 /// 2 cells × 3 replications of 30,000 trials, logs at level summary.
@@ -159,15 +124,12 @@ const EXPERIMENT: &str = "seed = 11\ntrials = 30000\nreplications = 3\n\
 #[test]
 fn issue_23_experiment_log_bytes_do_not_depend_on_groups_shards_or_interruptions() {
     let dir = scratch("issue-23-log-bytes-experiment");
-    let file = dir.join("e.toml");
-    std::fs::write(&file, EXPERIMENT).unwrap();
-    let experiment = |out: &Path, extra: &[&str], code: i32| {
-        let mut args = vec!["experiment", file.to_str().unwrap(), "--force", "--out", out.to_str().unwrap()];
-        args.extend(extra);
-        expect(&args, Some(code));
+    let file = experiment_file(&dir, "e.toml", EXPERIMENT);
+    let experiment = |out: &Path, extra: &[&str]| {
+        imsim(["experiment", file.to_str().unwrap(), "--force", "--out", out.to_str().unwrap()]).args(extra)
     };
     let reference = dir.join("reference");
-    experiment(&reference, &["--threads", "1"], 0);
+    experiment(&reference, &["--threads", "1"]).ok();
     let expected = logs(&reference);
     assert_eq!(expected.len(), 6);
     for (name, extra) in [
@@ -175,8 +137,8 @@ fn issue_23_experiment_log_bytes_do_not_depend_on_groups_shards_or_interruptions
         ("g5-t1-every-default", &["--group-size", "5", "--threads", "1"]),
     ] {
         let out = dir.join(name);
-        experiment(&out, extra, 0);
-        assert_same_bytes(&expected, &out, name);
+        experiment(&out, extra).ok();
+        assert_same_logs(&expected, &out, name);
     }
     // Two shards (groups of 2, a checkpoint every 1,000 trials), merged.
     let parts: Vec<PathBuf> = ["1/2", "2/2"]
@@ -184,18 +146,18 @@ fn issue_23_experiment_log_bytes_do_not_depend_on_groups_shards_or_interruptions
         .map(|k| {
             let out = dir.join(format!("shard-{}", k.replace('/', "-of-")));
             let extra = ["--shard", k, "--group-size", "2", "--threads", "2", "--checkpoint-every", "1000"];
-            experiment(&out, &extra, 0);
+            experiment(&out, &extra).ok();
             out
         })
         .collect();
     let merged = dir.join("merged");
-    ok(&["merge", parts[0].to_str().unwrap(), parts[1].to_str().unwrap(), "--out", merged.to_str().unwrap()]);
-    assert_same_bytes(&expected, &merged, "two shards merged");
+    merge(&parts, &merged).ok();
+    assert_same_logs(&expected, &merged, "two shards merged");
     // Stopped mid-run, resumed.
     let out = dir.join("halted");
     let halt = (most_moves(&reference) / 2).to_string();
     let extra = ["--group-size", "2", "--threads", "2", "--checkpoint-every", "1000", "--halt-after", &halt];
-    experiment(&out, &extra, 130);
-    ok(&["resume", out.to_str().unwrap(), "--threads", "1"]);
-    assert_same_bytes(&expected, &out, "halted and resumed");
+    experiment(&out, &extra).interrupted(130);
+    imsim(["resume", out.to_str().unwrap(), "--threads", "1"]).ok();
+    assert_same_logs(&expected, &out, "halted and resumed");
 }

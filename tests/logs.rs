@@ -1,7 +1,7 @@
 //! MCAP logs (docs/model.md §8): schemas, exact read-back, determinism, `inspect`,
 //! and clear errors on files that are not complete imsim logs.
 
-use crate::common::{imsim, init, params_every, scratch, stderr};
+use crate::common::{imsim, init, params_every, scratch};
 use foxglove::Decode;
 use foxglove::messages::{JointStates, Log, SceneUpdate};
 use imsim::log::messages::trial_precision;
@@ -344,8 +344,7 @@ fn log_digests_at_threads(threads: u32) -> Vec<u64> {
     let args = ["run", "--condition", "sap-td", "--replications", &reps, "--trials", "200"];
     let more =
         ["--set", "evaluation.every=100", "--log", "steps", "--log-every", "40", "--threads", &t, "--out", d];
-    let out = imsim(&[&args[..], &more[..]].concat());
-    assert!(out.status.success(), "{}", stderr(&out));
+    imsim(args).args(more).ok();
     (0..(4 * imsim::runner::batch::CHUNK))
         .map(|k| read_log(&dir.join(format!("logs/sap-td/lr-0.05/rep-{k}.mcap"))).unwrap().digest)
         .collect()
@@ -376,22 +375,9 @@ fn inspect_agrees_with_run_on_trials_to_criterion() {
         object(1.1, 0.35, 0.05, "impossible"),
     ];
     std::fs::write(&config, toml.concat()).unwrap();
-    let out = imsim(&[
-        "run",
-        "--replications",
-        "8",
-        "--trials",
-        "3000",
-        "--config",
-        config.to_str().unwrap(),
-        "--set",
-        "evaluation.every=100",
-        "--set",
-        "evaluation.criterion=0.8",
-        "--out",
-        d,
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
+    imsim(["run", "--replications", "8", "--trials", "3000", "--config", config.to_str().unwrap()])
+        .args(["--set", "evaluation.every=100", "--set", "evaluation.criterion=0.8", "--out", d])
+        .ok();
     let results: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("results.json")).unwrap()).unwrap();
     let reps = results["replications"].as_array().unwrap();
@@ -403,9 +389,8 @@ fn inspect_agrees_with_run_on_trials_to_criterion() {
     for r in reps {
         let k = r["replication"].as_u64().unwrap();
         let file = dir.join(format!("logs/tp/lr-0.05/rep-{k}.mcap"));
-        let out = imsim(&["inspect", "--json", file.to_str().unwrap()]);
-        assert!(out.status.success(), "{}", stderr(&out));
-        let got: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let got: serde_json::Value =
+            serde_json::from_str(&imsim(["inspect", "--json", file.to_str().unwrap()]).stdout()).unwrap();
         assert_eq!(got["trials_to_criterion"], r["trials_to_criterion"], "replication {k}");
         assert_eq!(got["final_performance"], r["final_performance"], "replication {k}");
         assert_eq!(got["identity"]["seed"], r["seed"]);
@@ -413,8 +398,7 @@ fn inspect_agrees_with_run_on_trials_to_criterion() {
         reached += usize::from(!r["trials_to_criterion"].is_null());
     }
     assert!(reached > 0 && reached < reps.len(), "a mix of reached ({reached}) and not reached");
-    let out = imsim(&["inspect", dir.join("logs/tp/lr-0.05/rep-0.mcap").to_str().unwrap()]);
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = imsim(["inspect", dir.join("logs/tp/lr-0.05/rep-0.mcap").to_str().unwrap()]).stdout();
     let seed = reps[0]["seed"].to_string();
     for want in ["/eval", "imsim.Evaluation", "/events", "foxglove.Log", "trials to 95%", &seed] {
         assert!(text.contains(want), "{want:?} missing from:\n{text}");
@@ -485,11 +469,7 @@ fn bad_files_get_a_clear_one_line_error() {
     assert!(read_error(&dir.join("missing.mcap")).contains("missing.mcap: missing"));
 
     // Through the binary: exit code 2 and one line on stderr.
-    let out = imsim(&["inspect", foreign.to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(2));
-    let err = stderr(&out);
-    assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.starts_with("imsim: error: ") && err.contains("not written by imsim"), "{err}");
+    imsim(["inspect", foreign.to_str().unwrap()]).refused(2, "not written by imsim");
 }
 
 #[test]
@@ -545,13 +525,17 @@ fn the_foxglove_layout_plots_fields_the_logs_have() {
         .collect();
     // Lichtblick draws the first series on top: within a class the later
     // ones widen under it; the impossible tasks stay thin (issue 37: they
-    // drew a heavy band), each class in its own hue (`report::plot::CLASS_SHADES`).
+    // drew a heavy band), each class in its own hue (`report::colours::CLASS_SHADES`).
     assert!(widths[0] < widths[1] && widths[2] < widths[3], "easy, difficult thin to thick: {widths:?}");
     assert!(widths[4..].windows(2).all(|w| w[0] < w[1]), "tasks 4-7 thin to thick: {widths:?}");
     assert!(widths[4..].iter().all(|&w| w <= 2.5), "the impossible tasks thin: {widths:?}");
     assert_ne!(panels["3D!arm"]["layers"]["grid"]["color"], "#248eff", "not the default blue");
     assert_eq!(panels["3D!arm"]["topics"]["/arm/scene"]["visible"], true);
-    assert_eq!(panels["3D!arm"]["followTf"], imsim::log::foxglove::FRAME);
+    // No frame named: Lichtblick draws in the only one the scenes use
+    // (`FRAME`); a named frame (or a grid in it) logs "Frame world not found"
+    // until the first scene, a red "Show logs" dot (issue 37).
+    assert!(panels["3D!arm"].get("followTf").is_none());
+    assert!(panels["3D!arm"]["layers"]["grid"].get("frameId").is_none());
     // Every panel id in the layout tree has a config.
     let ids = crate::common::layout_panel_ids(&layout);
     assert_eq!(ids, panels.keys().cloned().collect::<Vec<_>>());

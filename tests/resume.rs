@@ -3,7 +3,10 @@
 //! resumed gives the results and decoded logs of the run that was never
 //! stopped, at any thread count.
 
-use crate::common::{imsim, log_digests, mixed, params_every, results, run, scratch, stderr};
+use crate::common::{
+    Imsim, assert_interrupted, assert_refused, column, experiment_file, imsim, log_digests, mixed,
+    params_every, results, run, scratch, send_signal, stderr,
+};
 use imsim::log::read_log;
 use imsim::runner::batch::{Batch, History};
 use imsim_systems::components::Model;
@@ -65,25 +68,21 @@ const RUN: [&str; 14] = [
     "--force",
 ];
 
-fn run_into(out: &Path, extra: &[&str]) -> std::process::Output {
-    let mut args: Vec<&str> = RUN.to_vec();
-    args.extend(["--out", out.to_str().unwrap()]);
-    args.extend(extra);
-    imsim(&args)
+/// [`RUN`] into `out`, with `extra` arguments.
+fn run_into(out: &Path, extra: &[&str]) -> Imsim {
+    imsim(RUN).args(["--out", out.to_str().unwrap()]).args(extra)
 }
 
-fn assert_interrupted(out: &std::process::Output, code: i32) {
-    let err = stderr(out);
-    assert_eq!(out.status.code(), Some(code), "{err}");
-    assert!(err.contains("imsim resume") && !err.contains("panicked"), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+/// [`RUN`] into `out` without its `--force`.
+fn run_unforced(out: &Path) -> Imsim {
+    imsim(&RUN[..RUN.len() - 1]).args(["--out", out.to_str().unwrap()])
 }
 
 #[test]
 fn a_run_interrupted_anywhere_resumes_to_the_same_results_and_logs() {
     let dir = scratch("resume-run");
     let reference = dir.join("reference");
-    assert!(run_into(&reference, &[]).status.success());
+    run_into(&reference, &[]).ok();
     let expected = results(&reference);
     assert!(!reference.join("checkpoint").exists(), "a finished run leaves no checkpoint");
 
@@ -92,24 +91,20 @@ fn a_run_interrupted_anywhere_resumes_to_the_same_results_and_logs() {
     for (i, stops) in [vec![1u64], vec![5003], vec![6000, 7777], vec![16_000]].into_iter().enumerate() {
         let out = dir.join(format!("stopped-{i}"));
         let halt = stops[0].to_string();
-        let first = run_into(&out, &["--halt-after", &halt, "--threads", "2"]);
-        assert_interrupted(&first, 130);
+        run_into(&out, &["--halt-after", &halt, "--threads", "2"]).interrupted(130);
         // Every log is a complete MCAP file after the interruption.
         assert!(!log_digests(&out).is_empty());
         let dir_arg = out.to_str().unwrap();
         for (k, stop) in stops.iter().enumerate().skip(1) {
             let threads = if k % 2 == 0 { "2" } else { "1" };
-            let again = imsim(&["resume", dir_arg, "--threads", threads, "--halt-after", &stop.to_string()]);
-            assert_interrupted(&again, 130);
+            imsim(["resume", dir_arg, "--threads", threads, "--halt-after", &stop.to_string()])
+                .interrupted(130);
         }
         let threads = if i % 2 == 0 { "1" } else { "2" };
-        let resumed = imsim(&["resume", dir_arg, "--threads", threads]);
-        assert!(resumed.status.success(), "{}", stderr(&resumed));
+        imsim(["resume", dir_arg, "--threads", threads]).ok();
         assert_eq!(results(&out), expected, "stopped at {stops:?}");
         assert!(!out.join("checkpoint").exists());
-        let none = imsim(&["resume", dir_arg]);
-        assert_eq!(none.status.code(), Some(2));
-        assert!(stderr(&none).contains("nothing to resume"), "{}", stderr(&none));
+        imsim(["resume", dir_arg]).refused(2, "nothing to resume");
     }
 }
 
@@ -117,21 +112,15 @@ fn a_run_interrupted_anywhere_resumes_to_the_same_results_and_logs() {
 fn a_started_run_is_not_overwritten_by_accident() {
     let dir = scratch("resume-refuse");
     let out = dir.join("run");
-    assert_interrupted(&run_into(&out, &["--halt-after", "100"]), 130);
-    let mut args: Vec<&str> = RUN[..RUN.len() - 1].to_vec();
-    args.extend(["--out", out.to_str().unwrap()]);
-    let again = imsim(&args);
-    assert_eq!(again.status.code(), Some(2));
-    assert!(stderr(&again).contains("holds an interrupted run"), "{}", stderr(&again));
+    run_into(&out, &["--halt-after", "100"]).interrupted(130);
+    run_unforced(&out).refused(2, "holds an interrupted run");
     // Damaged checkpoints are refused with the file's name.
     let group = out.join("checkpoint/group-00000.ckpt");
     let mut bytes = std::fs::read(&group).unwrap();
     let n = bytes.len();
     bytes[n - 3] ^= 0xff;
     std::fs::write(&group, &bytes).unwrap();
-    let damaged = imsim(&["resume", out.to_str().unwrap()]);
-    assert_eq!(damaged.status.code(), Some(2), "{}", stderr(&damaged));
-    assert!(stderr(&damaged).contains("group-00000.ckpt: damaged"), "{}", stderr(&damaged));
+    imsim(["resume", out.to_str().unwrap()]).refused(2, "group-00000.ckpt: damaged");
 }
 
 /// A small experiment with two cells sharing groups and two variants.
@@ -143,16 +132,14 @@ const EXPERIMENT: &str = "seed = 3\ntrials = 1500\nreplications = 3\npredictor_l
 #[test]
 fn an_interrupted_experiment_resumes_to_the_same_results() {
     let dir = scratch("resume-experiment");
-    let file = dir.join("e.toml");
-    std::fs::write(&file, EXPERIMENT).unwrap();
+    let file = experiment_file(&dir, "e.toml", EXPERIMENT);
     let experiment = |out: &Path, extra: &[&str]| {
-        let mut args = vec!["experiment", file.to_str().unwrap(), "--out", out.to_str().unwrap()];
-        args.extend(["--group-size", "4", "--checkpoint-every", "300"]);
-        args.extend(extra);
-        imsim(&args)
+        imsim(["experiment", file.to_str().unwrap(), "--out", out.to_str().unwrap()])
+            .args(["--group-size", "4", "--checkpoint-every", "300"])
+            .args(extra)
     };
     let reference = dir.join("reference");
-    assert!(experiment(&reference, &[]).status.success());
+    experiment(&reference, &[]).ok();
     let read = |d: &Path| {
         let mut all = Vec::new();
         for v in ["a", "b"] {
@@ -172,10 +159,7 @@ fn an_interrupted_experiment_resumes_to_the_same_results() {
     // first group stops, whichever thread runs what.
     let group_moves = |v: &str| -> Vec<u64> {
         let csv = std::fs::read_to_string(reference.join(v).join("replications.csv")).unwrap();
-        let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-        let col = header.iter().position(|h| *h == "moves").unwrap();
-        let moves: Vec<u64> =
-            csv.lines().skip(1).map(|l| l.split(',').nth(col).unwrap().parse().unwrap()).collect();
+        let moves: Vec<u64> = column(&csv, "moves").iter().map(|v| v.parse().unwrap()).collect();
         moves.chunks(4).map(|w| *w.iter().max().unwrap()).collect()
     };
     let first_stop = 2000;
@@ -186,25 +170,19 @@ fn an_interrupted_experiment_resumes_to_the_same_results() {
     let second_stop = ((need_a + b0) / 2).to_string();
 
     let out = dir.join("stopped");
-    assert_interrupted(&experiment(&out, &["--halt-after", &first_stop.to_string(), "--threads", "1"]), 130);
+    experiment(&out, &["--halt-after", &first_stop.to_string(), "--threads", "1"]).interrupted(130);
     let dir_arg = out.to_str().unwrap();
-    let again = imsim(&["resume", dir_arg, "--threads", "2", "--halt-after", &second_stop]);
-    assert_interrupted(&again, 130);
+    imsim(["resume", dir_arg, "--threads", "2", "--halt-after", &second_stop]).interrupted(130);
     assert!(out.join("a/cells.csv").exists() && !out.join("b/cells.csv").exists());
-    let done = imsim(&["resume", dir_arg]);
-    assert!(done.status.success(), "{}", stderr(&done));
+    imsim(["resume", dir_arg]).ok();
     assert_eq!(read(&out), expected);
 }
 
 /// A run long enough to be signalled while it runs (a few seconds).
 fn spawn_long(out: &Path) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_imsim"))
-        .args(["run", "--condition", "sap-td", "--replications", "4", "--trials", "60000", "--threads", "1"])
+    imsim(["run", "--condition", "sap-td", "--replications", "4", "--trials", "60000", "--threads", "1"])
         .args(["--group-size", "2", "--checkpoint-every", "1000", "--force", "--out", out.to_str().unwrap()])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn imsim")
+        .spawn(Stdio::null())
 }
 
 fn long_reference(dir: &Path) -> (String, Vec<(PathBuf, u64, u64)>) {
@@ -228,18 +206,15 @@ fn wait_for_checkpoint(out: &Path) {
 fn sigint_sigterm_and_kill_9_lose_nothing_that_resume_cannot_redo() {
     let dir = scratch("resume-signals");
     let expected = long_reference(&dir);
-    for (signal, code) in [("-INT", Some(130)), ("-TERM", Some(143)), ("-KILL", None)] {
-        let out = dir.join(format!("signal{signal}"));
+    for (signal, code) in [("INT", Some(130)), ("TERM", Some(143)), ("KILL", None)] {
+        let out = dir.join(format!("signal-{signal}"));
         let child = spawn_long(&out);
         wait_for_checkpoint(&out);
-        // The shell's builtin kill: no procps needed on a minimal machine.
-        let kill = format!("kill {signal} {}", child.id());
-        let sent = Command::new("sh").args(["-c", &kill]).status().unwrap();
-        assert!(sent.success());
+        send_signal(child.id(), signal);
         let ended = child.wait_with_output().unwrap();
         match code {
             Some(c) => {
-                assert_interrupted(&ended, c);
+                assert_interrupted(&ended, c, signal);
                 assert!(!log_digests(&out).is_empty(), "the logs are complete files");
             }
             None => {
@@ -253,9 +228,8 @@ fn sigint_sigterm_and_kill_9_lose_nothing_that_resume_cannot_redo() {
                 }
             }
         }
-        let resumed = imsim(&["resume", out.to_str().unwrap()]);
-        assert!(resumed.status.success(), "{signal}: {}", stderr(&resumed));
-        assert_eq!(results(&out), expected, "after kill {signal}");
+        imsim(["resume", out.to_str().unwrap()]).ok();
+        assert_eq!(results(&out), expected, "after kill -{signal}");
     }
 }
 
@@ -263,7 +237,7 @@ fn sigint_sigterm_and_kill_9_lose_nothing_that_resume_cannot_redo() {
 fn a_full_disk_is_one_line_naming_the_file_and_resume_finishes_the_run() {
     let dir = scratch("resume-disk-full");
     let reference = dir.join("reference");
-    assert!(run_into(&reference, &[]).status.success());
+    run_into(&reference, &[]).ok();
     let expected = results(&reference);
 
     // A log that cannot be written (/dev/full).
@@ -271,17 +245,10 @@ fn a_full_disk_is_one_line_naming_the_file_and_resume_finishes_the_run() {
     let log = out.join("logs/sap-td/lr-0.05/rep-5.mcap");
     std::fs::create_dir_all(log.parent().unwrap()).unwrap();
     std::os::unix::fs::symlink("/dev/full", &log).unwrap();
-    let mut args: Vec<&str> = RUN[..RUN.len() - 1].to_vec();
-    args.extend(["--out", out.to_str().unwrap()]);
-    let full = imsim(&args);
-    let err = stderr(&full);
-    assert_eq!(full.status.code(), Some(1), "{err}");
-    assert!(err.contains("rep-5.mcap") && err.contains("No space left on device"), "{err}");
-    assert!(err.contains("imsim resume") && !err.contains("panicked"), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    let err = run_unforced(&out).refused(1, "No space left on device");
+    assert!(err.contains("rep-5.mcap") && err.contains("imsim resume"), "{err}");
     std::fs::remove_file(&log).unwrap();
-    let resumed = imsim(&["resume", out.to_str().unwrap()]);
-    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    imsim(["resume", out.to_str().unwrap()]).ok();
     assert_eq!(results(&out), expected);
 
     // A file-size limit (ulimit -f, 512-byte blocks): whichever file hits it
@@ -292,11 +259,8 @@ fn a_full_disk_is_one_line_naming_the_file_and_resume_finishes_the_run() {
         cmd.push_str(&format!(" '{a}'"));
     }
     let limited = Command::new("sh").args(["-c", &cmd]).output().unwrap();
-    let err = stderr(&limited);
-    assert_eq!(limited.status.code(), Some(1), "{err}");
-    assert!(err.contains("File too large") && err.contains(out.to_str().unwrap()), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-    let resumed = imsim(&["resume", out.to_str().unwrap()]);
-    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    let err = assert_refused(&limited, 1, "File too large", "ulimit -f 100");
+    assert!(err.contains(out.to_str().unwrap()), "{err}");
+    imsim(["resume", out.to_str().unwrap()]).ok();
     assert_eq!(results(&out), expected);
 }

@@ -7,7 +7,7 @@
 //! interrupted, unless `--force`. The refusals of other commands' results
 //! stay as they were.
 
-use crate::common::{imsim, log_digests, scratch, stderr};
+use crate::common::{Imsim, every_file, experiment_file, imsim, log_digests, scratch};
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
@@ -20,61 +20,43 @@ const VARIANTS: &str = "seed = 5\ntrials = 1000\nreplications = 2\npredictor_lrs
     [[cells]]\ncondition = \"tp\"\n[[cells]]\ncondition = \"random\"\n\
     [[variants]]\nname = \"a\"\n[[variants]]\nname = \"b\"\nparams = { selector.tau = 0.05 }\n";
 
-fn write_file(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
-fn shard(file: &Path, out: &Path, k_n: &str, extra: &[&str]) -> std::process::Output {
-    let mut args = vec!["experiment", file.to_str().unwrap(), "--shard", k_n, "--out", out.to_str().unwrap()];
-    args.extend(["--group-size", "2"]);
-    if !extra.contains(&"--threads") {
-        args.extend(["--threads", "1"]);
-    }
-    args.extend(extra);
-    imsim(&args)
+/// `imsim experiment FILE --shard K_N --out OUT` in groups of 2 (on one
+/// thread unless `extra` says), `extra` after.
+fn shard(file: &Path, out: &Path, k_n: &str, extra: &[&str]) -> Imsim {
+    let run = imsim(["experiment", file.to_str().unwrap(), "--shard", k_n, "--out", out.to_str().unwrap()])
+        .args(["--group-size", "2"]);
+    let run = if extra.contains(&"--threads") { run } else { run.args(["--threads", "1"]) };
+    run.args(extra)
 }
 
 /// Every file under `dir` but the lock, with its bytes and modification time.
 fn state(dir: &Path) -> Vec<(PathBuf, Vec<u8>, SystemTime)> {
-    crate::common::files_under(dir)
+    every_file(dir)
         .into_iter()
-        .filter(|p| p.file_name().is_none_or(|n| n != imsim::outdir::lock::LOCK_FILE))
-        .map(|p| {
-            let modified = std::fs::metadata(&p).unwrap().modified().unwrap();
-            (p.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&p).unwrap(), modified)
-        })
+        .map(|(p, bytes)| (p.clone(), bytes, std::fs::metadata(dir.join(&p)).unwrap().modified().unwrap()))
         .collect()
 }
 
-/// Runs `args` against `dir`: exit code 2, one line containing `expected`,
-/// every file of `dir` as it was.
-fn refused(dir: &Path, expected: &str, run: impl FnOnce() -> std::process::Output) {
+/// Runs `run` against `dir`: refused (exit code 2, one line containing
+/// `expected`), every file of `dir` as it was.
+fn refused(dir: &Path, expected: &str, run: Imsim) {
     let before = state(dir);
-    let out = run();
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains(expected), "expected {expected:?} in: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    run.refused(2, expected);
     assert!(state(dir) == before, "a refusal leaves {} as it was", dir.display());
 }
 
 #[test]
 fn a_finished_shard_run_again_is_already_finished_and_untouched() {
     let dir = scratch("idempotent-finished");
-    let file = write_file(&dir, "v.toml", VARIANTS);
+    let file = experiment_file(&dir, "v.toml", VARIANTS);
     let out = dir.join("shard-2-of-3");
-    let first = shard(&file, &out, "2/3", &[]);
-    assert!(first.status.success(), "{}", stderr(&first));
+    shard(&file, &out, "2/3", &[]).ok();
     assert!(out.join("a/replications.csv").exists() && out.join("b/replications.csv").exists());
     let before = state(&out);
     // The same experiment however its path is spelled, on any thread count.
     let dotted = dir.join(".").join("v.toml");
     for (path, threads) in [(file.clone(), "1"), (dotted, "2")] {
-        let again = shard(&path, &out, "2/3", &["--threads", threads]);
-        assert_eq!(again.status.code(), Some(0), "{}", stderr(&again));
-        let said = String::from_utf8_lossy(&again.stdout);
+        let said = shard(&path, &out, "2/3", &["--threads", threads]).stdout();
         assert!(said.contains("shard 2/3 of this experiment is already finished"), "{said}");
         assert!(state(&out) == before, "an already finished shard is left as it was");
     }
@@ -83,71 +65,76 @@ fn a_finished_shard_run_again_is_already_finished_and_untouched() {
 #[test]
 fn a_shard_of_another_experiment_or_another_part_is_refused_untouched() {
     let dir = scratch("idempotent-refused");
-    let file = write_file(&dir, "p.toml", PLAIN);
+    let file = experiment_file(&dir, "p.toml", PLAIN);
     let out = dir.join("shard");
-    assert!(shard(&file, &out, "2/3", &[]).status.success());
+    shard(&file, &out, "2/3", &[]).ok();
     let other = "of another experiment (hash ";
     // Other overrides: the stale shard of an earlier submission with other IMSIM_ARGS.
-    refused(&out, other, || shard(&file, &out, "2/3", &["--trials", "1600"]));
-    refused(&out, other, || shard(&file, &out, "2/3", &["--seed", "8"]));
+    refused(&out, other, shard(&file, &out, "2/3", &["--trials", "1600"]));
+    refused(&out, other, shard(&file, &out, "2/3", &["--seed", "8"]));
     // The file edited.
-    let edited = write_file(&dir, "edited.toml", &PLAIN.replace("replications = 3", "replications = 4"));
-    refused(&out, other, || shard(&edited, &out, "2/3", &[]));
+    let edited = experiment_file(&dir, "edited.toml", &PLAIN.replace("replications = 3", "replications = 4"));
+    refused(&out, other, shard(&edited, &out, "2/3", &[]));
     // Another K/N of the same experiment.
-    refused(&out, "holds shard 2/3 of this experiment, not shard 1/3", || shard(&file, &out, "1/3", &[]));
-    refused(&out, "holds shard 2/3 of this experiment, not shard 2/4", || shard(&file, &out, "2/4", &[]));
+    refused(&out, "holds shard 2/3 of this experiment, not shard 1/3", shard(&file, &out, "1/3", &[]));
+    refused(&out, "holds shard 2/3 of this experiment, not shard 2/4", shard(&file, &out, "2/4", &[]));
     // `--force` replaces it.
-    let forced = shard(&file, &out, "2/3", &["--seed", "8", "--force"]);
-    assert!(forced.status.success(), "{}", stderr(&forced));
-    let again = shard(&file, &out, "2/3", &["--seed", "8"]);
-    assert!(String::from_utf8_lossy(&again.stdout).contains("already finished"));
+    shard(&file, &out, "2/3", &["--seed", "8", "--force"]).ok();
+    let again = shard(&file, &out, "2/3", &["--seed", "8"]).stdout();
+    assert!(again.contains("already finished"), "{again}");
 
     // Other commands' finished results are refused as before, both ways.
     let whole = dir.join("whole");
-    assert!(
-        imsim(&["experiment", file.to_str().unwrap(), "--out", whole.to_str().unwrap()]).status.success()
+    imsim(["experiment", file.to_str().unwrap(), "--out", whole.to_str().unwrap()]).ok();
+    refused(&whole, "already holds the results of", shard(&file, &whole, "1/3", &[]));
+    refused(
+        &out,
+        "already holds the results of `imsim experiment --shard`",
+        imsim(["experiment", file.to_str().unwrap(), "--out", out.to_str().unwrap()]),
     );
-    refused(&whole, "already holds the results of", || shard(&file, &whole, "1/3", &[]));
-    refused(&out, "already holds the results of `imsim experiment --shard`", || {
-        imsim(&["experiment", file.to_str().unwrap(), "--out", out.to_str().unwrap()])
-    });
-    refused(&out, "already holds the results of `imsim experiment --shard`", || {
-        imsim(&["run", "--trials", "100", "--replications", "1", "--out", out.to_str().unwrap()])
-    });
+    refused(
+        &out,
+        "already holds the results of `imsim experiment --shard`",
+        imsim(["run", "--trials", "100", "--replications", "1", "--out", out.to_str().unwrap()]),
+    );
 }
 
 #[test]
 fn an_interrupted_shard_run_again_resumes_and_nothing_else_touches_it() {
     let dir = scratch("idempotent-resume");
-    let file = write_file(&dir, "p.toml", PLAIN);
+    let file = experiment_file(&dir, "p.toml", PLAIN);
     let straight = dir.join("straight");
-    assert!(shard(&file, &straight, "2/2", &["--checkpoint-every", "200"]).status.success());
+    shard(&file, &straight, "2/2", &["--checkpoint-every", "200"]).ok();
 
     // Shard 2/2 (replications 1 and 2) stopped inside its run, as a
     // preempted or cancelled Slurm task is.
     let out = dir.join("stopped");
-    let halt = shard(&file, &out, "2/2", &["--checkpoint-every", "200", "--halt-after", "3000"]);
-    assert_eq!(halt.status.code(), Some(130), "{}", stderr(&halt));
+    shard(&file, &out, "2/2", &["--checkpoint-every", "200", "--halt-after", "3000"]).interrupted(130);
     // Another experiment or part is refused, its checkpoint untouched.
-    refused(&out, "holds an interrupted shard 2/2 of another experiment (hash ", || {
-        shard(&file, &out, "2/2", &["--seed", "9"])
-    });
-    refused(&out, "holds an interrupted shard 2/2 of this experiment, not shard 1/2", || {
-        shard(&file, &out, "1/2", &[])
-    });
-    refused(&out, "holds an interrupted run; continue it with `imsim resume", || {
-        imsim(&["experiment", file.to_str().unwrap(), "--out", out.to_str().unwrap()])
-    });
+    refused(
+        &out,
+        "holds an interrupted shard 2/2 of another experiment (hash ",
+        shard(&file, &out, "2/2", &["--seed", "9"]),
+    );
+    refused(
+        &out,
+        "holds an interrupted shard 2/2 of this experiment, not shard 1/2",
+        shard(&file, &out, "1/2", &[]),
+    );
+    refused(
+        &out,
+        "holds an interrupted run; continue it with `imsim resume",
+        imsim(["experiment", file.to_str().unwrap(), "--out", out.to_str().unwrap()]),
+    );
     // The same command again (from another spelling of the path) resumes it.
     let dotted = dir.join(".").join("p.toml");
-    let again = shard(&dotted, &out, "2/2", &["--checkpoint-every", "200"]);
-    assert!(again.status.success(), "{}", stderr(&again));
-    assert!(String::from_utf8_lossy(&again.stdout).contains("shard 2/2 was interrupted: resuming it"));
+    let again = shard(&dotted, &out, "2/2", &["--checkpoint-every", "200"]).stdout();
+    assert!(again.contains("shard 2/2 was interrupted: resuming it"), "{again}");
     assert!(!out.join("checkpoint").exists());
     let csv = |d: &Path| std::fs::read(d.join("replications.csv")).unwrap();
     assert!(csv(&out) == csv(&straight), "the resumed shard's rows are the straight run's");
     assert_eq!(log_digests(&out), log_digests(&straight));
     // And once more: finished.
-    let done = shard(&file, &out, "2/2", &[]);
-    assert!(String::from_utf8_lossy(&done.stdout).contains("already finished"), "{}", stderr(&done));
+    let done = shard(&file, &out, "2/2", &[]).stdout();
+    assert!(done.contains("already finished"), "{done}");
 }

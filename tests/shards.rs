@@ -4,8 +4,9 @@
 //! nothing; an interrupted shard resumes. (`.ci/cluster/slurm.sh` runs the
 //! same through a real Slurm job array.)
 
-use crate::common::{imsim, scratch, stderr};
-use imsim::log::read_log;
+use crate::common::{
+    Imsim, assert_same_files, every_file, experiment_file, imsim, log_digests, merge, scratch, stderr,
+};
 use std::path::{Path, PathBuf};
 
 /// 2 variants × (tp 2 + random 2 replications): 8 in the whole list.
@@ -17,50 +18,20 @@ const VARIANTS: &str = "seed = 5\ntrials = 1200\nreplications = 2\npredictor_lrs
 const PLAIN: &str =
     "seed = 7\ntrials = 1500\nreplications = 3\n[[cells]]\ncondition = \"sp\"\npredictor_lrs = [0.02]\n";
 
-fn write_file(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = imsim(args);
-    assert!(out.status.success(), "{args:?}: {}", stderr(&out));
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
-fn experiment(file: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
-    let mut args = vec!["experiment", file.to_str().unwrap(), "--out", out.to_str().unwrap()];
-    args.extend(["--group-size", "2", "--threads", "1"]);
-    args.extend(extra);
-    imsim(&args)
+/// `imsim experiment FILE --out OUT` in groups of 2 on one thread, `extra` after.
+fn experiment(file: &Path, out: &Path, extra: &[&str]) -> Imsim {
+    imsim(["experiment", file.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .args(["--group-size", "2", "--threads", "1"])
+        .args(extra)
 }
 
 fn shards(file: &Path, dir: &Path, n: u32) -> Vec<PathBuf> {
     (1..=n)
         .map(|k| {
             let out = dir.join(format!("shard-{k}-of-{n}"));
-            let run = experiment(file, &out, &["--shard", &format!("{k}/{n}")]);
-            assert!(run.status.success(), "{k}/{n}: {}", stderr(&run));
+            experiment(file, &out, &["--shard", &format!("{k}/{n}")]).ok();
             out
         })
-        .collect()
-}
-
-fn merge(shards: &[PathBuf], out: &Path) -> std::process::Output {
-    let mut args = vec!["merge"];
-    args.extend(shards.iter().map(|s| s.to_str().unwrap()));
-    args.extend(["--out", out.to_str().unwrap()]);
-    imsim(&args)
-}
-
-/// Every file under `dir`, by relative path, with its bytes; not the
-/// directory's lock file (it holds the last holder's pid, not a result).
-fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
-    crate::common::files_under(dir)
-        .into_iter()
-        .filter(|p| p.file_name().is_none_or(|n| n != imsim::outdir::lock::LOCK_FILE))
-        .map(|p| (p.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&p).unwrap()))
         .collect()
 }
 
@@ -71,10 +42,10 @@ fn names(files: &[(PathBuf, Vec<u8>)]) -> Vec<String> {
 #[test]
 fn shards_merge_into_the_one_machine_experiment_byte_for_byte() {
     let dir = scratch("cluster-merge");
-    let file = write_file(&dir, "v.toml", VARIANTS);
+    let file = experiment_file(&dir, "v.toml", VARIANTS);
     let whole = dir.join("whole");
-    assert!(experiment(&file, &whole, &[]).status.success());
-    let expected = files(&whole);
+    experiment(&file, &whole, &[]).ok();
+    let expected = every_file(&whole);
     assert!(
         names(&expected).contains(&"b/logs/random/lr-0/rep-1.mcap".to_string()),
         "{:?}",
@@ -93,39 +64,34 @@ fn shards_merge_into_the_one_machine_experiment_byte_for_byte() {
     assert!(!parts[1].join("a/logs/tp").exists(), "only the shard's own logs");
     // Given in any order.
     let merged = dir.join("merged");
-    let m = merge(&[parts[2].clone(), parts[0].clone(), parts[1].clone()], &merged);
-    assert!(m.status.success(), "{}", stderr(&m));
-    assert!(String::from_utf8_lossy(&m.stdout).contains("(logs: 8 hard-linked, 0 copied)"));
-    assert_eq!(names(&files(&merged)), names(&expected));
-    for ((path, got), (_, want)) in files(&merged).iter().zip(&expected) {
-        assert!(got == want, "{} differs from the one-machine run's", path.display());
-    }
+    let said = merge(&[parts[2].clone(), parts[0].clone(), parts[1].clone()], &merged).stdout();
+    assert!(said.contains("(logs: 8 hard-linked, 0 copied)"), "{said}");
+    assert_same_files(&whole, &merged, "merged from 3 parts");
 
     // One part, and 9 parts of 8 (the first empty): the same bytes.
     for n in [1, 9] {
         let parts = shards(&file, &dir.join(format!("by-{n}")), n);
         let out = dir.join(format!("merged-{n}"));
-        let m = merge(&parts, &out);
-        assert!(m.status.success(), "{n}: {}", stderr(&m));
-        assert!(files(&out) == expected, "merged from {n} parts");
+        merge(&parts, &out).ok();
+        assert_same_files(&whole, &out, &format!("merged from {n} parts"));
     }
 }
 
 /// A refused merge: exit code 2, one line containing `expected`, nothing written.
 fn refused(shards: &[PathBuf], out: &Path, expected: &str) {
-    let before = out.exists().then(|| files(out));
-    let m = merge(shards, out);
-    let err = stderr(&m);
-    assert_eq!(m.status.code(), Some(2), "{err}");
-    assert!(err.contains(expected), "expected {expected:?} in: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-    assert!(out.exists().then(|| files(out)) == before, "a refused merge writes nothing ({})", out.display());
+    let before = out.exists().then(|| every_file(out));
+    merge(shards, out).refused(2, expected);
+    assert!(
+        out.exists().then(|| every_file(out)) == before,
+        "a refused merge writes nothing ({})",
+        out.display()
+    );
 }
 
 #[test]
 fn merge_refuses_shards_that_are_not_one_whole_experiment() {
     let dir = scratch("cluster-refusals");
-    let file = write_file(&dir, "p.toml", PLAIN);
+    let file = experiment_file(&dir, "p.toml", PLAIN);
     let parts = shards(&file, &dir.join("parts"), 3);
     let out = dir.join("out");
     let (p1, p2, p3) = (parts[0].clone(), parts[1].clone(), parts[2].clone());
@@ -136,15 +102,19 @@ fn merge_refuses_shards_that_are_not_one_whole_experiment() {
     refused(&[p1.clone(), p2.clone(), p2.clone(), p3.clone()], &out, "are in both shard 2/3");
     // A shard of the same file under another seed is another experiment.
     let other = dir.join("other");
-    assert!(experiment(&file, &other, &["--shard", "2/3", "--seed", "8"]).status.success());
+    experiment(&file, &other, &["--shard", "2/3", "--seed", "8"]).ok();
     refused(&[p1.clone(), other.clone(), p3.clone()], &out, "is a shard of another experiment");
     // Not shards: an empty directory, a finished experiment, merge's own output.
     let empty = dir.join("empty");
     std::fs::create_dir_all(&empty).unwrap();
     refused(&[empty], &out, "is not a shard directory (no shard.json)");
     let merged = dir.join("merged");
-    assert!(merge(&parts, &merged).status.success());
-    refused(std::slice::from_ref(&merged), &out, "holds a finished experiment");
+    merge(&parts, &merged).ok();
+    refused(
+        std::slice::from_ref(&merged),
+        &out,
+        "holds the finished results of `imsim experiment` or `imsim merge`, not a shard",
+    );
     refused(&[p1.clone(), p2.clone()], &p3, "is a shard directory: give the merged experiment another");
     // Another imsim version.
     let manifest = p2.join("shard.json");
@@ -165,35 +135,26 @@ fn merge_refuses_shards_that_are_not_one_whole_experiment() {
     );
 }
 
-/// Every log under `dir/logs` with its decoded message digest.
-fn log_digests(dir: &Path) -> Vec<(String, u64)> {
-    files(dir)
-        .into_iter()
-        .filter(|(p, _)| p.extension().is_some_and(|e| e == "mcap"))
-        .map(|(p, _)| (p.display().to_string(), read_log(&dir.join(&p)).unwrap().digest))
-        .collect()
-}
-
 #[test]
 fn an_interrupted_shard_resumes_and_merges_to_the_same_results() {
     let dir = scratch("cluster-resume");
-    let file = write_file(&dir, "p.toml", PLAIN);
+    let file = experiment_file(&dir, "p.toml", PLAIN);
     let whole = dir.join("whole");
-    assert!(experiment(&file, &whole, &[]).status.success());
+    experiment(&file, &whole, &[]).ok();
     let parts = shards(&file, &dir.join("parts"), 2);
     // Shard 2/2 (replications 1 and 2) stopped inside its run, as a
     // preempted Slurm task is.
     let stopped = dir.join("stopped");
     let halt =
-        experiment(&file, &stopped, &["--shard", "2/2", "--checkpoint-every", "200", "--halt-after", "3000"]);
-    assert_eq!(halt.status.code(), Some(130), "{}", stderr(&halt));
-    assert!(stderr(&halt).contains(&format!("imsim resume {}", stopped.display())));
+        experiment(&file, &stopped, &["--shard", "2/2", "--checkpoint-every", "200", "--halt-after", "3000"])
+            .interrupted(130);
+    let err = stderr(&halt);
+    assert!(err.contains(&format!("imsim resume {}", stopped.display())), "{err}");
     let out = dir.join("out");
     refused(&[parts[0].clone(), stopped.clone()], &out, "unfinished: shard 2/2");
     // (The same command again would resume it too: shard_rerun.rs.)
-    ok(&["resume", stopped.to_str().unwrap()]);
-    let m = merge(&[parts[0].clone(), stopped], &out);
-    assert!(m.status.success(), "{}", stderr(&m));
+    imsim(["resume", stopped.to_str().unwrap()]).ok();
+    merge(&[parts[0].clone(), stopped], &out).ok();
     for f in ["replications.csv", "cells.csv", "experiment.json", "fig3.png", "fig4-5-sp.png"] {
         assert!(std::fs::read(out.join(f)).unwrap() == std::fs::read(whole.join(f)).unwrap(), "{f}");
     }

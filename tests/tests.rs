@@ -8,9 +8,16 @@
 // Helpers: the command under test, scratch directories, small runs.
 mod common;
 
-// The code itself: the layer order of `src/`, no import circle, no file
-// over 600 lines, `unsafe` only where allowed, the README's map.
+// The code itself: the layer order of `src/`, no import circle, the
+// README's map (`architecture`); no file over 600 lines, `unsafe` only
+// where allowed, stderr written by `console/` alone (`source_rules`).
 mod architecture;
+mod source_rules;
+
+// The documents' tables and numbers that copy the code (docs/tables.md's
+// columns, docs/logs.md's channels, docs/model.md's defaults, the constants
+// the prose names), read and held to it.
+mod docs;
 
 // The model's bits: a replication depends on its seed and parameters
 // alone (threads, batches, grouping); the pinned digests; the schedule's
@@ -19,9 +26,10 @@ mod determinism;
 mod golden;
 mod schedule;
 
-// The command line: parsing, exit codes, its messages, and every broken
-// config, experiment file and checkpoint manifest of `bad-inputs/`
-// refused in one line.
+// The command line: parsing, exit codes, its messages; every broken
+// config and experiment file of `bad-inputs/`, a bad `IMSIM_ISA` and huge
+// values refused in one line (`bad_inputs`); the nearest option to a
+// mistyped one (`command_line`).
 mod bad_inputs;
 mod cli;
 mod command_line;
@@ -44,12 +52,16 @@ mod log_bytes;
 mod logs;
 mod viewer_logs;
 
-// Hostile input and hostile conditions: closed stdout, a second process,
-// damaged logs, tampered manifests, names that would leave `--out`
-// (`reliability`); what may write near a job's files (`job_files`); two
-// signals at once (`signals`); one command's finished results never
-// overwritten by another's, `--force`, and what merge refuses (`refusals`).
+// Hostile conditions, one module per thing guarded: what a command may
+// do to an output directory (one process at a time, finished results
+// never overwritten without `--force`, names that stay inside:
+// `output_directory`); damaged, tampered or foreign files, refused in one
+// line (`damaged_files`); what may write near a job's files (`job_files`);
+// closed, full and piped standard streams (`standard_streams`); two or
+// three signals at once (`signals`). A new hostile case goes with what it
+// guards; a full disk and kill -9 are in `resume`.
+mod damaged_files;
 mod job_files;
-mod refusals;
-mod reliability;
+mod output_directory;
 mod signals;
+mod standard_streams;

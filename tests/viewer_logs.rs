@@ -3,7 +3,7 @@
 //! can take the recording's start from, and `inspect` refuses one that has not.
 //! The browser test itself is `tests/viewer/run.sh` (run by `.ci/run`).
 
-use crate::common::{imsim, scratch, stderr};
+use crate::common::{Imsim, files_under, imsim, scratch};
 use imsim::log::mcap_chunks::mcap_chunk_problem;
 use imsim::log::sim_time;
 use mcap::records::{ChunkIndex, MessageHeader};
@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 /// Every `.mcap` file under `dir`, sorted.
 fn logs_under(dir: &Path) -> Vec<PathBuf> {
-    let mut files = crate::common::files_under(dir);
+    let mut files = files_under(dir);
     files.retain(|p| p.extension().is_some_and(|e| e == "mcap"));
     files
 }
@@ -36,33 +36,24 @@ fn assert_viewer_ready(path: &Path) {
     assert_eq!(start, stats.message_start_time, "{}: chunk start vs Statistics", path.display());
     assert_eq!(end, stats.message_end_time, "{}: chunk end vs Statistics", path.display());
     assert_eq!(start, sim_time(0), "{}: the run-start event opens the log", path.display());
-    let out = imsim(&["inspect", path.to_str().unwrap()]);
-    assert!(out.status.success(), "{}: {}", path.display(), stderr(&out));
+    imsim(["inspect", path.to_str().unwrap()]).ok();
 }
 
-fn run(out: &Path, level: &str, extra: &[&str]) -> std::process::Output {
-    let mut args = vec![
-        "run",
-        "--condition",
-        "tp",
-        "--replications",
-        "2",
-        "--group-size",
-        "1",
-        "--trials",
-        "3000",
-        "--log",
-        level,
-        "--log-every",
-        "200",
-        "--checkpoint-every",
-        "500",
-        "--force",
-        "--out",
-        out.to_str().unwrap(),
-    ];
-    args.extend(extra);
-    imsim(&args)
+/// 2 `tp` replications of 3,000 trials in groups of 1, logged at `level`
+/// (every 200th trial at `steps`), a checkpoint every 500, into `out`.
+fn run(out: &Path, level: &str, extra: &[&str]) -> Imsim {
+    imsim("run --condition tp --replications 2 --group-size 1 --trials 3000 --log".split(' '))
+        .args([
+            level,
+            "--log-every",
+            "200",
+            "--checkpoint-every",
+            "500",
+            "--force",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args(extra)
 }
 
 #[test]
@@ -70,8 +61,7 @@ fn issue_13_every_chunk_holds_messages_at_every_level_interrupted_and_resumed() 
     let dir = scratch("issue-13-levels");
     for level in ["summary", "trials", "steps"] {
         let out = dir.join(level);
-        let done = run(&out, level, &[]);
-        assert!(done.status.success(), "{level}: {}", stderr(&done));
+        run(&out, level, &[]).ok();
         let logs = logs_under(&out);
         assert_eq!(logs.len(), 2, "{level}");
         logs.iter().for_each(|p| assert_viewer_ready(p));
@@ -82,13 +72,11 @@ fn issue_13_every_chunk_holds_messages_at_every_level_interrupted_and_resumed() 
     // (the second worker was slower to begin) has no log until the resume.
     for halt in ["1", "17000"] {
         let out = dir.join(format!("halted-{halt}"));
-        let stopped = run(&out, "steps", &["--halt-after", halt]);
-        assert_eq!(stopped.status.code(), Some(130), "{}", stderr(&stopped));
+        run(&out, "steps", &["--halt-after", halt]).interrupted(130);
         let logs = logs_under(&out);
         assert!(!logs.is_empty() && logs.len() <= 2, "{logs:?}");
         logs.iter().for_each(|p| assert_viewer_ready(p));
-        let resumed = imsim(&["resume", out.to_str().unwrap()]);
-        assert!(resumed.status.success(), "{}", stderr(&resumed));
+        imsim(["resume", out.to_str().unwrap()]).ok();
         let all = logs_under(&out);
         assert_eq!(all.len(), 2);
         assert!(logs.iter().all(|p| all.contains(p)), "the halted run's logs are kept");
@@ -130,7 +118,7 @@ fn with_empty_first_chunk(good: &Path, bad: &Path) {
 fn issue_13_inspect_reports_a_log_whose_chunks_start_before_its_first_message() {
     let dir = scratch("issue-13-inspect");
     let out = dir.join("run");
-    assert!(run(&out, "summary", &[]).status.success());
+    run(&out, "summary", &[]).ok();
     let good = out.join("logs/tp/lr-0.05/rep-0.mcap");
     let bad = dir.join("empty-chunk.mcap");
     with_empty_first_chunk(&good, &bad);
@@ -139,11 +127,7 @@ fn issue_13_inspect_reports_a_log_whose_chunks_start_before_its_first_message() 
     let chunks = mcap::Summary::read(&std::fs::read(&bad).unwrap()).unwrap().unwrap().chunk_indexes;
     assert_eq!(chunks[0].message_start_time, 0, "the rewrite has the old empty chunk");
 
-    let o = imsim(&["inspect", bad.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = stderr(&o);
-    assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.starts_with("imsim: error: ") && err.contains("empty-chunk.mcap"), "{err}");
+    let err = imsim(["inspect", bad.to_str().unwrap()]).refused(2, "empty-chunk.mcap");
     assert!(err.contains("chunk 0 of") && err.contains("holds no message") && err.contains("1970"), "{err}");
 
     // A chunk with messages whose index starts before the first message.

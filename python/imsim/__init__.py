@@ -16,6 +16,7 @@ import json
 import os
 import sys
 import tempfile
+import warnings
 from pathlib import Path
 from typing import Any, Callable, Mapping, Optional, Sequence, Union
 
@@ -26,6 +27,7 @@ __all__ = [
     "OutputError",
     "CheckError",
     "Interrupted",
+    "ImsimWarning",
     "Table",
     "Result",
     "run",
@@ -72,6 +74,21 @@ class Interrupted(Error, KeyboardInterrupt):
     A `KeyboardInterrupt` too (exit code 130)."""
 
     exit_code = 130
+
+
+class ImsimWarning(UserWarning):
+    """A warning of imsim (what the CLI prints as `imsim: warning: ...`):
+    the job went on. Notes (what the CLI prints as `imsim: ...`) go to the
+    `imsim` logger of `logging`, at INFO."""
+
+
+def _warn(message: str) -> None:
+    """Warns `message` (from the native module) as an `ImsimWarning`, at
+    the first caller outside this package."""
+    level, frame = 2, sys._getframe(1)
+    while frame is not None and frame.f_globals.get("__name__", "").split(".")[0] == "imsim":
+        level, frame = level + 1, frame.f_back
+    warnings.warn(message, ImsimWarning, stacklevel=level)
 
 
 from . import _imsim  # noqa: E402  (the exceptions above are what it raises)
@@ -186,7 +203,9 @@ class Result:
     @property
     def cells(self) -> Optional[Table]:
         """`cells.csv` (`variants.csv` with variants): one row per cell of
-        an experiment; `None` for a run, which writes no cells file."""
+        an experiment. A run writes no cells file: its one cell, as the
+        `cells.csv` of an experiment of that cell with the run's seed would
+        hold it. `None` for one shard of a job (its cells are the merge's)."""
         return self._table("cells")
 
     @property

@@ -28,7 +28,7 @@ def replications(dir: str) -> _ArrowTable:
     """`replications.csv` of the job in `dir`."""
 
 def cells(dir: str) -> Optional[_ArrowTable]:
-    """`cells.csv` (or `variants.csv`) of the experiment in `dir`."""
+    """`cells.csv` (or `variants.csv`) of the experiment in `dir`; a run's one cell."""
 
 def evaluations(dir: str) -> _ArrowTable:
     """The evaluations table of the finished job in `dir`."""

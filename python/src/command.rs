@@ -12,9 +12,15 @@
 //! Progress: with a Python callback, the job's progress feed tells an
 //! [`Observed`] (`progress::observe_with`), and the waiting thread hands the
 //! latest status to the callback, with the GIL, at most every [`POLL`].
+//!
+//! Warnings: the library's lines for a person (`console::notice`) are
+//! routed to a queue for the length of the call, and the waiting thread
+//! hands them to Python with the GIL: a warning to `warnings.warn` as an
+//! `imsim.ImsimWarning`, a note to the `imsim` logger (`logging`).
 
 use crate::errors;
 use clap::Parser;
+use imsim::console::notice::{self, Kind};
 use imsim::console::progress::{self, Observer, Status};
 use imsim::error::Error;
 use imsim::runner::interrupt;
@@ -69,6 +75,34 @@ impl Observer for Observed {
     fn finish(&self, status: &Status) {
         self.tell(status, true);
     }
+}
+
+/// The lines the job told, in order, for the waiting thread.
+type Told = Mutex<Vec<(Kind, String)>>;
+
+/// Hands the lines the job told since the last call to Python: a warning
+/// to `warnings.warn` (`imsim._warn`: category `imsim.ImsimWarning`, and
+/// the caller's line outside the package), a note or an error to
+/// `logging.getLogger("imsim")`. An error here (`-W error` turns a
+/// warning into one) is the call's, as a progress callback's is.
+fn deliver_told(py: Python<'_>, told: &Told) -> PyResult<()> {
+    let lines = match told.lock() {
+        Ok(mut t) if !t.is_empty() => std::mem::take(&mut *t),
+        _ => return Ok(()),
+    };
+    for (kind, line) in lines {
+        match kind {
+            Kind::Warning => {
+                py.import("imsim")?.call_method1("_warn", (line,))?;
+            }
+            Kind::Note | Kind::Error => {
+                let logger = py.import("logging")?.call_method1("getLogger", ("imsim",))?;
+                let method = if kind == Kind::Note { "info" } else { "error" };
+                logger.call_method1(method, (line,))?;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Calls `callback` with the job's latest progress when it is news.
@@ -126,9 +160,19 @@ pub fn main(py: Python<'_>, argv: Vec<String>, progress: Option<Bound<'_, PyAny>
             Arc::new(Observed { label: label.to_string(), latest: slot.clone() }) as Arc<dyn Observer>
         })));
     }
-    let ran = wait(py, cli, progress.as_ref(), &latest);
+    let told = Arc::new(Told::default());
+    let into = told.clone();
+    notice::route(Some(Arc::new(move |kind, line: &str| {
+        if let Ok(mut t) = into.lock() {
+            t.push((kind, line.to_string()));
+        }
+    })));
+    let ran = wait(py, cli, progress.as_ref(), &latest, &told);
     progress::observe_with(None);
-    ran
+    notice::route(None);
+    // What was told before an error is handed over too; the error wins.
+    let handed = deliver_told(py, &told);
+    ran.and(handed)
 }
 
 /// Runs the job on its own thread and waits for it (see the module docs).
@@ -137,6 +181,7 @@ fn wait(
     cli: imsim::cli::Cli,
     progress: Option<&Bound<'_, PyAny>>,
     latest: &Mutex<Latest>,
+    told: &Told,
 ) -> PyResult<()> {
     let (tx, mut rx) = mpsc::channel();
     let worker = std::thread::Builder::new()
@@ -162,6 +207,7 @@ fn wait(
             (Some(callback), None) => deliver(py, latest, &mut seen, callback),
             _ => Ok(()),
         };
+        let news = news.and_then(|()| if pending.is_none() { deliver_told(py, told) } else { Ok(()) });
         if pending.is_none()
             && let Err(e) = news.and_then(|()| py.check_signals())
         {

@@ -10,6 +10,7 @@ use arrow_array::{ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray, 
 use arrow_schema::{DataType, Field, Schema, SchemaRef};
 use imsim::error::{Error, Result};
 use imsim::outdir::layout::{CELLS_CSV, REPLICATIONS_CSV, VARIANTS_CSV, variant_dirs};
+use imsim::report::cells as run_cells;
 use imsim::table::rows::Rows;
 use imsim::table::{COLUMNS, source};
 use parquet::data_type::ByteArray;
@@ -28,13 +29,26 @@ pub fn replications(py: Python<'_>, dir: PathBuf) -> PyResult<PyTable> {
 }
 
 /// `cells.csv` of the experiment in `dir` (`variants.csv` for one with
-/// variants); `None` for a run's directory, which has no cells file.
+/// variants); for a finished run, which writes no cells file, its one cell
+/// as `cells.csv` would hold it (`report::cells::of_run`); `None` for
+/// anything else (a shard).
 #[pyfunction]
 pub fn cells(py: Python<'_>, dir: PathBuf) -> PyResult<Option<PyTable>> {
     let file = [VARIANTS_CSV, CELLS_CSV].into_iter().map(|f| dir.join(f)).find(|p| p.exists());
-    let Some(file) = file else { return Ok(None) };
-    let batch = py.detach(|| guard(|| csv::read(&file, None)));
-    table(py, batch).map(Some)
+    let batch = py.detach(|| {
+        guard(|| match &file {
+            Some(file) => csv::read(file, None).map(Some),
+            None => match run_cells::of_run(&dir)? {
+                Some(cell) => csv::read(&dir.join(CELLS_CSV), Some(&run_cells::cells_csv(&[cell]))).map(Some),
+                None => Ok(None),
+            },
+        })
+    });
+    match batch {
+        Ok(Some(b)) => table(py, Ok(b)).map(Some),
+        Ok(None) => Ok(None),
+        Err(e) => Err(errors::raise(py, &e)),
+    }
 }
 
 /// The evaluations table of the finished job in `dir`: the rows

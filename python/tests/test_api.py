@@ -98,7 +98,13 @@ def assert_table_is_csv(table: imsim.Table, path: Path, variant: str | None = No
 def test_the_tables_are_the_files(tmp_path: Path):
     r = imsim.run("sap-td", replications=3, trials=800, seed=5, out=tmp_path / "run")
     assert_table_is_csv(r.replications, r.out / "replications.csv")
-    assert r.cells is None
+    # A run writes no cells file: its .cells is its one cell, as the cells.csv
+    # of an experiment of that one cell with the run's seed has it.
+    one = f"seed = 5\npredictor_lrs = [0.05]\n[[cells]]\ncondition = \"sap-td\"\nreplications = 3\ntrials = 800\n"
+    e = imsim.experiment(one, out=tmp_path / "one-cell")
+    assert not (r.out / "cells.csv").exists() and r.cells is not None
+    assert_table_is_csv(r.cells, e.out / "cells.csv")
+    assert_table_is_csv(e.replications, r.out / "replications.csv")
     import pyarrow.parquet as pq
 
     assert pa.table(r.evaluations).equals(pq.read_table(r.out / "evaluations.parquet"))

@@ -3,6 +3,7 @@ CLI's one-line message; never a PanicException."""
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import imsim
@@ -73,3 +74,23 @@ def test_the_classes_form_one_hierarchy():
     for cls in (imsim.InputError, imsim.OutputError, imsim.CheckError, imsim.Interrupted):
         assert issubclass(cls, imsim.Error)
     assert issubclass(imsim.Interrupted, KeyboardInterrupt)
+
+
+def test_a_warning_is_a_python_warning_with_the_clis_line(tmp_path: Path, cli: Path, capfd: pytest.CaptureFixture[str]):
+    # --force keeps what imsim does not write, and says so: the CLI on
+    # stderr, the package through `warnings`, at the caller's line.
+    for out in (tmp_path / "py", tmp_path / "cli"):
+        out.mkdir()
+        (out / "notes.txt").write_text("mine")
+    capfd.readouterr()
+    with pytest.warns(imsim.ImsimWarning, match="--force left what imsim does not write") as caught:
+        imsim.run("tp", replications=1, trials=50, out=tmp_path / "py", force=True)
+    assert [w.filename for w in caught] == [__file__]
+    assert capfd.readouterr().err == "", "nothing on stderr from the package"
+    done = run_cli(cli, "run", "--replications", "1", "--trials", "50", "--out", str(tmp_path / "cli"), "--force")
+    line = next(l for l in done.stderr.splitlines() if "warning" in l)
+    assert line == "imsim: warning: " + str(caught[0].message).replace(str(tmp_path / "py"), str(tmp_path / "cli"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", imsim.ImsimWarning)
+        with pytest.raises(imsim.ImsimWarning):
+            imsim.run("tp", replications=1, trials=50, out=tmp_path / "py", force=True)

@@ -5,7 +5,7 @@ use crate::cli::ExperimentArgs;
 use crate::error::Result;
 use crate::experiment::file::{self, Overriding};
 use crate::job::{ExperimentJob, Job};
-use std::path::PathBuf;
+use crate::outdir::layout;
 
 /// Loads the experiment with the command line's overrides and starts it.
 pub fn experiment(args: &ExperimentArgs) -> Result<()> {
@@ -19,9 +19,8 @@ pub fn experiment(args: &ExperimentArgs) -> Result<()> {
         (Some(path), Some(source)) => file::load_as(path, source, &overriding)?,
         _ => file::load(args.file.as_deref(), &overriding)?,
     };
-    let out = args.out.clone().unwrap_or_else(|| {
-        let shard = args.shard.map_or(String::new(), |s| format!("-shard-{}-of-{}", s.k, s.n));
-        PathBuf::from(format!("out/experiment-{}-seed-{}{shard}", experiment.name, experiment.seed))
+    let out = (args.out.clone()).unwrap_or_else(|| {
+        layout::default_experiment_dir(&experiment.name, experiment.seed, args.shard.map(|s| (s.k, s.n)))
     });
     let job = Job::Experiment(ExperimentJob {
         experiment,

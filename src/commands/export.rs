@@ -9,6 +9,7 @@
 
 use crate::cli::ExportArgs;
 use crate::error::{Error, Result};
+use crate::outdir::layout::{EVALUATIONS_CSV, EVALUATIONS_PARQUET};
 use crate::outdir::lock::OutputLock;
 use crate::table::{self, Format, source};
 use std::os::unix::fs::MetadataExt;
@@ -29,10 +30,10 @@ pub fn export(args: &ExportArgs) -> Result<()> {
         Err(e) => return Err(Error::unreadable("", dir, e)),
     }
     let name = match args.format {
-        Format::Parquet => table::EVALUATIONS,
-        Format::Csv => "evaluations.csv",
+        Format::Parquet => EVALUATIONS_PARQUET,
+        Format::Csv => EVALUATIONS_CSV,
     };
-    let own = [dir.join(table::EVALUATIONS), dir.join("evaluations.csv")];
+    let own = [dir.join(EVALUATIONS_PARQUET), dir.join(EVALUATIONS_CSV)];
     let path = match &args.out {
         None => dir.join(name),
         Some(out) => check_out(dir, out, &own, args.force)?,

@@ -7,7 +7,8 @@ use crate::error::{Error, Result};
 use crate::log::LogIdentity;
 use crate::log::replication_log_path;
 use crate::outdir::layout::{
-    CELLS_CSV, CURVES_PNG, REPLICATIONS_CSV, RESULTS_JSON, VARIANTS_CSV, variant_dirs,
+    CELLS_CSV, CURVES_PNG, FIG_VARIANTS_PNG, FIG3_PNG, MCAP_EXT, PNG_EXT, REPLICATIONS_CSV, RESULTS_JSON,
+    VARIANTS_CSV, variant_dirs,
 };
 use crate::report::cells::{read_cells, read_variants};
 use crate::report::representatives::{read_rep_keys, representatives};
@@ -22,9 +23,9 @@ pub fn plot(args: &PlotArgs) -> Result<()> {
     super::must_exist(path)?;
     if path.is_dir() {
         plot_dir(path)
-    } else if path.extension().is_some_and(|e| e == "mcap") {
+    } else if path.extension().is_some_and(|e| e == MCAP_EXT) {
         let log = crate::log::read_log(path)?;
-        let png = path.with_extension("png");
+        let png = path.with_extension(PNG_EXT);
         fig45::replication_figure(&png, &log.params, &log.identity, &log.evals)?;
         crate::outln!("wrote {}", png.display());
         Ok(())
@@ -54,7 +55,7 @@ fn plot_dir(dir: &Path) -> Result<()> {
             summaries.push((name, read_cells(&sub.join(CELLS_CSV))?));
         }
         crate::report::draw_variants(dir, &summaries)?;
-        crate::outln!("wrote {}", dir.join("fig-variants.png").display());
+        crate::outln!("wrote {}", dir.join(FIG_VARIANTS_PNG).display());
         return Ok(());
     }
     if dir.join(RESULTS_JSON).exists() && !dir.join(CELLS_CSV).exists() {
@@ -63,11 +64,11 @@ fn plot_dir(dir: &Path) -> Result<()> {
     if dir.join(VARIANTS_CSV).exists() && !dir.join(CELLS_CSV).exists() {
         // The variants' summary alone (as docs/results/ keeps it).
         crate::report::draw_variants(dir, &read_variants(&dir.join(VARIANTS_CSV))?)?;
-        crate::outln!("wrote {}", dir.join("fig-variants.png").display());
+        crate::outln!("wrote {}", dir.join(FIG_VARIANTS_PNG).display());
         return Ok(());
     }
     let cells = read_cells(&dir.join(CELLS_CSV))?;
-    let fig3 = dir.join("fig3.png");
+    let fig3 = dir.join(FIG3_PNG);
     plot::fig3(&fig3, &cells)?;
     crate::outln!("wrote {}", fig3.display());
     let keys = read_rep_keys(&dir.join(REPLICATIONS_CSV))?;

@@ -4,8 +4,8 @@ use crate::cli::RunArgs;
 use crate::config;
 use crate::error::{Error, Result};
 use crate::job::{Job, RunJob};
+use crate::outdir::layout;
 use imsim_systems::params::check_predictor_lr;
-use std::path::PathBuf;
 
 /// Resolves the arguments into a [`RunJob`] and starts it.
 pub fn run(args: &RunArgs) -> Result<()> {
@@ -18,10 +18,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
     if let Some(s) = args.shard {
         s.check("--shard", Some(u64::from(args.replications))).map_err(Error::Input)?;
     }
-    let part = args.shard.map_or(String::new(), |s| format!("-shard-{}-of-{}", s.k, s.n));
-    let out = args.out.clone().unwrap_or_else(|| {
-        let lr = crate::outdir::paths::number(lr);
-        PathBuf::from(format!("out/run-{condition}-lr-{lr}-seed-{}{part}", args.model.seed))
+    let out = (args.out.clone()).unwrap_or_else(|| {
+        layout::default_run_dir(condition, lr, args.model.seed, args.shard.map(|s| (s.k, s.n)))
     });
     let job = Job::Run(RunJob {
         condition,

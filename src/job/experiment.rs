@@ -12,6 +12,7 @@ use crate::experiment::{self, Experiment, ExperimentOutput, Hooks, open_logs};
 use crate::live::board::{Board, BoardCell};
 use crate::live::{Live, Server, Subject};
 use crate::log::{LogIdentity, LogLevel};
+use crate::outdir::holds::{Holds, holds};
 use crate::outdir::layout::{self, CELLS_CSV, REPLICATIONS_CSV, VARIANTS_CSV};
 use crate::outdir::shard::{Shard, ShardManifest};
 use crate::report::cells::{read_cells, table};
@@ -64,7 +65,9 @@ pub(super) enum Rerun {
 impl ExperimentJob {
     /// What to do when this job, shard `shard`, is started in `out` without
     /// `--force`, its lock held, `interrupted` the job of the checkpoint
-    /// manifest `out` holds (checked as `imsim resume` checks it), if any:
+    /// manifest `out` holds (checked as `imsim resume` checks it), if any,
+    /// and `there` the shard manifest it holds, if any
+    /// ([`crate::outdir::holds`]):
     /// resume the interrupted checkpoint of the
     /// same shard of the same experiment (its [`shard::experiment_hash`]:
     /// content and overrides, never the file's path; the manifest's job is
@@ -74,7 +77,13 @@ impl ExperimentJob {
     /// (another experiment's shard or checkpoint, another K/N, another
     /// imsim's shard, an unfinished shard whose checkpoint is gone) is
     /// refused, one line, nothing touched.
-    pub(super) fn rerun(&self, out: &Path, shard: Shard, interrupted: Option<Interrupted>) -> Result<Rerun> {
+    pub(super) fn rerun(
+        &self,
+        out: &Path,
+        shard: Shard,
+        interrupted: Option<Interrupted>,
+        there: Option<&ShardManifest>,
+    ) -> Result<Rerun> {
         let hash = shard::experiment_hash(&self.experiment)?;
         let dir = out.display();
         let refuse =
@@ -108,7 +117,7 @@ impl ExperimentJob {
                 &format!("continue it with `imsim resume {dir}`, or pass --force to start over"),
             );
         }
-        let Some(there) = ShardManifest::read(out)? else { return Ok(Rerun::Start) };
+        let Some(there) = there else { return Ok(Rerun::Start) };
         let version = env!("CARGO_PKG_VERSION");
         let replace = "pass --force to replace it, or choose another --out";
         if there.experiment != hash || there.shard != shard {
@@ -147,7 +156,7 @@ impl ExperimentJob {
         for share in shard::shares(experiment, 0..shard::total(experiment)) {
             let dir = share.dir(out)?;
             if let Some(name) = &share.variant {
-                if exec.resume && dir.join(CELLS_CSV).exists() && !layout::checkpoint_dir(&dir).exists() {
+                if exec.resume && done(&dir, CELLS_CSV)? {
                     crate::outln!("variant {name}: done before the interruption");
                     summaries.push((name.clone(), read_cells(&dir.join(CELLS_CSV))?));
                     continue;
@@ -200,10 +209,7 @@ impl ExperimentJob {
         for share in shard::shares(experiment, r.clone()) {
             let dir = share.dir(out)?;
             if let Some(name) = &share.variant {
-                if exec.resume
-                    && dir.join(REPLICATIONS_CSV).exists()
-                    && !layout::checkpoint_dir(&dir).exists()
-                {
+                if exec.resume && done(&dir, REPLICATIONS_CSV)? {
                     crate::outln!("variant {name}: done before the interruption");
                     continue;
                 }
@@ -214,7 +220,7 @@ impl ExperimentJob {
             crate::out!("{}", crate::report::results::table(&finished.rows));
             crate::outln!("{ran}");
             if let Some(fault) = fault_error(&finished.rows, &dir) {
-                eprintln!("imsim: warning: {fault}");
+                crate::console::notice::warn(&fault.to_string());
             }
             if share.variant.is_some() {
                 checkpoint::remove(&layout::checkpoint_dir(&dir))?;
@@ -266,6 +272,18 @@ impl ExperimentJob {
         let what = format!("{total} replications in {} cells", inits.cells().len());
         Ok((finished, exec.throughput(&what, moves, wall)))
     }
+}
+
+/// Whether the variant directory `dir` of a job being resumed holds its
+/// share finished, as the job finishes it (`marker`: a whole experiment's
+/// variant its `cells.csv`, a shard's its `replications.csv`); the
+/// checkpoints a stop after its marker left go.
+fn done(dir: &Path, marker: &str) -> Result<bool> {
+    let done = matches!(holds(dir)?, Holds::Finished { file, .. } if file == marker);
+    if done {
+        checkpoint::remove(&layout::checkpoint_dir(dir))?;
+    }
+    Ok(done)
 }
 
 /// What a share's run leaves: one row per replication, in the share's order.

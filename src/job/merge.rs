@@ -12,7 +12,8 @@ use super::shard::{self, Share, experiment_hash};
 use crate::error::{Error, Result};
 use crate::experiment::Experiment;
 use crate::log::{Expected, LogIdentity, read_checked, replication_log_path};
-use crate::outdir::layout::{EXPERIMENT_JSON, REPLICATIONS_CSV, SHARD_JSON, VARIANTS_CSV, finished_by};
+use crate::outdir::holds::{Holds, holds};
+use crate::outdir::layout::{EXPERIMENT_JSON, REPLICATIONS_CSV, SHARD_JSON, VARIANTS_CSV};
 use crate::outdir::shard::ShardManifest;
 use crate::outdir::{self, write_atomic};
 use crate::report;
@@ -27,6 +28,8 @@ use std::path::{Path, PathBuf};
 struct ShardDir {
     dir: PathBuf,
     manifest: ShardManifest,
+    /// Finished, and not interrupted since ([`crate::outdir::holds`]).
+    finished: bool,
 }
 
 impl ShardDir {
@@ -83,10 +86,11 @@ fn check(dirs: &[PathBuf], out: &Path) -> Result<(Experiment, Vec<ShardDir>)> {
                 dir.display()
             )));
         }
-        let manifest = ShardManifest::read(dir)?.ok_or_else(|| not_a_shard(dir))?;
-        shards.push(ShardDir { dir: dir.clone(), manifest });
+        let holds = holds(dir)?;
+        let manifest = holds.shard().cloned().ok_or_else(|| not_a_shard(dir, &holds))?;
+        shards.push(ShardDir { dir: dir.clone(), manifest, finished: holds.is_finished() });
     }
-    if out.join(SHARD_JSON).exists() {
+    if holds(out)?.shard().is_some() {
         return Err(Error::Input(format!(
             "--out {} is a shard directory: give the merged experiment another directory",
             out.display()
@@ -115,13 +119,13 @@ fn check(dirs: &[PathBuf], out: &Path) -> Result<(Experiment, Vec<ShardDir>)> {
         let hash = experiment_hash(&read_experiment(&s.dir)?)?;
         if hash != s.manifest.experiment {
             return Err(Error::Input(format!(
-                "{}: experiment.json (hash {hash}) is not the experiment its {SHARD_JSON} names ({})",
+                "{}: {EXPERIMENT_JSON} (hash {hash}) is not the experiment its {SHARD_JSON} names ({})",
                 s.dir.display(),
                 s.manifest.experiment
             )));
         }
     }
-    let unfinished: Vec<&ShardDir> = shards.iter().filter(|s| !s.manifest.finished).collect();
+    let unfinished: Vec<&ShardDir> = shards.iter().filter(|s| !s.finished).collect();
     if !unfinished.is_empty() {
         let names: Vec<String> = unfinished.iter().map(|s| s.name()).collect();
         return Err(Error::Input(format!(
@@ -139,17 +143,17 @@ fn check(dirs: &[PathBuf], out: &Path) -> Result<(Experiment, Vec<ShardDir>)> {
     Ok((experiment, shards))
 }
 
-fn not_a_shard(dir: &Path) -> Error {
-    Error::Input(if matches!(finished_by(dir), Some((file, _)) if file != SHARD_JSON) {
-        format!(
-            "{} holds a finished experiment (of `imsim experiment` or `imsim merge`), not a shard: give the --out directories of `imsim experiment --shard K/N`",
+/// Why `dir`, which holds `holds` and no shard, cannot be merged.
+fn not_a_shard(dir: &Path, holds: &Holds) -> Error {
+    Error::Input(match holds {
+        Holds::Finished { by, .. } => format!(
+            "{} holds the finished results of {by}, not a shard: give the --out directories of `imsim experiment --shard K/N`",
             dir.display()
-        )
-    } else {
-        format!(
+        ),
+        _ => format!(
             "{} is not a shard directory (no {SHARD_JSON}): give the --out directories of `imsim experiment --shard K/N`",
             dir.display()
-        )
+        ),
     })
 }
 
@@ -273,7 +277,7 @@ fn shard_rows(share: &Share, dir: &Path) -> Result<Vec<String>> {
     let text = std::fs::read_to_string(&path).map_err(|e| Error::unreadable("", &path, e))?;
     let mut lines = text.lines();
     if lines.next() != Some(csv_header(share.run.params.objects.len()).as_str()) {
-        return Err(Error::Input(format!("{}: not a replications.csv of this imsim", path.display())));
+        return Err(Error::Input(format!("{}: not a {REPLICATIONS_CSV} of this imsim", path.display())));
     }
     let rows: Vec<String> = lines.map(String::from).collect();
     let fields = csv_header(share.run.params.objects.len()).split(',').count();

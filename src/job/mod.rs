@@ -22,7 +22,9 @@ pub use run::RunJob;
 
 use crate::error::{Error, Result};
 use crate::live;
-use crate::outdir::{self, layout};
+use crate::outdir;
+use crate::outdir::holds::Holds;
+use crate::outdir::layout::{self, SHARD_JSON};
 use crate::runner::checkpoint;
 use crate::runner::{interrupt, memory};
 use serde::{Deserialize, Serialize};
@@ -66,38 +68,42 @@ impl Job {
         live: Option<&live::Options>,
     ) -> Result<()> {
         let live = self.start_live(live)?;
+        let mut locked = None;
         if let Job::Experiment(job) = self
             && let Some(shard) = job.shard
             && !force
         {
-            let lock = outdir::lock::OutputLock::acquire(out)?;
-            let manifest = layout::manifest_file(&layout::checkpoint_dir(out))
-                .exists()
-                .then(|| Job::from_manifest(out))
-                .transpose()?;
+            let there = outdir::Locked::acquire(out)?;
+            let manifest = match there.holds() {
+                Holds::Interrupted { .. } => Some(Job::from_manifest(out)?),
+                _ => None,
+            };
             let interrupted = manifest.as_ref().map(|m| match m {
                 Job::Run(_) => Interrupted::Run,
                 Job::Experiment(e) => Interrupted::Experiment(e),
             });
-            match job.rerun(out, shard, interrupted)? {
-                Rerun::Finished => {
+            match (job.rerun(out, shard, interrupted, there.holds().shard())?, manifest) {
+                (Rerun::Finished, _) => {
                     crate::outln!(
-                        "{}: shard {shard} of this experiment is already finished (shard.json): nothing to do",
+                        "{}: shard {shard} of this experiment is already finished ({SHARD_JSON}): nothing to do",
                         out.display()
                     );
                     return Ok(());
                 }
-                Rerun::Resume => {
+                (Rerun::Resume, Some(interrupted)) => {
                     crate::outln!("{}: shard {shard} was interrupted: resuming it", out.display());
-                    return Job::resume_locked(out, threads, halt_after, |_| Ok(live));
+                    let _lock = there.into_lock();
+                    return interrupted.resume_locked(out, threads, halt_after, |_| Ok(live));
                 }
-                // `claim` below takes the lock again and refuses, as for
-                // any job, what is not a shard.
-                Rerun::Start => drop(lock),
+                // Claimed below, as for any job: what is not a shard is refused.
+                _ => locked = Some(there),
             }
         }
         self.check_memory(threads)?;
-        let _lock = outdir::claim(out, force)?;
+        let _lock = match locked {
+            Some(there) => there.claim()?,
+            None => outdir::claim(out, force)?,
+        };
         if force {
             outdir::clear(out)?;
         }
@@ -158,23 +164,23 @@ impl Job {
         live: Option<&live::Options>,
     ) -> Result<()> {
         let _lock = if out.is_dir() { Some(outdir::lock::OutputLock::acquire(out)?) } else { None };
-        Job::resume_locked(out, threads, halt_after, |job| job.start_live(live))
+        Job::from_manifest(out)?.resume_locked(out, threads, halt_after, |job| job.start_live(live))
     }
 
-    /// [`Job::resume`] once the caller holds `out`'s lock; `live` starts the
-    /// live view for the manifest's job (a shard's passes the one it started).
+    /// [`Job::resume`] of the manifest's job once the caller holds `out`'s
+    /// lock; `live` starts its live view (a shard's passes the one it started).
     fn resume_locked(
+        self,
         out: &Path,
         threads: Option<u32>,
         halt_after: Option<u64>,
         live: impl FnOnce(&Job) -> Result<Option<Arc<live::Server>>>,
     ) -> Result<()> {
-        let job = Job::from_manifest(out)?;
-        let hash = checkpoint::job_hash(&job);
+        let hash = checkpoint::job_hash(&self);
         checkpoint::check_job_files(out, hash)?;
-        job.check_memory(threads)?;
-        let live = live(&job)?;
-        job.execute(&Execution::new(hash, out, threads, true, halt_after, live))
+        self.check_memory(threads)?;
+        let live = live(&self)?;
+        self.execute(&Execution::new(hash, out, threads, true, halt_after, live))
     }
 
     /// Reads the manifest of `out`'s checkpoints and checks its job as its

@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::live::board::{Board, BoardCell};
 use crate::live::{Live, Subject};
 use crate::log::{self, LogIdentity, LogLevel};
-use crate::outdir::layout::RESULTS_JSON;
+use crate::outdir::layout::{LOGS, RESULTS_JSON};
 use crate::outdir::shard::Shard;
 use crate::outdir::write_atomic;
 use crate::report::results::{ReplicationResult, fault_error, table, write_csv};
@@ -148,7 +148,7 @@ impl RunJob {
             "results written to {} (logs at level {} under {})",
             out.display(),
             self.log,
-            out.join("logs").display()
+            out.join(LOGS).display()
         );
         Ok(fault_error(&rows, out))
     }

@@ -4,7 +4,8 @@
 //! and the mean learnable performance at each one's latest evaluation. It
 //! is kept from every group's evaluations (one in `evaluation.every`
 //! trials, so a few a second per thread), and published at most
-//! [`CELLS_HZ`] times a second while a client subscribes.
+//! [`CELLS_HZ`] times a second; the latest is kept for a client that
+//! subscribes later.
 
 use crate::log::channels::{self, ChannelDef};
 use crate::log::meets_criterion;

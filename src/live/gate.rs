@@ -1,6 +1,6 @@
 //! The live view's front door: the listener on the address `--live` names,
-//! in front of the Foxglove server (which listens on a free loopback port
-//! of its own). The `foxglove` crate's server has no hook into its
+//! in front of the Foxglove server (which listens on a loopback port of
+//! its own, one browsers refuse: [`super::INNER_PORTS`]). The `foxglove` crate's server has no hook into its
 //! WebSocket handshake and waits on every client when it stops, so the
 //! gate does both jobs itself:
 //!
@@ -19,7 +19,7 @@ use std::net::{Ipv4Addr, Shutdown, SocketAddr, TcpListener, TcpStream};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 use std::thread::JoinHandle;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// The longest HTTP request head the gate reads (a browser's is < 2 KiB).
 const MAX_HEAD: usize = 16 * 1024;
@@ -29,6 +29,10 @@ const HEAD_TIMEOUT: Duration = Duration::from_secs(10);
 
 /// How often the accepting thread looks at the stop flag.
 const POLL: Duration = Duration::from_millis(25);
+
+/// [`Gate::drain`]: the server's messages have all gone out once nothing
+/// has gone to any client for this long.
+const QUIET: Duration = Duration::from_millis(250);
 
 /// The Foxglove app's origin, always allowed.
 pub const FOXGLOVE_APP: &str = "https://app.foxglove.dev";
@@ -96,6 +100,8 @@ struct Relayed {
     next: u64,
     /// Each connection's two sockets (client, server), by key.
     sockets: BTreeMap<u64, [TcpStream; 2]>,
+    /// When bytes last went from the server to a client.
+    sent: Option<Instant>,
 }
 
 type Open = Arc<Mutex<Relayed>>;
@@ -141,6 +147,27 @@ impl Gate {
         Ok(Gate { local, stop, open, accepting: Some(accepting) })
     }
 
+    /// Waits, at most `bound`, until nothing has gone from the server to any
+    /// client for [`QUIET`]: what the server had queued for a client that
+    /// reads has then reached it (the server drops its queues when it
+    /// stops). A client that does not read is quiet at once: it holds
+    /// nothing.
+    pub(crate) fn drain(&self, bound: Duration) {
+        let start = Instant::now();
+        loop {
+            let (any, sent) = {
+                let open = lock(&self.open);
+                (!open.sockets.is_empty(), open.sent)
+            };
+            // Quiet since the last byte, or since the drain began.
+            let quiet = sent.map_or(start, |t| t.max(start)).elapsed() >= QUIET;
+            if !any || quiet || start.elapsed() >= bound {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
     /// Stops accepting and shuts every relayed connection down (both ways,
     /// at once: a relay blocked on a client that never reads returns).
     pub(crate) fn close(&mut self) {
@@ -177,7 +204,7 @@ fn serve(client: TcpStream, inner: u16, origins: &Origins, open: &Open, refused:
         let mut seen = refused.lock().unwrap_or_else(PoisonError::into_inner);
         if !seen.contains(&origin) {
             let quoted = crate::console::print::quoted(&origin);
-            note(&format!(
+            crate::console::notice::note(&format!(
                 "live view: refused a connection from a web page at {quoted} (allow it with --live-origin {quoted})"
             ));
             seen.push(origin.clone());
@@ -207,8 +234,11 @@ fn serve(client: TcpStream, inner: u16, origins: &Origins, open: &Open, refused:
     let _ = client.set_nodelay(true);
     let mut to_server = &server;
     if to_server.write_all(&head).is_ok() {
-        let back = std::thread::Builder::new().name("imsim-live-relay".into()).spawn(move || relay(s2, c2));
-        relay(client, server);
+        let sent = open.clone();
+        let back = std::thread::Builder::new()
+            .name("imsim-live-relay".into())
+            .spawn(move || relay(s2, c2, Some(&sent)));
+        relay(client, server, None);
         if let Ok(t) = back {
             let _ = t.join();
         }
@@ -216,9 +246,18 @@ fn serve(client: TcpStream, inner: u16, origins: &Origins, open: &Open, refused:
     lock(open).sockets.remove(&key);
 }
 
-/// Copies `from` to `to` until either ends, then shuts both down.
-fn relay(mut from: TcpStream, mut to: TcpStream) {
-    let _ = std::io::copy(&mut from, &mut to);
+/// Copies `from` to `to` until either ends, then shuts both down; notes in
+/// `sent` when bytes went (the server-to-client direction).
+fn relay(mut from: TcpStream, mut to: TcpStream, sent: Option<&Open>) {
+    let mut buf = vec![0u8; 64 * 1024];
+    while let Ok(n) = from.read(&mut buf) {
+        if n == 0 || to.write_all(&buf[..n]).is_err() {
+            break;
+        }
+        if let Some(open) = sent {
+            lock(open).sent = Some(Instant::now());
+        }
+    }
     let _ = from.shutdown(Shutdown::Both);
     let _ = to.shutdown(Shutdown::Both);
 }
@@ -257,12 +296,6 @@ fn origin_of(head: &[u8]) -> Result<Option<String>, ()> {
         }
     }
     Ok(found)
-}
-
-/// Writes `line` to stderr, after `imsim: ` (a stderr that cannot be
-/// written is no reason to stop the run).
-pub(crate) fn note(line: &str) {
-    let _ = writeln!(std::io::stderr(), "imsim: {line}");
 }
 
 /// Answers `403 Forbidden` with `why`, and closes.

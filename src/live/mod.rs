@@ -26,10 +26,11 @@ pub mod view;
 pub use gate::Origins;
 pub use view::{Live, Subject};
 
+use crate::console::notice;
 use crate::error::{Error, Result};
 use crate::log::channels::{self, ChannelDef};
 use ::foxglove::{Context, RawChannel, WebSocketServer, WebSocketServerHandle};
-use gate::{Gate, note};
+use gate::Gate;
 use std::net::{SocketAddr, TcpListener, ToSocketAddrs};
 use std::sync::Arc;
 use std::time::Duration;
@@ -40,6 +41,16 @@ pub const DEFAULT_ADDRESS: &str = "127.0.0.1:8765";
 /// Messages queued per client: past this, a client that reads too slowly
 /// (or not at all) loses the oldest ones.
 pub const QUEUE: usize = 1024;
+
+/// The ports the Foxglove server itself listens on, on loopback, tried in
+/// turn: the unprivileged ones of the Fetch standard's "bad port" list,
+/// which every browser refuses to open a WebSocket to. Only the [`gate`]
+/// connects to that port: a web page that found it could bypass the
+/// gate's `Origin` check, and these ports are ones it cannot reach.
+pub const INNER_PORTS: [u16; 19] = [
+    6665, 6666, 6667, 6668, 6669, 6679, 6697, 1719, 1720, 1723, 2049, 3659, 4045, 4190, 5060, 5061, 6000,
+    6566, 10080,
+];
 
 /// How long stopping the server waits for its connections to close.
 const STOP_WAIT: Duration = Duration::from_secs(1);
@@ -211,6 +222,34 @@ impl std::fmt::Debug for Server {
     }
 }
 
+/// The Foxglove server behind the gate, on the first free port of
+/// [`INNER_PORTS`] (one a browser cannot reach); on a free one of any
+/// number, with a warning, when all of them are taken.
+fn inner_server(context: &Arc<Context>, kept: &Arc<replay::Kept>) -> Result<WebSocketServerHandle> {
+    let start = |port: u16| {
+        WebSocketServer::new()
+            .context(context)
+            .listener(Arc::new(replay::CatchUp(kept.clone())))
+            .name(format!("imsim {}", env!("CARGO_PKG_VERSION")))
+            // Nothing a client sends can change anything: no publishing,
+            // parameters, services, assets or playback control.
+            .capabilities([])
+            .supported_encodings(Vec::<String>::new())
+            .message_backlog_size(QUEUE)
+            .bind("127.0.0.1", port)
+            .start_blocking()
+    };
+    if let Some(handle) = INNER_PORTS.iter().find_map(|&port| start(port).ok()) {
+        return Ok(handle);
+    }
+    let handle = start(0).map_err(|e| Error::Output(format!("cannot start the live view's server: {e}")))?;
+    notice::warn(&format!(
+        "live view: the ports browsers refuse are all taken, so its server listens on 127.0.0.1:{}, which a web page that finds it could read without the Origin check",
+        handle.port()
+    ));
+    Ok(handle)
+}
+
 fn channel(context: &Arc<Context>, def: ChannelDef) -> Result<Arc<RawChannel>> {
     context
         .channel_builder(def.topic)
@@ -233,22 +272,16 @@ impl Server {
         let [eval, eval_trial, events, trial, joints, scene]: [Arc<RawChannel>; 6] =
             all.try_into().map_err(|_| Error::Output("the log's channels changed".into()))?;
         let cells = channel(&context, board::channel())?;
-        let kept = replay::Kept::new(&[&eval, &eval_trial, &events]);
+        let kept = replay::Kept::new(&[
+            (&eval, replay::KEPT),
+            (&eval_trial, replay::KEPT),
+            (&events, replay::KEPT),
+            (&cells, 1),
+        ]);
         let address = &options.address;
         let listener = listen(options)?;
-        // The server itself, on a free loopback port only the gate uses.
-        let handle = WebSocketServer::new()
-            .context(&context)
-            .listener(Arc::new(replay::CatchUp(kept.clone())))
-            .name(format!("imsim {}", env!("CARGO_PKG_VERSION")))
-            // Nothing a client sends can change anything: no publishing,
-            // parameters, services, assets or playback control.
-            .capabilities([])
-            .supported_encodings(Vec::<String>::new())
-            .message_backlog_size(QUEUE)
-            .bind("127.0.0.1", 0)
-            .start_blocking()
-            .map_err(|e| Error::Output(format!("cannot start the live view's server: {e}")))?;
+        // The server itself, on a loopback port only the gate uses.
+        let handle = inner_server(&context, &kept)?;
         let gate = Gate::start(listener, handle.port(), options.origins.clone())
             .map_err(|e| Error::Output(format!("--live {address}: cannot start the live view: {e}")))?;
         let port = gate.local.port();
@@ -263,14 +296,14 @@ impl Server {
                 c => c.to_string(),
             })
             .collect();
-        note(&format!(
+        notice::note(&format!(
             "live view on {url} (replication {}{}): open <Lichtblick or https://app.foxglove.dev>/?ds=foxglove-websocket&ds.url={encoded} with schemas/foxglove-live-layout.json",
             options.replication,
             options.pace.map_or(String::new(), |p| format!(", paced at {p}x real time")),
         ));
         if !gate.local.ip().is_loopback() {
-            note(&format!(
-                "warning: the live view is public on {address} ({}): anyone who can reach this address can watch the run (the Foxglove WebSocket protocol has no password)",
+            notice::warn(&format!(
+                "the live view is public on {address} ({}): anyone who can reach this address can watch the run (the Foxglove WebSocket protocol has no password)",
                 gate.local
             ));
         }
@@ -300,19 +333,25 @@ impl Server {
         &self.channels
     }
 
-    /// Sends `msg` on `channel`, one of `/eval`, `/eval/trial` and
-    /// `/events`, and keeps it for the clients that subscribe later.
+    /// Sends `msg` on `channel`, one of `/eval`, `/eval/trial`, `/events`
+    /// and `/experiment/cells` (its latest only), and keeps it for the
+    /// clients that subscribe later.
     pub(crate) fn publish_kept(&self, channel: &RawChannel, msg: &[u8]) {
         self.kept.publish(channel, msg);
     }
 }
 
 impl Drop for Server {
-    /// Stops the server: closes every connection at once (the gate's
-    /// sockets), then waits at most `STOP_WAIT` (1 s) for the server's tasks
-    /// to end (they end as their sockets close; the wait never depends on
-    /// what a client does).
+    /// Stops the server: lets what it queued reach the clients that read
+    /// (`Gate::drain`, at most `STOP_WAIT`, 1 s: the server itself drops its
+    /// queues when it stops), closes every connection at once (the gate's
+    /// sockets), then waits at most `STOP_WAIT` again for the server's
+    /// tasks to end (they end as their sockets close). Neither wait depends
+    /// on what a client does.
     fn drop(&mut self) {
+        // What the server queued for clients that read goes out first
+        // (bounded: a client that does not read holds nothing).
+        self.gate.drain(STOP_WAIT);
         self.gate.close();
         if let Some(handle) = self.handle.take() {
             let stopping = handle.stop();

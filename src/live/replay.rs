@@ -1,7 +1,7 @@
 //! What a client that connects late gets first: the shown replication's
 //! `/eval`, `/eval/trial` and `/events` messages so far (the latest
-//! [`KEPT`] of each), sent to it alone when it subscribes, before any newer
-//! one. [`Kept`] sends each new message of these channels only to the
+//! [`KEPT`] of each) and the latest `/experiment/cells`, sent to it alone
+//! when it subscribes, before any newer one. [`Kept`] sends each new message of these channels only to the
 //! clients it has caught up, under the same lock as the catching up, so a
 //! client gets every message once and in order, however late it comes.
 
@@ -15,9 +15,10 @@ use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 /// holds 1,024.
 pub const KEPT: usize = 500;
 
-/// One kept channel: its messages so far and the clients caught up on it.
+/// One kept channel: its latest `capacity` messages and the clients caught up on it.
 struct Topic {
     channel: Arc<RawChannel>,
+    capacity: usize,
     messages: VecDeque<Vec<u8>>,
     sinks: Vec<SinkId>,
 }
@@ -28,11 +29,16 @@ pub(crate) struct Kept {
 }
 
 impl Kept {
-    /// Keeps the messages of `channels`.
-    pub(crate) fn new(channels: &[&Arc<RawChannel>]) -> Arc<Self> {
+    /// Keeps the latest `capacity` messages of each of `channels`.
+    pub(crate) fn new(channels: &[(&Arc<RawChannel>, usize)]) -> Arc<Self> {
         let topics = channels
             .iter()
-            .map(|&c| Topic { channel: c.clone(), messages: VecDeque::new(), sinks: Vec::new() })
+            .map(|&(c, capacity)| Topic {
+                channel: c.clone(),
+                capacity,
+                messages: VecDeque::new(),
+                sinks: Vec::new(),
+            })
             .collect();
         Arc::new(Self { topics: Mutex::new(topics) })
     }
@@ -46,7 +52,7 @@ impl Kept {
     pub(crate) fn publish(&self, channel: &RawChannel, msg: &[u8]) {
         let mut topics = self.topics();
         let Some(t) = topics.iter_mut().find(|t| t.channel.id() == channel.id()) else { return };
-        if t.messages.len() == KEPT {
+        if t.messages.len() >= t.capacity {
             t.messages.pop_front();
         }
         t.messages.push_back(msg.to_vec());
@@ -100,10 +106,13 @@ mod tests {
         let context = Context::new();
         let kept_channel = context.channel_builder("/kept").message_encoding("json").build_raw().unwrap();
         let other = context.channel_builder("/other").message_encoding("json").build_raw().unwrap();
-        let kept = Kept::new(&[&kept_channel]);
+        let latest = context.channel_builder("/latest").message_encoding("json").build_raw().unwrap();
+        let kept = Kept::new(&[(&kept_channel, KEPT), (&latest, 1)]);
         for i in 0..KEPT + 3 {
             kept.publish(&kept_channel, i.to_string().as_bytes());
+            kept.publish(&latest, i.to_string().as_bytes());
         }
+        assert_eq!(kept.kept(&latest), [(KEPT + 2).to_string().into_bytes()]);
         kept.publish(&other, b"not kept");
         let got = kept.kept(&kept_channel);
         assert_eq!(got.len(), KEPT);

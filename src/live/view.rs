@@ -23,9 +23,10 @@
 
 use super::Server;
 use super::board::Board;
-use crate::log::foxglove::{criterion_text, event, joints, run_end_text, run_start_text, scene, start_scene};
-use crate::log::messages::{Evaluation, EvaluationTrial, Trial};
-use crate::log::{LogIdentity, LogLevel, MOVE_NS, meets_criterion};
+use crate::log::evaluation::EvalTrack;
+use crate::log::foxglove::{event, joints, run_start_text, scene, start_scene};
+use crate::log::messages::Trial;
+use crate::log::{LogIdentity, LogLevel, MOVE_NS};
 use crate::runner::batch::Recording;
 use crate::runner::interrupt;
 use crate::runner::watch::{Watch, WatchSink};
@@ -91,8 +92,10 @@ impl Watch for Live<'_> {
         let (Some(board), cells) = (&self.board, &self.server.channels().cells) else { return };
         let Ok(mut board) = board.lock() else { return };
         board.eval(&self.params, position, record);
-        if cells.has_sinks() && board.due(Instant::now()) {
-            cells.log(&board.message());
+        // Kept for a client that subscribes later: where evaluations are
+        // minutes apart (one paced replication) its Table would wait as long.
+        if board.due(Instant::now()) {
+            self.server.publish_kept(cells, &board.message());
         }
     }
 
@@ -102,8 +105,7 @@ impl Watch for Live<'_> {
             pace: self.server.options().pace.map(|factor| Pace { factor, anchor: None }),
             trials: Rate::new(),
             moves: Rate::new(),
-            last_eval: None,
-            criterion: None,
+            evals: EvalTrack::default(),
             buf: Vec::new(),
         };
         let c = self.server.channels();
@@ -182,8 +184,8 @@ struct Replication<'a> {
     pace: Option<Pace>,
     trials: Rate,
     moves: Rate,
-    last_eval: Option<EvalRecord>,
-    criterion: Option<u64>,
+    /// What the shown replication's evaluations carry from one to the next.
+    evals: EvalTrack,
     buf: Vec<u8>,
 }
 
@@ -249,15 +251,15 @@ impl WatchSink for Replication<'_> {
     fn eval(&mut self, r: &EvalRecord) {
         self.wait(r.moves);
         let c = self.live.server.channels();
-        self.publish_kept_json(&c.eval, &Evaluation::from(r));
-        self.publish_kept_json(&c.eval_trial, &EvaluationTrial { trial: r.trial });
-        self.last_eval = Some(*r);
-        if self.criterion.is_none() && meets_criterion(&self.live.params, r) {
-            self.criterion = Some(r.trial);
-            self.publish_event(&c.events, criterion_text(r));
+        let m = self.evals.messages(&self.live.params, r);
+        self.publish_kept_json(&c.eval, &m.eval);
+        self.publish_kept_json(&c.eval_trial, &m.eval_trial);
+        if let Some(criterion) = m.criterion {
+            self.publish_event(&c.events, criterion);
         }
+        // A log ends the run once it closes; the view, at the last evaluation.
         if self.live.subject.as_ref().is_some_and(|s| r.trial >= s.trials) {
-            let end = run_end_text(self.last_eval.as_ref(), self.criterion);
+            let end = self.evals.end();
             self.publish_event(&c.events, end);
         }
     }

@@ -19,6 +19,7 @@
 //! Time in a log is simulated time: [`EPOCH_NS`] plus 50 ms per training move.
 
 pub mod channels;
+pub mod evaluation;
 pub mod foxglove;
 pub mod mcap_chunks;
 pub mod messages;
@@ -112,8 +113,7 @@ pub fn log_path(dir: &Path, id: &LogIdentity) -> PathBuf {
 /// Where replication `k` of cell (`condition`, `lr`) writes its log under
 /// `dir` (the seed does not enter the path).
 pub fn replication_log_path(dir: &Path, condition: Condition, lr: f64, k: u32) -> PathBuf {
-    let lr = crate::outdir::paths::number(lr);
-    dir.join("logs").join(condition.name()).join(format!("lr-{lr}")).join(format!("rep-{k}.mcap"))
+    crate::outdir::layout::log_file(dir, condition, lr, k)
 }
 
 /// Simulated time of move 0, in ns since the Unix epoch (2023-11-14): a

@@ -10,14 +10,15 @@
 //! message takes, so the rebuilt file is byte for byte the file of a run
 //! that was never stopped.
 
+use super::evaluation::EvalTrack;
 use super::read::{read_log, scan};
 use super::writer::{Channel, Channels, LogSink, ReplicationLog, mcap_error};
 use super::{LogIdentity, LogLevel, log_path};
 use crate::error::{Error, Result};
+use crate::outdir::layout::PART_EXT;
 use crate::runner::GroupSink;
 use imsim_systems::Condition;
 use imsim_systems::Params;
-use imsim_systems::records::EvalRecord;
 use imsim_systems::snapshot::{Decoded, Decoder, Encoder, SnapshotError, load_eval, save_eval};
 use mcap::records::Record;
 use std::collections::BTreeMap;
@@ -80,8 +81,7 @@ struct LogState {
     pending: Vec<u8>,
     channels: Channels,
     last_time: u64,
-    last_eval: Option<EvalRecord>,
-    criterion: Option<u64>,
+    evals: EvalTrack,
 }
 
 impl LogState {
@@ -92,7 +92,8 @@ impl LogState {
         let channels = Channels::load(d)?;
         let last_time = d.u64()?;
         let last_eval = if d.bool()? { Some(load_eval(d)?) } else { None };
-        Ok(Self { messages, completed, pending, channels, last_time, last_eval, criterion: d.opt_u64()? })
+        let evals = EvalTrack { last: last_eval, criterion: d.opt_u64()? };
+        Ok(Self { messages, completed, pending, channels, last_time, evals })
     }
 }
 
@@ -111,7 +112,7 @@ impl ReplicationLog {
         state: &LogState,
     ) -> Result<Self> {
         let path = log_path(dir, &identity);
-        let part = path.with_extension("mcap.part");
+        let part = path.with_extension(PART_EXT);
         let mut log = Self::open(path.clone(), &part, level, log_every, identity, config_json)?;
         // A log whose first MCAP chunk had not ended holds nothing the checkpoint lacks.
         if state.completed > 0 {
@@ -144,8 +145,7 @@ impl ReplicationLog {
             return Err(mismatch("channels"));
         }
         log.last_time = state.last_time;
-        log.last_eval = state.last_eval;
-        log.criterion = state.criterion;
+        log.evals = state.evals;
         log.sync()?;
         std::fs::rename(&part, &path).map_err(|e| mcap_error(&path, e))?;
         Ok(log)
@@ -179,7 +179,7 @@ impl ReplicationLog {
             ))
         };
         let old = std::fs::read(&path).map_err(|e| lost(format!("cannot be read ({e})")))?;
-        let part = path.with_extension("mcap.part");
+        let part = path.with_extension(PART_EXT);
         let mut log = Self::open(path.clone(), &part, level, log_every, identity, config_json)?;
         let copied = log
             .copy_from(&old, messages, |read| {
@@ -270,11 +270,11 @@ impl ReplicationLog {
         e.bytes(&self.pending);
         self.channels.save(e);
         e.u64(self.last_time);
-        e.bool(self.last_eval.is_some());
-        if let Some(r) = &self.last_eval {
+        e.bool(self.evals.last.is_some());
+        if let Some(r) = &self.evals.last {
             save_eval(e, r);
         }
-        e.opt_u64(self.criterion);
+        e.opt_u64(self.evals.criterion);
     }
 }
 

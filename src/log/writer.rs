@@ -12,12 +12,12 @@
 //! from it on resume, are in [`super::resume`].
 
 use super::channels::{self, ChannelDef};
+use super::evaluation::EvalTrack;
 use super::foxglove::{
-    EVENTS_TOPIC, JOINTS_TOPIC, SCENE_TOPIC, criterion_text, event, joints, run_end_text, run_start_text,
-    scene, start_scene,
+    EVENTS_TOPIC, JOINTS_TOPIC, SCENE_TOPIC, event, joints, run_start_text, scene, start_scene,
 };
-use super::messages::{EVAL_TOPIC, EVAL_TRIAL_TOPIC, Evaluation, EvaluationTrial, TRIAL_TOPIC, Trial};
-use super::{LogIdentity, LogLevel, METADATA_NAME, log_path, meets_criterion, sim_time};
+use super::messages::{EVAL_TOPIC, EVAL_TRIAL_TOPIC, TRIAL_TOPIC, Trial};
+use super::{LogIdentity, LogLevel, METADATA_NAME, log_path, sim_time};
 use crate::error::{Error, Result};
 use crate::runner::batch::RecordSink;
 use ::foxglove::Encode;
@@ -39,8 +39,9 @@ use std::path::{Path, PathBuf};
 /// on checkpoints, groups, threads, shards or interruptions.
 pub const MCAP_CHUNK_SIZE: u64 = 256 * 1024;
 
-/// zstd level of the MCAP chunks (0: the library default, 3).
-const LEVEL: u32 = 1;
+/// zstd level of the MCAP chunks (0: the library default, 3). Part of a
+/// log's bytes, as [`MCAP_CHUNK_SIZE`] is.
+pub const ZSTD_LEVEL: u32 = 1;
 
 /// The library string every log carries.
 pub fn library() -> String {
@@ -89,8 +90,8 @@ pub(super) struct ReplicationLog {
     pub(super) channels: Channels,
     /// Simulated time of the last message written.
     pub(super) last_time: u64,
-    pub(super) last_eval: Option<EvalRecord>,
-    pub(super) criterion: Option<u64>,
+    /// What its evaluations carry from one to the next.
+    pub(super) evals: EvalTrack,
     /// The arm's final posture, once the run has ended (for its end scene).
     end: Option<MoveRecord>,
     buf: Vec<u8>,
@@ -237,7 +238,7 @@ impl ReplicationLog {
             .library(library())
             .compression(Some(Compression::Zstd))
             .compression_threads(0)
-            .compression_level(LEVEL)
+            .compression_level(ZSTD_LEVEL)
             // imsim ends MCAP chunks itself (`put`).
             .chunk_size(None)
             .create(BufWriter::new(file))
@@ -281,8 +282,7 @@ impl ReplicationLog {
             synced: 0,
             channels: Channels { eval, eval_trial, events, trial, joints, scene },
             last_time: sim_time(0),
-            last_eval: None,
-            criterion: None,
+            evals: EvalTrack::default(),
             end: None,
             buf: Vec::new(),
         })
@@ -330,13 +330,12 @@ impl ReplicationLog {
 
     fn eval(&mut self, params: &Params, r: &EvalRecord) -> Result<()> {
         let t = sim_time(r.moves);
+        let m = self.evals.messages(params, r);
         let at = Channel { id: self.channels.eval_trial, ..self.channels.eval };
-        self.channels.eval = self.write_json(self.channels.eval, t, &Evaluation::from(r))?;
-        self.write_json(at, t, &EvaluationTrial { trial: r.trial })?;
-        self.last_eval = Some(*r);
-        if self.criterion.is_none() && meets_criterion(params, r) {
-            self.criterion = Some(r.trial);
-            self.write_event(t, criterion_text(r))?;
+        self.channels.eval = self.write_json(self.channels.eval, t, &m.eval)?;
+        self.write_json(at, t, &m.eval_trial)?;
+        if let Some(criterion) = m.criterion {
+            self.write_event(t, criterion)?;
         }
         Ok(())
     }
@@ -373,9 +372,9 @@ impl ReplicationLog {
                     .write_proto(s, t, &scene(params, &posture, Some(usize::from(posture.task))))
                     .map(|s| {
                         self.channels.scene = Some(s);
-                        run_end_text(self.last_eval.as_ref(), self.criterion)
+                        self.evals.end()
                     }),
-                _ => Ok(run_end_text(self.last_eval.as_ref(), self.criterion)),
+                _ => Ok(self.evals.end()),
             },
         };
         let written = end.and_then(|end| self.write_event(t, end));

@@ -7,13 +7,11 @@
 //! holds the holder's pid, for the message the second process gets; it stays
 //! in the directory (removing it would let two processes lock two files).
 
+use super::layout::LOCK_FILE;
 use crate::error::{Error, Result};
 use std::fs::{File, OpenOptions, TryLockError};
 use std::io::{Read, Seek, Write};
 use std::path::{Path, PathBuf};
-
-/// The lock file's name inside an output directory.
-pub const LOCK_FILE: &str = "imsim.lock";
 
 /// The exclusive lock on an output directory; released when dropped (or
 /// when the process ends).

@@ -1,10 +1,11 @@
 //! The output directory of a job: one [`claim`] before a job writes into
 //! it (its lock, then the refusal of an interrupted job or of finished
-//! results of any command), the names of what a job leaves there
-//! ([`layout`]), files written atomically and removed ([`files`]), and
-//! names that become paths ([`paths`]).
+//! results of any command), what it holds ([`holds`]), the names of what a
+//! job leaves there ([`layout`]), files written atomically and removed
+//! ([`files`]), and names that become paths ([`paths`]).
 
 pub mod files;
+pub mod holds;
 pub mod layout;
 pub mod lock;
 pub mod paths;
@@ -13,40 +14,64 @@ pub mod shard;
 pub use files::{remove_dir, remove_file, write_atomic};
 
 use crate::error::{Error, Result};
+use holds::Holds;
 use lock::OutputLock;
 use std::path::{Path, PathBuf};
 
 /// Claims `dir` for a job that will write into it: locks it for this
-/// process's life (another process holding it is refused, naming its pid),
-/// refuses a directory holding an interrupted job or the finished results
-/// of any command unless `force`, and creates it. Hold the returned lock
-/// until the job ends.
+/// process's life (another process holding it is refused, naming its pid)
+/// and creates it, then, unless `force`, refuses it if it holds an
+/// interrupted job or the results of any command ([`Locked::claim`]).
+/// Hold the returned lock until the job ends.
 pub fn claim(dir: &Path, force: bool) -> Result<OutputLock> {
-    let lock = OutputLock::acquire(dir)?;
-    refuse_interrupted(dir, force)?;
-    if let Some((file, what)) = layout::finished_by(dir)
-        && !force
-    {
-        return Err(Error::Input(format!(
-            "{} already holds the results of {what} ({file}); pass --force to replace them or choose another --out",
-            dir.display()
-        )));
-    }
-    create_dir(dir)?;
-    Ok(lock)
+    if force { OutputLock::acquire(dir) } else { Locked::acquire(dir)?.claim() }
 }
 
-/// A directory holding an interrupted job is refused without `--force`:
-/// the user probably wants `imsim resume`.
-fn refuse_interrupted(dir: &Path, force: bool) -> Result<()> {
-    if !force && layout::manifest_file(&layout::checkpoint_dir(dir)).exists() {
-        return Err(Error::Input(format!(
-            "{} holds an interrupted run; continue it with `imsim resume {}`, or pass --force to start over",
-            dir.display(),
-            dir.display()
-        )));
+/// An output directory whose lock this process holds, and what it held
+/// once locked: asked once, so that what a command decides from it stays
+/// true while it holds the lock.
+#[derive(Debug)]
+pub struct Locked {
+    dir: PathBuf,
+    lock: OutputLock,
+    holds: Holds,
+}
+
+impl Locked {
+    /// Locks `dir` (creating it) for this process's life, another process
+    /// holding it refused naming its pid, then reads what it holds.
+    pub fn acquire(dir: &Path) -> Result<Self> {
+        let lock = OutputLock::acquire(dir)?;
+        Ok(Self { dir: dir.to_path_buf(), lock, holds: holds::holds(dir)? })
     }
-    Ok(())
+
+    /// What the directory holds.
+    pub fn holds(&self) -> &Holds {
+        &self.holds
+    }
+
+    /// The lock, for a command that goes on with what the directory holds.
+    pub fn into_lock(self) -> OutputLock {
+        self.lock
+    }
+
+    /// The lock, for a job that will write into the directory: one holding
+    /// an interrupted job (the user probably wants `imsim resume`) or the
+    /// results of any command is refused (bad input, naming the way on).
+    pub fn claim(self) -> Result<OutputLock> {
+        let dir = self.dir.display();
+        if let Holds::Interrupted { .. } = self.holds {
+            return Err(Error::Input(format!(
+                "{dir} holds an interrupted run; continue it with `imsim resume {dir}`, or pass --force to start over"
+            )));
+        }
+        if let Some((file, what)) = self.holds.results() {
+            return Err(Error::Input(format!(
+                "{dir} already holds the results of {what} ({file}); pass --force to replace them or choose another --out"
+            )));
+        }
+        Ok(self.lock)
+    }
 }
 
 /// Empties `dir` of everything imsim writes there (results, summaries,
@@ -60,11 +85,11 @@ pub fn clear(dir: &Path) -> Result<()> {
     clear_into(dir, &mut left, &variants)?;
     if !left.is_empty() {
         let names: Vec<String> = left.iter().map(|p| p.display().to_string()).collect();
-        eprintln!(
-            "imsim: warning: --force left what imsim does not write in {}: {}",
+        crate::console::notice::warn(&format!(
+            "--force left what imsim does not write in {}: {}",
             dir.display(),
             names.join(", ")
-        );
+        ));
     }
     Ok(())
 }
@@ -77,7 +102,7 @@ fn clear_into(dir: &Path, left: &mut Vec<PathBuf>, variants: &[String]) -> Resul
     entries.sort();
     for path in entries {
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default();
-        if name == lock::LOCK_FILE {
+        if name == layout::LOCK_FILE {
             continue;
         }
         let is_dir = path.symlink_metadata().is_ok_and(|m| m.is_dir());
@@ -97,8 +122,7 @@ fn clear_into(dir: &Path, left: &mut Vec<PathBuf>, variants: &[String]) -> Resul
 /// A new, empty directory beside `dir` (same file system) in which a
 /// command builds what it will [`install`] into `dir`.
 pub fn staging(dir: &Path) -> Result<PathBuf> {
-    let name = dir.file_name().map_or_else(|| "out".into(), |n| n.to_string_lossy().to_string());
-    let staged = dir.with_file_name(format!(".{name}.imsim-{}", std::process::id()));
+    let staged = layout::staging_dir(dir);
     remove_dir(&staged, "an old staging directory")?;
     create_dir(&staged)?;
     Ok(staged)
@@ -115,7 +139,7 @@ pub fn install(staged: &Path, dir: &Path) -> Result<()> {
         .collect();
     // A variant's directory moves whole; the files marking `dir` finished last.
     entries
-        .sort_by_key(|p| (p.file_name().and_then(|n| n.to_str()).is_some_and(layout::is_marker), p.clone()));
+        .sort_by_key(|p| (p.file_name().and_then(|n| n.to_str()).is_some_and(holds::is_marker), p.clone()));
     for from in entries {
         let to = dir.join(from.file_name().unwrap_or_default());
         std::fs::rename(&from, &to).map_err(|e| Error::io("move into place", &to, e))?;

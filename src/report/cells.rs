@@ -3,10 +3,11 @@
 //! did and the mean final learnable performance over all, each with a seeded
 //! 95% percentile bootstrap interval over replications.
 
-use super::representatives::RepKey;
+use super::representatives::{RepKey, read_rep_keys};
 use crate::error::{Error, Result};
 use crate::experiment::{Cell, Experiment};
-use crate::outdir::layout::CELLS_CSV;
+use crate::outdir::holds::{Holds, holds};
+use crate::outdir::layout::{CELLS_CSV, REPLICATIONS_CSV, RESULTS_JSON, VARIANTS_CSV};
 use crate::outdir::write_atomic;
 use crate::report::stats::{MeanCi, RESAMPLES, bootstrap_mean};
 use imsim_systems::Condition;
@@ -118,13 +119,44 @@ pub fn read_cells(path: &Path) -> Result<Vec<CellSummary>> {
     let name = path.display();
     let mut lines = text.lines();
     if lines.next() != Some(CELLS_HEADER) {
-        return Err(Error::Input(format!("{name}: not a cells.csv of this imsim (unexpected header)")));
+        return Err(Error::Input(format!("{name}: not a {CELLS_CSV} of this imsim (unexpected header)")));
     }
     lines
         .enumerate()
         .filter(|(_, l)| !l.is_empty())
         .map(|(i, line)| parse_cell(line).map_err(|e| Error::Input(format!("{name}: line {}: {e}", i + 2))))
         .collect()
+}
+
+/// The cell of the finished run in `dir` (`imsim run`, not one `--shard`
+/// of it; `None` for anything else), summarised as `cells.csv` summarises
+/// the same cell of an experiment with the run's master seed: a run is
+/// one cell, and its replications are that cell's. imsim writes no cells
+/// file for a run; the Python package's `.cells` of a run is this.
+pub fn of_run(dir: &Path) -> Result<Option<CellSummary>> {
+    if !matches!(holds(dir)?, Holds::Finished { file: RESULTS_JSON, .. }) {
+        return Ok(None);
+    }
+    let path = dir.join(RESULTS_JSON);
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::unreadable("", &path, e))?;
+    let bad = |what: &str| {
+        Error::Input(format!("{}: no {what}: not a {RESULTS_JSON} of this imsim", path.display()))
+    };
+    let json: serde_json::Value = serde_json::from_str(&text).map_err(|_| bad("JSON"))?;
+    let field = |key: &str| json.get(key).ok_or_else(|| bad(key));
+    let number = |key: &str| field(key)?.as_u64().ok_or_else(|| bad(key));
+    let mut rows = read_rep_keys(&dir.join(REPLICATIONS_CSV))?;
+    rows.sort_by_key(|r| r.replication);
+    let cell = Cell {
+        condition: field("condition")?
+            .as_str()
+            .and_then(|c| c.parse().ok())
+            .ok_or_else(|| bad("condition"))?,
+        predictor_lr: field("predictor_lr")?.as_f64().ok_or_else(|| bad("predictor_lr"))?,
+        replications: rows.len() as u32,
+        trials: number("trials")?,
+    };
+    Ok(Some(summarize_cell(number("master_seed")?, &cell, &rows.iter().collect::<Vec<_>>())))
 }
 
 /// Reads a `variants.csv` (every variant's cells, a `variant` column
@@ -134,7 +166,7 @@ pub fn read_variants(path: &Path) -> Result<Vec<(String, Vec<CellSummary>)>> {
     let name = path.display();
     let mut lines = text.lines();
     if lines.next() != Some(format!("variant,{CELLS_HEADER}").as_str()) {
-        return Err(Error::Input(format!("{name}: not a variants.csv of this imsim (unexpected header)")));
+        return Err(Error::Input(format!("{name}: not a {VARIANTS_CSV} of this imsim (unexpected header)")));
     }
     let mut variants: Vec<(String, Vec<CellSummary>)> = Vec::new();
     for (i, line) in lines.enumerate().filter(|(_, l)| !l.is_empty()) {

@@ -3,7 +3,8 @@
 //! class over the evaluations, across the run's replications, with a 95%
 //! band, drawn from the replications' MCAP logs.
 
-use super::plot::{self, CLASS_SHADES};
+use super::colours::{CLASS_SHADES, rgb};
+use super::plot::font;
 use crate::error::{Error, Result};
 use crate::log::{LogIdentity, read_log_evals, replication_log_path};
 use crate::outdir::layout::CURVES_PNG;
@@ -99,7 +100,7 @@ fn point(trial: u64, xs: &[f64]) -> Point {
 /// colour (the darkest shade of [`CLASS_SHADES`]), its 95% band in a light
 /// one, the legend beside the plot.
 pub fn draw(path: &Path, title: &str, curves: &[Curve]) -> Result<()> {
-    plot::font()?;
+    font()?;
     let err = |e: DrawingAreaErrorKind<_>| Error::Output(format!("cannot draw {}: {e}", path.display()));
     let root = BitMapBackend::new(path, CURVES_SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
@@ -130,11 +131,11 @@ pub fn draw(path: &Path, title: &str, curves: &[Curve]) -> Result<()> {
             .map(|p| (p.trial as f64 / 1000.0, p.high.min(1.05)))
             .chain(c.points.iter().rev().map(|p| (p.trial as f64 / 1000.0, p.low.max(0.0))))
             .collect();
-        let light = plot::rgb(shade(c.class)[1]);
+        let light = rgb(shade(c.class)[1]);
         chart.draw_series(std::iter::once(Polygon::new(band, light.mix(0.45).filled()))).map_err(err)?;
     }
     for c in curves {
-        let dark = plot::rgb(shade(c.class)[0]);
+        let dark = rgb(shade(c.class)[0]);
         let line = c.points.iter().map(|p| (p.trial as f64 / 1000.0, p.mean));
         chart.draw_series(LineSeries::new(line, dark.stroke_width(3))).map_err(err)?;
     }
@@ -143,11 +144,9 @@ pub fn draw(path: &Path, title: &str, curves: &[Curve]) -> Result<()> {
     for c in curves {
         let [dark, light, ..] = shade(c.class);
         legend
-            .draw(&Rectangle::new([(10, y - 9), (40, y + 9)], plot::rgb(light).mix(0.45).filled()))
+            .draw(&Rectangle::new([(10, y - 9), (40, y + 9)], rgb(light).mix(0.45).filled()))
             .map_err(err)?;
-        legend
-            .draw(&PathElement::new(vec![(10, y), (40, y)], plot::rgb(dark).stroke_width(3)))
-            .map_err(err)?;
+        legend.draw(&PathElement::new(vec![(10, y), (40, y)], rgb(dark).stroke_width(3))).map_err(err)?;
         legend.draw(&Text::new(format!("{} tasks", c.class.name()), (48, y), style.clone())).map_err(err)?;
         y += 34;
     }

@@ -3,7 +3,8 @@
 //! their experts' selection probabilities (bottom) over its evaluations,
 //! spanning its criterion, the legend beside the panels.
 
-use super::plot::{CLASS_SHADES, draw_err, font, rgb, task_colour};
+use super::colours::{CLASS_SHADES, rgb, task_colour};
+use super::plot::{draw_err, font};
 use super::representatives::RepKey;
 use crate::error::Result;
 use crate::experiment::{FIG45_TRIALS, learnable_tasks};
@@ -151,5 +152,5 @@ pub fn fig45_title(id: &LogIdentity, criterion: Option<u64>, final_learnable: f6
 
 /// The file name of a representative replication's Figures 4–5.
 pub fn fig45_name(key: &RepKey) -> String {
-    format!("fig4-5-{}.png", key.condition.name())
+    crate::outdir::layout::fig45_file(key.condition)
 }

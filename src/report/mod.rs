@@ -6,6 +6,7 @@
 //! `fig-variants.png` over the variants' cells.
 
 pub mod cells;
+pub mod colours;
 pub mod curves;
 pub mod fig45;
 pub mod plot;
@@ -16,7 +17,7 @@ pub mod stats;
 use crate::error::{Error, Result};
 use crate::experiment::Experiment;
 use crate::log::{read_log, replication_log_path};
-use crate::outdir::layout::{EXPERIMENT_JSON, VARIANTS_CSV};
+use crate::outdir::layout::{EXPERIMENT_JSON, FIG_VARIANTS_PNG, FIG3_PNG, VARIANTS_CSV};
 use crate::outdir::write_atomic;
 use cells::{CellSummary, cells_csv, summarize, write_cells};
 use representatives::{RepKey, representatives};
@@ -47,7 +48,7 @@ pub fn write_experiment_json(dir: &Path, experiment: &Experiment) -> Result<()> 
 /// the cells.
 pub fn write(dir: &Path, experiment: &Experiment, rows: &[RepKey]) -> Result<Vec<CellSummary>> {
     let cells = summarize(experiment, rows);
-    plot::fig3(&dir.join("fig3.png"), &cells)?;
+    plot::fig3(&dir.join(FIG3_PNG), &cells)?;
     for i in representatives(rows) {
         let k = &rows[i];
         let log = read_log(&replication_log_path(dir, k.condition, k.predictor_lr, k.replication))?;
@@ -62,8 +63,9 @@ pub fn write(dir: &Path, experiment: &Experiment, rows: &[RepKey]) -> Result<Vec
     Ok(cells)
 }
 
-/// Writes `variants.csv` (every variant's cells, a `variant` column first)
-/// and `fig-variants.png` (per condition, one bar per variant and η_p).
+/// Writes `fig-variants.png` (per condition, one bar per variant and η_p)
+/// and then `variants.csv` (every variant's cells, a `variant` column
+/// first), which marks the experiment finished.
 pub fn write_variants(dir: &Path, summaries: &[(String, Vec<CellSummary>)]) -> Result<()> {
     let mut text = String::new();
     for (i, (name, cells)) in summaries.iter().enumerate() {
@@ -75,8 +77,8 @@ pub fn write_variants(dir: &Path, summaries: &[(String, Vec<CellSummary>)]) -> R
             }
         }
     }
-    write_atomic(&dir.join(VARIANTS_CSV), text.as_bytes())?;
-    draw_variants(dir, summaries)
+    draw_variants(dir, summaries)?;
+    write_atomic(&dir.join(VARIANTS_CSV), text.as_bytes())
 }
 
 /// Draws `fig-variants.png` into `dir`: every variant's cells side by side,
@@ -101,5 +103,5 @@ pub fn draw_variants(dir: &Path, summaries: &[(String, Vec<CellSummary>)]) -> Re
     order.sort_by_key(|&i| (first_of(i), i));
     let cells: Vec<CellSummary> = order.iter().map(|&i| cells[i].clone()).collect();
     let labels: Vec<String> = order.iter().map(|&i| labels[i].clone()).collect();
-    plot::bar_panels(&dir.join("fig-variants.png"), &cells, &labels, ("variant", "variant"), None).map(drop)
+    plot::bar_panels(&dir.join(FIG_VARIANTS_PNG), &cells, &labels, ("variant", "variant"), None).map(drop)
 }

@@ -1,13 +1,12 @@
 //! The experiment's figures as PNGs, drawn with `plotters` and the vendored
 //! DejaVu Sans (`assets/`), so no build or run depends on system fonts:
 //! Figure 3 (trials to criterion per condition and η_p, and the bars of
-//! `fig-variants.png`) and the colours of the task classes every figure
-//! shares ([`CLASS_SHADES`]); Figures 4–5 are [`super::fig45`]'s.
+//! `fig-variants.png`); Figures 4–5 are [`super::fig45`]'s, the task
+//! classes' colours [`super::colours`]'.
 
 use super::cells::CellSummary;
 use crate::error::{Error, Result};
 use imsim_systems::Condition;
-use imsim_systems::params::TaskClass;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{FontStyle, register_font};
@@ -41,7 +40,7 @@ pub(crate) fn draw_err<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> Error
 }
 
 /// A rectangle of a figure in pixels: `x0..x1` × `y0..y1` (y down).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Bounds {
     /// Left edge.
     pub x0: i32,
@@ -66,7 +65,7 @@ impl Bounds {
 }
 
 /// Where [`bar_panels`] drew the marks a label must leave clear (bars and
-/// whiskers) and the value labels, in pixels of the whole figure.
+/// whiskers), the value labels and the tick labels, in pixels of the whole figure.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Drawn {
     /// Each bar and each whisker (with its caps).
@@ -75,21 +74,64 @@ pub struct Drawn {
     pub labels: Vec<Bounds>,
     /// The plotting area of each panel.
     pub panels: Vec<Bounds>,
+    /// Each bar's tick label under the x axis, whole (flat, or upright
+    /// where a flat one would not fit its bar's column).
+    pub ticks: Vec<Bounds>,
+    /// Each panel's x axis description, under its tick labels.
+    pub x_descs: Vec<Bounds>,
+    /// The figure: its panels' area, above the key.
+    pub figure: Bounds,
 }
 
 /// Pixels per bar beyond [`FIG3_PANEL`]'s first few: a panel of many bars
 /// widens to keep each one readable.
 const BAR_COLUMN: u32 = 64;
 
+/// Height of the x label area under a panel whose tick labels lie flat:
+/// one line of them and the axis description.
+const FLAT_TICKS: u32 = 60;
+
+/// Tick labels' font size, flat and upright, and the axis descriptions'.
+const TICK_PX: (u32, u32) = (22, 18);
+const DESC_PX: u32 = 24;
+
+/// Pixels between the x axis and the tick labels, and between the tick
+/// labels and the axis description.
+const TICK_GAP: i32 = 8;
+
 /// The size of `fig3.png` (and `fig-variants.png`) for `conditions`
-/// panels (three to a row) of at most `bars` bars each, with its key.
+/// panels (three to a row) of at most `bars` bars each, with its key,
+/// when each tick label fits flat under its bar (as Figure 3's η_p do;
+/// upright ones make the panels taller by their length: [`bar_panels`]).
 pub fn fig3_size(conditions: usize, bars: usize) -> (u32, u32) {
+    panels_size(conditions, bars, FLAT_TICKS)
+}
+
+/// [`fig3_size`] with an x label area `x_labels` pixels high.
+fn panels_size(conditions: usize, bars: usize, x_labels: u32) -> (u32, u32) {
     let cols = conditions.clamp(1, 3) as u32;
     let rows = conditions.max(1).div_ceil(3) as u32;
     let width = FIG3_PANEL.0.max(BAR_COLUMN * bars as u32 + 130);
-    // Many bars: their labels stand upright, below a taller panel.
-    let height = if bars > 8 { FIG3_PANEL.1 + 240 } else { FIG3_PANEL.1 };
+    let height = FIG3_PANEL.1 + x_labels - FLAT_TICKS;
     (width * cols, height * rows + FIG3_KEY)
+}
+
+/// The width and height in pixels of `text` in the figures' font at `px`.
+fn text_size(text: &str, px: u32) -> (i32, i32) {
+    let (w, h) = ("sans-serif", px).into_font().box_size(text).unwrap_or((0, 0));
+    (w as i32, h as i32)
+}
+
+/// How a panel's tick labels stand: flat when each fits its bar's
+/// `column` (pixels), else upright; and the x label area's height that
+/// holds them whole and the axis description under them.
+fn tick_layout(labels: &[String], column: i32, desc_h: i32) -> (bool, u32) {
+    let flat = labels.iter().all(|l| text_size(l, TICK_PX.0).0 + 2 * TICK_GAP <= column);
+    if flat {
+        return (false, FLAT_TICKS);
+    }
+    let longest = labels.iter().map(|l| text_size(l, TICK_PX.1).0).max().unwrap_or(0);
+    (true, (TICK_GAP + longest + 2 * TICK_GAP + desc_h).max(FLAT_TICKS as i32) as u32)
 }
 
 /// Draws Figure 3 to `path`: one panel per condition (in order of first
@@ -155,9 +197,16 @@ pub fn bar_panels(
         .max()
         .unwrap_or(1)
         .max(1);
-    let size = fig3_size(conditions.len(), most);
-    let upright = most > 8;
-    let x_labels = if upright { 300 } else { 60 };
+    // A bar's column: a panel's width less its margins and y label area
+    // (`ChartBuilder` below), over its bars.
+    let column = (panels_size(conditions.len(), most, FLAT_TICKS).0 as i32
+        / conditions.len().clamp(1, 3) as i32
+        - 2 * 16
+        - 80)
+        / most as i32;
+    let desc_h = text_size(x_desc.0, DESC_PX).1.max(text_size(x_desc.1, DESC_PX).1);
+    let (upright, x_labels) = tick_layout(labels, column, desc_h);
+    let size = panels_size(conditions.len(), most, x_labels);
     let root = BitMapBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE).map_err(&err)?;
     let (plots, key) = root.split_vertically(size.1 - FIG3_KEY);
@@ -173,7 +222,7 @@ pub fn bar_panels(
             let mut scratch = vec![0u8; pw as usize * ph as usize * 3];
             let measure = BitMapBackend::with_buffer(&mut scratch, (pw, ph)).into_drawing_area();
             let (w, h) = measure.titled("x", ("sans-serif", 34)).map_err(&err)?.dim_in_pixel();
-            ((w as i32 - 2 * 16 - 80).max(1), (h as i32 - 2 * 16 - x_labels).max(1))
+            ((w as i32 - 2 * 16 - 80).max(1), (h as i32 - 2 * 16 - x_labels as i32).max(1))
         }
         None => (1, 1),
     };
@@ -207,7 +256,10 @@ pub fn bar_panels(
             top / (1.0 - f64::from(room(c)) / f64::from(plot_h)).max(0.2)
         })
         .fold(1.0, f64::max);
-    let mut drawn = Drawn::default();
+    let mut drawn = Drawn {
+        figure: Bounds { x0: 0, y0: 0, x1: size.0 as i32, y1: (size.1 - FIG3_KEY) as i32 },
+        ..Drawn::default()
+    };
     for (condition, area) in conditions.iter().zip(panels.iter()) {
         let (of, of_labels): (Vec<&CellSummary>, Vec<&String>) =
             cells.iter().zip(labels).filter(|(c, _)| c.condition == *condition).unzip();
@@ -215,7 +267,7 @@ pub fn bar_panels(
         let area = area.titled(condition.name(), ("sans-serif", 34)).map_err(&err)?;
         let mut chart = ChartBuilder::on(&area)
             .margin(16)
-            .x_label_area_size(x_labels as u32)
+            .x_label_area_size(x_labels)
             .y_label_area_size(80)
             .build_cartesian_2d(0.0..f64::from(m.max(1)), 0.0..ymax)
             .map_err(&err)?;
@@ -228,23 +280,34 @@ pub fn bar_panels(
             .x_desc(desc)
             .y_desc("trials to 95% (thousands)")
             .y_label_formatter(&|y| format!("{y:.0}"))
-            .label_style(("sans-serif", 22))
-            .axis_desc_style(("sans-serif", 24))
+            .label_style(("sans-serif", TICK_PX.0))
+            .axis_desc_style(("sans-serif", DESC_PX))
             .draw()
             .map_err(&err)?;
         let (xs, ys) = chart.plotting_area().get_pixel_range();
         drawn.panels.push(Bounds { x0: xs.start, y0: ys.start, x1: xs.end, y1: ys.end });
+        // Plotters draws the description at the bottom of the x label area, centred.
+        let (dw, dh) = text_size(desc, DESC_PX);
+        let (mid, bottom) = ((xs.start + xs.end) / 2, ys.end + x_labels as i32);
+        drawn.x_descs.push(Bounds { x0: mid - dw / 2, y0: bottom - dh, x1: mid + dw - dw / 2, y1: bottom });
         let plotting = chart.plotting_area().clone();
         let at = |x: f64, y: f64| plotting.map_coordinate(&(x, y));
         for (i, label) in of_labels.iter().enumerate() {
             let x = at(i as f64 + 0.5, 0.0).0;
-            let style = if upright {
-                TextStyle::from(("sans-serif", 18).into_font().transform(FontTransform::Rotate90))
-                    .pos(Pos::new(HPos::Left, VPos::Center))
+            let y = ys.end + TICK_GAP;
+            let (style, tick) = if upright {
+                let (w, h) = text_size(label, TICK_PX.1);
+                let font = ("sans-serif", TICK_PX.1).into_font().transform(FontTransform::Rotate90);
+                let style = TextStyle::from(font).pos(Pos::new(HPos::Left, VPos::Center));
+                (style, Bounds { x0: x - h / 2, y0: y, x1: x + h - h / 2, y1: y + w })
             } else {
-                TextStyle::from(("sans-serif", 22).into_font()).pos(Pos::new(HPos::Center, VPos::Top))
+                let (w, h) = text_size(label, TICK_PX.0);
+                let style = TextStyle::from(("sans-serif", TICK_PX.0).into_font())
+                    .pos(Pos::new(HPos::Center, VPos::Top));
+                (style, Bounds { x0: x - w / 2, y0: y, x1: x + w - w / 2, y1: y + h })
             };
-            root.draw(&Text::new(label.to_string(), (x, ys.end + 8), style)).map_err(&err)?;
+            root.draw(&Text::new(label.to_string(), (x, y), style)).map_err(&err)?;
+            drawn.ticks.push(tick);
         }
         if let Some((y, _)) = reference.filter(|_| *condition != Condition::Random) {
             let dashes =
@@ -372,35 +435,6 @@ fn draw_bar_key<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Shades of each task class, darkest first: green for easy, orange for
-/// difficult, grey for impossible. The figures and both Lichtblick
-/// layouts (`schemas/foxglove-layout.json`, `schemas/foxglove-live-layout.json`)
-/// draw the `k`-th task of a class in `CLASS_SHADES[class][k % 4]`.
-pub const CLASS_SHADES: [[&str; 4]; 3] = [
-    ["#2ca02c", "#98df8a", "#1b6e1b", "#c7ebc0"],
-    ["#ff7f0e", "#ffbb78", "#b35600", "#ffdcb8"],
-    ["#9e9e9e", "#b4b4b4", "#c8c8c8", "#dadada"],
-];
-
-/// The colour of task `t` of `classes` (every task's class, in order): its
-/// class's shade for its rank among the tasks of that class.
-pub fn task_colour(classes: &[TaskClass], t: usize) -> &'static str {
-    let class = classes.get(t).copied().unwrap_or(TaskClass::Impossible);
-    let rank = classes[..t.min(classes.len())].iter().filter(|&&c| c == class).count();
-    let row = match class {
-        TaskClass::Easy => 0,
-        TaskClass::Difficult => 1,
-        TaskClass::Impossible => 2,
-    };
-    CLASS_SHADES[row][rank % 4]
-}
-
-/// `#rrggbb` as a colour (black if malformed: the shades are constants).
-pub(crate) fn rgb(hex: &str) -> RGBColor {
-    let byte = |i: usize| hex.get(i..i + 2).and_then(|h| u8::from_str_radix(h, 16).ok()).unwrap_or(0);
-    RGBColor(byte(1), byte(3), byte(5))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -490,27 +524,71 @@ mod tests {
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
-    #[test]
-    fn every_task_class_has_one_hue_in_the_figures_and_both_layouts() {
-        let classes = imsim_systems::Params::default().objects.iter().map(|o| o.class).collect::<Vec<_>>();
-        for layout in ["foxglove-layout.json", "foxglove-live-layout.json"] {
-            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("schemas").join(layout);
-            let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
-            for panel in ["Plot!performance", "Plot!probability"] {
-                let paths = json["configById"][panel]["paths"].as_array().unwrap();
-                for p in paths {
-                    let value = p["value"].as_str().unwrap();
-                    let t: usize = value.rsplit('[').next().unwrap().trim_end_matches(']').parse().unwrap();
-                    let colour = p["color"].as_str().unwrap();
-                    assert_eq!(colour, task_colour(&classes, t), "{layout} {panel} {value}");
-                    let class = classes[t].name();
-                    assert!(p["label"].as_str().unwrap().ends_with(class), "{layout} {panel} {value}");
-                }
+    /// Asserts the tick labels' layout rule: one per bar, each whole in the
+    /// figure under its panel's plotting area, none meeting another or an
+    /// axis description. Returns whether they stand upright.
+    fn assert_ticks_clear(drawn: &Drawn, bars: usize) -> bool {
+        assert_eq!(drawn.ticks.len(), bars);
+        let f = drawn.figure;
+        for (i, t) in drawn.ticks.iter().enumerate() {
+            assert!(
+                f.x0 <= t.x0 && t.x1 <= f.x1 && f.y0 <= t.y0 && t.y1 <= f.y1,
+                "tick {t:?} leaves the figure {f:?}"
+            );
+            assert!(
+                drawn.panels.iter().any(|p| p.x0 <= t.x0 && t.x1 <= p.x1 && p.y1 <= t.y0),
+                "tick {t:?} under no panel"
+            );
+            for u in &drawn.ticks[i + 1..] {
+                assert!(!t.intersects(u), "ticks {t:?} and {u:?} meet");
+            }
+            for d in &drawn.x_descs {
+                assert!(!t.intersects(d), "tick {t:?} meets the axis description {d:?}");
             }
         }
-        // The k-th task of a class takes the class's k-th shade.
-        assert_eq!(task_colour(&classes, 0), CLASS_SHADES[0][0]);
-        assert_eq!(task_colour(&classes, 3), CLASS_SHADES[1][1]);
-        assert_eq!(task_colour(&classes, 7), CLASS_SHADES[2][3]);
+        let upright = drawn.ticks.iter().all(|t| t.y1 - t.y0 > t.x1 - t.x0);
+        assert!(upright || drawn.ticks.iter().all(|t| t.y1 - t.y0 < t.x1 - t.x0), "all flat or all upright");
+        upright
+    }
+
+    #[test]
+    fn tick_labels_stand_whole_clear_of_each_other_and_the_axis_description() {
+        let dir = std::env::temp_dir().join(format!("imsim-ticks-unit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let lrs = [0.005, 0.01, 0.02, 0.05, 0.1];
+        // Figure 3's η_p: flat under their bars.
+        let cells: Vec<CellSummary> = [Condition::Tp, Condition::Sp]
+            .iter()
+            .flat_map(|&c| lrs.iter().map(move |&lr| cell(c, lr, 20, Some((90e3, 75e3, 110e3)), 400_000)))
+            .collect();
+        let drawn = fig3(&dir.join("fig3.png"), &cells).unwrap();
+        assert!(!assert_ticks_clear(&drawn, 10), "η_p flat");
+        // The predictor-semantics study: 25 variant × η_p bars a panel,
+        // their names upright; and names twice as long, the panels taller.
+        for long in [false, true] {
+            let names = ["h1-reached", "h2-first", "h2-mean-error", "h3-trial", "h4-trial-first"];
+            let (mut cells, mut labels) = (Vec::new(), Vec::new());
+            for c in [Condition::Sap, Condition::Sp] {
+                for name in names {
+                    for &lr in &lrs {
+                        cells.push(cell(c, lr, 0, None, 400_000));
+                        let name = if long { format!("{name}-with-a-longer-name") } else { name.to_string() };
+                        labels.push(format!("{name} η={lr}"));
+                    }
+                }
+            }
+            let path = dir.join(format!("variants-{long}.png"));
+            let drawn = bar_panels(&path, &cells, &labels, ("variant", "variant"), None).unwrap();
+            assert!(assert_ticks_clear(&drawn, 50), "25 names upright");
+            assert_clear(&drawn, 50);
+        }
+        // Four bars whose names do not fit flat stand upright too.
+        let few: Vec<CellSummary> =
+            lrs[..4].iter().map(|&lr| cell(Condition::Tp, lr, 20, None, 100_000)).collect();
+        let labels: Vec<String> =
+            lrs[..4].iter().map(|lr| format!("a rather long variant name at η={lr}")).collect();
+        let drawn = bar_panels(&dir.join("few.png"), &few, &labels, ("variant", "variant"), None).unwrap();
+        assert!(assert_ticks_clear(&drawn, 4), "long names upright");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

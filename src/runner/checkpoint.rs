@@ -13,7 +13,7 @@
 //! no longer matches its group files and is refused.
 
 use crate::error::{Error, Result};
-use crate::outdir::layout::{alone_file, checkpoint_dir, finished_by, manifest_file};
+use crate::outdir::layout::{alone_file, checkpoint_dir, group_index, is_group_file, manifest_file};
 use crate::outdir::write_atomic;
 use imsim_systems::digest::Digest;
 use serde::Serialize;
@@ -77,14 +77,15 @@ pub fn alone(c: &Checkpointing, wanted: Option<usize>) -> Result<Option<usize>> 
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
             Err(e) => return Err(Error::unreadable("checkpoint", &file, e)),
         }
-        let groups =
-            std::fs::read_dir(&c.dir).into_iter().flatten().flatten().any(|e| {
-                e.file_name().to_str().is_some_and(|n| n.starts_with("group-") && n.ends_with(".ckpt"))
-            });
+        let groups = std::fs::read_dir(&c.dir)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .any(|e| e.file_name().to_str().is_some_and(is_group_file));
         if groups {
             if wanted.is_some() {
-                eprintln!(
-                    "imsim: warning: the shown replication shares its group with others (the run was checkpointed without --live-pace): they run at its pace"
+                crate::console::notice::warn(
+                    "the shown replication shares its group with others (the run was checkpointed without --live-pace): they run at its pace",
                 );
             }
             return Ok(None);
@@ -170,8 +171,7 @@ pub fn check_groups(dir: &Path, groups: usize) -> Result<()> {
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
             let name = p.file_name().and_then(|n| n.to_str()).unwrap_or_default();
-            let index = name.strip_prefix("group-").and_then(|n| n.strip_suffix(".ckpt"));
-            index.and_then(|i| i.parse::<usize>().ok()).is_some_and(|i| i >= groups)
+            group_index(name).is_some_and(|i| i >= groups)
         })
         .collect();
     beyond.sort();
@@ -205,11 +205,7 @@ pub fn check_job_files(out: &Path, job: u64) -> Result<()> {
         let Ok(entries) = std::fs::read_dir(&dir) else { continue };
         let mut files: Vec<PathBuf> = entries
             .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| {
-                p.file_name()
-                    .and_then(|n| n.to_str())
-                    .is_some_and(|n| n.starts_with("group-") && n.ends_with(".ckpt"))
-            })
+            .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(is_group_file))
             .collect();
         files.sort();
         for file in files {
@@ -237,7 +233,8 @@ pub fn write_manifest<T: Serialize>(dir: &Path, job: &T) -> Result<()> {
 pub fn read_manifest<T: DeserializeOwned>(out: &Path) -> Result<T> {
     let path = manifest_file(&checkpoint_dir(out));
     let text = std::fs::read_to_string(&path).map_err(|e| {
-        let hint = if let Some((_, what)) = finished_by(out) {
+        let holds = crate::outdir::holds::holds(out).ok();
+        let hint = if let Some((_, what)) = holds.as_ref().and_then(|h| h.results()) {
             format!("; it holds the finished results of {what}: there is nothing to resume")
         } else {
             "; only a run started with this imsim can be resumed".to_string()
@@ -262,8 +259,12 @@ pub fn read_manifest<T: DeserializeOwned>(out: &Path) -> Result<T> {
     serde_json::from_value(job).map_err(|e| bad(format!("bad job: {e}")))
 }
 
-/// Removes a finished run's checkpoint directory (its results are written).
+/// Removes a finished run's checkpoint directory (its results are written):
+/// its manifest first, so that a stop meanwhile leaves a directory that
+/// holds finished results, never an interrupted job with part of its
+/// checkpoints (`crate::outdir::holds`).
 pub fn remove(dir: &Path) -> Result<()> {
+    crate::outdir::remove_file(&manifest_file(dir), "the finished run's checkpoint manifest")?;
     crate::outdir::remove_dir(dir, "the finished run's checkpoints")
 }
 

@@ -9,7 +9,6 @@
 
 use signal_hook::consts::{SIGINT, SIGTERM, SIGXFSZ};
 use signal_hook::iterator::Signals;
-use std::io::Write;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// The signal that asked the run to stop (0: none).
@@ -44,7 +43,7 @@ pub fn install() {
                         "{name} a third time: exiting at once; the checkpoint being written is lost, and `imsim resume` goes on from the last complete one"
                     ),
                 };
-                let _ = writeln!(std::io::stderr(), "imsim: {line}");
+                crate::console::notice::note(&line);
                 if seen > 2 {
                     std::process::exit(i32::from(crate::error::exit_status(signal)));
                 }

@@ -1,7 +1,4 @@
-//! What the table is: its file name, columns, row-group size and formats.
-
-/// The table's file name in a job's directory.
-pub const EVALUATIONS: &str = "evaluations.parquet";
+//! What the table is: its columns, row-group size and formats (its file names are `crate::outdir::layout`'s).
 
 /// Rows per row group (the last one holds the rest): 2¹⁷, about 41
 /// replications of 401 evaluations × 8 tasks, so the paper matrix's

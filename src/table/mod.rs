@@ -24,10 +24,11 @@ pub mod parquet;
 pub mod rows;
 pub mod source;
 
-pub use columns::{COLUMNS, EVALUATIONS, Format, ROW_GROUP_ROWS};
+pub use columns::{COLUMNS, Format, ROW_GROUP_ROWS};
 
 use crate::error::Result;
 use crate::outdir::files::tmp_path;
+use crate::outdir::layout::EVALUATIONS_PARQUET;
 use rows::{Rows, Table};
 use std::path::Path;
 
@@ -73,11 +74,11 @@ fn write_of(dir: &Path, format: Format, path: &Path, run: Option<&source::RunSpe
 /// Writes `dir/evaluations.parquet`: the end of every job, before its
 /// finished marker.
 pub fn write_job_table(dir: &Path) -> Result<u64> {
-    write(dir, Format::Parquet, &dir.join(EVALUATIONS))
+    write(dir, Format::Parquet, &dir.join(EVALUATIONS_PARQUET))
 }
 
 /// [`write_job_table`] of a run, described by `run` (its `results.json`,
 /// the finished marker, is written after).
 pub fn write_run_table(dir: &Path, run: &source::RunSpec) -> Result<u64> {
-    write_of(dir, Format::Parquet, &dir.join(EVALUATIONS), Some(run))
+    write_of(dir, Format::Parquet, &dir.join(EVALUATIONS_PARQUET), Some(run))
 }

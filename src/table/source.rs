@@ -10,10 +10,8 @@
 
 use crate::error::{Error, Result};
 use crate::log::{Expected, LogContents, LogIdentity, read_checked, replication_log_path};
-use crate::outdir::layout::{
-    CELLS_CSV, EXPERIMENT_JSON, REPLICATIONS_CSV, RESULTS_JSON, SHARD_JSON, VARIANTS_CSV, checkpoint_dir,
-};
-use crate::outdir::shard::ShardManifest;
+use crate::outdir::holds::{Holds, holds};
+use crate::outdir::layout::{CELLS_CSV, EXPERIMENT_JSON, REPLICATIONS_CSV, RESULTS_JSON, VARIANTS_CSV};
 use imsim_systems::{Condition, Params};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -62,48 +60,47 @@ pub struct JobRun {
 /// `run`: the run job's own description, for the table a run writes
 /// before its `results.json` (for any other job, or after, none).
 pub fn entries(dir: &Path, run: Option<&RunSpec>) -> Result<Vec<Entry>> {
-    let shard = dir.join(SHARD_JSON).exists();
+    let shard = holds(dir)?.shard().is_some();
     let mut entries = Vec::new();
     match variants(dir)? {
         Some(names) if !names.is_empty() => {
             for name in names {
                 let sub = crate::outdir::paths::child(dir, &name)?;
-                if !shard || sub.join(REPLICATIONS_CSV).exists() {
+                // A shard holds the variants of its replications, each finished.
+                if !shard || holds(&sub)?.is_finished() {
                     rows(&sub, &name, None, &mut entries)?;
                 }
             }
         }
+        // A shard of no replications.
         _ if shard && !dir.join(REPLICATIONS_CSV).exists() => {}
         _ => rows(dir, "", run, &mut entries)?,
     }
     Ok(entries)
 }
 
-/// Refuses (bad input, one line) a directory that holds no finished job:
-/// what [`entries`] reads must be complete before `imsim export` reads it.
+/// Refuses (bad input, one line) a directory that holds no finished job
+/// ([`holds`]): what [`entries`] reads must be complete before `imsim
+/// export` reads it.
 pub fn check_finished(dir: &Path) -> Result<()> {
     let resume = format!("finish it with `imsim resume {}`", dir.display());
-    if checkpoint_dir(dir).exists() {
-        return Err(Error::Input(format!("{} holds an interrupted job: {resume}", dir.display())));
-    }
-    let marker = if dir.join(SHARD_JSON).exists() {
-        // A shard is finished when its manifest says so (written last).
-        if !ShardManifest::read(dir)?.is_some_and(|m| m.finished) {
-            return Err(Error::Input(format!("{} holds an unfinished shard: {resume}", dir.display())));
-        }
+    let holds = holds(dir)?;
+    if holds.is_finished() {
         return Ok(());
-    } else {
-        match variants(dir)? {
-            None => RESULTS_JSON,
-            Some(names) if names.is_empty() => CELLS_CSV,
-            Some(_) => VARIANTS_CSV,
+    }
+    let what = match holds {
+        Holds::Interrupted { .. } => "an interrupted job".to_string(),
+        Holds::Shard(_) => "an unfinished shard".to_string(),
+        _ => {
+            let marker = match variants(dir)? {
+                None => RESULTS_JSON,
+                Some(names) if names.is_empty() => CELLS_CSV,
+                Some(_) => VARIANTS_CSV,
+            };
+            format!("an unfinished job (no {marker})")
         }
     };
-    if dir.join(marker).exists() {
-        Ok(())
-    } else {
-        Err(Error::Input(format!("{} holds an unfinished job (no {marker}): {resume}", dir.display())))
-    }
+    Err(Error::Input(format!("{} holds {what}: {resume}", dir.display())))
 }
 
 /// The variant names of the experiment in `dir`, in file order (`None` for
@@ -117,7 +114,7 @@ fn variants(dir: &Path) -> Result<Option<Vec<String>>> {
                 Ok(None)
             } else {
                 Err(Error::Input(format!(
-                    "{} is not the output directory of an imsim run or experiment (no experiment.json or replications.csv)",
+                    "{} is not the output directory of an imsim run or experiment (no {EXPERIMENT_JSON} or {REPLICATIONS_CSV})",
                     dir.display()
                 )))
             };

@@ -1,12 +1,27 @@
-//! Helpers shared by the integration tests.
+//! Helpers shared by the integration tests, one kit: the command under
+//! test and its verbs (`command`), a test's files (`files`), small jobs
+//! to stop, damage or overwrite (`jobs`), and here
+//! small batches run in-process, scratch directories and a layout's panels.
+
+mod command;
+mod files;
+mod jobs;
+
+pub use command::{Imsim, assert_interrupted, assert_refused, imsim, merge, send_signal, stderr};
+pub use files::{
+    assert_same_bytes, assert_same_files, column, every_file, experiment_file, files_under, log_digests,
+    results,
+};
+pub use jobs::{
+    ONE_CELL, SMALL_RUN, TWO_VARIANTS, halves, listing, paired_experiment, quick_run, small_run, snapshot,
+};
 
 use imsim::runner::batch::{Batch, History, Outcome, Recording};
 use imsim_systems::components::Model;
 use imsim_systems::model::random::replication_seed;
 use imsim_systems::spawn::{ReplicationInit, Role};
 use imsim_systems::{Condition, Params};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::PathBuf;
 
 /// The init of replication `k` of cell (`condition`, `lr`) under master seed 1,
 /// named `id` (the index its row and log carry; it does not enter the seed).
@@ -60,96 +75,6 @@ pub fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-/// A command that runs the `imsim` binary; through the runner prefix in
-/// `IMSIM_TEST_RUNNER` when set (e.g. `qemu-aarch64 -L /usr/aarch64-linux-gnu`
-/// for a cross-built binary, where binfmt_misc is not mounted).
-pub fn imsim_command() -> Command {
-    let bin = env!("CARGO_BIN_EXE_imsim");
-    let runner = std::env::var("IMSIM_TEST_RUNNER").unwrap_or_default();
-    let mut words = runner.split_whitespace();
-    match words.next() {
-        Some(program) => {
-            let mut c = Command::new(program);
-            c.args(words).arg(bin);
-            c
-        }
-        None => Command::new(bin),
-    }
-}
-
-/// Runs the `imsim` binary with `args`.
-pub fn imsim(args: &[&str]) -> Output {
-    imsim_command().args(args).output().expect("spawn imsim")
-}
-
-/// The binary's stderr, as text.
-pub fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// Every file under `dir` (recursively), sorted by path.
-pub fn files_under(dir: &Path) -> Vec<PathBuf> {
-    let mut files = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for entry in std::fs::read_dir(&d).unwrap() {
-            let p = entry.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                files.push(p);
-            }
-        }
-    }
-    files.sort();
-    files
-}
-
-/// Every file of a finished job but its lock (which holds the pid), by
-/// path relative to `dir`, with its bytes, sorted by path.
-pub fn job_files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
-    files_under(dir)
-        .into_iter()
-        .filter(|p| p.file_name().is_some_and(|n| n != "imsim.lock"))
-        .map(|p| (p.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&p).unwrap()))
-        .collect()
-}
-
-/// Asserts that the job in `got` holds the same files with the same bytes as
-/// the one in `reference` (the lock aside), naming the first that differs
-/// and how (`how`, e.g. "with --live").
-pub fn assert_same_files(reference: &Path, got: &Path, how: &str) {
-    let (want, got) = (job_files(reference), job_files(got));
-    let names = |l: &[(PathBuf, Vec<u8>)]| l.iter().map(|(p, _)| p.clone()).collect::<Vec<_>>();
-    assert_eq!(names(&got), names(&want));
-    for ((path, bytes), (_, reference)) in got.iter().zip(&want) {
-        assert!(
-            bytes == reference,
-            "{} differs {how} ({} bytes, without {})",
-            path.display(),
-            bytes.len(),
-            reference.len()
-        );
-    }
-}
-
-/// Every log under `dir/logs`, by path relative to `dir`, with its message
-/// count and decoded digest, sorted by path.
-pub fn log_digests(dir: &Path) -> Vec<(PathBuf, u64, u64)> {
-    files_under(&dir.join("logs"))
-        .iter()
-        .map(|p| {
-            let log = imsim::log::read_log(p).unwrap_or_else(|e| panic!("{e}"));
-            (p.strip_prefix(dir).unwrap().to_path_buf(), log.messages, log.digest)
-        })
-        .collect()
-}
-
-/// What a finished run produced: its rows and every log's decoded digest.
-pub fn results(dir: &Path) -> (String, Vec<(PathBuf, u64, u64)>) {
-    (std::fs::read_to_string(dir.join("replications.csv")).unwrap(), log_digests(dir))
-}
-
 /// The panel ids a Foxglove layout's tree places, sorted (the leaves of its
 /// `first`/`second` splits).
 pub fn layout_panel_ids(layout: &serde_json::Value) -> Vec<String> {
@@ -163,4 +88,24 @@ pub fn layout_panel_ids(layout: &serde_json::Value) -> Vec<String> {
     leaves(&layout["layout"], &mut ids);
     ids.sort();
     ids
+}
+
+/// The code of a source file: no line comments, no doc comments, nothing
+/// from the first `#[cfg(test)]` on.
+pub fn code_of(text: &str) -> String {
+    let text = text.split("#[cfg(test)]").next().unwrap_or_default();
+    let mut code = String::new();
+    for line in text.lines() {
+        if line.trim_start().starts_with("//") {
+            continue;
+        }
+        // A trailing comment (not `://` inside a string such as a URL).
+        let line = match line.find(" // ") {
+            Some(i) if !line[..i].contains('"') => &line[..i],
+            _ => line,
+        };
+        code.push_str(line);
+        code.push('\n');
+    }
+    code
 }

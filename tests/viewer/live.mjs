@@ -8,6 +8,10 @@
 //   IMSIM_VIEWER_DIR  the Lichtblick web build (index.html and its assets)
 //   IMSIM_VIEWER_OUT  where the screenshots go
 //   IMSIM_VIEWER_TIMEOUT_S  how long the page may take to show data (default 90)
+//   IMSIM_LIVE_TRIALS  the run's training trials per replication
+//   IMSIM_LIVE_ONE    "1": the run has shown one evaluation so far (trial 0)
+//                     and shows no other while the page is checked: only
+//                     what the page shows then is checked (issue 37)
 //
 // Exit code 0 when every check passed, 1 when one failed (each failure is a
 // line starting with "FAIL").
@@ -19,7 +23,16 @@ import { fileURLToPath } from "node:url";
 
 import { chromium } from "playwright-core";
 
-import { CHROMIUM_ARGS, countColors, panelProblems, readAlerts, report, saveArtifacts } from "./page.mjs";
+import {
+  axisChecks,
+  CHROMIUM_ARGS,
+  countColors,
+  readAlerts,
+  recordWorkerTexts,
+  report,
+  saveArtifacts,
+  sceneLogChecks,
+} from "./page.mjs";
 import { serve } from "./server.mjs";
 
 const here = path.dirname(fileURLToPath(import.meta.url));
@@ -37,6 +50,9 @@ const shots = env("IMSIM_VIEWER_OUT");
 const timeoutMs = Number(env("IMSIM_VIEWER_TIMEOUT_S", "90")) * 1000;
 const layoutFile = path.join(repo, "schemas", "foxglove-live-layout.json");
 const wsUrl = `ws://127.0.0.1:${port}`;
+const trials = Number(env("IMSIM_LIVE_TRIALS"));
+const oneEvaluation = process.env.IMSIM_LIVE_ONE === "1";
+const screenshot = (name) => path.join(shots, oneEvaluation ? `one-${name}` : name);
 
 const failures = [];
 const fail = (what) => {
@@ -71,6 +87,7 @@ const errors = [];
 const frames = { sockets: 0, received: 0 };
 try {
   const page = context.pages()[0] ?? (await context.newPage());
+  recordWorkerTexts(page);
   page.on("pageerror", (e) => errors.push(`page error: ${e.message}`));
   page.on("console", (m) => {
     if (m.type() === "error") {
@@ -95,13 +112,41 @@ try {
     await page.waitForTimeout(1000);
   }
   console.log(`the page showed live data after ${((Date.now() - t0) / 1000).toFixed(1)} s`);
-  await page.screenshot({ path: path.join(shots, "live-1.png") });
+  await page.screenshot({ path: screenshot("live-1.png") });
   check(first.connected, `the page is connected to ${wsUrl}`);
   check(first.alerts.length === 0, "no alert", first.alerts.join(" | "));
   check(first.trials !== null, "the trial count of the latest /eval shows", JSON.stringify(first.trialText));
   check(first.armPixels >= 40, "the 3D panel draws the arm", `${first.armPixels} arm pixels`);
   check(frames.received > 0, "WebSocket frames arrive", `${frames.received} frames on ${frames.sockets} sockets`);
+  if (oneEvaluation) {
+    // Issue 37: with one evaluation so far (trial 0), the x axis ends in a
+    // plain number, not "5.00000000000000000000E-324".
+    check(first.trials === 0, "one evaluation so far: the trial count of the latest /eval is 0", `${first.trials}`);
+    // The board of cells came before the client (its latest is kept).
+    let table = first.table;
+    for (let t = Date.now(); !table.includes("tp") && Date.now() - t < 10000; ) {
+      await page.waitForTimeout(1000);
+      table = (await readPage(page)).table;
+    }
+    check(!table.includes("Waiting for next message") && table.includes("tp"), "one evaluation so far: the Table shows the run's cell", JSON.stringify(table.slice(0, 200)));
+    await axisChecks(page, check, "one evaluation so far", { plots: 2, hi: 1000 });
+    await sceneLogChecks(page, check, "one evaluation so far");
+    await page.screenshot({ path: screenshot("live-axes.png") });
+    await saveArtifacts(page, shots, first.boxes, [first.text], failures, errors);
+  } else {
+    await watch(page, first);
+  }
+} finally {
+  await context.close();
+  server.close();
+  rmSync(profile, { recursive: true, force: true });
+}
+report("live viewer test", shots, failures, errors);
+console.log("live viewer test: the page checks passed");
 
+/// Some seconds after `first`: more evaluations, more frames, still no
+/// alert; the run's Table, the events' stamps, the axes, the 3D panel's logs.
+async function watch(page, first) {
   // 2. Some seconds later: more evaluations, more frames, still no alert.
   const before = { trials: first.trials, frames: frames.received };
   let second;
@@ -110,7 +155,7 @@ try {
     await page.waitForTimeout(2000);
     second = await readPage(page);
   } while (!(second.trials > before.trials) && Date.now() - t1 < 20000);
-  await page.screenshot({ path: path.join(shots, "live-2.png") });
+  await page.screenshot({ path: screenshot("live-2.png") });
   check(
     second.trials !== null && before.trials !== null && second.trials > before.trials,
     `the /eval trial count rises (${before.trials} then ${second.trials})`,
@@ -124,16 +169,12 @@ try {
   check(!second.table.includes("Waiting for next message") && second.table.includes("tp"), "the Table shows the run's cell", JSON.stringify(second.table.slice(0, 200)));
   const late = second.eventsTimes.filter((t) => Math.abs(t - Date.now()) > 15 * 60 * 1000);
   check(second.events.includes("run start:") && second.eventsTimes.length > 0 && late.length === 0, "the events are stamped with the wall clock (within 15 minutes of now)", second.events.slice(0, 200));
-  const problems = await panelProblems(page, "3D!arm");
-  check(problems.length === 0, "the 3D panel logged no problem but Lichtblick's load-time frame notices", problems.join(" | "));
+  await axisChecks(page, check, "later", { plots: 2, hi: trials });
+  await sceneLogChecks(page, check, "later");
   await saveArtifacts(page, shots, second.boxes, [first.text, second.text], failures, errors);
-} finally {
-  await context.close();
-  server.close();
-  rmSync(profile, { recursive: true, force: true });
 }
-report("live viewer test", shots, failures, errors);
-console.log("live viewer test: the page checks passed");
+
+
 
 /// Counts the frames of every WebSocket to the live view that `page` opens.
 function watchSockets(page) {

@@ -93,22 +93,136 @@ export function report(name, shots, failures, errors) {
   }
 }
 
-/// What Lichtblick 1.28's 3D panel logs of itself while it waits for its
-/// first message (any 3D panel, before any frame is known): its "Show
-/// logs" dot stays red after these (issue 37), nothing of imsim's.
-const LOAD_NOTICES = [/Frame world not found/, /No coordinate frames found/, /Missing transform from frame <world> to frame <\(none\)>/];
+/// What Lichtblick 1.28's 3D panel logs of itself at load, whatever the log
+/// and layout: it draws before its first message, and each of the player's
+/// opening seeks clears its settings errors, so it logs "No coordinate
+/// frames found" again while it knows no frame (docs/logs.md). The layouts
+/// name no frame, so nothing else ("Frame world not found", "Missing
+/// transform ...") may show (issue 37).
+const LOAD_NOTICE = "[general > followTf] No coordinate frames found";
 
-/** The problems a panel logged (its "Show logs (N)" list) other than the
- * 3D panel's load-time notices: opens the list, reads it, closes it. */
-export async function panelProblems(page, id) {
+/** What a panel logged (its "Show logs (N)" list): opens the list, reads
+ * it, closes it. `problems` are the lines other than the 3D panel's
+ * load-time notice, `notices` how many of those there were. */
+export async function panelLogs(page, id) {
   const p = page.locator(`[data-testid~="${id}"]`).first();
   const button = p.locator('button[title^="Show logs ("]');
   if ((await button.count()) === 0) {
-    return [];
+    return { problems: [], notices: 0 };
   }
   await button.first().evaluate((b) => b.click());
   await page.waitForTimeout(1000);
-  const lines = (await p.innerText().catch(() => "")).split("\n").filter((l) => /^\[(INFO|WARN|ERROR)\]/.test(l.trim()));
+  const lines = (await p.innerText().catch(() => ""))
+    .split("\n")
+    .map((l) => l.trim())
+    .filter((l) => /^\[(INFO|WARN|ERROR)\]/.test(l));
   await p.locator('button[title="Hide logs"]').first().evaluate((b) => b.click()).catch(() => {});
-  return lines.filter((l) => !LOAD_NOTICES.some((n) => n.test(l)));
+  const notice = (l) => l.replace(/^\[(INFO|WARN|ERROR)\]\s*/, "") === LOAD_NOTICE;
+  return { problems: lines.filter((l) => !notice(l)), notices: lines.filter(notice).length };
+}
+
+/** Records the texts the page's workers draw on canvases: a Plot panel
+ * draws its axes in a worker, on an OffscreenCanvas, so its tick labels
+ * are in no page text. Call before the page loads. */
+export function recordWorkerTexts(page) {
+  page.on("worker", (worker) => {
+    hookWorkerTexts(worker).catch(() => {});
+  });
+}
+
+/// Wraps the worker's `fillText` to keep what it draws in `self.__imsimTexts`.
+async function hookWorkerTexts(worker) {
+  await worker.evaluate(() => {
+    if (self.__imsimTexts || typeof OffscreenCanvasRenderingContext2D === "undefined") {
+      return;
+    }
+    self.__imsimTexts = [];
+    const proto = OffscreenCanvasRenderingContext2D.prototype;
+    const fill = proto.fillText;
+    proto.fillText = function (text, ...rest) {
+      self.__imsimTexts.push(String(text));
+      if (self.__imsimTexts.length > 4000) {
+        self.__imsimTexts.splice(0, 2000);
+      }
+      return fill.call(this, text, ...rest);
+    };
+  });
+}
+
+/** The texts each plot's worker draws once the page is redrawn (the
+ * viewport nudged and put back): per worker, its distinct texts, e.g.
+ * ["-1,000", "5,000", ..., "training trials", "performance"]. Waits up to
+ * `timeoutMs` for an axis title ("training trials") to be drawn. */
+export async function plotTexts(page, timeoutMs = 30000) {
+  const workers = page.workers();
+  for (const w of workers) {
+    await hookWorkerTexts(w).catch(() => {});
+    await w.evaluate(() => self.__imsimTexts && self.__imsimTexts.splice(0)).catch(() => {});
+  }
+  const size = page.viewportSize();
+  await page.setViewportSize({ width: size.width - 10, height: size.height });
+  await page.waitForTimeout(1000);
+  await page.setViewportSize(size);
+  const t0 = Date.now();
+  let out = [];
+  do {
+    await page.waitForTimeout(1000);
+    out = [];
+    for (const w of workers) {
+      const texts = await w.evaluate(() => (self.__imsimTexts ? [...new Set(self.__imsimTexts)] : [])).catch(() => []);
+      if (texts.includes("training trials")) {
+        out.push(texts);
+      }
+    }
+  } while (out.length === 0 && Date.now() - t0 < timeoutMs);
+  return out;
+}
+
+/** What is wrong with the numbers a plot drew (its tick labels): a number
+ * in exponent notation (issue 37: "5.00000000000000000000E-324" ended the
+ * x axis with one evaluation), with more than four decimals, or outside
+ * [lo, hi]. Empty when they look as a person expects. */
+export function tickProblems(texts, lo, hi) {
+  const out = [];
+  for (const t of texts) {
+    if (/\d[eE][-+]?\d/.test(t)) {
+      out.push(`${JSON.stringify(t)} in exponent notation`);
+    } else if (/^[-\u2212]?[\d,]*\.?\d+$/.test(t)) {
+      const v = Number(t.replace(/,/g, "").replace("\u2212", "-"));
+      if (/\.\d{5,}/.test(t) || !(v >= lo && v <= hi)) {
+        out.push(`${JSON.stringify(t)} (outside ${lo} to ${hi}, or more than 4 decimals)`);
+      }
+    }
+  }
+  return out;
+}
+
+/** Issue 37: each of a page's `plots` Plot panels draws tick labels that
+ * are plain numbers (no "5.00000000000000000000E-324", at least `ticks` of
+ * them), the x axis from -1,000 trials, none beyond `hi` (nor 1.1, the
+ * performance axis). `check(cond, what, detail)` reports. */
+export async function axisChecks(page, check, when, { plots, hi, ticks = 0 }) {
+  const drawn = await plotTexts(page);
+  check(drawn.length === plots, `${when}: all ${plots} plots draw their axis labels`, `${drawn.length} of ${plots}`);
+  for (const texts of drawn) {
+    const bad = tickProblems(texts, -1000, Math.max(hi, 1.1));
+    const numbers = texts.filter((t) => /^[-\u2212]?[\d,]*\.?\d+$/.test(t));
+    check(
+      bad.length === 0 && numbers.includes("-1,000") && numbers.length >= ticks,
+      `${when}: the ${texts.find((t) => t !== "training trials" && !numbers.includes(t))} plot's tick labels are plain numbers from -1,000 (${numbers.join(" ")})`,
+      bad.join(" | ") || JSON.stringify(texts),
+    );
+  }
+}
+
+/** Issue 37: the 3D panel logged nothing of the log's or the layout's: at
+ * most Lichtblick's own load-time notice ([`LOAD_NOTICE`]), no "Frame
+ * world not found" nor "Missing transform". */
+export async function sceneLogChecks(page, check, when) {
+  const logs = await panelLogs(page, "3D!arm");
+  check(
+    logs.problems.length === 0,
+    `${when}: the 3D panel logged nothing but Lichtblick's own load-time notice (${logs.notices}x "No coordinate frames found")`,
+    logs.problems.join(" | "),
+  );
 }

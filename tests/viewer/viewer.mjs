@@ -20,7 +20,16 @@ import { fileURLToPath } from "node:url";
 
 import { chromium } from "playwright-core";
 
-import { CHROMIUM_ARGS, countColors, panelProblems, readAlerts, report, saveArtifacts } from "./page.mjs";
+import {
+  axisChecks,
+  CHROMIUM_ARGS,
+  countColors,
+  readAlerts,
+  recordWorkerTexts,
+  report,
+  saveArtifacts,
+  sceneLogChecks,
+} from "./page.mjs";
 import { serve } from "./server.mjs";
 
 const here = path.dirname(fileURLToPath(import.meta.url));
@@ -103,6 +112,7 @@ const context = await chromium.launchPersistentContext(profile, {
 const errors = [];
 try {
   const page = context.pages()[0] ?? (await context.newPage());
+  recordWorkerTexts(page);
   page.on("pageerror", (e) => errors.push(`page error: ${e.message}`));
   page.on("console", (m) => {
     if (m.type() === "error") {
@@ -114,6 +124,8 @@ try {
   // the run-start event and the 3D panel has no scene yet.
   const start = await load(page, pageUrl(), "start", (s) => common(s, startNs) && s.log.includes("run start:"));
   commonChecks(start, startNs, "at the start");
+  await axisChecks(page, check, "at the start", { plots: plots.length, hi: inspection.trials, ticks: 6 });
+  await sceneLogChecks(page, check, "at the start");
   await csvChecks(page, "at the start");
   check(start.log.includes("run start:"), "at the start: the Log panel shows the run-start event");
   // Issue 25: every log has a scene at its start (the objects, the start
@@ -151,14 +163,12 @@ try {
     `${end.scene.selectedPixels} full-colour pixels, ${end.scene.fainterPixels} faint ones`,
   );
   check(end.log.includes("run end:"), "seeked to the end: the Log panel shows the run-end event");
-  // Issue 37: the 3D panel's title is true of a log of any level, and the
-  // panel logged no problem of the log's (its red "Show logs" dot is
-  // Lichtblick's own notices before the first message: page.mjs).
+  // Issue 37: the 3D panel's title is true of a log of any level.
   const scene = page.locator('[data-testid~="3D!arm"]').first();
   const sceneTitle = ((await scene.innerText().catch(() => "")).split("\n")[0] ?? "").trim();
   check(sceneTitle.startsWith("Arm and objects") && !sceneTitle.includes("--log steps"), "the 3D panel's title names no log level", sceneTitle);
-  const problems = await panelProblems(page, "3D!arm");
-  check(problems.length === 0, "the 3D panel logged no problem but Lichtblick's load-time frame notices", problems.join(" | "));
+  await axisChecks(page, check, `seeked to ${seekTo}`, { plots: plots.length, hi: inspection.trials, ticks: 6 });
+  await sceneLogChecks(page, check, `seeked to ${seekTo}`);
   await saveArtifacts(page, shots, end.boxes, [start.text, end.text], failures, errors);
 } finally {
   await context.close();
@@ -186,6 +196,8 @@ async function load(page, url, name, ready) {
   await page.screenshot({ path: path.join(shots, `${name}.png`) });
   return state;
 }
+
+
 
 /// What must hold at any time: no alert, the timeline at `ns`, every plot
 /// series drawn with no error icon.
