@@ -389,8 +389,9 @@ impl Packet {
     /// V(s) = `Expert::value(phi)` of lane `i`'s working expert: the same
     /// dot product over its critic weights.
     pub fn value_of(&self, i: usize, phi: &[f64; NF]) -> f64 {
-        let mut critic = [0.0; NF];
-        get(&self.critic, i, &mut critic);
+        // Gathered element by element: no zeroed array first (its `memset`
+        // was 1.4% of an `sp` profile).
+        let critic: [f64; NF] = core::array::from_fn(|f| self.critic[f].0[i]);
         crate::model::lanes::dot(&critic, phi)
     }
 
