@@ -2,10 +2,11 @@
 //! export --out` never writes over a file of the job, a special file, or
 //! an existing file without `--force`; `export` and `merge` refuse a log of
 //! another run (another run length, configuration or replication) put in
-//! a job's `logs/`; and `experiment.json` does not depend on how the
-//! experiment file's path was spelled.
+//! a job's `logs/`; a job run again with `--force` takes the table
+//! `export` wrote away with the results it replaces; and `experiment.json`
+//! does not depend on how the experiment file's path was spelled.
 
-use crate::common::{every_file, experiment_file, imsim, scratch};
+use crate::common::{every_file, experiment_file, imsim, scratch, stderr};
 use std::os::unix::fs::FileTypeExt;
 use std::path::Path;
 
@@ -69,6 +70,19 @@ fn issue_38_export_out_never_replaces_a_file_of_the_job_or_a_special_file() {
     imsim(["export", &s(&job), "--format", "csv"]).ok();
     std::fs::remove_file(job.join("evaluations.csv")).unwrap();
     assert!(every_file(&job) == before, "the job's files are untouched");
+}
+
+#[test]
+fn force_takes_the_exported_table_away_with_the_results_it_replaces() {
+    let dir = scratch("force-export");
+    let job = dir.join("job");
+    run(&job, "300", &[]);
+    imsim(["export", job.to_str().unwrap(), "--format", "csv"]).ok();
+    let mut args = vec!["run", "--condition", "sap", "--replications", "2", "--trials", "400"];
+    args.extend(["--threads", "1", "--force", "--out", job.to_str().unwrap()]);
+    let o = imsim(args).ok();
+    assert!(!stderr(&o).contains("warning"), "nothing of the user's was left: {}", stderr(&o));
+    assert!(!job.join("evaluations.csv").exists(), "the old results' table is gone with them");
 }
 
 #[test]

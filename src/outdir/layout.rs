@@ -154,13 +154,15 @@ pub fn alone_file(dir: &Path) -> PathBuf {
 }
 
 /// Whether imsim writes an entry of this name into an output directory (or
-/// a variant's): the results, summaries, figures, logs and checkpoints, and
-/// the temporary files of atomic writes; not the lock, which stays.
+/// a variant's): the results, summaries, figures, logs and checkpoints, the
+/// evaluations table in either format (a job writes `evaluations.parquet`,
+/// `imsim export` either), and the temporary files of atomic writes; not
+/// the lock, which stays.
 pub fn is_written(name: &str) -> bool {
     let name = name.strip_suffix(TMP_SUFFIX).unwrap_or(name);
     [RESULTS_JSON, REPLICATIONS_CSV, CELLS_CSV, VARIANTS_CSV, EXPERIMENT_JSON, SHARD_JSON, LOGS, CHECKPOINT]
         .contains(&name)
-        || [FIG3_PNG, FIG_VARIANTS_PNG, CURVES_PNG, EVALUATIONS_PARQUET].contains(&name)
+        || [FIG3_PNG, FIG_VARIANTS_PNG, CURVES_PNG, EVALUATIONS_PARQUET, EVALUATIONS_CSV].contains(&name)
         || name.starts_with(FIG45_PREFIX) && Path::new(name).extension().is_some_and(|e| e == PNG_EXT)
 }
 
