@@ -389,10 +389,8 @@ impl Packet {
     /// V(s) = `Expert::value(phi)` of lane `i`'s working expert: the same
     /// dot product over its critic weights.
     pub fn value_of(&self, i: usize, phi: &[f64; NF]) -> f64 {
-        // Gathered element by element: no zeroed array first (its `memset`
-        // was 1.4% of an `sp` profile).
-        let critic: [f64; NF] = core::array::from_fn(|f| self.critic[f].0[i]);
-        crate::model::lanes::dot(&critic, phi)
+        // Read in the lane where it lies: no copy of the critic first.
+        crate::model::lanes::dot_by(|f| self.critic[f].0[i], phi)
     }
 
     /// Copies lane `i` back into its replication's components, as the

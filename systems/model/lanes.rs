@@ -13,17 +13,24 @@ pub const LANES: usize = 8;
 /// module documentation.
 #[inline]
 pub fn dot<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
-    let (ca, ta) = a.as_chunks::<LANES>();
+    dot_by(|f| a[f], b)
+}
+
+/// [`dot`] of the array whose element `f` is `a(f)` with `b`: the same
+/// operations in the same order, for an array read where it lies (one lane
+/// of a packet, `lockstep::packet`) instead of copied out first.
+#[inline(always)]
+pub fn dot_by<const N: usize>(a: impl Fn(usize) -> f64, b: &[f64; N]) -> f64 {
     let (cb, tb) = b.as_chunks::<LANES>();
     let mut acc = [0.0f64; LANES];
-    for (x, y) in ca.iter().zip(cb) {
+    for (c, y) in cb.iter().enumerate() {
         for k in 0..LANES {
-            acc[k] += x[k] * y[k];
+            acc[k] += a(c * LANES + k) * y[k];
         }
     }
     let mut tail = 0.0;
-    for (x, y) in ta.iter().zip(tb) {
-        tail += x * y;
+    for (t, y) in tb.iter().enumerate() {
+        tail += a(cb.len() * LANES + t) * y;
     }
     (((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))) + tail
 }
