@@ -10,7 +10,7 @@
 
 use crate::common::{
     ONE_CELL, TWO_VARIANTS, column, experiment_file, halves, imsim, listing, merge, paired_experiment,
-    quick_run, results, scratch, small_run, snapshot, stderr,
+    quick_run, results, rewrite_log, scratch, small_run, snapshot, stderr,
 };
 use imsim::log::read_log;
 use std::path::{Path, PathBuf};
@@ -57,30 +57,7 @@ fn every_single_byte_corruption_of_a_log_is_refused() {
 
 /// Rewrites the imsim log `good` into `bad` with every message stamped `at`.
 fn restamped(good: &Path, bad: &Path, at: u64) {
-    let bytes = std::fs::read(good).unwrap();
-    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-    let file = std::io::BufWriter::new(std::fs::File::create(bad).unwrap());
-    let mut w = mcap::WriteOptions::new().library("imsim/restamped").create(file).unwrap();
-    for index in &summary.metadata_indexes {
-        w.write_metadata(&mcap::read::metadata(&bytes, index).unwrap()).unwrap();
-    }
-    let mut ids = std::collections::BTreeMap::new();
-    for (id, c) in &summary.channels {
-        let s = c.schema.as_ref().unwrap();
-        let sid = w.add_schema(&s.name, &s.encoding, &s.data).unwrap();
-        ids.insert(*id, w.add_channel(sid, &c.topic, &c.message_encoding, &c.metadata).unwrap());
-    }
-    for m in mcap::MessageStream::new(&bytes).unwrap() {
-        let m = m.unwrap();
-        let header = mcap::records::MessageHeader {
-            channel_id: ids[&m.channel.id],
-            sequence: m.sequence,
-            log_time: at,
-            publish_time: at,
-        };
-        w.write_to_known_channel(&header, &m.data).unwrap();
-    }
-    w.finish().unwrap();
+    rewrite_log(good, bad, "imsim/restamped", true, |_| (at, at));
 }
 
 #[test]

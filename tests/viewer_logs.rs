@@ -3,10 +3,10 @@
 //! can take the recording's start from, and `inspect` refuses one that has not.
 //! The browser test itself is `tests/viewer/run.sh` (run by `.ci/run`).
 
-use crate::common::{Imsim, files_under, imsim, scratch};
+use crate::common::{Imsim, files_under, imsim, rewrite_log, scratch};
 use imsim::log::mcap_chunks::mcap_chunk_problem;
 use imsim::log::sim_time;
-use mcap::records::{ChunkIndex, MessageHeader};
+use mcap::records::ChunkIndex;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -88,30 +88,7 @@ fn issue_13_every_chunk_holds_messages_at_every_level_interrupted_and_resumed() 
 /// channels, then the metadata record (which ends the chunk they opened, with
 /// no message in it), then the messages.
 fn with_empty_first_chunk(good: &Path, bad: &Path) {
-    let bytes = std::fs::read(good).unwrap();
-    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-    let file = std::io::BufWriter::new(std::fs::File::create(bad).unwrap());
-    let mut w = mcap::WriteOptions::new().library("imsim/before-issue-13").create(file).unwrap();
-    let mut ids = BTreeMap::new();
-    for (id, c) in &summary.channels {
-        let s = c.schema.as_ref().unwrap();
-        let sid = w.add_schema(&s.name, &s.encoding, &s.data).unwrap();
-        ids.insert(*id, w.add_channel(sid, &c.topic, &c.message_encoding, &c.metadata).unwrap());
-    }
-    for index in &summary.metadata_indexes {
-        w.write_metadata(&mcap::read::metadata(&bytes, index).unwrap()).unwrap();
-    }
-    for m in mcap::MessageStream::new(&bytes).unwrap() {
-        let m = m.unwrap();
-        let header = MessageHeader {
-            channel_id: ids[&m.channel.id],
-            sequence: m.sequence,
-            log_time: m.log_time,
-            publish_time: m.publish_time,
-        };
-        w.write_to_known_channel(&header, &m.data).unwrap();
-    }
-    w.finish().unwrap();
+    rewrite_log(good, bad, "imsim/before-issue-13", false, |m| (m.log_time, m.publish_time));
 }
 
 #[test]

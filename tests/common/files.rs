@@ -1,5 +1,5 @@
-//! The files of a test: an experiment file written, and every file under
-//! a directory with its bytes, compared whole.
+//! The files of a test: an experiment file written, every file under a
+//! directory with its bytes, compared whole, and a log rewritten otherwise.
 
 use std::path::{Path, PathBuf};
 
@@ -86,4 +86,50 @@ pub fn log_digests(dir: &Path) -> Vec<(PathBuf, u64, u64)> {
 /// What a finished run produced: its rows and every log's decoded digest.
 pub fn results(dir: &Path) -> (String, Vec<(PathBuf, u64, u64)>) {
     (std::fs::read_to_string(dir.join("replications.csv")).unwrap(), log_digests(dir))
+}
+
+/// Rewrites the imsim log `good` into `bad` through the `mcap` crate's writer
+/// (library name `library`): its schemas and channels, its metadata records
+/// (before the channels when `metadata_first`, else after), then every message
+/// with the (log, publish) times `stamp` gives it.
+pub fn rewrite_log(
+    good: &Path,
+    bad: &Path,
+    library: &str,
+    metadata_first: bool,
+    stamp: impl Fn(&mcap::Message) -> (u64, u64),
+) {
+    let bytes = std::fs::read(good).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let file = std::io::BufWriter::new(std::fs::File::create(bad).unwrap());
+    let mut w = mcap::WriteOptions::new().library(library).create(file).unwrap();
+    let write_metadata = |w: &mut mcap::Writer<_>| {
+        for index in &summary.metadata_indexes {
+            w.write_metadata(&mcap::read::metadata(&bytes, index).unwrap()).unwrap();
+        }
+    };
+    if metadata_first {
+        write_metadata(&mut w);
+    }
+    let mut ids = std::collections::BTreeMap::new();
+    for (id, c) in &summary.channels {
+        let s = c.schema.as_ref().unwrap();
+        let sid = w.add_schema(&s.name, &s.encoding, &s.data).unwrap();
+        ids.insert(*id, w.add_channel(sid, &c.topic, &c.message_encoding, &c.metadata).unwrap());
+    }
+    if !metadata_first {
+        write_metadata(&mut w);
+    }
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let (log_time, publish_time) = stamp(&m);
+        let header = mcap::records::MessageHeader {
+            channel_id: ids[&m.channel.id],
+            sequence: m.sequence,
+            log_time,
+            publish_time,
+        };
+        w.write_to_known_channel(&header, &m.data).unwrap();
+    }
+    w.finish().unwrap();
 }

@@ -10,7 +10,7 @@ mod jobs;
 pub use command::{Imsim, assert_interrupted, assert_refused, imsim, merge, send_signal, stderr};
 pub use files::{
     assert_same_bytes, assert_same_files, column, every_file, experiment_file, files_under, log_digests,
-    results,
+    results, rewrite_log,
 };
 pub use jobs::{
     ONE_CELL, SMALL_RUN, TWO_VARIANTS, halves, listing, paired_experiment, quick_run, small_run, snapshot,

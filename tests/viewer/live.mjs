@@ -27,6 +27,7 @@ import {
   axisChecks,
   CHROMIUM_ARGS,
   countColors,
+  envReader,
   readAlerts,
   recordWorkerTexts,
   report,
@@ -37,13 +38,7 @@ import { serve } from "./server.mjs";
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const repo = path.resolve(here, "../..");
-const env = (name, fallback) => {
-  const v = process.env[name] ?? fallback;
-  if (v === undefined) {
-    throw new Error(`${name} is not set (run tests/viewer/live.sh)`);
-  }
-  return v;
-};
+const env = envReader("tests/viewer/live.sh");
 const port = env("IMSIM_LIVE_PORT");
 const viewerDir = env("IMSIM_VIEWER_DIR");
 const shots = env("IMSIM_VIEWER_OUT");

@@ -1,9 +1,21 @@
 // What the viewer tests (viewer.mjs: a log; live.mjs: a live run) share:
-// Chromium's flags, and reading what a page shows (its alerts, the colours
+// the environment their shell steps set, Chromium's flags, and reading what a page shows (its alerts, the colours
 // of a panel's pixels), and saving and reporting what a test found.
 
 import { writeFileSync } from "node:fs";
 import path from "node:path";
+
+/// A reader of the environment variables a script's shell step sets: the
+/// value of `name`, else `fallback`, else an error naming the step to run.
+export function envReader(step) {
+  return (name, fallback) => {
+    const v = process.env[name] ?? fallback;
+    if (v === undefined) {
+      throw new Error(`${name} is not set (run ${step})`);
+    }
+    return v;
+  };
+}
 
 /// Chromium's flags on a machine without a network (see
 /// /work/.library/env/machines/rust.md): headless, no sandbox as root, no

@@ -24,6 +24,7 @@ import {
   axisChecks,
   CHROMIUM_ARGS,
   countColors,
+  envReader,
   readAlerts,
   recordWorkerTexts,
   report,
@@ -34,13 +35,7 @@ import { serve } from "./server.mjs";
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const repo = path.resolve(here, "../..");
-const env = (name, fallback) => {
-  const v = process.env[name] ?? fallback;
-  if (v === undefined) {
-    throw new Error(`${name} is not set (run tests/viewer/run.sh)`);
-  }
-  return v;
-};
+const env = envReader("tests/viewer/run.sh");
 const bin = env("IMSIM_BIN");
 const viewerDir = env("IMSIM_VIEWER_DIR");
 const logFile = env("IMSIM_VIEWER_LOG");
