@@ -6,7 +6,8 @@
 //! of touches, so an evaluation has the same bits whichever lane a trial
 //! takes and in whatever order the lanes finish.
 
-use super::kernel::{Grid, dot, factors, logistic};
+use super::grid::{Grid, dot};
+use super::kernel::{factors, logistic};
 use super::packet::bit;
 use crate::components::{Experts, Model, Selector};
 use crate::evaluate::simulated;

@@ -3,165 +3,14 @@
 //! executing exactly their IEEE operations (docs/model.md §2, §4, §7). Lanes that are
 //! not active compute garbage that is never stored; their streams do not move.
 
+use super::grid::{Grid, dot, dot_xi, learn, walks};
 use super::packet::{MovePredictor, Packet, bit};
-use crate::components::{Model, NXI};
+use crate::components::Model;
 use crate::model::kinematics::DEG;
 use crate::model::random::{uniform, uniform_in};
 use crate::model::rbf::{GRID, NF, Rbf2};
-use crate::params::PredictorSignal;
+use crate::params::{PredictorSignal, StartPosture};
 use crate::simd::{F8, Isa, L, Lane, exp, sincos};
-
-/// The features of a 10×10 RBF grid from its two 1-D Gaussians: element
-/// f = i·GRID + j is x_i · y_j, the one multiplication of
-/// `Rbf2::features_into`, so every element has its bits. The grid is never
-/// written out (a packet's working set stays in the first-level cache); the
-/// loops below walk it row by row, so no element index is divided.
-#[derive(Clone, Copy)]
-pub(super) struct Grid<'a> {
-    /// The Gaussians of the first input.
-    pub(super) x: &'a [F8; GRID],
-    /// The Gaussians of the second input.
-    pub(super) y: &'a [F8; GRID],
-}
-
-/// Adds a[f] · g[f], in order, for every element f of the grid whose
-/// partial sum of `lanes::dot` over a vector whose element `B + f` it is,
-/// (B + f) mod 8, is one of `K`..`K + N`, into that sum; an element at or
-/// past `E` (the end of the dot's 8-wide body) goes into the tail instead,
-/// in the pass with `K` = 0. A pass keeps `N` sums live ([`Lane::SUMS`]):
-/// every element is in exactly one pass, so the passes together make the
-/// dot's operations, each sum's in its order.
-#[inline(always)]
-fn grid_pass<V: Lane, const B: usize, const E: usize, const K: usize, const N: usize>(
-    acc: &mut [V; 8],
-    tail: &mut V,
-    a: &[F8],
-    g: Grid,
-) {
-    for i in 0..GRID {
-        let x = V::load(&g.x[i]);
-        let row = &a[i * GRID..][..GRID];
-        // (B + 10 i) mod 8 = (B + 2 i) mod 8, the sum of the row's first element.
-        match (B + 2 * i) % 8 {
-            0 => row_pass::<V, 0, B, E, K, N>(acc, tail, row, x, g.y, i),
-            2 => row_pass::<V, 2, B, E, K, N>(acc, tail, row, x, g.y, i),
-            4 => row_pass::<V, 4, B, E, K, N>(acc, tail, row, x, g.y, i),
-            _ => row_pass::<V, 6, B, E, K, N>(acc, tail, row, x, g.y, i),
-        }
-    }
-}
-
-/// Row `i` of [`grid_pass`], whose first element goes into partial sum `S`.
-#[inline(always)]
-fn row_pass<V: Lane, const S: usize, const B: usize, const E: usize, const K: usize, const N: usize>(
-    acc: &mut [V; 8],
-    tail: &mut V,
-    row: &[F8],
-    x: V,
-    y: &[F8; GRID],
-    i: usize,
-) {
-    for j in 0..GRID {
-        let s = (S + j) % 8;
-        if B + i * GRID + j < E {
-            if (K..K + N).contains(&s) {
-                acc[s] = acc[s] + V::load(&row[j]) * (x * V::load(&y[j]));
-            }
-        } else if K == 0 {
-            *tail = *tail + V::load(&row[j]) * (x * V::load(&y[j]));
-        }
-    }
-}
-
-/// The partial sums `K`..`K + N` of `lanes::dot(a, ξ)` (and the tail when
-/// `K` = 0) for ξ = φ, or [φ; ψ] when `psi` is given, both by factors.
-#[inline(always)]
-fn pass<V: Lane, const E: usize, const K: usize, const N: usize>(
-    acc: &mut [V; 8],
-    tail: &mut V,
-    a: &[F8],
-    phi: Grid,
-    psi: Option<Grid>,
-) {
-    grid_pass::<V, 0, E, K, N>(acc, tail, &a[..NF], phi);
-    if let Some(psi) = psi {
-        grid_pass::<V, NF, E, K, N>(acc, tail, &a[NF..NXI], psi);
-    }
-}
-
-/// `lanes::dot(a, ξ)` in every lane, ξ = φ or [φ; ψ] (`psi` given), in
-/// passes of [`Lane::SUMS`] partial sums each; the sums combined pairwise,
-/// the tail last, as `lanes::dot` does.
-#[inline(always)]
-fn dot_of<V: Lane, const E: usize>(a: &[F8], phi: Grid, psi: Option<Grid>) -> V {
-    let (mut acc, mut tail) = ([V::splat(0.0); 8], V::splat(0.0));
-    match V::SUMS {
-        8 => pass::<V, E, 0, 8>(&mut acc, &mut tail, a, phi, psi),
-        4 => {
-            pass::<V, E, 0, 4>(&mut acc, &mut tail, a, phi, psi);
-            pass::<V, E, 4, 4>(&mut acc, &mut tail, a, phi, psi);
-        }
-        2 => {
-            pass::<V, E, 0, 2>(&mut acc, &mut tail, a, phi, psi);
-            pass::<V, E, 2, 2>(&mut acc, &mut tail, a, phi, psi);
-            pass::<V, E, 4, 2>(&mut acc, &mut tail, a, phi, psi);
-            pass::<V, E, 6, 2>(&mut acc, &mut tail, a, phi, psi);
-        }
-        _ => {
-            pass::<V, E, 0, 1>(&mut acc, &mut tail, a, phi, psi);
-            pass::<V, E, 1, 1>(&mut acc, &mut tail, a, phi, psi);
-            pass::<V, E, 2, 1>(&mut acc, &mut tail, a, phi, psi);
-            pass::<V, E, 3, 1>(&mut acc, &mut tail, a, phi, psi);
-            pass::<V, E, 4, 1>(&mut acc, &mut tail, a, phi, psi);
-            pass::<V, E, 5, 1>(&mut acc, &mut tail, a, phi, psi);
-            pass::<V, E, 6, 1>(&mut acc, &mut tail, a, phi, psi);
-            pass::<V, E, 7, 1>(&mut acc, &mut tail, a, phi, psi);
-        }
-    }
-    (((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))) + tail
-}
-
-/// `lanes::dot(a, φ)` in every lane, φ given by its factors: a call of
-/// [`dot_on`], so the unrolled passes are one copy in the instruction
-/// cache however many dots a move makes (inlined, the path of one `tp`
-/// move was ≈ 24 KB of code).
-#[inline(always)]
-pub(super) fn dot<V: Lane>(a: &[F8], phi: Grid) -> V {
-    V::load(&dot_on(V::ISA, a, phi))
-}
-
-/// `lanes::dot(a, ξ)` in every lane for ξ = [φ; ψ], both given by factors,
-/// a call of [`dot_xi_on`] as [`dot`] is.
-#[inline(always)]
-fn dot_xi<V: Lane>(a: &[F8], phi: Grid, psi: Grid) -> V {
-    V::load(&dot_xi_on(V::ISA, a, phi, psi))
-}
-
-/// [`dot`]'s passes.
-#[inline(always)]
-fn dot_phi<V: Lane>(a: &[F8], phi: Grid) -> F8 {
-    let mut out = F8::default();
-    dot_of::<V, { NF / 8 * 8 }>(a, phi, None).store(&mut out);
-    out
-}
-
-/// [`dot_xi`]'s passes.
-#[inline(always)]
-fn dot_phi_psi<V: Lane>(a: &[F8], phi: Grid, psi: Grid) -> F8 {
-    let mut out = F8::default();
-    dot_of::<V, { NXI / 8 * 8 }>(a, phi, Some(psi)).store(&mut out);
-    out
-}
-
-crate::simd::lanes_entry! {
-    /// `lanes::dot(a, φ)` in every lane on the instruction set `isa`.
-    fn dot_on(a: &[F8], phi: Grid) -> F8 = dot_phi;
-}
-
-crate::simd::lanes_entry! {
-    /// `lanes::dot(a, [φ; ψ])` in every lane on the instruction set `isa`.
-    fn dot_xi_on(a: &[F8], phi: Grid, psi: Grid) -> F8 = dot_phi_psi;
-}
 
 /// `lanes::axpy` in every lane, y += c · g, in the lanes of `m` only (the
 /// others keep their bits; `None`: every lane). The others add −0.0, which
@@ -189,33 +38,6 @@ fn axpy<V: Lane>(y: &mut [F8], c: V, g: Grid, m: Option<V::Mask>) -> V {
         }
     }
     sum
-}
-
-/// The TD update of the selected expert, in every lane: critic += c_v · φ,
-/// actor_j += c_j · φ (three `lanes::axpy`, one walk over φ). Returns the
-/// sum of the weights it stores, as [`axpy`].
-#[inline(always)]
-fn td_update<V: Lane>(critic: &mut [F8; NF], actor: &mut [[F8; NF]; 2], cv: V, ca: [V; 2], phi: Grid) -> V {
-    let mut sums = [V::splat(0.0); 3];
-    for i in 0..GRID {
-        let x = V::load(&phi.x[i]);
-        for j in 0..GRID {
-            let f = i * GRID + j;
-            let g = x * V::load(&phi.y[j]);
-            let v = [
-                V::load(&critic[f]) + cv * g,
-                V::load(&actor[0][f]) + ca[0] * g,
-                V::load(&actor[1][f]) + ca[1] * g,
-            ];
-            v[0].store(&mut critic[f]);
-            v[1].store(&mut actor[0][f]);
-            v[2].store(&mut actor[1][f]);
-            for k in 0..3 {
-                sums[k] = sums[k] + v[k];
-            }
-        }
-    }
-    (sums[0] + sums[1]) + sums[2]
 }
 
 /// y += c · x in the lanes of `m` only, x stored; the others add −0.0.
@@ -248,10 +70,13 @@ pub(super) fn logistic<V: Lane>(x: V) -> V {
 /// The actor's noise-free outputs from features `phi`.
 #[inline(always)]
 fn output<V: Lane>(p: &Packet, phi: Grid) -> [V; 2] {
-    [
-        logistic(V::load(&p.bias[0]) + dot::<V>(&p.actor[0], phi)),
-        logistic(V::load(&p.bias[1]) + dot::<V>(&p.actor[1], phi)),
-    ]
+    output_of(p, [dot::<V>(&p.actor[0], phi), dot::<V>(&p.actor[1], phi)])
+}
+
+/// The actor's noise-free outputs from the dots of its weights with φ.
+#[inline(always)]
+fn output_of<V: Lane>(p: &Packet, dots: [V; 2]) -> [V; 2] {
+    [logistic(V::load(&p.bias[0]) + dots[0]), logistic(V::load(&p.bias[1]) + dots[1])]
 }
 
 /// One uniform draw per active lane from `draw` (0 in the others).
@@ -280,8 +105,14 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
     let (cur, nxt) = (p.cur, 1 - p.cur);
     let active = p.active;
 
-    // act: actor, noise (q₁ then q₂ per lane), clamp, move, joint clamp.
-    let out = output::<V>(p, Grid { x: &p.gx[cur], y: &p.gy[cur] });
+    // act: actor (its dots made by the last move's learning walk when every
+    // active lane has them), noise (q₁ then q₂ per lane), clamp, move, joint clamp.
+    let fresh = active & !p.ready != 0;
+    let out = if fresh {
+        output::<V>(p, Grid { x: &p.gx[cur], y: &p.gy[cur] })
+    } else {
+        output_of(p, [V::load(&p.dots[0]), V::load(&p.dots[1])])
+    };
     let q0 = draws(p, |r| uniform_in(r, -m.noise, m.noise));
     let q1 = draws(p, |r| uniform_in(r, -m.noise, m.noise));
     let (zero, one) = (V::splat(0.0), V::splat(1.0));
@@ -339,8 +170,8 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
 
     // TD update of the selected expert; V(s′) with the weights before it.
     let terminal = if m.timeout_terminal { contact | ended } else { contact };
-    let (phi, phi_next) = (Grid { x: &p.gx[cur], y: &p.gy[cur] }, Grid { x: &p.gx[nxt], y: &p.gy[nxt] });
-    let next_value = V::select(V::mask(terminal), zero, dot::<V>(&p.critic, phi_next));
+    let next_value =
+        V::select(V::mask(terminal), zero, dot::<V>(&p.critic, Grid { x: &p.gx[nxt], y: &p.gy[nxt] }));
     let reward = V::select(V::mask(touched), one, zero);
     let delta = reward + V::splat(m.rates.gamma) * next_value - V::load(&p.value);
     let (mut ca, mut bias) = ([zero; 2], [zero; 2]);
@@ -350,20 +181,100 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
         bias[j] = V::load(&p.bias[j]) + ca[j];
         bias[j].store(&mut p.bias[j]);
     }
-    let sum = td_update(&mut p.critic, &mut p.actor, V::splat(m.rates.critic) * delta, ca, phi);
-    (sum + (bias[0] + bias[1])).store(&mut p.expert_sum);
+    let cv = V::splat(m.rates.critic) * delta;
     next_value.store(&mut p.value);
-
-    // The condition's predictor (and the readings of docs/model.md §4).
     let outcome = reward;
     let first = first_moves(&p.moves);
+
+    // The learning walk's h: the features of each lane's next φ(s), φ(s′),
+    // or for a lane whose trial ended with a fixed start to come (`starts`),
+    // φ(s₀). When the walk makes every dot ([`walks`]) it makes the next
+    // move's dots and, for those lanes, the next trial's dots and V(s₀) of a
+    // resident expert. Else the walk is the update alone, the dots are made
+    // at the move (`fresh`) and V(s₀) at the start (`Packet::value_of`): on
+    // AVX2 a dot of 8 lanes costs about as much as 3 one-lane dots, and its
+    // lanes are about 3 of 8 in `sp`, fewer elsewhere.
+    let walk = walks::<V>();
+    let starts = if walk && m.start == StartPosture::Fixed { ended } else { 0 };
+    if starts != 0 {
+        let s = V::mask(starts);
+        for k in 0..2 {
+            let g = if k == 0 { &p.gx[nxt] } else { &p.gy[nxt] };
+            for (i, n) in p.next[k].iter_mut().enumerate() {
+                V::select(s, V::splat(m.start_state.factors[k][i]), V::load(&g[i])).store(n);
+            }
+        }
+    }
+    let (phi, h) = (
+        Grid { x: &p.gx[cur], y: &p.gy[cur] },
+        if starts == 0 {
+            Grid { x: &p.gx[nxt], y: &p.gy[nxt] }
+        } else {
+            Grid { x: &p.next[0], y: &p.next[1] }
+        },
+    );
+    let [a0, a1] = &mut p.actor;
+    let lr = V::load(&p.lr);
+    // The TD update (critic += c_v · φ, actor_j += c_j · φ) in one walk
+    // with the next move's actor dots and V(s₀), and, for `sp` (φ(s), the
+    // move's target) and `sp-td`, the predictor's update and next y; what
+    // the walk returns for each array is a witness of its finiteness
+    // ([`Packet::expert_sum`], `grid::learn`).
+    let (dots, critic_dot) = match p.kind {
+        MovePredictor::Sp if !m.sp_reached && !m.trial_target => {
+            let row = p.w.first_chunk_mut::<NF>().expect("NXI ≥ NF");
+            let y = if fresh { dot::<V>(row, phi) } else { V::load(&p.next_y) };
+            let d = outcome - y;
+            let [d0, d1, dw, dc] =
+                learn::<V, 4>(&mut [a0, a1, row, &mut p.critic], [ca[0], ca[1], lr * d, cv], phi, h);
+            dw.store(&mut p.next_y);
+            dw.store(&mut p.row_sum);
+            signal(m, &mut p.error, &mut p.prediction, first, y, Some(d));
+            ([d0, d1], dc)
+        }
+        MovePredictor::SpTd => {
+            let row = p.w.first_chunk_mut::<NF>().expect("NXI ≥ NF");
+            let y = if first & active == 0 {
+                V::load(&p.y)
+            } else {
+                let at_first =
+                    if first & active & !p.ready == 0 { V::load(&p.next_y) } else { dot::<V>(row, phi) };
+                V::select(V::mask(first), at_first, V::load(&p.y))
+            };
+            let y_next = dot::<V>(row, Grid { x: &p.gx[nxt], y: &p.gy[nxt] });
+            let c = V::mask(contact);
+            let target = V::select(c, outcome, V::splat(m.predictor_gamma) * y_next);
+            V::blend_store(!c, y_next, &mut p.y);
+            let d = target - y;
+            let [d0, d1, dc, dw] =
+                learn::<V, 4>(&mut [a0, a1, &mut p.critic, row], [ca[0], ca[1], cv, lr * d], phi, h);
+            dw.store(&mut p.next_y);
+            dw.store(&mut p.row_sum);
+            signal(m, &mut p.error, &mut p.prediction, first, y, Some(d));
+            ([d0, d1], dc)
+        }
+        _ => {
+            let [d0, d1, dc] = learn::<V, 3>(&mut [a0, a1, &mut p.critic], [ca[0], ca[1], cv], phi, h);
+            ([d0, d1], dc)
+        }
+    };
+    for (d, to) in dots.iter().zip(&mut p.dots) {
+        d.store(to);
+    }
+    critic_dot.store(&mut p.start_value);
+    (((dots[0] + dots[1]) + critic_dot) + (bias[0] + bias[1])).store(&mut p.expert_sum);
+    p.ready = if walk { active & !ended } else { 0 };
+    p.start_ready = starts;
+
+    // The other predictors (and the readings of docs/model.md §4).
+    let (phi, phi_next) = (Grid { x: &p.gx[cur], y: &p.gy[cur] }, Grid { x: &p.gx[nxt], y: &p.gy[nxt] });
     match p.kind {
-        MovePredictor::None => {}
+        MovePredictor::None | MovePredictor::SpTd => {}
+        MovePredictor::Sp if !m.sp_reached && !m.trial_target => {}
         MovePredictor::Sp => {
             let x = if m.sp_reached { phi_next } else { phi };
             let y = dot::<V>(&p.w, x);
             let d = if m.trial_target { zero } else { outcome } - y;
-            let lr = V::load(&p.lr);
             let mut sum = axpy(&mut p.w[..NF], lr * d, x, None);
             if m.trial_target {
                 trace_add::<V>(&mut p.trace[..NF], x, first);
@@ -372,23 +283,11 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
             sum.store(&mut p.row_sum);
             signal(m, &mut p.error, &mut p.prediction, first, y, Some(d));
         }
-        MovePredictor::SpTd => {
-            let fresh = dot::<V>(&p.w, phi);
-            let y = V::select(V::mask(first), fresh, V::load(&p.y));
-            let y_next = dot::<V>(&p.w, phi_next);
-            let c = V::mask(contact);
-            let target = V::select(c, outcome, V::splat(m.predictor_gamma) * y_next);
-            V::blend_store(!c, y_next, &mut p.y);
-            let d = target - y;
-            axpy(&mut p.w[..NF], V::load(&p.lr) * d, phi, None).store(&mut p.row_sum);
-            signal(m, &mut p.error, &mut p.prediction, first, y, Some(d));
-        }
         MovePredictor::Sap => {
             let (hx, hy) = move_factors(m, step);
             let psi = Grid { x: &hx, y: &hy };
             let y = dot_xi::<V>(&p.w, phi, psi);
             let d = if m.trial_target { zero } else { outcome } - y;
-            let lr = V::load(&p.lr);
             let (w_phi, w_psi) = p.w.split_at_mut(NF);
             let mut sum = axpy(w_phi, lr * d, phi, None) + axpy(w_psi, lr * d, psi, None);
             if m.trial_target {

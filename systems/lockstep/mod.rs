@@ -19,6 +19,7 @@
 
 mod evaluation;
 mod frozen;
+mod grid;
 mod kernel;
 mod packet;
 #[cfg(test)]
@@ -298,8 +299,9 @@ fn between(p: &mut Packet, i: usize, r: &mut Replica<'_>, model: &Model, exchang
         let phi = if model.start == StartPosture::Fixed { &model.start_state.phi } else { &r.trial.phi };
         let task = r.trial.task as usize;
         r.trial.value = if bit(p.resident, i) && p.task[i] == task {
-            // The resident expert, newer than its component.
-            p.value_of(i, phi)
+            // The resident expert, newer than its component: V(s₀) of the
+            // fixed start made by the last move's walk, or its dot.
+            if bit(p.start_ready, i) { p.start_value.0[i] } else { p.value_of(i, phi) }
         } else {
             r.experts.0[task].value(phi)
         };

@@ -70,6 +70,9 @@ pub struct Packet {
     pub gx: [[F8; GRID]; 2],
     /// The Gaussians of the second joint angle, as `gx`.
     pub gy: [[F8; GRID]; 2],
+    /// The factors of the learning walk's h, when some lanes' are those of
+    /// the fixed start (`gx`, `gy` of φ(s′) in the others; scratch of a move).
+    pub next: [[F8; GRID]; 2],
     /// Which buffer of `gx` and `gy` holds the factors of φ(s).
     pub cur: usize,
     /// V(s).
@@ -94,6 +97,23 @@ pub struct Packet {
     /// when it does not, before an evaluation, when the run ends and at the
     /// burst's end).
     pub resident: u8,
+    /// Lanes whose `dots` (and `next_y`, for a kind whose learning walk
+    /// makes it) are those of their current φ(s) and working weights: made
+    /// by the previous move's learning walk (`grid::learn`), so the move
+    /// need not make them again.
+    pub ready: u8,
+    /// Lanes whose trial ended with a fixed start to come: their `dots`,
+    /// `next_y` and `start_value` are those of φ(s₀) of the start posture
+    /// and their working weights (ready again at the next trial's copy in,
+    /// if it keeps the resident expert).
+    pub start_ready: u8,
+    /// The actor's dots `lanes::dot(actor_j, φ(s))` of the next move.
+    pub dots: [F8; 2],
+    /// `sp` and `sp-td`: the predictor's y = `lanes::dot(w, φ(s))` of the next move.
+    pub next_y: F8,
+    /// V(s₀) = `lanes::dot(critic, φ(s₀))` of the start posture, in the
+    /// lanes of `start_ready`.
+    pub start_value: F8,
     /// The selected expert's critic weights (a working copy for the trial).
     pub critic: [F8; NF],
     /// The selected expert's actor weights.
@@ -105,12 +125,13 @@ pub struct Packet {
     /// The selected task's predictor weights (the first NF for `sp`, `sp-td`;
     /// resident with the expert).
     pub w: [F8; NXI],
-    /// The sum of the working expert's weights as the latest move stored
-    /// them, in no particular order: a witness of their finiteness (a sum
-    /// with a NaN or an infinity in it is not finite, and once not finite
-    /// no finite term brings it back, so a finite sum proves every weight
-    /// finite; only an overflow of finite weights makes a false alarm, which
-    /// the exact pass settles, `kernel::expert_finite`).
+    /// A sum over the working expert's weights as the latest move stored
+    /// them (each weight times a finite h ≥ 0, or itself: `grid::learn`), in
+    /// no particular order: a witness of their finiteness (a sum with a NaN
+    /// or an infinity in it is not finite, and once not finite no finite
+    /// term brings it back, so a finite sum proves every weight finite; only
+    /// an overflow of finite weights makes a false alarm, which the exact
+    /// pass settles, `kernel::expert_finite`).
     pub expert_sum: F8,
     /// The same witness of the predictor row, written by the latest move
     /// that wrote the row (every move of a lane whose trial ends with it).
@@ -157,6 +178,7 @@ impl Packet {
             radius: zero,
             gx: [[zero; GRID]; 2],
             gy: [[zero; GRID]; 2],
+            next: [[zero; GRID]; 2],
             cur: 0,
             value: zero,
             out: [zero; 2],
@@ -167,6 +189,11 @@ impl Packet {
             ended: 0,
             prediction: zero,
             resident: 0,
+            ready: 0,
+            start_ready: 0,
+            dots: [zero; 2],
+            next_y: zero,
+            start_value: zero,
             critic: [zero; NF],
             actor: [[zero; NF]; 2],
             bias: [zero; 2],
@@ -190,6 +217,8 @@ impl Packet {
         self.entity = [Entity::PLACEHOLDER; L];
         self.active = 0;
         self.resident = 0;
+        self.ready = 0;
+        self.start_ready = 0;
         self.left = [0; L];
     }
 
@@ -293,7 +322,12 @@ impl Packet {
         // φ(s) is the features of the arm's posture, whose factors the start
         // posture has precomputed.
         let angles = r.arm.angles;
-        let [gx, gy] = if angles.map(f64::to_bits) == model.start_deg.map(f64::to_bits) {
+        let at_start = angles.map(f64::to_bits) == model.start_deg.map(f64::to_bits);
+        // The last move's walk made this φ(s₀)'s dots of the resident expert.
+        let ready = keep && at_start && bit(self.start_ready, i);
+        self.ready = (self.ready & !flag) | if ready { flag } else { 0 };
+        self.start_ready &= !flag;
+        let [gx, gy] = if at_start {
             model.start_state.factors
         } else {
             [model.state_rbf.first.eval(angles[0]), model.state_rbf.second.eval(angles[1])]

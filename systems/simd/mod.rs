@@ -74,11 +74,11 @@ pub trait Lane:
     /// A lane mask (true lanes selected).
     type Mask: Copy + BitAnd<Output = Self::Mask> + BitOr<Output = Self::Mask> + Not<Output = Self::Mask>;
 
-    /// How many of `lanes::dot`'s 8 partial sums a kernel keeps in registers
-    /// at once (1, 2, 4 or 8): as many as fill half the vector registers,
-    /// the other half holding the operands. All 8 of a type wider than one
-    /// register (AVX2's two, SSE2's four) do not fit and spill to the stack.
-    const SUMS: usize;
+    /// How many lane values fill half the vector registers (the other half
+    /// holding the operands): the partial sums a kernel keeps live at once,
+    /// `lanes::dot`'s 8 at most. A type wider than one register (AVX2's two,
+    /// SSE2's four) keeps fewer; more spill to the stack.
+    const ACCS: usize;
 
     /// The instruction set this type's operations are: a kernel generic
     /// over the lane type calls another entry point on it.

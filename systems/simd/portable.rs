@@ -89,7 +89,7 @@ impl Neg for Portable {
 impl Lane for Portable {
     type Mask = Bits;
     // 4 × 4 of aarch64's 32 128-bit registers.
-    const SUMS: usize = 4;
+    const ACCS: usize = 4;
     const ISA: Isa = Isa::Portable;
 
     #[inline(always)]

@@ -98,8 +98,8 @@ impl Neg for Avx512 {
 
 impl Lane for Avx512 {
     type Mask = u8;
-    // 8 of 32 zmm registers.
-    const SUMS: usize = 8;
+    // 16 of 32 zmm registers.
+    const ACCS: usize = 16;
     const ISA: Isa = Isa::Avx512;
 
     #[inline(always)]
@@ -212,7 +212,7 @@ impl Neg for Avx2 {
 impl Lane for Avx2 {
     type Mask = Mask256;
     // 4 × 2 of 16 ymm registers.
-    const SUMS: usize = 4;
+    const ACCS: usize = 4;
     const ISA: Isa = Isa::Avx2;
 
     #[inline(always)]
@@ -328,7 +328,7 @@ impl Neg for Sse2 {
 impl Lane for Sse2 {
     type Mask = Mask128;
     // 2 × 4 of 16 xmm registers.
-    const SUMS: usize = 2;
+    const ACCS: usize = 2;
     const ISA: Isa = Isa::Sse2;
 
     #[inline(always)]
