@@ -16,6 +16,7 @@
 
 use super::packet::Replica;
 use crate::components::{Exchange, Model};
+use crate::model::expert::logistic;
 use crate::model::rbf::NF;
 use crate::params::PredictorSignal;
 
@@ -45,16 +46,15 @@ pub(super) fn fast_forward(model: &Model, r: &mut Replica<'_>, moves: u64) -> u6
     let task = r.trial.task as usize;
     let per_move = r.row(task).is_some();
     let t = &mut *r.trial;
-    let expert = &r.experts.0[task];
     let n = u64::from(model.max_moves - t.moves).min(moves);
     let mut angles = r.arm.angles;
     // The posture before the trial's latest move that did not end it, and
     // that move: sap-td's pending input.
     let mut waited = None;
     // The expert's weights are +0.0, so its dot products with φ(s) are +0.0
-    // for any φ (those with zero features are the same bits), and nothing
-    // here changes them: its outputs are the same at every move.
-    let out = expert.output(&[0.0; NF]);
+    // for any φ ≥ 0, and so is bias + dot: `Expert::output` is logistic(+0.0)
+    // at every move, whatever the posture.
+    let out = [logistic(0.0); 2];
     for _ in 0..n {
         let (action, step) = model.perturb(out, &mut r.streams.train);
         let before = angles;
