@@ -405,13 +405,15 @@ mod tests {
 
     /// [`walks`] for the lane type of `isa`.
     fn walks_on(isa: Isa) -> bool {
-        #[cfg(target_arch = "x86_64")]
-        return match isa.usable() {
+        match isa.usable() {
+            #[cfg(target_arch = "x86_64")]
             Isa::Avx512 => walks::<crate::simd::Avx512>(),
+            #[cfg(target_arch = "x86_64")]
             Isa::Avx2 => walks::<crate::simd::Avx2>(),
+            #[cfg(target_arch = "x86_64")]
             _ => walks::<crate::simd::Sse2>(),
-        };
-        #[cfg(not(target_arch = "x86_64"))]
-        return walks::<crate::simd::Portable>();
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => walks::<crate::simd::Portable>(),
+        }
     }
 }
