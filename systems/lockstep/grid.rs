@@ -24,6 +24,10 @@ const fn sums(accs: usize, dots: usize) -> usize {
     }
 }
 
+/// The end of a dot's 8-wide body over NF elements: elements at or past it
+/// go into the tail (`lanes::dot`).
+const BODY: usize = NF / 8 * 8;
+
 /// The features of a 10×10 RBF grid from its two 1-D Gaussians: element
 /// f = i·GRID + j is x_i · y_j, the one multiplication of
 /// `Rbf2::features_into`, so every element has its bits. The grid is never
@@ -131,6 +135,12 @@ fn dot_of<V: Lane, const E: usize>(a: &[F8], phi: Grid, psi: Option<Grid>) -> V 
             pass::<V, E, 7, 1>(&mut acc, &mut tail, a, phi, psi);
         }
     }
+    combine(&acc, tail)
+}
+
+/// `lanes::dot`'s end: its 8 partial sums combined pairwise, the tail last.
+#[inline(always)]
+fn combine<V: Lane>(acc: &[V; 8], tail: V) -> V {
     (((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))) + tail
 }
 
@@ -154,7 +164,7 @@ pub(super) fn dot_xi<V: Lane>(a: &[F8], phi: Grid, psi: Grid) -> V {
 #[inline(always)]
 fn dot_phi<V: Lane>(a: &[F8], phi: Grid) -> F8 {
     let mut out = F8::default();
-    dot_of::<V, { NF / 8 * 8 }>(a, phi, None).store(&mut out);
+    dot_of::<V, BODY>(a, phi, None).store(&mut out);
     out
 }
 
@@ -175,10 +185,6 @@ crate::simd::lanes_entry! {
     /// `lanes::dot(a, [φ; ψ])` in every lane on the instruction set `isa`.
     fn dot_xi_on(a: &[F8], phi: Grid, psi: Grid) -> F8 = dot_phi_psi;
 }
-
-/// The end of a dot's 8-wide body over NF elements: elements at or past it
-/// go into the tail (`lanes::dot`).
-const BODY: usize = NF / 8 * 8;
 
 /// Whether [`learn`] is one walk that makes every dot on the lane type `V`:
 /// where the registers hold the partial sums of up to 4 dots in two passes
@@ -217,7 +223,7 @@ pub(super) fn learn<V: Lane, const M: usize>(
     }
     let mut out = dots.tail;
     for (o, a) in out.iter_mut().zip(&dots.acc) {
-        *o = (((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]))) + *o;
+        *o = combine(a, *o);
     }
     out
 }

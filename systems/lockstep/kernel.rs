@@ -220,8 +220,10 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
     // move's target) and `sp-td`, the predictor's update and next y; what
     // the walk returns for each array is a witness of its finiteness
     // ([`Packet::expert_sum`], `grid::learn`).
+    // `sp` learns in the walk when it reads φ(s) with the move's target.
+    let sp_walks = !m.sp_reached && !m.trial_target;
     let (dots, critic_dot) = match p.kind {
-        MovePredictor::Sp if !m.sp_reached && !m.trial_target => {
+        MovePredictor::Sp if sp_walks => {
             let row = p.w.first_chunk_mut::<NF>().expect("NXI ≥ NF");
             let y = if fresh { dot::<V>(row, phi) } else { V::load(&p.next_y) };
             let d = outcome - y;
@@ -270,7 +272,7 @@ pub(super) fn advance<V: Lane>(p: &mut Packet, m: &Model) {
     let (phi, phi_next) = (Grid { x: &p.gx[cur], y: &p.gy[cur] }, Grid { x: &p.gx[nxt], y: &p.gy[nxt] });
     match p.kind {
         MovePredictor::None | MovePredictor::SpTd => {}
-        MovePredictor::Sp if !m.sp_reached && !m.trial_target => {}
+        MovePredictor::Sp if sp_walks => {}
         MovePredictor::Sp => {
             let x = if m.sp_reached { phi_next } else { phi };
             let y = dot::<V>(&p.w, x);
